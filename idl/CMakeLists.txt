@@ -1,0 +1,1 @@
+# IDL types and their fastddsgen-generated code join here with issue 4.

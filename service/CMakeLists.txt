@@ -1,0 +1,1 @@
+# The service (rdesignd) joins here with issue 4.

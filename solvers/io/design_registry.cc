@@ -1,0 +1,35 @@
+#include "rdesign/io/design_registry.h"
+
+namespace rdesign::io {
+
+const std::vector<DesignKind>& DesignKinds() {
+  // Each engine's JSON layer adds its entry here (see docs/architecture.md).
+  static const std::vector<DesignKind> kinds = {};
+  return kinds;
+}
+
+const DesignKind* FindDesignKind(std::string_view name) {
+  for (const auto& kind : DesignKinds()) {
+    if (kind.name == name) return &kind;
+  }
+  return nullptr;
+}
+
+StatusOr<nlohmann::json> RunDesign(std::string_view kind_name, const nlohmann::json& request,
+                                   const RunControl& control) {
+  const DesignKind* kind = FindDesignKind(kind_name);
+  if (kind == nullptr) {
+    return InvalidArgument("$", "unknown request kind \"" + std::string(kind_name) + "\"");
+  }
+  return kind->run(request, control);
+}
+
+nlohmann::json StatusToJson(const Status& status) {
+  nlohmann::json error;
+  error["code"] = std::string(StatusCodeName(status.code()));
+  error["message"] = status.message();
+  if (!status.field_path().empty()) error["field_path"] = status.field_path();
+  return nlohmann::json{{"error", error}};
+}
+
+}  // namespace rdesign::io

@@ -1,0 +1,1 @@
+rdesign_add_test(core_test core_test.cc LIBS rdesign::core)
