@@ -1,5 +1,10 @@
-# The JSON and artefact layer over the engines: request parsing with JSON paths, result
-# encoding, plots and exports, and the table of request kinds shared by the CLI and service.
+# The JSON and artefact layer: request parsing with JSON paths, plots, shared formats.
 rdesign_add_library(NAME io
-  SOURCES json_cursor.cc plot.cc design_registry.cc
+  SOURCES json_cursor.cc plot.cc
   PUBLIC rdesign::core nlohmann_json::nlohmann_json)
+
+# The table of request kinds that the CLI and the service share. Each engine's JSON layer
+# (rdesign::<engine>_json) is linked here and adds one entry in design_registry.cc.
+rdesign_add_library(NAME designs
+  SOURCES design_registry.cc
+  PUBLIC rdesign::io)
