@@ -15,6 +15,14 @@ const DesignKind* FindDesignKind(std::string_view name) {
   return nullptr;
 }
 
+Status ValidateDesign(std::string_view kind_name, const nlohmann::json& request) {
+  const DesignKind* kind = FindDesignKind(kind_name);
+  if (kind == nullptr) {
+    return InvalidArgument("$", "unknown request kind \"" + std::string(kind_name) + "\"");
+  }
+  return kind->validate(request);
+}
+
 StatusOr<nlohmann::json> RunDesign(std::string_view kind_name, const nlohmann::json& request,
                                    const RunControl& control) {
   const DesignKind* kind = FindDesignKind(kind_name);

@@ -22,6 +22,9 @@ struct DesignKind {
   std::string name;
   // One-line description for --help.
   std::string summary;
+  // Validates the request only (the same parse that `run` starts with), cheap enough for the
+  // service to reject a bad request before it takes a queue slot, and for the fuzzer.
+  std::function<Status(const nlohmann::json& request)> validate;
   // Validates the request (errors carry its JSON path) and runs the engine.
   std::function<StatusOr<nlohmann::json>(const nlohmann::json& request, const RunControl&)> run;
   // Writes plots and exports for a finished result into `directory`, file names starting with
@@ -36,6 +39,9 @@ struct DesignKind {
 const std::vector<DesignKind>& DesignKinds();
 // nullptr for an unknown name.
 const DesignKind* FindDesignKind(std::string_view name);
+
+// Validates `request` as `kind_name` without running it.
+Status ValidateDesign(std::string_view kind_name, const nlohmann::json& request);
 
 // Runs `request` as `kind_name`: INVALID_ARGUMENT at "$" for an unknown kind.
 StatusOr<nlohmann::json> RunDesign(std::string_view kind_name, const nlohmann::json& request,
