@@ -1,3 +1,5 @@
 include(GoogleTest)
 add_subdirectory(core)
 add_subdirectory(io)
+add_subdirectory(security)
+add_subdirectory(stewart)
