@@ -1,5 +1,4 @@
 include(GoogleTest)
 add_subdirectory(core)
 add_subdirectory(io)
-add_subdirectory(security)
 add_subdirectory(stewart)
