@@ -1,4 +1,5 @@
 # The numerical library: no DDS, no files, no threads (io/ is the JSON and artefact layer).
 add_subdirectory(core)
 add_subdirectory(io)
+add_subdirectory(arm)
 add_subdirectory(stewart)

@@ -1,4 +1,5 @@
 include(GoogleTest)
 add_subdirectory(core)
 add_subdirectory(io)
+add_subdirectory(arm)
 add_subdirectory(stewart)
