@@ -11,6 +11,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   gnuplot-nox
   openssl iproute2 procps
+  tcpdump
 )
 
 missing=()

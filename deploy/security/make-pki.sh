@@ -1,0 +1,243 @@
+#!/usr/bin/env bash
+# Creates the DDS Security set-up for rdesign in OUT_DIR (no prompts; safe to run in CI):
+#   ca.cert.pem / ca.key.pem          the identity and permissions CA (ECDSA P-256, self-signed)
+#   <id>.cert.pem / <id>.key.pem      identities signed by that CA: service, client, limited
+#   governance.xml / governance.p7s   domain rules, S/MIME-signed by the CA
+#   permissions.xml / permissions.p7s grants per identity, S/MIME-signed by the CA
+#   secure-<id>.xml                   a Fast DDS participant profile "rdesign_secure_<id>" with the
+#                                     builtin PKI-DH, Access-Permissions and AES-GCM-GMAC plugins
+# With --with-test-identities also:
+#   rogue.cert.pem / rogue.key.pem    an identity signed by a *different* CA (rogue-ca.*)
+#
+# Who may do what (permissions.xml; everything not allowed is denied):
+#   service  publishes replies, progress, status;  subscribes to requests, cancel
+#   client   publishes requests, cancel;           subscribes to replies, progress, status
+#   limited  subscribes to status only (a monitoring identity; the tests use it to show that a
+#            client whose permissions do not cover the request topic is refused)
+#
+# Topic names: the defaults below are the service's (service/, idl/); override with the
+# environment (space-separated lists, fnmatch patterns allowed) if they change:
+#   RDESIGN_TOPICS_CLIENT_WRITES, RDESIGN_TOPICS_SERVICE_WRITES
+# Other knobs: RDESIGN_SEC_DOMAIN_MAX (domain ids 0..max covered, default 232),
+#   RDESIGN_SEC_DAYS (certificate validity, default 3650), RDESIGN_SEC_PROTECTION (ENCRYPT|SIGN,
+#   default ENCRYPT), RDESIGN_SEC_ORG (subject O=, default rdesign).
+set -euo pipefail
+
+usage() { echo "usage: $0 OUT_DIR [--with-test-identities]" >&2; exit 2; }
+[[ $# -ge 1 ]] || usage
+OUT=$1
+shift
+WITH_TEST=0
+for arg in "$@"; do
+  case "$arg" in
+    --with-test-identities) WITH_TEST=1 ;;
+    *) usage ;;
+  esac
+done
+
+command -v openssl >/dev/null || { echo "make-pki: openssl not found (scripts/install-deps.sh)" >&2; exit 1; }
+
+CLIENT_WRITES=${RDESIGN_TOPICS_CLIENT_WRITES:-"rdesign/request rdesign/cancel"}
+SERVICE_WRITES=${RDESIGN_TOPICS_SERVICE_WRITES:-"rdesign/reply rdesign/progress rdesign/status"}
+STATUS_TOPICS=${RDESIGN_TOPICS_STATUS:-"rdesign/status"}
+DOMAIN_MAX=${RDESIGN_SEC_DOMAIN_MAX:-232}
+DAYS=${RDESIGN_SEC_DAYS:-3650}
+PROTECTION=${RDESIGN_SEC_PROTECTION:-ENCRYPT}
+ORG=${RDESIGN_SEC_ORG:-rdesign}
+case "$PROTECTION" in ENCRYPT|SIGN) ;; *) echo "make-pki: RDESIGN_SEC_PROTECTION must be ENCRYPT or SIGN" >&2; exit 2 ;; esac
+
+mkdir -p "$OUT"
+OUT=$(cd "$OUT" && pwd)
+umask 077   # private keys must not be world readable
+WORK=$(mktemp -d)
+trap 'rm -rf "$WORK"' EXIT
+
+subject() { echo "/C=ES/O=$ORG/CN=$1"; }
+# Fast DDS compares the permissions' subject_name with the certificate's subject as X.509 names;
+# the RFC 2253 form (most specific first) is what its examples use.
+subject_rfc2253() { openssl x509 -in "$1" -noout -subject -nameopt RFC2253 | sed 's/^subject=//'; }
+
+make_ca() {  # name CN
+  local name=$1 cn=$2
+  openssl ecparam -name prime256v1 -genkey -noout -out "$OUT/$name.key.pem" 2>/dev/null
+  openssl req -new -x509 -sha256 -days "$DAYS" -key "$OUT/$name.key.pem" \
+    -subj "$(subject "$cn")" -out "$OUT/$name.cert.pem" \
+    -addext "basicConstraints=critical,CA:TRUE" -addext "keyUsage=critical,keyCertSign,cRLSign,digitalSignature"
+}
+
+make_identity() {  # name CN ca-name
+  local name=$1 cn=$2 ca=$3
+  openssl ecparam -name prime256v1 -genkey -noout -out "$OUT/$name.key.pem" 2>/dev/null
+  openssl req -new -sha256 -key "$OUT/$name.key.pem" -subj "$(subject "$cn")" -out "$WORK/$name.csr"
+  cat >"$WORK/$name.ext" <<EXT
+basicConstraints=critical,CA:FALSE
+keyUsage=critical,digitalSignature,keyAgreement
+EXT
+  openssl x509 -req -sha256 -days "$DAYS" -in "$WORK/$name.csr" \
+    -CA "$OUT/$ca.cert.pem" -CAkey "$OUT/$ca.key.pem" -CAcreateserial -CAserial "$WORK/$ca.srl" \
+    -extfile "$WORK/$name.ext" -out "$OUT/$name.cert.pem" 2>/dev/null
+  openssl verify -CAfile "$OUT/$ca.cert.pem" "$OUT/$name.cert.pem" >/dev/null
+}
+
+topic_list() {  # words -> <topic> lines
+  local t
+  for t in $1; do printf '              <topic>%s</topic>\n' "$t"; done
+}
+
+make_ca ca "rdesign CA"
+make_identity service rdesignd ca
+make_identity client rdesign-client ca
+make_identity limited rdesign-monitor ca
+if ((WITH_TEST)); then
+  make_ca rogue-ca "rogue CA"
+  make_identity rogue rdesign-client rogue-ca   # same CN as the real client, wrong CA
+fi
+
+# A day of slack for hosts whose clocks disagree a little.
+NOT_BEFORE=$(date -u -d "-1 day" +%Y-%m-%dT%H:%M:%S)
+NOT_AFTER=$(date -u -d "+$DAYS days" +%Y-%m-%dT%H:%M:%S)
+
+cat >"$OUT/governance.xml" <<EOF2
+<?xml version="1.0" encoding="UTF-8"?>
+<!-- rdesign governance: only authenticated participants join; discovery, liveliness and every
+     topic's data are protected ($PROTECTION); read and write access are checked against the
+     signed permissions. -->
+<dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
+     xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_governance.xsd">
+  <domain_access_rules>
+    <domain_rule>
+      <domains>
+        <id_range><min>0</min><max>$DOMAIN_MAX</max></id_range>
+      </domains>
+      <allow_unauthenticated_participants>false</allow_unauthenticated_participants>
+      <enable_join_access_control>true</enable_join_access_control>
+      <discovery_protection_kind>$PROTECTION</discovery_protection_kind>
+      <liveliness_protection_kind>$PROTECTION</liveliness_protection_kind>
+      <rtps_protection_kind>$PROTECTION</rtps_protection_kind>
+      <topic_access_rules>
+        <topic_rule>
+          <topic_expression>*</topic_expression>
+          <enable_discovery_protection>true</enable_discovery_protection>
+          <enable_liveliness_protection>true</enable_liveliness_protection>
+          <enable_read_access_control>true</enable_read_access_control>
+          <enable_write_access_control>true</enable_write_access_control>
+          <metadata_protection_kind>$PROTECTION</metadata_protection_kind>
+          <data_protection_kind>$PROTECTION</data_protection_kind>
+        </topic_rule>
+      </topic_access_rules>
+    </domain_rule>
+  </domain_access_rules>
+</dds>
+EOF2
+
+grant() {  # name cert publish-topics subscribe-topics
+  local name=$1 cert=$2 pub=$3 sub=$4
+  cat <<EOF2
+    <grant name="$name">
+      <subject_name>$(subject_rfc2253 "$cert")</subject_name>
+      <validity>
+        <not_before>$NOT_BEFORE</not_before>
+        <not_after>$NOT_AFTER</not_after>
+      </validity>
+      <allow_rule>
+        <domains><id_range><min>0</min><max>$DOMAIN_MAX</max></id_range></domains>
+EOF2
+  if [[ -n "$pub" ]]; then
+    cat <<EOF2
+        <publish>
+          <topics>
+$(topic_list "$pub")
+          </topics>
+          <partitions><partition>*</partition></partitions>
+        </publish>
+EOF2
+  fi
+  if [[ -n "$sub" ]]; then
+    cat <<EOF2
+        <subscribe>
+          <topics>
+$(topic_list "$sub")
+          </topics>
+          <partitions><partition>*</partition></partitions>
+        </subscribe>
+EOF2
+  fi
+  cat <<EOF2
+      </allow_rule>
+      <default>DENY</default>
+    </grant>
+EOF2
+}
+
+{
+  cat <<EOF2
+<?xml version="1.0" encoding="UTF-8"?>
+<!-- rdesign permissions: clients write requests and cancels and read replies, progress and
+     status; only the service does the reverse. Anything not allowed is denied. -->
+<dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
+     xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_permissions.xsd">
+  <permissions>
+EOF2
+  grant rdesign_service "$OUT/service.cert.pem" "$SERVICE_WRITES" "$CLIENT_WRITES"
+  grant rdesign_client "$OUT/client.cert.pem" "$CLIENT_WRITES" "$SERVICE_WRITES"
+  grant rdesign_limited "$OUT/limited.cert.pem" "" "$STATUS_TOPICS"
+  cat <<EOF2
+  </permissions>
+</dds>
+EOF2
+} >"$OUT/permissions.xml"
+
+sign() {  # name [ca] : name.xml -> name.p7s (S/MIME, clear text, signed by the CA)
+  local ca=${2:-ca}
+  openssl smime -sign -text -in "$OUT/$1.xml" -out "$OUT/$1.p7s" \
+    -signer "$OUT/$ca.cert.pem" -inkey "$OUT/$ca.key.pem"
+  openssl smime -verify -in "$OUT/$1.p7s" -CAfile "$OUT/$ca.cert.pem" -out /dev/null 2>/dev/null
+}
+sign governance
+sign permissions
+if ((WITH_TEST)); then
+  # The rogue is self-consistent (its own CA signed its identity, governance and permissions, the
+  # same rules), so it starts; only the real participants' refusal keeps it out.
+  cp "$OUT/governance.xml" "$OUT/rogue-governance.xml"
+  sed "s#$(subject_rfc2253 "$OUT/client.cert.pem")#$(subject_rfc2253 "$OUT/rogue.cert.pem")#" \
+    "$OUT/permissions.xml" >"$OUT/rogue-permissions.xml"
+  sign rogue-governance rogue-ca
+  sign rogue-permissions rogue-ca
+fi
+
+secure_profile() {  # identity [ca governance permissions]
+  local id=$1 ca=${2:-ca} gov=${3:-governance} perm=${4:-permissions}
+  cat >"$OUT/secure-$id.xml" <<EOF2
+<?xml version="1.0" encoding="UTF-8"?>
+<!-- Generated by deploy/security/make-pki.sh: participant profile for identity "$id". Combine
+     with a discovery profile from deploy/multi-host/ (secured set-ups use simple discovery with
+     initial peers: Fast DDS 2.9 has no security on the discovery server). -->
+<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <profiles>
+    <participant profile_name="rdesign_secure_$id">
+      <rtps>
+        <propertiesPolicy>
+          <properties>
+            <property><name>dds.sec.auth.plugin</name><value>builtin.PKI-DH</value></property>
+            <property><name>dds.sec.auth.builtin.PKI-DH.identity_ca</name><value>file://$OUT/$ca.cert.pem</value></property>
+            <property><name>dds.sec.auth.builtin.PKI-DH.identity_certificate</name><value>file://$OUT/$id.cert.pem</value></property>
+            <property><name>dds.sec.auth.builtin.PKI-DH.private_key</name><value>file://$OUT/$id.key.pem</value></property>
+            <property><name>dds.sec.access.plugin</name><value>builtin.Access-Permissions</value></property>
+            <property><name>dds.sec.access.builtin.Access-Permissions.permissions_ca</name><value>file://$OUT/$ca.cert.pem</value></property>
+            <property><name>dds.sec.access.builtin.Access-Permissions.governance</name><value>file://$OUT/$gov.p7s</value></property>
+            <property><name>dds.sec.access.builtin.Access-Permissions.permissions</name><value>file://$OUT/$perm.p7s</value></property>
+            <property><name>dds.sec.crypto.plugin</name><value>builtin.AES-GCM-GMAC</value></property>
+          </properties>
+        </propertiesPolicy>
+      </rtps>
+    </participant>
+  </profiles>
+</dds>
+EOF2
+}
+for id in service client limited; do secure_profile "$id"; done
+if ((WITH_TEST)); then secure_profile rogue rogue-ca rogue-governance rogue-permissions; fi
+
+# Public material readable by the service account; keys stay 0600.
+chmod 0644 "$OUT"/*.cert.pem "$OUT"/*.xml "$OUT"/*.p7s
+echo "make-pki: wrote $(ls "$OUT" | wc -l) files to $OUT"
