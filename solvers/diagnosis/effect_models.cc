@@ -1,0 +1,379 @@
+#include "diagnosis/effect_models.h"
+
+#include <cmath>
+#include <complex>
+
+namespace rdesign::diagnosis::internal {
+namespace {
+
+using cd = std::complex<double>;
+
+double Logistic(double x) { return 1.0 / (1.0 + std::exp(-x)); }
+double Logit(double y) { return std::log(y / (1.0 - y)); }
+
+std::vector<double> LogGrid(double lo, double hi, int count) {
+  std::vector<double> out;
+  if (count == 1 || hi <= lo) {
+    out.push_back(std::sqrt(lo * hi));
+    return out;
+  }
+  for (int k = 0; k < count; ++k) {
+    out.push_back(lo * std::pow(hi / lo, static_cast<double>(k) / (count - 1)));
+  }
+  return out;
+}
+
+class DelayModel : public EffectModel {
+ public:
+  DelayModel() {
+    effect_ = Effect::kDelay;
+    variant_ = "transport_delay";
+    where_ = "every channel";
+    num_parameters_ = 1;
+  }
+  Eigen::MatrixXcd Evaluate(const double* p, double omega, const Eigen::MatrixXcd& nominal,
+                            double) const override {
+    return nominal * std::exp(cd(0.0, -omega * std::exp(p[0])));
+  }
+  std::vector<std::vector<double>> Starts(const FitContext& c) const override {
+    std::vector<std::vector<double>> starts;
+    for (double phase : {0.1, 0.5, 1.5}) starts.push_back({std::log(phase / c.omega_max)});
+    return starts;
+  }
+  void Describe(const double* p, std::vector<FittedParameter>* out,
+                std::vector<double>* slope) const override {
+    out->push_back({"delay", "s", std::exp(p[0]), 0.0});
+    slope->push_back(std::exp(p[0]));
+  }
+};
+
+class LagModel : public EffectModel {
+ public:
+  LagModel() {
+    effect_ = Effect::kActuatorLag;
+    variant_ = "first_order_lag";
+    where_ = "every input";
+    num_parameters_ = 1;
+  }
+  Eigen::MatrixXcd Evaluate(const double* p, double omega, const Eigen::MatrixXcd& nominal,
+                            double) const override {
+    return nominal / cd(1.0, omega * std::exp(p[0]));
+  }
+  std::vector<std::vector<double>> Starts(const FitContext& c) const override {
+    std::vector<std::vector<double>> starts;
+    for (double w : LogGrid(c.omega_min, c.omega_max, 4)) starts.push_back({std::log(1.0 / w)});
+    return starts;
+  }
+  void Describe(const double* p, std::vector<FittedParameter>* out,
+                std::vector<double>* slope) const override {
+    out->push_back({"time_constant", "s", std::exp(p[0]), 0.0});
+    slope->push_back(std::exp(p[0]));
+    // The bandwidth 1/tau is reported too; its uncertainty follows from the same covariance.
+  }
+};
+
+class ResonanceModel : public EffectModel {
+ public:
+  ResonanceModel(bool with_zero, int output, const std::string& output_name)
+      : with_zero_(with_zero) {
+    effect_ = Effect::kResonance;
+    variant_ = with_zero ? "mode_with_antiresonance" : "mode";
+    where_ = "output " + output_name;
+    num_parameters_ = with_zero ? 4 : 2;
+    target_output_ = output;
+  }
+  Eigen::MatrixXcd Evaluate(const double* p, double omega, const Eigen::MatrixXcd& nominal,
+                            double) const override {
+    const cd s(0.0, omega);
+    const double wn = std::exp(p[0]);
+    const double zn = std::exp(p[1]);
+    cd factor = wn * wn / (s * s + 2.0 * zn * wn * s + wn * wn);
+    if (with_zero_) {
+      const double wz = std::exp(p[2]);
+      const double zz = std::exp(p[3]);
+      factor *= (s * s + 2.0 * zz * wz * s + wz * wz) / (wz * wz);
+    }
+    Eigen::MatrixXcd out = nominal;
+    out.row(target_output_) *= factor;
+    return out;
+  }
+  std::vector<std::vector<double>> Starts(const FitContext& c) const override {
+    std::vector<double> centres = c.band_centres;
+    for (double w :
+         LogGrid(std::max(c.band_lo, c.omega_min), std::min(c.band_hi, c.omega_max), 3)) {
+      centres.push_back(w);
+    }
+    std::vector<std::vector<double>> starts;
+    for (double w : centres) {
+      if (!with_zero_) {
+        starts.push_back({std::log(w), std::log(0.05)});
+      } else {
+        for (double ratio : {0.75, 1.33}) {
+          starts.push_back({std::log(w), std::log(0.05), std::log(w * ratio), std::log(0.05)});
+        }
+      }
+    }
+    return starts;
+  }
+  void Describe(const double* p, std::vector<FittedParameter>* out,
+                std::vector<double>* slope) const override {
+    out->push_back({"natural_frequency", "rad/s", std::exp(p[0]), 0.0});
+    out->push_back({"damping_ratio", "", std::exp(p[1]), 0.0});
+    slope->push_back(std::exp(p[0]));
+    slope->push_back(std::exp(p[1]));
+    if (with_zero_) {
+      out->push_back({"antiresonance_frequency", "rad/s", std::exp(p[2]), 0.0});
+      out->push_back({"antiresonance_damping_ratio", "", std::exp(p[3]), 0.0});
+      slope->push_back(std::exp(p[2]));
+      slope->push_back(std::exp(p[3]));
+    }
+  }
+
+ private:
+  bool with_zero_;
+};
+
+class GainModel : public EffectModel {
+ public:
+  explicit GainModel(const std::vector<std::string>& outputs) : outputs_(outputs) {
+    effect_ = Effect::kGainError;
+    variant_ = outputs.size() == 1 ? "static_gain" : "static_gain_per_output";
+    where_ = "every output";
+    num_parameters_ = static_cast<int>(outputs.size());
+  }
+  Eigen::MatrixXcd Evaluate(const double* p, double, const Eigen::MatrixXcd& nominal,
+                            double) const override {
+    Eigen::MatrixXcd out = nominal;
+    for (int r = 0; r < out.rows(); ++r) out.row(r) *= std::exp(p[r]);
+    return out;
+  }
+  std::vector<std::vector<double>> Starts(const FitContext&) const override {
+    return {std::vector<double>(num_parameters_, 0.0)};
+  }
+  void Describe(const double* p, std::vector<FittedParameter>* out,
+                std::vector<double>* slope) const override {
+    for (int r = 0; r < num_parameters_; ++r) {
+      out->push_back({"gain_factor[" + outputs_[r] + "]", "", std::exp(p[r]), 0.0});
+      slope->push_back(std::exp(p[r]));
+    }
+  }
+
+ private:
+  std::vector<std::string> outputs_;
+};
+
+class CouplingModel : public EffectModel {
+ public:
+  explicit CouplingModel(const std::vector<std::string>& outputs) : outputs_(outputs) {
+    effect_ = Effect::kCrossCoupling;
+    variant_ = "output_coupling";
+    where_ = "between outputs";
+    const int n = static_cast<int>(outputs.size());
+    num_parameters_ = n * (n - 1);
+  }
+  Eigen::MatrixXcd Evaluate(const double* p, double, const Eigen::MatrixXcd& nominal,
+                            double) const override {
+    const int n = static_cast<int>(nominal.rows());
+    Eigen::MatrixXcd mix = Eigen::MatrixXcd::Identity(n, n);
+    int k = 0;
+    for (int r = 0; r < n; ++r) {
+      for (int c = 0; c < n; ++c) {
+        if (r != c) mix(r, c) = p[k++];
+      }
+    }
+    return mix * nominal;
+  }
+  std::vector<std::vector<double>> Starts(const FitContext&) const override {
+    return {std::vector<double>(num_parameters_, 0.0)};
+  }
+  void Describe(const double* p, std::vector<FittedParameter>* out,
+                std::vector<double>* slope) const override {
+    const int n = static_cast<int>(outputs_.size());
+    int k = 0;
+    for (int r = 0; r < n; ++r) {
+      for (int c = 0; c < n; ++c) {
+        if (r == c) continue;
+        out->push_back({"coupling[" + outputs_[r] + "<-" + outputs_[c] + "]", "", p[k], 0.0});
+        slope->push_back(1.0);
+        ++k;
+      }
+    }
+  }
+
+ private:
+  std::vector<std::string> outputs_;
+};
+
+class FrictionModel : public EffectModel {
+ public:
+  explicit FrictionModel(double reference) {
+    effect_ = Effect::kCoulombFriction;
+    variant_ = "describing_function";
+    where_ = "every input";
+    num_parameters_ = 1;
+    reference_amplitude_ = reference;
+  }
+  Eigen::MatrixXcd Evaluate(const double* p, double, const Eigen::MatrixXcd& nominal,
+                            double amplitude) const override {
+    if (!std::isfinite(amplitude)) return nominal;
+    Eigen::MatrixXcd out(nominal.rows(), nominal.cols());
+    for (int c = 0; c < nominal.cols(); ++c) {
+      out.col(c) = FrictionColumnResponse(nominal, c, amplitude, std::exp(p[0]));
+    }
+    return out;
+  }
+  std::vector<std::vector<double>> Starts(const FitContext& c) const override {
+    std::vector<std::vector<double>> starts;
+    for (double f : {0.05, 0.2, 0.5}) starts.push_back({std::log(f * c.min_amplitude)});
+    return starts;
+  }
+  void Describe(const double* p, std::vector<FittedParameter>* out,
+                std::vector<double>* slope) const override {
+    out->push_back({"friction_level", "input units", std::exp(p[0]), 0.0});
+    slope->push_back(std::exp(p[0]));
+  }
+};
+
+class BacklashModel : public EffectModel {
+ public:
+  explicit BacklashModel(double reference) {
+    effect_ = Effect::kBacklash;
+    variant_ = "describing_function";
+    where_ = "every input";
+    num_parameters_ = 1;
+    reference_amplitude_ = reference;
+  }
+  Eigen::MatrixXcd Evaluate(const double* p, double, const Eigen::MatrixXcd& nominal,
+                            double amplitude) const override {
+    if (!std::isfinite(amplitude)) return nominal;
+    return nominal * BacklashDescribingFunction(amplitude, HalfWidth(p));
+  }
+  std::vector<std::vector<double>> Starts(const FitContext&) const override {
+    std::vector<std::vector<double>> starts;
+    for (double f : {0.05, 0.2, 0.5}) starts.push_back({Logit(f)});
+    return starts;
+  }
+  void Describe(const double* p, std::vector<FittedParameter>* out,
+                std::vector<double>* slope) const override {
+    const double y = Logistic(p[0]);
+    out->push_back({"half_width", "input units", reference_amplitude_ * y, 0.0});
+    slope->push_back(reference_amplitude_ * y * (1.0 - y));
+  }
+
+ private:
+  double HalfWidth(const double* p) const { return reference_amplitude_ * Logistic(p[0]); }
+};
+
+class VariationModel : public EffectModel {
+ public:
+  explicit VariationModel(const NominalVariation& variation) : variation_(variation) {
+    effect_ = variation.effect;
+    variant_ = "physical";
+    where_ = variation.where;
+    num_parameters_ = static_cast<int>(variation.parameter_names.size());
+  }
+  Eigen::MatrixXcd Evaluate(const double* p, double omega, const Eigen::MatrixXcd&,
+                            double) const override {
+    return variation_.response(omega, p);
+  }
+  std::vector<std::vector<double>> Starts(const FitContext&) const override {
+    return variation_.starts;
+  }
+  void Describe(const double* p, std::vector<FittedParameter>* out,
+                std::vector<double>* slope) const override {
+    std::vector<double> values;
+    std::vector<double> slopes;
+    variation_.physical(p, &values, &slopes);
+    for (int k = 0; k < num_parameters_; ++k) {
+      out->push_back(
+          {variation_.parameter_names[k], variation_.parameter_units[k], values[k], 0.0});
+      slope->push_back(slopes[k]);
+    }
+  }
+
+ private:
+  NominalVariation variation_;
+};
+
+const NominalVariation* FindVariation(const NominalModel& nominal, Effect effect) {
+  for (const auto& v : nominal.variations) {
+    if (v.effect == effect) return &v;
+  }
+  return nullptr;
+}
+
+}  // namespace
+
+std::unique_ptr<EffectModel> MakeEffectModelVariant(Effect effect, const std::string& variant,
+                                                    const NominalModel& nominal, int target_output,
+                                                    double reference_amplitude) {
+  switch (effect) {
+    case Effect::kDelay:
+      return std::make_unique<DelayModel>();
+    case Effect::kActuatorLag:
+      return std::make_unique<LagModel>();
+    case Effect::kResonance:
+      return std::make_unique<ResonanceModel>(variant == "mode_with_antiresonance",
+                                              std::max(target_output, 0),
+                                              nominal.outputs[std::max(target_output, 0)]);
+    case Effect::kGainError:
+      return std::make_unique<GainModel>(nominal.outputs);
+    case Effect::kCrossCoupling:
+      return std::make_unique<CouplingModel>(nominal.outputs);
+    case Effect::kCoulombFriction:
+      return std::make_unique<FrictionModel>(reference_amplitude);
+    case Effect::kBacklash:
+      return std::make_unique<BacklashModel>(reference_amplitude);
+    case Effect::kTruncatedMode:
+    case Effect::kPayloadMismatch: {
+      const NominalVariation* v = FindVariation(nominal, effect);
+      if (v == nullptr) return nullptr;
+      return std::make_unique<VariationModel>(*v);
+    }
+  }
+  return nullptr;
+}
+
+std::vector<std::unique_ptr<EffectModel>> MakeEffectModels(
+    Effect effect, const NominalModel& nominal, int target_output, double reference_amplitude,
+    int amplitude_groups, std::string* skipped_reason) {
+  std::vector<std::unique_ptr<EffectModel>> models;
+  const bool square = nominal.num_inputs() == nominal.num_outputs();
+  switch (effect) {
+    case Effect::kResonance:
+      models.push_back(MakeEffectModelVariant(effect, "mode", nominal, target_output, 0.0));
+      models.push_back(
+          MakeEffectModelVariant(effect, "mode_with_antiresonance", nominal, target_output, 0.0));
+      return models;
+    case Effect::kCrossCoupling:
+      if (nominal.num_outputs() < 2) {
+        *skipped_reason = "needs at least two outputs";
+        return models;
+      }
+      break;
+    case Effect::kCoulombFriction:
+    case Effect::kBacklash:
+      if (amplitude_groups < 2 || !(reference_amplitude > 0.0)) {
+        *skipped_reason = "needs experiments at two or more stated excitation amplitudes";
+        return models;
+      }
+      if (effect == Effect::kCoulombFriction && !square) {
+        *skipped_reason = "needs a square plant (friction at input c acts on output c)";
+        return models;
+      }
+      break;
+    case Effect::kTruncatedMode:
+    case Effect::kPayloadMismatch:
+      if (FindVariation(nominal, effect) == nullptr) {
+        *skipped_reason = "only for a flexible_arm nominal";
+        return models;
+      }
+      break;
+    default:
+      break;
+  }
+  models.push_back(MakeEffectModelVariant(effect, "", nominal, target_output, reference_amplitude));
+  return models;
+}
+
+}  // namespace rdesign::diagnosis::internal

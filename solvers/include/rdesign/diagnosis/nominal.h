@@ -1,0 +1,95 @@
+// The model that measured data are compared with: a nominal frequency response, the model set
+// around it (the stated uncertainty, as an allowance per channel), and plant-specific
+// re-parametrisations that some effects need (flexible arm: the next mode, the payload).
+//
+// A NominalModel is immutable after construction and holds only pure functions, so concurrent
+// diagnoses may share one.
+#pragma once
+
+#include <Eigen/Core>
+#include <functional>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "rdesign/core/status.h"
+#include "rdesign/core/transfer_function.h"
+
+namespace rdesign::diagnosis {
+
+// The effect library. The names (EffectName) are fixed by the interface; more may be added.
+enum class Effect {
+  kDelay,            // transport delay e^{-sT} in the drive or measurement
+  kActuatorLag,      // first-order drive / current-loop bandwidth 1/(tau s + 1) on every input
+  kResonance,        // an unmodelled lightly damped mode on one output (optionally with its zero)
+  kGainError,        // a static gain per output beyond the stated uncertainty
+  kCrossCoupling,    // (I + C) N with C off-diagonal: coupling the nominal lacks or gets wrong
+  kCoulombFriction,  // Coulomb friction at each input (describing function; amplitude-dependent)
+  kBacklash,         // backlash (play) at each input (describing function; amplitude-dependent)
+  kTruncatedMode,    // flexible arm: the next beam mode beyond the modelled r
+  kPayloadMismatch,  // flexible arm: tip mass other than the nominal
+};
+
+std::string_view EffectName(Effect effect);
+std::optional<Effect> EffectFromName(std::string_view name);
+// Every effect, in the order above.
+const std::vector<Effect>& AllEffects();
+bool IsAmplitudeDependent(Effect effect);
+
+// A plant-specific re-parametrisation of the nominal (used by kTruncatedMode and
+// kPayloadMismatch). Parameters are in free internal coordinates (the provider maps them, e.g.
+// through exp, to physical values); `starts` are the initial points tried by the fit.
+struct NominalVariation {
+  Effect effect = Effect::kTruncatedMode;
+  std::vector<std::string> parameter_names;  // physical names, e.g. "tip_mass_kg"
+  std::vector<std::string> parameter_units;
+  std::vector<std::vector<double>> starts;  // internal coordinates
+  // The varied response at omega for internal parameters `p` (size = parameter_names.size()).
+  std::function<Eigen::MatrixXcd(double omega_rad_s, const double* p)> response;
+  // Physical value of each parameter and d(physical)/d(internal), for the reported uncertainty.
+  std::function<void(const double* p, std::vector<double>* value, std::vector<double>* slope)>
+      physical;
+  std::string where;  // e.g. "mode 3", "tip mass"
+};
+
+struct NominalModel {
+  std::string type;  // "transfer_function", "stewart_dido", "flexible_arm"
+  std::vector<std::string> inputs;
+  std::vector<std::string> outputs;
+  // outputs x inputs response at s = j omega.
+  std::function<Eigen::MatrixXcd(double omega_rad_s)> response;
+  // Largest distance |P_k(jw) - N(jw)| per channel over the model set (the uncertainty);
+  // empty function: the model set is the nominal alone.
+  std::function<Eigen::MatrixXd(double omega_rad_s)> allowance;
+  std::vector<NominalVariation> variations;
+  // Notes on how the nominal and its model set were read (copied into `interpretation`).
+  std::vector<std::string> notes;
+
+  int num_inputs() const { return static_cast<int>(inputs.size()); }
+  int num_outputs() const { return static_cast<int>(outputs.size()); }
+};
+
+// A nominal from a matrix of rational transfer functions (outputs x inputs), with a relative
+// model set |P - N| <= relative_uncertainty |N| per channel (0: nominal only).
+NominalModel MakeTransferFunctionNominal(TransferMatrix matrix, std::vector<std::string> outputs,
+                                         std::vector<std::string> inputs,
+                                         double relative_uncertainty);
+
+// The nominal restricted to the named channels (in that order); INVALID_ARGUMENT with path
+// "outputs[k]" / "inputs[k]" (relative: the caller prefixes its own path) for a name the
+// nominal does not have.
+StatusOr<NominalModel> SelectChannels(const NominalModel& nominal,
+                                      const std::vector<std::string>& outputs,
+                                      const std::vector<std::string>& inputs);
+
+// Coulomb friction describing function solved for the response amplitude: the first-harmonic
+// response of y = N (u - f), f_c = F sign(dy_c/dt) at input c, to u = amplitude * e_column
+// (square N). Fixed-point iteration on the output amplitudes (closed form when SISO).
+Eigen::VectorXcd FrictionColumnResponse(const Eigen::MatrixXcd& nominal, int column,
+                                        double amplitude, double friction);
+
+// Describing function of backlash with half-width b (input amplitude a): 0 when a <= b.
+std::complex<double> BacklashDescribingFunction(double amplitude, double half_width);
+
+}  // namespace rdesign::diagnosis
