@@ -1,0 +1,45 @@
+// JSON <-> typed IDL, format only (no rules: the one validation is the registry's).
+//
+// Encode puts every documented key into its typed field; a key the JSON lacks is listed in
+// `Envelope.absent`, and a value whose JSON type does not fit its field exactly (or a key the
+// IDL does not know) goes, unchanged, into `Envelope.extensions` as a typed value tree at its
+// JSON pointer. Decode rebuilds exactly the JSON that was encoded (`Decode(Encode(j)) == j`, the
+// same number types included), so the service validates and computes on the very document the
+// client read, and the client writes the very result the service computed.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "rdesign.h"
+#include "rdesign/core/status.h"
+
+namespace rdesign::idl_codec {
+
+// A JSON value as a pre-order list of typed nodes, and back. FromTree rejects a malformed tree
+// (counts that run past the end, trailing nodes) with INVALID_ARGUMENT at "$".
+std::vector<idl::ValueNode> ToTree(const nlohmann::json& value);
+StatusOr<nlohmann::json> FromTree(const std::vector<idl::ValueNode>& nodes);
+
+// Body types with a typed mapping. `NoBody` is for kinds that travel in the envelope only.
+struct NoBody {};
+
+template <typename Body>
+void Encode(const nlohmann::json& document, Body& body, idl::Envelope& envelope);
+
+// INVALID_ARGUMENT (at the JSON path of the field) for a sample that is not well formed, e.g.
+// an Array3 whose sizes do not multiply to its length or an extension pointer that does not
+// parse; never throws.
+template <typename Body>
+StatusOr<nlohmann::json> Decode(const Body& body, const idl::Envelope& envelope);
+
+// "$.plant.legs[0].R" for the pointer "/plant/legs/0/R".
+std::string PointerToPath(const std::string& pointer);
+
+// Conversions between rdesign::StatusCode and the IDL enum (same numbers).
+idl::StatusCode ToIdl(StatusCode code);
+StatusCode FromIdl(idl::StatusCode code);
+
+}  // namespace rdesign::idl_codec

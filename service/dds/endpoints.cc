@@ -1,0 +1,275 @@
+#include "dds/endpoints.h"
+
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/rtps/common/WriteParams.h>
+#include <spdlog/spdlog.h>
+
+#include "codec/codec.h"
+#include "rdesignPubSubTypes.h"
+
+namespace rdesign::dds {
+namespace {
+
+namespace fdds = eprosima::fastdds::dds;
+using eprosima::fastrtps::rtps::SampleIdentity;
+using eprosima::fastrtps::rtps::WriteParams;
+
+// Per-kind wire types and where the JSON body goes in them.
+struct WeightingWire {
+  using Request = idl::WeightingRequest;
+  using RequestType = idl::WeightingRequestPubSubType;
+  using Reply = idl::WeightingReply;
+  using ReplyType = idl::WeightingReplyPubSubType;
+  static void Put(const nlohmann::json& j, Request& r) {
+    idl_codec::Encode(j, r.body(), r.envelope());
+  }
+  static StatusOr<nlohmann::json> Get(const Request& r) {
+    return idl_codec::Decode(r.body(), r.envelope());
+  }
+  static void Put(const nlohmann::json& j, Reply& r) {
+    idl_codec::Encode(j, r.result(), r.envelope());
+  }
+  static StatusOr<nlohmann::json> Get(const Reply& r) {
+    return idl_codec::Decode(r.result(), r.envelope());
+  }
+};
+struct PlacementWire {
+  using Request = idl::PlacementRequest;
+  using RequestType = idl::PlacementRequestPubSubType;
+  using Reply = idl::PlacementReply;
+  using ReplyType = idl::PlacementReplyPubSubType;
+  static void Put(const nlohmann::json& j, Request& r) {
+    idl_codec::Encode(j, r.body(), r.envelope());
+  }
+  static StatusOr<nlohmann::json> Get(const Request& r) {
+    return idl_codec::Decode(r.body(), r.envelope());
+  }
+  static void Put(const nlohmann::json& j, Reply& r) {
+    idl_codec::Encode(j, r.result(), r.envelope());
+  }
+  static StatusOr<nlohmann::json> Get(const Reply& r) {
+    return idl_codec::Decode(r.result(), r.envelope());
+  }
+};
+struct DiagnoseWire {
+  using Request = idl::DiagnoseRequest;
+  using RequestType = idl::DiagnoseRequestPubSubType;
+  using Reply = idl::DiagnoseReply;
+  using ReplyType = idl::DiagnoseReplyPubSubType;
+  static void Put(const nlohmann::json& j, Request& r) {
+    idl_codec::Encode(j, r.body(), r.envelope());
+  }
+  static StatusOr<nlohmann::json> Get(const Request& r) {
+    return idl_codec::Decode(r.body(), r.envelope());
+  }
+  static void Put(const nlohmann::json& j, Reply& r) {
+    idl_codec::NoBody none;
+    idl_codec::Encode(j, none, r.envelope());
+  }
+  static StatusOr<nlohmann::json> Get(const Reply& r) {
+    return idl_codec::Decode(idl_codec::NoBody{}, r.envelope());
+  }
+};
+struct GenericWire {
+  using Request = idl::GenericRequest;
+  using RequestType = idl::GenericRequestPubSubType;
+  using Reply = idl::GenericReply;
+  using ReplyType = idl::GenericReplyPubSubType;
+  template <typename Sample> static void Put(const nlohmann::json& j, Sample& r) {
+    idl_codec::NoBody none;
+    idl_codec::Encode(j, none, r.envelope());
+  }
+  template <typename Sample> static StatusOr<nlohmann::json> Get(const Sample& r) {
+    return idl_codec::Decode(idl_codec::NoBody{}, r.envelope());
+  }
+};
+
+template <typename Wire>
+class TypedServerEndpoint final : public ServerEndpoint {
+ public:
+  explicit TypedServerEndpoint(Participant& participant) : participant_(participant) {}
+  ~TypedServerEndpoint() override {
+    participant_.DeleteReader(reader_);
+    participant_.DeleteWriter(writer_);
+    if (filter_ != nullptr) participant_.get()->delete_contentfilteredtopic(filter_);
+  }
+
+  Status Init(const std::string& kind, const std::string& instance_id,
+              std::function<void()> on_request) {
+    fdds::Topic* request_topic = participant_.GetTopic(
+        RequestTopicName(kind), fdds::TypeSupport(new typename Wire::RequestType()));
+    fdds::Topic* reply_topic = participant_.GetTopic(
+        ReplyTopicName(kind), fdds::TypeSupport(new typename Wire::ReplyType()));
+    if (request_topic == nullptr || reply_topic == nullptr) {
+      return Unavailable("cannot create the " + kind + " topics");
+    }
+    // Only requests addressed to this instance, or to any: several instances never compute
+    // the same addressed request (issue 6).
+    filter_ = participant_.CreateFilter(
+        RequestTopicName(kind) + "/for/" + instance_id, request_topic,
+        "header.target_instance = %0 OR header.target_instance = %1",
+        {SqlString(instance_id), SqlString("")});
+    if (filter_ == nullptr) return Unavailable("cannot create the " + kind + " request filter");
+    request_listener_.on_data = std::move(on_request);
+    reader_ = participant_.CreateReader(filter_, "rdesign_request_reader", &request_listener_);
+    writer_ = participant_.CreateWriter(reply_topic, "rdesign_reply_writer", &reply_listener_);
+    if (reader_ == nullptr || writer_ == nullptr) {
+      return Unavailable("cannot create the " + kind + " request reader / reply writer");
+    }
+    return Status::Ok();
+  }
+
+  bool TakeRequest(ReceivedRequest* out) override {
+    typename Wire::Request sample;
+    fdds::SampleInfo info;
+    while (reader_->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      out->header = sample.header();
+      out->identity = info.sample_identity;
+      out->document = Wire::Get(sample);
+      return true;
+    }
+    return false;
+  }
+
+  bool WriteReply(const idl::ReplyHeader& header, const nlohmann::json* result,
+                  const SampleIdentity& related) override {
+    typename Wire::Reply reply;
+    reply.header(header);
+    if (result != nullptr) Wire::Put(*result, reply);
+    WriteParams params;
+    params.related_sample_identity(related);
+    return writer_->write(&reply, params);
+  }
+
+  const MatchTracker& reply_matches() const override { return reply_listener_.tracker; }
+  fdds::DataWriter* reply_writer() override { return writer_; }
+
+ private:
+  Participant& participant_;
+  fdds::ContentFilteredTopic* filter_ = nullptr;
+  fdds::DataReader* reader_ = nullptr;
+  fdds::DataWriter* writer_ = nullptr;
+  ReaderMatchListener request_listener_;
+  WriterMatchListener reply_listener_;
+};
+
+template <typename Wire>
+class TypedClientEndpoint final : public ClientEndpoint {
+ public:
+  explicit TypedClientEndpoint(Participant& participant) : participant_(participant) {}
+  ~TypedClientEndpoint() override {
+    participant_.DeleteReader(reader_);
+    participant_.DeleteWriter(writer_);
+    if (filter_ != nullptr) participant_.get()->delete_contentfilteredtopic(filter_);
+  }
+
+  Status Init(const std::string& kind, const std::string& client_id,
+              std::function<void()> on_reply) {
+    fdds::Topic* request_topic = participant_.GetTopic(
+        RequestTopicName(kind), fdds::TypeSupport(new typename Wire::RequestType()));
+    fdds::Topic* reply_topic = participant_.GetTopic(
+        ReplyTopicName(kind), fdds::TypeSupport(new typename Wire::ReplyType()));
+    if (request_topic == nullptr || reply_topic == nullptr) {
+      return Unavailable("cannot create the " + kind + " topics");
+    }
+    // Replies for this client only (evaluated writer-side where Fast DDS can).
+    filter_ = participant_.CreateFilter(ReplyTopicName(kind) + "/for/" + client_id, reply_topic,
+                                        "header.client_id = %0", {SqlString(client_id)});
+    if (filter_ == nullptr) return Unavailable("cannot create the " + kind + " reply filter");
+    reply_listener_.on_data = std::move(on_reply);
+    writer_ = participant_.CreateWriter(request_topic, "rdesign_request_writer",
+                                        &request_listener_);
+    reader_ = participant_.CreateReader(filter_, "rdesign_reply_reader", &reply_listener_);
+    if (reader_ == nullptr || writer_ == nullptr) {
+      return Unavailable("cannot create the " + kind + " request writer / reply reader");
+    }
+    return Status::Ok();
+  }
+
+  StatusOr<SampleIdentity> SendRequest(const idl::RequestHeader& header,
+                                       const nlohmann::json& request) override {
+    typename Wire::Request sample;
+    sample.header(header);
+    Wire::Put(request, sample);
+    WriteParams params;
+    if (!writer_->write(&sample, params)) {
+      return Unavailable("the request writer refused the request (history full?)");
+    }
+    return params.sample_identity();
+  }
+
+  bool TakeReply(ReceivedReply* out) override {
+    typename Wire::Reply sample;
+    fdds::SampleInfo info;
+    while (reader_->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      out->header = sample.header();
+      out->related = info.related_sample_identity;
+      if (sample.header().status() == idl::STATUS_OK) {
+        out->result = Wire::Get(sample);
+      } else {
+        out->result = Status(StatusCode::kInternal, "error reply");
+      }
+      return true;
+    }
+    return false;
+  }
+
+  const MatchTracker& request_matches() const override { return request_listener_.tracker; }
+  const MatchTracker& reply_matches() const override { return reply_listener_.tracker; }
+
+ private:
+  Participant& participant_;
+  fdds::ContentFilteredTopic* filter_ = nullptr;
+  fdds::DataWriter* writer_ = nullptr;
+  fdds::DataReader* reader_ = nullptr;
+  WriterMatchListener request_listener_;
+  ReaderMatchListener reply_listener_;
+};
+
+template <template <typename> class Endpoint, typename Base, typename... Args>
+StatusOr<std::unique_ptr<Base>> Make(Participant& participant, const std::string& kind,
+                                     Args&&... args) {
+  auto build = [&](auto wire) -> StatusOr<std::unique_ptr<Base>> {
+    using Wire = decltype(wire);
+    auto endpoint = std::make_unique<Endpoint<Wire>>(participant);
+    RDESIGN_RETURN_IF_ERROR(endpoint->Init(kind, std::forward<Args>(args)...));
+    return std::unique_ptr<Base>(std::move(endpoint));
+  };
+  if (kind == "weighting") return build(WeightingWire{});
+  if (kind == "placement") return build(PlacementWire{});
+  if (kind == "diagnose") return build(DiagnoseWire{});
+  return build(GenericWire{});
+}
+
+}  // namespace
+
+std::string RequestTopicName(const std::string& kind) { return "rdesign/" + kind + "/request"; }
+std::string ReplyTopicName(const std::string& kind) { return "rdesign/" + kind + "/reply"; }
+
+std::string SqlString(const std::string& value) {
+  std::string quoted = "'";
+  for (char c : value) {
+    if (c != '\'') quoted += c;
+  }
+  return quoted + "'";
+}
+
+StatusOr<std::unique_ptr<ServerEndpoint>> MakeServerEndpoint(Participant& participant,
+                                                             const std::string& kind,
+                                                             const std::string& instance_id,
+                                                             std::function<void()> on_request) {
+  return Make<TypedServerEndpoint, ServerEndpoint>(participant, kind, instance_id,
+                                                   std::move(on_request));
+}
+
+StatusOr<std::unique_ptr<ClientEndpoint>> MakeClientEndpoint(Participant& participant,
+                                                             const std::string& kind,
+                                                             const std::string& client_id,
+                                                             std::function<void()> on_reply) {
+  return Make<TypedClientEndpoint, ClientEndpoint>(participant, kind, client_id,
+                                                   std::move(on_reply));
+}
+
+}  // namespace rdesign::dds

@@ -1,0 +1,120 @@
+#include "dds/participant.h"
+
+#include <cstdio>
+
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <spdlog/spdlog.h>
+
+#include "rdesignTypeObject.h"
+
+namespace rdesign::dds {
+
+namespace fdds = eprosima::fastdds::dds;
+
+StatusOr<std::unique_ptr<Participant>> Participant::Create(const DdsOptions& options,
+                                                           const std::string& name) {
+  // Type objects for the DDS-SQL content filters; registering twice is harmless.
+  static std::once_flag types_once;
+  std::call_once(types_once, [] { ::registerrdesignTypes(); });
+
+  fdds::DomainParticipantFactory* factory = fdds::DomainParticipantFactory::get_instance();
+  static std::mutex load_mutex;
+  static std::string loaded_file;
+  {
+    std::lock_guard<std::mutex> lock(load_mutex);
+    if (!options.profiles_file.empty() && loaded_file != options.profiles_file) {
+      if (factory->load_XML_profiles_file(options.profiles_file) != ReturnCode_t::RETCODE_OK) {
+        return Unavailable("cannot load DDS profiles from " + options.profiles_file);
+      }
+      loaded_file = options.profiles_file;
+    }
+  }
+  std::unique_ptr<Participant> self(new Participant(options));
+  self->participant_ =
+      factory->create_participant_with_profile(options.domain, options.profile);
+  if (self->participant_ == nullptr) {
+    return Unavailable("cannot create a DDS participant with profile \"" + options.profile +
+                       "\" on domain " + std::to_string(options.domain) + " (profiles: " +
+                       options.profiles_file + ")");
+  }
+  self->publisher_ = self->participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+  self->subscriber_ = self->participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  if (self->publisher_ == nullptr || self->subscriber_ == nullptr) {
+    return Unavailable("cannot create the DDS publisher/subscriber");
+  }
+  spdlog::debug("participant name={} domain={} profile={} guid_prefix={}", name, options.domain,
+                options.profile, self->GuidPrefixString());
+  return self;
+}
+
+Participant::~Participant() {
+  if (participant_ == nullptr) return;
+  participant_->delete_contained_entities();
+  fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+}
+
+fdds::Topic* Participant::GetTopic(const std::string& topic_name, fdds::TypeSupport type) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (auto it = topics_.find(topic_name); it != topics_.end()) return it->second;
+  type.register_type(participant_);
+  fdds::Topic* topic =
+      participant_->create_topic(topic_name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+  if (topic != nullptr) topics_[topic_name] = topic;
+  return topic;
+}
+
+fdds::ContentFilteredTopic* Participant::CreateFilter(const std::string& name, fdds::Topic* topic,
+                                                      const std::string& expression,
+                                                      const std::vector<std::string>& parameters) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  fdds::ContentFilteredTopic* filtered =
+      participant_->create_contentfilteredtopic(name, topic, expression, parameters);
+  if (filtered == nullptr) spdlog::error("content filter rejected: {} on {}", expression, name);
+  return filtered;
+}
+
+fdds::DataWriter* Participant::CreateWriter(fdds::Topic* topic, const std::string& profile,
+                                            fdds::DataWriterListener* listener) {
+  if (topic == nullptr) return nullptr;
+  return publisher_->create_datawriter_with_profile(topic, profile, listener);
+}
+
+fdds::DataReader* Participant::CreateReader(fdds::TopicDescription* topic,
+                                            const std::string& profile,
+                                            fdds::DataReaderListener* listener) {
+  if (topic == nullptr) return nullptr;
+  return subscriber_->create_datareader_with_profile(topic, profile, listener);
+}
+
+void Participant::DeleteWriter(fdds::DataWriter* writer) {
+  if (writer != nullptr) publisher_->delete_datawriter(writer);
+}
+void Participant::DeleteReader(fdds::DataReader* reader) {
+  if (reader != nullptr) subscriber_->delete_datareader(reader);
+}
+
+std::string Participant::GuidPrefixString() const {
+  return PrefixToString(participant_->guid().guidPrefix);
+}
+
+std::string PrefixToString(const eprosima::fastrtps::rtps::GuidPrefix_t& prefix) {
+  std::string text;
+  char byte[3];
+  for (unsigned i = 0; i < eprosima::fastrtps::rtps::GuidPrefix_t::size; ++i) {
+    std::snprintf(byte, sizeof byte, "%02x", prefix.value[i]);
+    text += byte;
+  }
+  return text;
+}
+
+bool PrefixFromString(const std::string& text, eprosima::fastrtps::rtps::GuidPrefix_t* prefix) {
+  if (text.size() != 2 * eprosima::fastrtps::rtps::GuidPrefix_t::size) return false;
+  for (unsigned i = 0; i < eprosima::fastrtps::rtps::GuidPrefix_t::size; ++i) {
+    unsigned value = 0;
+    if (std::sscanf(text.c_str() + 2 * i, "%2x", &value) != 1) return false;
+    prefix->value[i] = static_cast<eprosima::fastrtps::rtps::octet>(value);
+  }
+  return true;
+}
+
+}  // namespace rdesign::dds

@@ -1,0 +1,72 @@
+// RAII around one DomainParticipant and everything it creates: topics (one per name, the type
+// registered once), content-filtered topics, one publisher and one subscriber, and the
+// writers/readers made from the XML endpoint profiles. The destructor deletes them in order.
+#pragma once
+
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/ContentFilteredTopic.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+
+#include "dds/dds_options.h"
+#include "rdesign/core/status.h"
+
+namespace rdesign::dds {
+
+class Participant {
+ public:
+  // Loads options.profiles_file, creates the participant from options.profile on
+  // options.domain. UNAVAILABLE with the reason when Fast DDS refuses.
+  static StatusOr<std::unique_ptr<Participant>> Create(const DdsOptions& options,
+                                                       const std::string& name);
+  ~Participant();
+  Participant(const Participant&) = delete;
+  Participant& operator=(const Participant&) = delete;
+
+  // The topic `topic_name` of type `type` (registered under its own name on first use).
+  eprosima::fastdds::dds::Topic* GetTopic(const std::string& topic_name,
+                                          eprosima::fastdds::dds::TypeSupport type);
+  // A DDS-SQL filter on `topic`; nullptr (logged) if Fast DDS rejects the expression.
+  eprosima::fastdds::dds::ContentFilteredTopic* CreateFilter(
+      const std::string& name, eprosima::fastdds::dds::Topic* topic,
+      const std::string& expression, const std::vector<std::string>& parameters);
+  eprosima::fastdds::dds::DataWriter* CreateWriter(eprosima::fastdds::dds::Topic* topic,
+                                                   const std::string& profile,
+                                                   eprosima::fastdds::dds::DataWriterListener* listener);
+  eprosima::fastdds::dds::DataReader* CreateReader(
+      eprosima::fastdds::dds::TopicDescription* topic, const std::string& profile,
+      eprosima::fastdds::dds::DataReaderListener* listener);
+  void DeleteWriter(eprosima::fastdds::dds::DataWriter* writer);
+  void DeleteReader(eprosima::fastdds::dds::DataReader* reader);
+
+  eprosima::fastdds::dds::DomainParticipant* get() const { return participant_; }
+  // Hex GUID prefix, as announced in ServiceStatus.participant_guid_prefix.
+  std::string GuidPrefixString() const;
+  const DdsOptions& options() const { return options_; }
+
+ private:
+  explicit Participant(DdsOptions options) : options_(std::move(options)) {}
+
+  DdsOptions options_;
+  std::mutex mutex_;
+  eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
+  eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
+  eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
+  std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
+};
+
+// Hex text of a GUID prefix, and back (false for malformed text).
+std::string PrefixToString(const eprosima::fastrtps::rtps::GuidPrefix_t& prefix);
+bool PrefixFromString(const std::string& text, eprosima::fastrtps::rtps::GuidPrefix_t* prefix);
+
+}  // namespace rdesign::dds

@@ -1,0 +1,483 @@
+#include "design_service.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <spdlog/spdlog.h>
+
+#include "codec/codec.h"
+#include "rdesignPubSubTypes.h"
+
+namespace rdesign::service {
+namespace {
+
+namespace fdds = eprosima::fastdds::dds;
+using Clock = std::chrono::steady_clock;
+
+double MsBetween(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+std::string HostName() {
+  char name[256] = {0};
+  if (gethostname(name, sizeof name - 1) != 0) return "host";
+  return name;
+}
+
+}  // namespace
+
+Status ServiceOptions::Validate() const {
+  if (workers < 1 || workers > 256) return InvalidArgument("--workers", "must be in [1, 256]");
+  if (queue_capacity < 0) return InvalidArgument("--queue", "must be >= 0");
+  if (cache_capacity < 0) return InvalidArgument("--cache", "must be >= 0");
+  if (status_period_ms < 10 || status_period_ms > 1500) {
+    return InvalidArgument("--status-period-ms",
+                           "must be in [10, 1500] (the status liveliness lease is 2 s)");
+  }
+  if (drain_timeout_s < 0) return InvalidArgument("--drain-timeout", "must be >= 0");
+  if (instance_id.find('\'') != std::string::npos) {
+    return InvalidArgument("--instance-id", "must not contain a quote");
+  }
+  return Status::Ok();
+}
+
+DesignService::DesignService(ServiceOptions options, std::vector<io::DesignKind> kinds)
+    : options_(std::move(options)), kinds_(std::move(kinds)) {
+  if (options_.instance_id.empty()) {
+    options_.instance_id = HostName() + "-" + std::to_string(getpid());
+  }
+}
+
+DesignService::~DesignService() { Stop(); }
+
+std::string DesignService::Key(const idl::RequestHeader& header) {
+  return header.client_id() + "#" + std::to_string(header.request_id());
+}
+
+Status DesignService::Start() {
+  RDESIGN_RETURN_IF_ERROR(options_.Validate());
+  RDESIGN_ASSIGN_OR_RETURN(participant_,
+                           dds::Participant::Create(options_.dds, "rdesignd " + options_.instance_id));
+  auto wake = [this] {
+    {
+      std::lock_guard<std::mutex> lock(intake_mutex_);
+      intake_pending_ = true;
+    }
+    intake_wakeup_.notify_one();
+  };
+  for (const auto& kind : kinds_) {
+    RDESIGN_ASSIGN_OR_RETURN(auto endpoint, dds::MakeServerEndpoint(*participant_, kind.name,
+                                                                    options_.instance_id, wake));
+    endpoints_.push_back(std::move(endpoint));
+  }
+  fdds::Topic* status_topic =
+      participant_->GetTopic(dds::kStatusTopic, fdds::TypeSupport(new idl::ServiceStatusPubSubType()));
+  fdds::Topic* progress_topic =
+      participant_->GetTopic(dds::kProgressTopic, fdds::TypeSupport(new idl::ProgressPubSubType()));
+  fdds::Topic* cancel_topic =
+      participant_->GetTopic(dds::kCancelTopic, fdds::TypeSupport(new idl::CancelPubSubType()));
+  status_writer_ = participant_->CreateWriter(status_topic, "rdesign_status_writer", nullptr);
+  progress_writer_ = participant_->CreateWriter(progress_topic, "rdesign_progress_writer", nullptr);
+  cancel_filter_ = participant_->CreateFilter(
+      std::string(dds::kCancelTopic) + "/for/" + options_.instance_id, cancel_topic,
+      "target_instance = %0 OR target_instance = %1",
+      {dds::SqlString(options_.instance_id), dds::SqlString("")});
+  cancel_listener_.on_data = wake;
+  cancel_reader_ = participant_->CreateReader(cancel_filter_, "rdesign_cancel_reader",
+                                              &cancel_listener_);
+  if (status_writer_ == nullptr || progress_writer_ == nullptr || cancel_reader_ == nullptr) {
+    return Unavailable("cannot create the status/progress/cancel endpoints");
+  }
+  started_ = Clock::now();
+  accepting_ = true;
+  for (int i = 0; i < options_.workers; ++i) workers_.emplace_back([this] { WorkerLoop(); });
+  intake_thread_ = std::thread([this] { IntakeLoop(); });
+  status_thread_ = std::thread([this] { StatusLoop(); });
+  started_ok_ = true;
+  std::vector<std::string> names;
+  for (const auto& kind : kinds_) names.push_back(kind.name);
+  spdlog::info(
+      "event=started instance={} domain={} profile={} workers={} queue={} kinds={} echo={} "
+      "guid_prefix={}",
+      options_.instance_id, options_.dds.domain, options_.dds.profile, options_.workers,
+      options_.queue_capacity, fmt::join(names, ","), options_.echo,
+      participant_->GuidPrefixString());
+  return Status::Ok();
+}
+
+void DesignService::IntakeLoop() {
+  while (!stopping_threads_) {
+    {
+      std::unique_lock<std::mutex> lock(intake_mutex_);
+      intake_wakeup_.wait_for(lock, std::chrono::milliseconds(100),
+                              [this] { return intake_pending_ || stopping_threads_.load(); });
+      intake_pending_ = false;
+    }
+    TakeCancels();
+    for (std::size_t k = 0; k < endpoints_.size(); ++k) {
+      dds::ReceivedRequest request;
+      while (endpoints_[k]->TakeRequest(&request)) {
+        Admit(k, std::move(request));
+        request = dds::ReceivedRequest();
+      }
+    }
+  }
+}
+
+void DesignService::TakeCancels() {
+  idl::Cancel cancel;
+  fdds::SampleInfo info;
+  while (cancel_reader_->take_next_sample(&cancel, &info) == ReturnCode_t::RETCODE_OK) {
+    if (!info.valid_data) continue;
+    const std::string key = cancel.client_id() + "#" + std::to_string(cancel.request_id());
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (auto it = in_flight_.find(key); it != in_flight_.end()) {
+      it->second->cancel = true;
+      spdlog::info("event=cancel_requested client={} request={}", cancel.client_id(),
+                   cancel.request_id());
+    }
+  }
+}
+
+void DesignService::Admit(std::size_t kind, dds::ReceivedRequest request) {
+  const Clock::time_point received = Clock::now();
+  ++received_;
+  const idl::RequestHeader& header = request.header;
+  if (header.client_id().empty()) {
+    // Nobody could receive a reply filtered on an empty client id.
+    spdlog::warn("event=dropped reason=empty_client_id kind={}", kinds_[kind].name);
+    return;
+  }
+  const std::string key = Key(header);
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (auto it = cache_.find(key); it != cache_.end()) {
+      // A retry of an answered request: the same reply again, not a second computation.
+      Cached cached = it->second.first;
+      cache_order_.splice(cache_order_.begin(), cache_order_, it->second.second);
+      ++cache_hits_;
+      spdlog::info("event=replay kind={} client={} request={} attempt={} status={}",
+                   kinds_[kind].name, header.client_id(), header.request_id(), header.attempt(),
+                   static_cast<int>(cached.header.status()));
+      mutex_.unlock();
+      const Status status(idl_codec::FromIdl(cached.header.status()), cached.header.message(),
+                          cached.header.field_path());
+      Reply(kind, header, request.identity, status,
+            cached.result ? &*cached.result : nullptr, cached.header.timings().queue_ms(),
+            cached.header.timings().run_ms(), received, true);
+      mutex_.lock();
+      return;
+    }
+    if (in_flight_.count(key) != 0) {
+      // A retry of a request still queued or running: its one reply is on the way.
+      spdlog::info("event=retry_in_flight kind={} client={} request={} attempt={}",
+                   kinds_[kind].name, header.client_id(), header.request_id(), header.attempt());
+      return;
+    }
+  }
+  auto reject = [&](const Status& status, bool remember) {
+    Reply(kind, header, request.identity, status, nullptr, 0, 0, received, false);
+    if (remember) {
+      idl::ReplyHeader cached;
+      cached.status(idl_codec::ToIdl(status.code()));
+      cached.message(status.message());
+      cached.field_path(status.field_path());
+      Remember(key, cached, nullptr);
+    }
+  };
+  if (!request.document.ok()) {
+    ++served_error_;
+    reject(request.document.status(), true);
+    return;
+  }
+  // The one validation: the registry's, as on the --local path.
+  Status valid;
+  try {
+    valid = kinds_[kind].validate(*request.document);
+  } catch (const std::exception& error) {
+    valid = InternalError(std::string("validation threw: ") + error.what());
+  }
+  if (!valid.ok()) {
+    ++served_error_;
+    reject(valid, true);
+    return;
+  }
+  if (!accepting_) {
+    ++served_error_;
+    reject(Status(StatusCode::kShuttingDown, "rdesignd " + options_.instance_id + " is stopping"),
+           false);
+    return;
+  }
+  if (options_.echo) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    if (auto it = echo_results_.find(kind); it != echo_results_.end()) {
+      const nlohmann::json result = it->second;
+      lock.unlock();
+      ++served_ok_;
+      Reply(kind, header, request.identity, Status::Ok(), &result, 0, 0, received, false);
+      return;
+    }
+  }
+  auto job = std::make_shared<Job>();
+  job->kind = kind;
+  job->header = header;
+  job->document = std::move(*request.document);
+  job->identity = request.identity;
+  job->received = received;
+  const double deadline_ms =
+      header.deadline_ms() > 0 ? header.deadline_ms() : options_.default_deadline_ms;
+  if (deadline_ms > 0) {
+    job->deadline = received + std::chrono::microseconds(static_cast<long long>(deadline_ms * 1e3));
+  }
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (static_cast<int>(queue_.size()) >= options_.queue_capacity) {
+      ++rejected_full_;
+      ++served_error_;
+      mutex_.unlock();
+      spdlog::warn("event=rejected reason=queue_full kind={} client={} request={} depth={}",
+                   kinds_[kind].name, header.client_id(), header.request_id(),
+                   options_.queue_capacity);
+      reject(Status(StatusCode::kResourceExhausted,
+                    "queue full (" + std::to_string(options_.queue_capacity) +
+                        " requests waiting); retry later"),
+             false);
+      mutex_.lock();
+      return;
+    }
+    queue_.push_back(job);
+    in_flight_[key] = job;
+  }
+  queue_changed_.notify_one();
+}
+
+void DesignService::WorkerLoop() {
+  while (true) {
+    std::shared_ptr<Job> job;
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      queue_changed_.wait(lock, [this] { return stopping_workers_ || !queue_.empty(); });
+      if (queue_.empty()) return;  // stopping and drained
+      job = queue_.front();
+      queue_.pop_front();
+      ++running_;
+    }
+    RunJob(job);
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      in_flight_.erase(Key(job->header));
+      --running_;
+    }
+    queue_changed_.notify_all();
+  }
+}
+
+void DesignService::RunJob(const std::shared_ptr<Job>& job) {
+  const io::DesignKind& kind = kinds_[job->kind];
+  const Clock::time_point start = Clock::now();
+  const double queue_ms = MsBetween(job->received, start);
+  RunControl control;
+  control.cancel_flag = &job->cancel;
+  control.deadline = job->deadline;
+  auto last_progress = std::make_shared<Clock::time_point>(Clock::time_point::min());
+  control.progress = [this, job, last_progress](double fraction, std::string_view stage) {
+    const Clock::time_point now = Clock::now();
+    if (fraction < 1.0 && now - *last_progress < std::chrono::milliseconds(100)) return;
+    *last_progress = now;
+    idl::Progress progress;
+    progress.client_id(job->header.client_id());
+    progress.request_id(job->header.request_id());
+    progress.instance_id(options_.instance_id);
+    progress.fraction(fraction);
+    progress.stage(std::string(stage));
+    progress_writer_->write(&progress);
+  };
+  StatusOr<nlohmann::json> result = Status(StatusCode::kInternal, "not run");
+  if (job->shutdown) {
+    result = Status(StatusCode::kShuttingDown, "rdesignd " + options_.instance_id + " is stopping");
+  } else if (job->cancel) {
+    result = Cancelled("cancelled before it started");
+  } else if (Clock::now() > job->deadline) {
+    result = DeadlineExceeded("deadline passed while queued");
+  } else {
+    try {
+      result = kind.run(job->document, control);
+    } catch (const std::exception& error) {
+      result = InternalError(std::string("the engine threw: ") + error.what());
+    }
+  }
+  const double run_ms = MsBetween(start, Clock::now());
+  Status status = result.status();
+  if (job->shutdown && !status.ok()) {
+    status = Status(StatusCode::kShuttingDown,
+                    "rdesignd " + options_.instance_id + " stopped before finishing (" +
+                        status.message() + ")");
+  }
+  if (status.ok()) {
+    ++served_ok_;
+    if (options_.echo) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      echo_results_.emplace(job->kind, *result);
+    }
+  } else {
+    ++served_error_;
+  }
+  const nlohmann::json* body = status.ok() ? &*result : nullptr;
+  Reply(job->kind, job->header, job->identity, status, body, queue_ms, run_ms, job->received,
+        false);
+  if (status.code() != StatusCode::kShuttingDown) {
+    idl::ReplyHeader cached;
+    cached.status(idl_codec::ToIdl(status.code()));
+    cached.message(status.message());
+    cached.field_path(status.field_path());
+    cached.timings().queue_ms(queue_ms);
+    cached.timings().run_ms(run_ms);
+    Remember(Key(job->header), cached, body);
+  }
+}
+
+void DesignService::Reply(std::size_t kind, const idl::RequestHeader& request,
+                          const eprosima::fastrtps::rtps::SampleIdentity& identity,
+                          const Status& status, const nlohmann::json* result, double queue_ms,
+                          double run_ms, Clock::time_point received, bool from_cache) {
+  dds::ServerEndpoint& endpoint = *endpoints_[kind];
+  const auto& prefix = identity.writer_guid().guidPrefix;
+  // The lost-reply race: wait until this writer has matched a reader of the requester.
+  if (!endpoint.reply_matches().HasPrefix(prefix) &&
+      !endpoint.reply_matches().WaitForPrefix(
+          prefix, std::chrono::milliseconds(static_cast<long>(options_.reply_match_timeout_s * 1e3)))) {
+    spdlog::warn("event=reply_unmatched kind={} client={} request={} (writing anyway)",
+                 kinds_[kind].name, request.client_id(), request.request_id());
+  }
+  idl::ReplyHeader header;
+  header.client_id(request.client_id());
+  header.request_id(request.request_id());
+  header.instance_id(options_.instance_id);
+  header.status(idl_codec::ToIdl(status.code()));
+  header.message(status.message());
+  header.field_path(status.field_path());
+  header.timings().queue_ms(queue_ms);
+  header.timings().run_ms(run_ms);
+  header.timings().total_ms(MsBetween(received, Clock::now()));
+  header.from_cache(from_cache);
+  const bool written = endpoint.WriteReply(header, result, identity);
+  spdlog::info(
+      "event=reply kind={} client={} request={} attempt={} status={} field_path={} queue_ms={:.2f} "
+      "run_ms={:.2f} total_ms={:.2f} cached={} written={}",
+      kinds_[kind].name, request.client_id(), request.request_id(), request.attempt(),
+      StatusCodeName(status.code()), status.field_path(), queue_ms, run_ms,
+      header.timings().total_ms(), from_cache, written);
+}
+
+void DesignService::Remember(const std::string& key, const idl::ReplyHeader& header,
+                             const nlohmann::json* result) {
+  if (options_.cache_capacity == 0) return;
+  std::lock_guard<std::mutex> lock(mutex_);
+  Cached cached{header, result ? std::optional<nlohmann::json>(*result) : std::nullopt};
+  if (auto it = cache_.find(key); it != cache_.end()) {
+    cache_order_.erase(it->second.second);
+    cache_.erase(it);
+  }
+  cache_order_.push_front(key);
+  cache_.emplace(key, std::make_pair(std::move(cached), cache_order_.begin()));
+  while (static_cast<int>(cache_.size()) > options_.cache_capacity) {
+    cache_.erase(cache_order_.back());
+    cache_order_.pop_back();
+  }
+}
+
+void DesignService::PublishStatus() {
+  idl::ServiceStatus status;
+  status.instance_id(options_.instance_id);
+  status.host(HostName());
+  status.pid(getpid());
+  status.participant_guid_prefix(participant_->GuidPrefixString());
+  for (const auto& kind : kinds_) status.kinds().push_back(kind.name);
+  status.accepting(accepting_);
+  status.workers(options_.workers);
+  status.queue_capacity(options_.queue_capacity);
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    status.queue_depth(static_cast<std::uint32_t>(queue_.size()));
+  }
+  status.in_flight(static_cast<std::uint32_t>(running_.load()));
+  status.received(received_);
+  status.served_ok(served_ok_);
+  status.served_error(served_error_);
+  status.rejected_full(rejected_full_);
+  status.cache_hits(cache_hits_);
+  status.uptime_s(MsBetween(started_, Clock::now()) / 1e3);
+  status_writer_->write(&status);
+}
+
+void DesignService::StatusLoop() {
+  const auto period = std::chrono::microseconds(static_cast<long>(options_.status_period_ms * 1e3));
+  while (!stopping_threads_) {
+    PublishStatus();
+    std::unique_lock<std::mutex> lock(intake_mutex_);
+    status_wakeup_.wait_for(lock, period, [this] { return stopping_threads_.load(); });
+  }
+}
+
+void DesignService::Stop() {
+  if (!started_ok_) return;
+  std::call_once(stop_once_, [this] {
+    spdlog::info("event=stopping instance={}", options_.instance_id);
+    accepting_ = false;
+    PublishStatus();
+    // Queued but not started: rejected explicitly.
+    std::deque<std::shared_ptr<Job>> queued;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      queued.swap(queue_);
+    }
+    for (const auto& job : queued) {
+      Reply(job->kind, job->header, job->identity,
+            Status(StatusCode::kShuttingDown,
+                   "rdesignd " + options_.instance_id + " is stopping; not started"),
+            nullptr, 0, 0, job->received, false);
+      std::lock_guard<std::mutex> lock(mutex_);
+      in_flight_.erase(Key(job->header));
+    }
+    // Running: finish within the drain timeout, then cancel.
+    const Clock::time_point drain_end =
+        Clock::now() + std::chrono::milliseconds(static_cast<long>(options_.drain_timeout_s * 1e3));
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      queue_changed_.wait_until(lock, drain_end, [this] { return running_ == 0; });
+      for (auto& [key, job] : in_flight_) {
+        job->shutdown = true;
+        job->cancel = true;
+      }
+      stopping_workers_ = true;
+    }
+    queue_changed_.notify_all();
+    for (auto& worker : workers_) worker.join();
+    stopping_threads_ = true;
+    intake_wakeup_.notify_all();
+    status_wakeup_.notify_all();
+    if (intake_thread_.joinable()) intake_thread_.join();
+    if (status_thread_.joinable()) status_thread_.join();
+    PublishStatus();
+    for (auto& endpoint : endpoints_) {
+      endpoint->reply_writer()->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(2, 0));
+    }
+    // Leaving: readers see the instance disposed at once, not after the lease.
+    idl::ServiceStatus key;
+    key.instance_id(options_.instance_id);
+    status_writer_->dispose(&key, fdds::HANDLE_NIL);
+    status_writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(1, 0));
+    spdlog::info("event=stopped instance={} received={} ok={} errors={} rejected_full={} "
+                 "cache_hits={}",
+                 options_.instance_id, received_.load(), served_ok_.load(), served_error_.load(),
+                 rejected_full_.load(), cache_hits_.load());
+    endpoints_.clear();
+    if (cancel_reader_ != nullptr) participant_->DeleteReader(cancel_reader_);
+    if (cancel_filter_ != nullptr) participant_->get()->delete_contentfilteredtopic(cancel_filter_);
+    participant_.reset();
+  });
+}
+
+}  // namespace rdesign::service

@@ -1,0 +1,147 @@
+// rdesignd's core: takes requests off the DDS request topics of every registered kind,
+// validates them with the registry (the one validation), queues them (bounded), runs them on a
+// worker pool with a deadline and a cancel flag, and writes one reply per request id.
+//
+//   listener thread --notify--> intake thread: decode, cache/dedup, validate, admit or reject
+//                                    |  bounded queue (full -> RESOURCE_EXHAUSTED)
+//                               worker threads: kind.run(request, RunControl) -> reply, cache
+//   status thread: ServiceStatus every period (asserts the MANUAL_BY_TOPIC liveliness)
+//
+// Stop() rejects what is queued and what arrives with SHUTTING_DOWN, lets running requests
+// finish for `drain_timeout_s`, then cancels them (their reply: SHUTTING_DOWN). Never silence.
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <list>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <unordered_map>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "dds/dds_options.h"
+#include "dds/endpoints.h"
+#include "dds/participant.h"
+#include "rdesign/io/design_registry.h"
+
+namespace rdesign::service {
+
+struct ServiceOptions {
+  dds::DdsOptions dds;
+  // Announced on the status topic and matched by requests' header.target_instance.
+  // Default (empty): "<hostname>-<pid>".
+  std::string instance_id;
+  // Worker threads; default 2. Placement's Ipopt solves are serialised by the engine (MUMPS),
+  // other work runs in parallel.
+  int workers = 2;
+  // Admitted but not started requests; one more is answered RESOURCE_EXHAUSTED. Default 64.
+  int queue_capacity = 64;
+  // Replies remembered by (client id, request id) for retries. Default 4096.
+  int cache_capacity = 4096;
+  // Deadline applied when a request sets none (<= 0: none). Default 0.
+  double default_deadline_ms = 0;
+  // Period of ServiceStatus samples (each asserts liveliness; lease 2 s in the profiles).
+  double status_period_ms = 500;
+  // How long Stop() lets running requests finish before cancelling them.
+  double drain_timeout_s = 10;
+  // How long a reply waits for the reply writer to match the requester's reply reader.
+  double reply_match_timeout_s = 5;
+  // Transport floor: answer each request with the first result computed for its kind,
+  // without computing (same topics, same message sizes). For benchmarks only.
+  bool echo = false;
+
+  Status Validate() const;
+};
+
+class DesignService {
+ public:
+  DesignService(ServiceOptions options, std::vector<io::DesignKind> kinds);
+  ~DesignService();
+  DesignService(const DesignService&) = delete;
+  DesignService& operator=(const DesignService&) = delete;
+
+  // Creates the participant and endpoints and starts the threads.
+  Status Start();
+  // Idempotent; see the file comment.
+  void Stop();
+
+  const std::string& instance_id() const { return options_.instance_id; }
+
+ private:
+  struct Job {
+    std::size_t kind = 0;
+    idl::RequestHeader header;
+    nlohmann::json document;
+    eprosima::fastrtps::rtps::SampleIdentity identity;
+    std::chrono::steady_clock::time_point received;
+    std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::time_point::max();
+    std::atomic<bool> cancel{false};
+    std::atomic<bool> shutdown{false};  // cancelled by Stop(), not by the client
+  };
+  struct Cached {
+    idl::ReplyHeader header;
+    std::optional<nlohmann::json> result;
+  };
+
+  void IntakeLoop();
+  void WorkerLoop();
+  void StatusLoop();
+  void Admit(std::size_t kind, dds::ReceivedRequest request);
+  void TakeCancels();
+  void RunJob(const std::shared_ptr<Job>& job);
+  // Writes the reply once the reply writer has matched the requester (bounded wait).
+  void Reply(std::size_t kind, const idl::RequestHeader& request,
+             const eprosima::fastrtps::rtps::SampleIdentity& identity, const Status& status,
+             const nlohmann::json* result, double queue_ms, double run_ms,
+             std::chrono::steady_clock::time_point received, bool from_cache);
+  void Remember(const std::string& key, const idl::ReplyHeader& header,
+                const nlohmann::json* result);
+  void PublishStatus();
+  static std::string Key(const idl::RequestHeader& header);
+
+  ServiceOptions options_;
+  std::vector<io::DesignKind> kinds_;
+  std::unique_ptr<dds::Participant> participant_;
+  std::vector<std::unique_ptr<dds::ServerEndpoint>> endpoints_;  // index = kind
+  eprosima::fastdds::dds::DataWriter* status_writer_ = nullptr;
+  eprosima::fastdds::dds::DataWriter* progress_writer_ = nullptr;
+  eprosima::fastdds::dds::DataReader* cancel_reader_ = nullptr;
+  eprosima::fastdds::dds::ContentFilteredTopic* cancel_filter_ = nullptr;
+  dds::ReaderMatchListener cancel_listener_;
+
+  std::mutex intake_mutex_;
+  std::condition_variable intake_wakeup_;
+  bool intake_pending_ = false;
+  std::condition_variable status_wakeup_;  // with intake_mutex_
+
+  std::mutex mutex_;  // queue_, in_flight_, cache_, echo_results_
+  std::condition_variable queue_changed_;
+  std::deque<std::shared_ptr<Job>> queue_;
+  std::unordered_map<std::string, std::shared_ptr<Job>> in_flight_;  // queued or running
+  std::list<std::string> cache_order_;                               // most recent first
+  std::unordered_map<std::string, std::pair<Cached, std::list<std::string>::iterator>> cache_;
+  std::map<std::size_t, nlohmann::json> echo_results_;
+
+  std::atomic<bool> accepting_{false};
+  std::atomic<bool> stopping_workers_{false};
+  std::atomic<bool> stopping_threads_{false};
+  std::atomic<int> running_{0};
+  std::atomic<std::uint64_t> received_{0}, served_ok_{0}, served_error_{0}, rejected_full_{0},
+      cache_hits_{0};
+  std::chrono::steady_clock::time_point started_;
+  std::thread intake_thread_;
+  std::thread status_thread_;
+  std::vector<std::thread> workers_;
+  std::once_flag stop_once_;
+  bool started_ok_ = false;
+};
+
+}  // namespace rdesign::service

@@ -1,0 +1,73 @@
+// rdesignd's main: flags, logging, signals. Runs until SIGINT/SIGTERM, then stops cleanly
+// (docs/service.md). Logs are key=value lines on stderr.
+#include <csignal>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+#include <spdlog/sinks/stdout_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include "design_service.h"
+#include "service_main.h"
+
+namespace rdesign::service {
+
+int ServiceMain(int argc, char** argv, std::vector<io::DesignKind> kinds) {
+  ServiceOptions options;
+  options.dds = dds::DdsOptions::FromEnvironment();
+  std::string log_level = "info";
+  CLI::App app{"rdesignd: the rdesign design service (Fast DDS)"};
+  app.add_option("--domain", options.dds.domain, "DDS domain id (env RDESIGN_DOMAIN)");
+  app.add_option("--profile", options.dds.profile,
+                 "participant profile: rdesign_default, rdesign_udp, rdesign_shm "
+                 "(env RDESIGN_DDS_PROFILE)");
+  app.add_option("--profiles-file", options.dds.profiles_file,
+                 "XML profiles (env RDESIGN_DDS_PROFILES_FILE)");
+  app.add_option("--instance-id", options.instance_id, "default: <hostname>-<pid>");
+  app.add_option("--workers", options.workers, "worker threads")->capture_default_str();
+  app.add_option("--queue", options.queue_capacity, "queued requests before RESOURCE_EXHAUSTED")
+      ->capture_default_str();
+  app.add_option("--cache", options.cache_capacity, "replies remembered for retries")
+      ->capture_default_str();
+  app.add_option("--default-deadline-ms", options.default_deadline_ms,
+                 "deadline for requests that set none (0: none)");
+  app.add_option("--status-period-ms", options.status_period_ms, "status/liveliness period")
+      ->capture_default_str();
+  app.add_option("--drain-timeout", options.drain_timeout_s,
+                 "seconds running requests may finish after SIGTERM")
+      ->capture_default_str();
+  app.add_flag("--echo", options.echo,
+               "transport floor for benchmarks: answer with the first result of each kind");
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error")
+      ->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+
+  auto logger = spdlog::stderr_logger_mt("rdesignd");
+  logger->set_pattern("%Y-%m-%dT%H:%M:%S.%e level=%l %v");
+  spdlog::set_default_logger(logger);
+  spdlog::set_level(spdlog::level::from_str(log_level));
+  spdlog::flush_on(spdlog::level::info);
+
+  // Signals are taken synchronously by this thread; every other thread has them blocked.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+  if (kinds.empty()) {
+    spdlog::warn("event=no_kinds the registry has no request kinds yet");
+  }
+  DesignService service(options, kinds);
+  if (Status status = service.Start(); !status.ok()) {
+    spdlog::error("event=start_failed {}", status.ToString());
+    return 1 + static_cast<int>(status.code());
+  }
+  int signal_number = 0;
+  sigwait(&signals, &signal_number);
+  spdlog::info("event=signal signal={}", signal_number == SIGINT ? "SIGINT" : "SIGTERM");
+  service.Stop();
+  return 0;
+}
+
+}  // namespace rdesign::service
