@@ -19,6 +19,8 @@
 # environment (space-separated lists, fnmatch patterns allowed) if they change:
 #   RDESIGN_TOPICS_CLIENT_WRITES, RDESIGN_TOPICS_SERVICE_WRITES
 # Other knobs: RDESIGN_SEC_DOMAIN_MAX (domain ids 0..max covered, default 232),
+#   RDESIGN_SEC_PEERS (space-separated host addresses: the secure-*.xml profiles then use simple
+#   discovery with these initial peers and no multicast, for networks without multicast),
 #   RDESIGN_SEC_DAYS (certificate validity, default 3650), RDESIGN_SEC_PROTECTION (ENCRYPT|SIGN,
 #   default ENCRYPT), RDESIGN_SEC_ORG (subject O=, default rdesign).
 set -euo pipefail
@@ -37,8 +39,10 @@ done
 
 command -v openssl >/dev/null || { echo "make-pki: openssl not found (scripts/install-deps.sh)" >&2; exit 1; }
 
-CLIENT_WRITES=${RDESIGN_TOPICS_CLIENT_WRITES:-"rdesign/request rdesign/cancel"}
-SERVICE_WRITES=${RDESIGN_TOPICS_SERVICE_WRITES:-"rdesign/reply rdesign/progress rdesign/status"}
+# service/dds/endpoints.h: rdesign/<kind>/request, rdesign/<kind>/reply, rdesign/status,
+# rdesign/progress, rdesign/cancel (content-filtered topics are checked as their related topic).
+CLIENT_WRITES=${RDESIGN_TOPICS_CLIENT_WRITES:-"rdesign/*/request rdesign/cancel"}
+SERVICE_WRITES=${RDESIGN_TOPICS_SERVICE_WRITES:-"rdesign/*/reply rdesign/progress rdesign/status"}
 STATUS_TOPICS=${RDESIGN_TOPICS_STATUS:-"rdesign/status"}
 DOMAIN_MAX=${RDESIGN_SEC_DOMAIN_MAX:-232}
 DAYS=${RDESIGN_SEC_DAYS:-3650}
@@ -205,6 +209,19 @@ if ((WITH_TEST)); then
   sign rogue-permissions rogue-ca
 fi
 
+peers_xml() {  # simple discovery with initial peers (RDESIGN_SEC_PEERS), or nothing
+  [[ -n "${RDESIGN_SEC_PEERS:-}" ]] || return 0
+  local peer
+  echo "        <builtin>"
+  echo "          <initialPeersList>"
+  for peer in $RDESIGN_SEC_PEERS; do
+    echo "            <locator><udpv4><address>$peer</address></udpv4></locator>"
+  done
+  echo "          </initialPeersList>"
+  echo "          <avoid_builtin_multicast>true</avoid_builtin_multicast>"
+  echo "        </builtin>"
+}
+
 secure_profile() {  # identity [ca governance permissions]
   local id=$1 ca=${2:-ca} gov=${3:-governance} perm=${4:-permissions}
   cat >"$OUT/secure-$id.xml" <<EOF2
@@ -229,6 +246,7 @@ secure_profile() {  # identity [ca governance permissions]
             <property><name>dds.sec.crypto.plugin</name><value>builtin.AES-GCM-GMAC</value></property>
           </properties>
         </propertiesPolicy>
+$(peers_xml)
       </rtps>
     </participant>
   </profiles>

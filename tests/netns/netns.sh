@@ -98,8 +98,13 @@ netns_make_hosts() {
     ip -n "$NETNS_SWITCH" link set "p$i" up
     ip -n "$ns" addr add "${NETNS_SUBNET}.$i/24" dev "$ifname"
     ip -n "$ns" link set "$ifname" up
-    # DDS simple discovery uses multicast (239.255.0.1): route it over the test link.
-    ip -n "$ns" route add 224.0.0.0/4 dev "$ifname"
+    # DDS simple discovery uses multicast (239.255.0.1): route it over the test link, unless the
+    # test wants to prove that discovery goes through the discovery servers (NETNS_MULTICAST=0).
+    if [[ ${NETNS_MULTICAST:-1} == 1 ]]; then
+      ip -n "$ns" route add 224.0.0.0/4 dev "$ifname"
+    else
+      ip -n "$ns" link set "$ifname" multicast off
+    fi
     NETNS_ADDR[$host]="${NETNS_SUBNET}.$i"
     NETNS_IF[$host]="$ifname"
     i=$((i + 1))

@@ -36,8 +36,8 @@ done
 sed 's#<default>DENY</default>#<default>ALLOW</default>#' "$A/permissions.p7s" >"$WORK/tampered.p7s"
 check_not "a changed permissions.p7s no longer verifies" openssl smime -verify -in "$WORK/tampered.p7s" -CAfile "$A/ca.cert.pem" -out /dev/null
 check "governance refuses unauthenticated participants" grep -q "<allow_unauthenticated_participants>false<" "$A/governance.xml"
-check "client may publish the request topic" bash -c "sed -n '/grant name=\"rdesign_client\"/,/<subscribe>/p' '$A/permissions.xml' | grep -q 'rdesign/request'"
-check_not "service grant does not publish requests" bash -c "sed -n '/grant name=\"rdesign_service\"/,/<subscribe>/p' '$A/permissions.xml' | grep -q 'rdesign/request'"
+check "client may publish the request topic" bash -c "sed -n '/grant name=\"rdesign_client\"/,/<subscribe>/p' '$A/permissions.xml' | grep -qF 'rdesign/*/request'"
+check_not "service grant does not publish requests" bash -c "sed -n '/grant name=\"rdesign_service\"/,/<subscribe>/p' '$A/permissions.xml' | grep -qF 'rdesign/*/request'"
 check_not "two runs make different CAs (no fixed keys in the tree)" cmp -s "$A/ca.key.pem" "$WORK/b/ca.key.pem"
 ((FAILURES == 0)) || { echo "make_pki_test: $FAILURES failure(s)"; exit 1; }
 echo "make_pki_test: all checks passed"

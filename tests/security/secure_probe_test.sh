@@ -27,8 +27,11 @@ WORK=$(mktemp -d)
 FAILURES=0
 fail() { echo "FAIL: $*"; FAILURES=$((FAILURES + 1)); }
 pass() { echo "ok: $*"; }
-bash "$MAKE_PKI" "$WORK/pki" --with-test-identities >/dev/null || { echo "FAIL: make-pki"; exit 1; }
-netns_make_hosts svc cli
+# Multicast off: the secured profiles discover by initial peers only (RDESIGN_SEC_PEERS), the
+# set-up docs/security.md prescribes (no discovery server under DDS Security in Fast DDS 2.9).
+NETNS_MULTICAST=0 netns_make_hosts svc cli
+RDESIGN_SEC_PEERS="$(netns_addr svc) $(netns_addr cli)" \
+  bash "$MAKE_PKI" "$WORK/pki" --with-test-identities >/dev/null || { echo "FAIL: make-pki"; exit 1; }
 trap 'netns_cleanup; rm -rf "$WORK"' EXIT
 PKI=$WORK/pki
 SECRET="rdesign-known-plaintext-$RANDOM$RANDOM"
@@ -41,11 +44,11 @@ run_pair() {
   while [[ $1 != -- ]]; do sub_args+=("$1"); shift; done
   shift
   pub_args=("$@")
-  netns_exec svc timeout 30 "$PROBE" sub --topic rdesign/request --expect "$SECRET" \
+  netns_exec svc timeout 30 "$PROBE" sub --topic rdesign/weighting/request --expect "$SECRET" \
     --timeout-s "${WAIT_S:-10}" "${sub_args[@]}" >"$WORK/$name.sub.log" 2>&1 &
   local sub_pid=$!
   sleep 0.5
-  netns_exec cli timeout 30 "$PROBE" pub --topic rdesign/request --text "$SECRET" --count 3 \
+  netns_exec cli timeout 30 "$PROBE" pub --topic rdesign/weighting/request --text "$SECRET" --count 3 \
     --wait-match-s "${WAIT_S:-10}" "${pub_args[@]}" >"$WORK/$name.pub.log" 2>&1
   PUB_RC=$?
   wait "$sub_pid"
@@ -63,9 +66,19 @@ capture_stop() {
   wait "$CAPTURE_PID" 2>/dev/null
 }
 
-# 1. Control: without security the plaintext is visible on the wire.
+# 1. Control: without security the plaintext is visible on the wire (the unsecured pair also
+# discovers by initial peers: deploy/multi-host/single-host.xml-like peers list, written here).
+cat >"$WORK/plain.xml" <<XML
+<?xml version="1.0" encoding="UTF-8"?>
+<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"><profiles>
+  <participant profile_name="plain_peers"><rtps><builtin><initialPeersList>
+    <locator><udpv4><address>$(netns_addr svc)</address></udpv4></locator>
+    <locator><udpv4><address>$(netns_addr cli)</address></udpv4></locator>
+  </initialPeersList></builtin></rtps></participant>
+</profiles></dds>
+XML
 capture_start "$WORK/plain.pcap"
-run_pair plain --
+run_pair plain --xml "$WORK/plain.xml" --profile plain_peers -- --xml "$WORK/plain.xml" --profile plain_peers
 capture_stop
 if [[ $SUB_RC -eq 0 && $PUB_RC -eq 0 ]] && grep -a -q "$SECRET" "$WORK/plain.pcap"; then
   pass "control: unsecured exchange delivered, plaintext visible in the capture"
@@ -100,7 +113,8 @@ else
 fi
 
 # 3. No security at all: no match with the secured service.
-WAIT_S=6 run_pair unsecured --xml "$PKI/secure-service.xml" --profile rdesign_secure_service --
+WAIT_S=6 run_pair unsecured --xml "$PKI/secure-service.xml" --profile rdesign_secure_service -- \
+  --xml "$WORK/plain.xml" --profile plain_peers
 if [[ $SUB_RC -eq 3 && $PUB_RC -eq 3 ]]; then
   pass "unsecured participant gets nothing from the secured service"
 else
@@ -111,7 +125,7 @@ fi
 WAIT_S=4 run_pair limited --xml "$PKI/secure-service.xml" --profile rdesign_secure_service -- \
   --xml "$PKI/secure-limited.xml" --profile rdesign_secure_limited
 if [[ $PUB_RC -eq 4 && $SUB_RC -eq 3 ]] && grep -q "not found in allow rule" "$WORK/limited.pub.log"; then
-  pass "limited identity refused a writer on rdesign/request"
+  pass "limited identity refused a writer on rdesign/weighting/request"
 else
   fail "limited: sub=$SUB_RC pub=$PUB_RC"; cat "$WORK/limited.pub.log"
 fi
@@ -140,7 +154,7 @@ sed "s#$PKI/#$WORK/tampered/#g" "$PKI/secure-limited.xml" >"$WORK/tampered/secur
 if cmp -s "$PKI/permissions.p7s" "$WORK/tampered/permissions.p7s"; then
   fail "tampering did not change the permissions file"
 fi
-netns_exec cli timeout 30 "$PROBE" pub --topic rdesign/request --text x --wait-match-s 2 \
+netns_exec cli timeout 30 "$PROBE" pub --topic rdesign/weighting/request --text x --wait-match-s 2 \
   --xml "$WORK/tampered/secure-limited.xml" --profile rdesign_secure_limited \
   >"$WORK/tampered.pub.log" 2>&1
 rc=$?
