@@ -1,10 +1,14 @@
 #include "rdesign/io/design_registry.h"
 
+#include "rdesign/weighting/weighting_json.h"
+
 namespace rdesign::io {
 
 const std::vector<DesignKind>& DesignKinds() {
   // Each engine's JSON layer adds its entry here (see docs/architecture.md).
-  static const std::vector<DesignKind> kinds = {};
+  static const std::vector<DesignKind> kinds = {
+      weighting::WeightingDesignKind(),
+  };
   return kinds;
 }
 

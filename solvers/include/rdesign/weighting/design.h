@@ -1,0 +1,84 @@
+// The whole weighting design of one request: models or experiments -> e_i -> baseline,
+// reference and Ceres fits -> W_c -> W_tm. The JSON layer (weighting_json.h) parses requests
+// into WeightingRequest and encodes WeightingResult.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "rdesign/core/frequency.h"
+#include "rdesign/core/run_control.h"
+#include "rdesign/core/status.h"
+#include "rdesign/stewart/dido_plant.h"
+#include "rdesign/weighting/weighting.h"
+
+namespace rdesign::weighting {
+
+struct WeightingOptions {
+  // Error form of e_k; default the paper's output inverse-multiplicative form.
+  ErrorForm error_form = ErrorForm::kOutputInverseMultiplicative;
+  JointFitOptions joint;  // the Ceres fit (defaults documented there)
+  WcFitOptions wc;        // the W_c fit (default order 3, check grid 10x the data)
+  // kp values of the paper's grid baseline; empty (default): 31 log-spaced values over the
+  // band [w_min, w_max] (10 per decade on the paper's 1..1000 rad/s).
+  std::vector<double> baseline_kp_grid;
+  // Size of the dense reference grid (log-spaced over the Ceres search interval, exact
+  // constrained least squares per kp); default 2001; 0 skips the reference.
+  int reference_grid_count = 2001;
+  Status Validate() const;
+};
+
+struct WeightingRequest {
+  stewart::DidoPlant plant;  // the nominal model (P0, G0)
+  std::optional<stewart::PerturbationSpec> perturbation;
+  // Measured P(jw) (theta per u, 2 outputs x 2 inputs) on `frequencies_rad_s`.
+  std::optional<FrequencyResponseData> experiments;
+  std::vector<double> frequencies_rad_s;
+  WeightingOptions options;
+  // Consistency (at least one source of models; experiments 2x2 on the same grid).
+  Status Validate() const;
+};
+
+struct WeightingTiming {
+  double errors_ms = 0.0;
+  double baseline_ms = 0.0;
+  double reference_ms = 0.0;
+  double ceres_ms = 0.0;
+  double wc_ms = 0.0;
+  double total_ms = 0.0;
+};
+
+struct WeightingResult {
+  bool success = false;
+  std::string summary = "not run";
+  CoverProblem problem;           // frequencies, e_i, sigma_max(G0)
+  std::vector<int> worst_source;  // per frequency: model index, or num_models + experiment
+  int num_models = 0;
+  int num_experiments = 0;
+  CoverFit ceres;
+  CoverFit baseline;
+  CoverFit reference;  // not run when options.reference_grid_count == 0
+  WcFit wc;
+  WcFit baseline_wc;  // fitted only when the baseline has b' > 0, c1 > 0, c2 > 0
+  TransferMatrix wtm{2, 2};
+  TransferMatrix baseline_wtm{2, 2};
+  TransferMatrix g0{2, 2};
+  WeightingTiming timing;
+  bool is_success() const { return success; }
+};
+
+// Runs the design. INVALID_ARGUMENT for inconsistent requests, CANCELLED / DEADLINE_EXCEEDED
+// from `control`, INTERNAL when a fit fails.
+StatusOr<WeightingResult> DesignWeighting(const WeightingRequest& request,
+                                          const RunControl& control = RunControl());
+
+// The worst-case error e_i (and which source) over the request's models and experiments.
+StatusOr<ErrorEnvelope> ComputeErrorEnvelope(const WeightingRequest& request,
+                                             const RunControl& control = RunControl());
+
+// f(w) of a fit on `frequencies` for the nominal plant.
+std::vector<double> WcTargetOnGrid(const stewart::DidoPlant& plant, const CoverFit& fit,
+                                   const std::vector<double>& frequencies);
+
+}  // namespace rdesign::weighting

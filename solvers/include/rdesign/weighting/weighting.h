@@ -1,0 +1,185 @@
+// The uncertainty weighting-function design of Fu, Yao, Han (2009), read as math-notes A.2-A.3.
+//
+//   e_i  = max_k sigma_max(E_k(jw_i))             (E_k: the error form, default
+//                                                   output inverse-multiplicative)
+//   x_i  = |-w_i^2 + j kp w_i| sigma_max(G0(jw_i)),  d_i = b' + c1 x_i(kp),  c2 = kp c1
+//   find b' >= 0, c1 >= 0, kp > 0 with d_i >= e_i for all i and sum_i (d_i - e_i)^2 least;
+//   then W_c (stable, minimum phase) with |W_c(jw)| >= f(w) on the band, and
+//   W_tm = W_c (c1 s^2 + c2 s) G_F0.
+//
+// Three fits of (b', c1, kp) are provided:
+//  - FitPaperGrid:       the paper's eq. (10): grid over kp, plain least squares for (b', c1);
+//                        the covering constraint is NOT enforced (its violation is reported);
+//  - FitConstrainedGrid: the reference: grid over kp, exact constrained least squares per kp;
+//  - FitJointCeres:      the project's method: variable projection. For each kp the two linear
+//                        parameters (b', c1) are the exact constrained least-squares solution
+//                        (so d_i >= e_i holds by construction); Ceres minimises the resulting
+//                        C^1 objective phi(kp) over log kp, from a deterministic start, with
+//                        no grid over kp. The optimum is the joint optimum over (b', c1, kp).
+//
+// Problem data are const; every function here is free of shared mutable state.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "rdesign/core/run_control.h"
+#include "rdesign/core/status.h"
+#include "rdesign/core/transfer_function.h"
+
+namespace rdesign::weighting {
+
+enum class ErrorForm {
+  kOutputInverseMultiplicative,  // E = (P0 - P) P^-1: P = (I + Delta W)^-1 P0 (the paper's)
+  kInputMultiplicative,          // E = P0^-1 (P - P0): P = P0 (I + Delta W)
+  kAdditive,                     // E = P - P0 (in rad/V: not normalised)
+};
+std::string_view ErrorFormName(ErrorForm form);
+
+// Largest and smallest singular values of a 2x2 complex matrix, in closed form.
+double SigmaMax2(const Eigen::Matrix2cd& a);
+double SigmaMin2(const Eigen::Matrix2cd& a);
+
+// sigma_max of the error of `model` against `nominal` in `form`; +inf when the matrix the form
+// inverts is singular.
+double ModelError(const Eigen::Matrix2cd& nominal, const Eigen::Matrix2cd& model, ErrorForm form);
+
+// The running worst case over models: e[i] = max over accumulated sources, and which source.
+struct ErrorEnvelope {
+  std::vector<double> e;
+  std::vector<int> worst_source;
+  explicit ErrorEnvelope(size_t num_frequencies = 0)
+      : e(num_frequencies, 0.0), worst_source(num_frequencies, -1) {}
+};
+// Folds one model's (or experiment's) response into `envelope`.
+void AccumulateError(const std::vector<Eigen::Matrix2cd>& nominal,
+                     const std::vector<Eigen::Matrix2cd>& model, ErrorForm form, int source,
+                     ErrorEnvelope* envelope);
+
+// The constant data of the covering problem.
+struct CoverProblem {
+  std::vector<double> frequencies_rad_s;  // strictly increasing, > 0
+  std::vector<double> e;                  // worst-case error, finite, >= 0
+  std::vector<double> sigma_g0;           // sigma_max(G0(jw_i)) = sigma_max(G_F0(jw_i)), > 0
+
+  // OK or INVALID_ARGUMENT (sizes, finiteness, monotonicity, at least 2 frequencies).
+  Status Validate() const;
+  int size() const { return static_cast<int>(e.size()); }
+};
+
+// x_i(kp) = w_i sqrt(w_i^2 + kp^2) sigma_g0_i.
+std::vector<double> BoundBasis(const CoverProblem& problem, double kp);
+
+// Exact solution of  min sum_i (b + c x_i - e_i)^2  s.t.  b + c x_i >= e_i, b >= 0, c >= 0.
+// The reduced function of c (b eliminated in closed form) is convex and piecewise quadratic
+// with breakpoints on the upper convex hull of the points (x_i, e_i); each piece is minimised
+// in closed form. x_i > 0 required.
+struct LinearFit {
+  double b = 0.0;
+  double c = 0.0;
+  double objective = 0.0;   // sum of squares
+  double min_margin = 0.0;  // min_i (b + c x_i - e_i)
+};
+LinearFit SolveCoverLeastSquares(const std::vector<double>& x, const std::vector<double>& e);
+// The paper's eq. (10): plain least squares (b, c) = (A^T A)^-1 A^T e, no constraint, no signs.
+LinearFit SolvePlainLeastSquares(const std::vector<double>& x, const std::vector<double>& e);
+
+// A fitted (b', c1, kp), starting failed.
+struct CoverFit {
+  bool success = false;
+  std::string summary = "not run";
+  std::string method;
+  double kp = 0.0;
+  double b_prime = 0.0;
+  double c1 = 0.0;
+  double c2 = 0.0;
+  double objective = 0.0;
+  double min_margin = 0.0;
+  std::vector<double> d;  // b' + c1 x_i(kp)
+  // Grid methods: number of kp values tried. Ceres: iterations and cost evaluations.
+  int grid_size = 0;
+  int iterations = 0;
+  int evaluations = 0;
+  double start_kp = 0.0;
+  bool is_success() const { return success; }
+};
+
+// kp grid over [kp_min, kp_max] with `count` log-spaced points.
+std::vector<double> LogKpGrid(double kp_min, double kp_max, int count);
+
+CoverFit FitPaperGrid(const CoverProblem& problem, const std::vector<double>& kp_grid);
+CoverFit FitConstrainedGrid(const CoverProblem& problem, const std::vector<double>& kp_grid);
+
+// The deterministic start of the joint fit: the global optimum of a convex relaxation in which
+// |-w^2 + j kp w| is replaced by w^2 + kp w (its 1-norm bound, exact for kp << w and kp >> w),
+// making d_i linear in (b', c1, c2).
+struct RelaxedStart {
+  double kp = 0.0;  // c2 / c1 (+inf when c1 = 0)
+  double b_prime = 0.0;
+  double c1 = 0.0;
+  double c2 = 0.0;
+  double objective = 0.0;  // of the relaxed problem
+};
+RelaxedStart SolveRelaxedCover(const CoverProblem& problem);
+
+struct JointFitOptions {
+  // Search interval for kp; 0 means the default [w_min / 100, w_max * 100] of the problem's
+  // band. Must satisfy 0 < kp_min < kp_max when given.
+  double kp_min = 0.0;
+  double kp_max = 0.0;
+  // Start; 0 (default) means kp of SolveRelaxedCover (deterministic). phi(kp) is flat for
+  // kp << w_min and kp >> w_max and can have a local maximum in between, so a start on the
+  // wrong plateau converges to that plateau's local minimum.
+  double kp_start = 0.0;
+  // Ceres line-search iterations, default 100.
+  int max_iterations = 100;
+  // Ceres tolerances on the relative change of phi and on the gradient, defaults 1e-12, 1e-10.
+  double function_tolerance = 1e-12;
+  double gradient_tolerance = 1e-10;
+  Status Validate() const;
+};
+CoverFit FitJointCeres(const CoverProblem& problem, const JointFitOptions& options,
+                       const RunControl& control = RunControl());
+
+// f(w) = b' / (w sqrt(c1^2 w^2 + c2^2) sigma_min(G0(jw))) + 1 (math-notes A.3).
+double WcTarget(double omega, double sigma_min_g0, double b_prime, double c1, double c2);
+
+struct WcFitOptions {
+  int order = 3;             // numerator and denominator degree, default 3 (the paper's), 1..8
+  int check_density = 10;    // check grid = data grid refined this many times, default 10 (>= 10)
+  int fit_density = 20;      // grid the fit and the covering scale use, default 20 (>= check)
+  int max_iterations = 100;  // Ceres iterations per stage, default 100
+  Status Validate() const;
+};
+
+// A stable, minimum-phase W_c(s) = K prod(s + z_j) / prod(s + p_j), z_j, p_j > 0 (real poles
+// and zeros in the open left half plane by construction), starting failed.
+struct WcFit {
+  bool success = false;
+  std::string summary = "not run";
+  TransferFunction wc;
+  double gain = 0.0;
+  std::vector<double> zeros;  // z_j: W_c has zeros at -z_j
+  std::vector<double> poles;  // p_j: W_c has poles at -p_j
+  // 20 log10(|W_c| / f) on the check grid (>= 0 wherever W_c covers f).
+  double overbound_max_db = 0.0;
+  double overbound_mean_db = 0.0;
+  double overbound_min_db = 0.0;
+  std::vector<double> check_frequencies_rad_s;
+  std::vector<double> f;
+  std::vector<double> wc_magnitude;
+  bool is_success() const { return success; }
+};
+
+// Fits W_c to f sampled on `fit_frequencies` (log-fit, one-sided penalty continuation, then a
+// gain scale so |W_c| >= f on every fit and check frequency), reports on `check_frequencies`.
+WcFit FitWc(const std::vector<double>& fit_frequencies, const std::vector<double>& fit_f,
+            const std::vector<double>& check_frequencies, const std::vector<double>& check_f,
+            const WcFitOptions& options);
+
+// W_tm = W_c (c1 s^2 + c2 s) [[0, 1], [1, 0]] G0.
+TransferMatrix MakeWtm(const TransferFunction& wc, double c1, double c2, const TransferMatrix& g0);
+
+}  // namespace rdesign::weighting

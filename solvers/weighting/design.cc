@@ -1,0 +1,187 @@
+#include "rdesign/weighting/design.h"
+
+#include <chrono>
+#include <cmath>
+
+namespace rdesign::weighting {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double MsSince(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+WcFit FitWcFor(const stewart::DidoPlant& plant, const CoverFit& fit,
+               const std::vector<double>& frequencies, const WcFitOptions& options) {
+  WcFit wc;
+  if (!(fit.b_prime > 0.0 && fit.c1 > 0.0 && fit.c2 > 0.0)) {
+    wc.summary = "not fitted: f(w) needs b' > 0, c1 > 0, c2 > 0";
+    return wc;
+  }
+  const std::vector<double> fit_grid = DenseLogGrid(frequencies, options.fit_density);
+  const std::vector<double> check_grid = DenseLogGrid(frequencies, options.check_density);
+  return FitWc(fit_grid, WcTargetOnGrid(plant, fit, fit_grid), check_grid,
+               WcTargetOnGrid(plant, fit, check_grid), options);
+}
+
+}  // namespace
+
+Status WeightingOptions::Validate() const {
+  RDESIGN_RETURN_IF_ERROR(joint.Validate());
+  RDESIGN_RETURN_IF_ERROR(wc.Validate());
+  for (size_t i = 0; i < baseline_kp_grid.size(); ++i) {
+    if (!(baseline_kp_grid[i] > 0.0) || !std::isfinite(baseline_kp_grid[i])) {
+      return InvalidArgument("baseline_kp_grid[" + std::to_string(i) + "]", "must be > 0");
+    }
+  }
+  if (reference_grid_count < 0 || reference_grid_count == 1) {
+    return InvalidArgument("reference_grid_count", "must be 0 (skip) or >= 2");
+  }
+  return Status::Ok();
+}
+
+Status WeightingRequest::Validate() const {
+  RDESIGN_RETURN_IF_ERROR(plant.Validate());
+  RDESIGN_RETURN_IF_ERROR(options.Validate());
+  if (!perturbation && !experiments) {
+    return InvalidArgument("perturbation", "give \"perturbation\", \"experiments\" or both");
+  }
+  if (perturbation) RDESIGN_RETURN_IF_ERROR(perturbation->Validate());
+  if (frequencies_rad_s.size() < 2) {
+    return InvalidArgument("frequencies_rad_s", "at least 2 frequencies are needed");
+  }
+  if (experiments) {
+    if (experiments->num_inputs() != 2 || experiments->num_outputs() != 2) {
+      return InvalidArgument("experiments", "the DIDO plant has 2 inputs and 2 outputs");
+    }
+    if (experiments->frequencies_rad_s != frequencies_rad_s) {
+      return InvalidArgument("experiments.frequencies_rad_s",
+                             "must equal the request's frequencies_rad_s");
+    }
+  }
+  return Status::Ok();
+}
+
+std::vector<double> WcTargetOnGrid(const stewart::DidoPlant& plant, const CoverFit& fit,
+                                   const std::vector<double>& frequencies) {
+  std::vector<double> f(frequencies.size());
+  for (size_t k = 0; k < frequencies.size(); ++k) {
+    const double smin = SigmaMin2(stewart::SpeedResponse(plant, frequencies[k]));
+    f[k] = WcTarget(frequencies[k], smin, fit.b_prime, fit.c1, fit.c2);
+  }
+  return f;
+}
+
+StatusOr<ErrorEnvelope> ComputeErrorEnvelope(const WeightingRequest& request,
+                                             const RunControl& control) {
+  const std::vector<double>& w = request.frequencies_rad_s;
+  const std::vector<Eigen::Matrix2cd> nominal = stewart::AngleResponse(request.plant, w);
+  ErrorEnvelope envelope(w.size());
+  int source = 0;
+  if (request.perturbation) {
+    const stewart::PerturbationSpec& spec = *request.perturbation;
+    for (int k = 0; k < spec.count; ++k, ++source) {
+      if (k % 64 == 0) {
+        RDESIGN_RETURN_IF_ERROR(control.Check("the perturbed models"));
+        control.Report(static_cast<double>(k) / spec.count, "models");
+      }
+      const stewart::DidoPlant model = stewart::PerturbedPlant(request.plant, spec, k);
+      AccumulateError(nominal, stewart::AngleResponse(model, w), request.options.error_form, source,
+                      &envelope);
+    }
+  }
+  if (request.experiments) {
+    const auto& experiments = request.experiments->experiments;
+    for (size_t k = 0; k < experiments.size(); ++k, ++source) {
+      std::vector<Eigen::Matrix2cd> measured(w.size());
+      for (size_t i = 0; i < w.size(); ++i) measured[i] = experiments[k].response[i];
+      AccumulateError(nominal, measured, request.options.error_form, source, &envelope);
+    }
+  }
+  for (size_t i = 0; i < w.size(); ++i) {
+    if (!std::isfinite(envelope.e[i])) {
+      const int s = envelope.worst_source[i];
+      const int models = request.perturbation ? request.perturbation->count : 0;
+      const std::string what =
+          s < models ? "perturbed model " + std::to_string(s)
+                     : "experiment \"" + request.experiments->experiments[s - models].id + "\"";
+      return InvalidArgument(s < models
+                                 ? "perturbation"
+                                 : "experiments.experiments[" + std::to_string(s - models) + "]",
+                             "the error of " + what + " is not finite at " + std::to_string(w[i]) +
+                                 " rad/s (the matrix the error form inverts is singular)");
+    }
+  }
+  return envelope;
+}
+
+StatusOr<WeightingResult> DesignWeighting(const WeightingRequest& request,
+                                          const RunControl& control) {
+  RDESIGN_RETURN_IF_ERROR(request.Validate());
+  const Clock::time_point start = Clock::now();
+  WeightingResult result;
+  const std::vector<double>& w = request.frequencies_rad_s;
+  const WeightingOptions& options = request.options;
+  result.num_models = request.perturbation ? request.perturbation->count : 0;
+  result.num_experiments =
+      request.experiments ? static_cast<int>(request.experiments->experiments.size()) : 0;
+
+  Clock::time_point t0 = Clock::now();
+  RDESIGN_ASSIGN_OR_RETURN(ErrorEnvelope envelope, ComputeErrorEnvelope(request, control));
+  result.problem.frequencies_rad_s = w;
+  result.problem.e = envelope.e;
+  result.worst_source = envelope.worst_source;
+  result.problem.sigma_g0.resize(w.size());
+  for (size_t i = 0; i < w.size(); ++i) {
+    result.problem.sigma_g0[i] = SigmaMax2(stewart::SpeedResponse(request.plant, w[i]));
+  }
+  RDESIGN_RETURN_IF_ERROR(result.problem.Validate());
+  result.timing.errors_ms = MsSince(t0);
+
+  t0 = Clock::now();
+  const std::vector<double> baseline_grid = options.baseline_kp_grid.empty()
+                                                ? LogKpGrid(w.front(), w.back(), 31)
+                                                : options.baseline_kp_grid;
+  result.baseline = FitPaperGrid(result.problem, baseline_grid);
+  result.timing.baseline_ms = MsSince(t0);
+  RDESIGN_RETURN_IF_ERROR(control.Check("the grid baseline"));
+
+  t0 = Clock::now();
+  result.ceres = FitJointCeres(result.problem, options.joint, control);
+  result.timing.ceres_ms = MsSince(t0);
+  RDESIGN_RETURN_IF_ERROR(control.Check("the joint Ceres fit"));
+  if (!result.ceres.is_success()) {
+    return InternalError("the joint fit failed: " + result.ceres.summary);
+  }
+
+  if (options.reference_grid_count > 0) {
+    t0 = Clock::now();
+    const double kp_min = options.joint.kp_min > 0.0 ? options.joint.kp_min : w.front() / 100.0;
+    const double kp_max = options.joint.kp_max > 0.0 ? options.joint.kp_max : w.back() * 100.0;
+    result.reference =
+        FitConstrainedGrid(result.problem, LogKpGrid(kp_min, kp_max, options.reference_grid_count));
+    result.timing.reference_ms = MsSince(t0);
+    RDESIGN_RETURN_IF_ERROR(control.Check("the reference grid"));
+  }
+
+  t0 = Clock::now();
+  result.g0 = stewart::SpeedTransferMatrix(request.plant);
+  result.wc = FitWcFor(request.plant, result.ceres, w, options.wc);
+  if (!result.wc.is_success()) return InternalError("the W_c fit failed: " + result.wc.summary);
+  result.wtm = MakeWtm(result.wc.wc, result.ceres.c1, result.ceres.c2, result.g0);
+  result.baseline_wc = FitWcFor(request.plant, result.baseline, w, options.wc);
+  if (result.baseline_wc.is_success()) {
+    result.baseline_wtm =
+        MakeWtm(result.baseline_wc.wc, result.baseline.c1, result.baseline.c2, result.g0);
+  }
+  result.timing.wc_ms = MsSince(t0);
+  result.timing.total_ms = MsSince(start);
+  result.success = true;
+  result.summary = "kp = " + std::to_string(result.ceres.kp) +
+                   ", b' = " + std::to_string(result.ceres.b_prime) +
+                   ", c1 = " + std::to_string(result.ceres.c1) +
+                   ", min margin = " + std::to_string(result.ceres.min_margin);
+  return result;
+}
+
+}  // namespace rdesign::weighting
