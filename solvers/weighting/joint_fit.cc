@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <string>
 
 #include "rdesign/weighting/weighting.h"
 
@@ -29,6 +30,7 @@ class ProjectedObjective final : public ceres::FirstOrderFunction {
 
   bool Evaluate(const double* parameters, double* cost, double* gradient) const override {
     const double t = parameters[0];
+    ++evaluations_;
     if (!std::isfinite(t)) return false;
     // Outside [t_min, t_max]: phi at the nearest end plus a quadratic wall, so the line
     // search is pushed back instead of seeing a flat (zero-gradient) plateau.
@@ -45,12 +47,14 @@ class ProjectedObjective final : public ceres::FirstOrderFunction {
     return true;
   }
   int NumParameters() const override { return 1; }
+  int evaluations() const { return evaluations_; }
 
  private:
   const CoverProblem& problem_;
   double t_min_;
   double t_max_;
   double scale_;
+  mutable int evaluations_ = 0;
 };
 
 class StopOnControl final : public ceres::IterationCallback {
@@ -136,6 +140,61 @@ Status JointFitOptions::Validate() const {
   return Status::Ok();
 }
 
+namespace {
+
+struct LocalSolve {
+  double t = 0.0;
+  double objective = 0.0;
+  int iterations = 0;
+  int evaluations = 0;
+  std::string termination;
+};
+
+// One BFGS descent of phi over t = log kp from `t_start`.
+StatusOr<LocalSolve> DescendFrom(const CoverProblem& problem, const JointFitOptions& options,
+                                 double t_start, double t_min, double t_max,
+                                 const RunControl& control) {
+  const double start_objective =
+      SolveCoverLeastSquares(BoundBasis(problem, std::exp(t_start)), problem.e).objective;
+  // Scale the cost to about 1 at the start, so the tolerances are relative.
+  const double scale = start_objective > 0.0 ? start_objective : 1.0;
+  ceres::GradientProblemSolver::Options solver_options;
+  solver_options.line_search_direction_type = ceres::BFGS;
+  solver_options.max_num_iterations = options.max_iterations;
+  solver_options.function_tolerance = options.function_tolerance;
+  solver_options.gradient_tolerance = options.gradient_tolerance;
+  solver_options.parameter_tolerance = 1e-12;
+  solver_options.logging_type = ceres::SILENT;
+  // Bisection: phi is exactly flat in places, where polynomial interpolation degenerates.
+  solver_options.line_search_interpolation_type = ceres::BISECTION;
+  StopOnControl stop(control);
+  solver_options.callbacks.push_back(&stop);
+  auto* objective = new ProjectedObjective(problem, t_min, t_max, scale);
+  ceres::GradientProblem gradient_problem(objective);
+  ceres::GradientProblemSolver::Summary summary;
+  LocalSolve local;
+  local.t = t_start;
+  ceres::Solve(solver_options, gradient_problem, &local.t, &summary);
+  RDESIGN_RETURN_IF_ERROR(stop.status);
+  if (summary.termination_type == ceres::FAILURE || !std::isfinite(local.t)) {
+    return InternalError("Ceres failed: " + summary.message);
+  }
+  local.t = std::clamp(local.t, t_min, t_max);
+  local.objective =
+      SolveCoverLeastSquares(BoundBasis(problem, std::exp(local.t)), problem.e).objective;
+  // A line search never returns worse than its start; keep the start if rounding says so.
+  if (!(local.objective <= start_objective)) {
+    local.t = t_start;
+    local.objective = start_objective;
+  }
+  local.iterations = std::max(0, static_cast<int>(summary.iterations.size()) - 1);
+  local.evaluations = objective->evaluations();
+  local.termination = ceres::TerminationTypeToString(summary.termination_type);
+  return local;
+}
+
+}  // namespace
+
 CoverFit FitJointCeres(const CoverProblem& problem, const JointFitOptions& options,
                        const RunControl& control) {
   CoverFit fit;
@@ -152,45 +211,40 @@ CoverFit FitJointCeres(const CoverProblem& problem, const JointFitOptions& optio
   const double w_max = problem.frequencies_rad_s.back();
   const double kp_min = options.kp_min > 0.0 ? options.kp_min : w_min / 100.0;
   const double kp_max = options.kp_max > 0.0 ? options.kp_max : w_max * 100.0;
-  double kp_start = options.kp_start;
-  if (kp_start == 0.0) {
-    const RelaxedStart relaxed = SolveRelaxedCover(problem);
-    kp_start = relaxed.c2 > 0.0 ? relaxed.kp : kp_min;
-  }
-  kp_start = std::clamp(kp_start, kp_min, kp_max);
-  fit.start_kp = kp_start;
-
   const double t_min = std::log(kp_min);
   const double t_max = std::log(kp_max);
-  double t = std::log(kp_start);
-  // Scale the cost to about 1 at the start, so the tolerances are relative.
-  const double start_objective =
-      SolveCoverLeastSquares(BoundBasis(problem, kp_start), problem.e).objective;
-  const double scale = start_objective > 0.0 ? start_objective : 1.0;
 
-  ceres::GradientProblemSolver::Options solver_options;
-  solver_options.line_search_direction_type = ceres::BFGS;
-  solver_options.max_num_iterations = options.max_iterations;
-  solver_options.function_tolerance = options.function_tolerance;
-  solver_options.gradient_tolerance = options.gradient_tolerance;
-  solver_options.parameter_tolerance = 1e-12;
-  solver_options.logging_type = ceres::SILENT;
-  StopOnControl stop(control);
-  solver_options.callbacks.push_back(&stop);
-  ceres::GradientProblem gradient_problem(new ProjectedObjective(problem, t_min, t_max, scale));
-  ceres::GradientProblemSolver::Summary summary;
-  ceres::Solve(solver_options, gradient_problem, &t, &summary);
-  if (!stop.status.ok()) {
-    fit.summary = stop.status.ToString();
-    return fit;
+  // Starts. phi(kp) can be flat (exactly, where the optimal c1 is 0, or nearly, as kp -> 0)
+  // and has local maxima in measured cases, so no single local start is robust. Default: the
+  // convex relaxation's kp, both ends of the interval, and one start per decade in between
+  // (deterministic); each is refined by Ceres and the best kept. A given kp_start is used alone.
+  std::vector<double> starts;
+  if (options.kp_start > 0.0) {
+    starts.push_back(std::clamp(options.kp_start, kp_min, kp_max));
+  } else {
+    const RelaxedStart relaxed = SolveRelaxedCover(problem);
+    starts.push_back(relaxed.c2 > 0.0 ? std::clamp(relaxed.kp, kp_min, kp_max) : kp_min);
+    starts.push_back(kp_min);
+    starts.push_back(kp_max);
+    for (double kp = kp_min * 10.0; kp < kp_max; kp *= 10.0) starts.push_back(kp);
   }
-  fit.iterations = static_cast<int>(summary.iterations.size()) - 1;
-  fit.evaluations = summary.num_cost_evaluations;
-  if (summary.termination_type == ceres::FAILURE || !std::isfinite(t)) {
-    fit.summary = "Ceres failed: " + summary.message;
-    return fit;
+  LocalSolve best;
+  best.objective = std::numeric_limits<double>::infinity();
+  for (double start : starts) {
+    auto local = DescendFrom(problem, options, std::log(start), t_min, t_max, control);
+    if (!local.ok()) {
+      fit.summary = local.status().ToString();
+      return fit;
+    }
+    fit.iterations += local->iterations;
+    fit.evaluations += local->evaluations;
+    if (local->objective < best.objective) {
+      best = *local;
+      fit.start_kp = start;
+    }
   }
-  fit.kp = std::exp(std::clamp(t, t_min, t_max));
+  fit.grid_size = static_cast<int>(starts.size());
+  fit.kp = std::exp(best.t);
   const std::vector<double> x = BoundBasis(problem, fit.kp);
   const LinearFit inner = SolveCoverLeastSquares(x, problem.e);
   fit.b_prime = inner.b;
@@ -202,10 +256,11 @@ CoverFit FitJointCeres(const CoverProblem& problem, const JointFitOptions& optio
   for (size_t i = 0; i < x.size(); ++i) fit.d[i] = inner.b + inner.c * x[i];
   fit.success = true;
   const bool at_bound = fit.kp <= kp_min * (1 + 1e-9) || fit.kp >= kp_max * (1 - 1e-9);
-  fit.summary = std::string("Ceres BFGS on log kp with exact constrained (b', c1): ") +
-                ceres::TerminationTypeToString(summary.termination_type) + " after " +
-                std::to_string(fit.iterations) + " iterations" +
-                (at_bound ? "; kp is at the end of its search interval" : "");
+  fit.summary = "Ceres BFGS on log kp with exact constrained (b', c1), " +
+                std::to_string(starts.size()) +
+                " start(s), best from kp = " + std::to_string(fit.start_kp) + ": " +
+                best.termination + "; " + std::to_string(fit.iterations) + " iterations in all" +
+                (at_bound ? "; kp is at an end of its search interval" : "");
   return fit;
 }
 

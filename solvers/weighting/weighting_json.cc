@@ -193,6 +193,7 @@ json WeightingResultToJson(const WeightingRequest& request, const WeightingResul
   out["G0"] = TmJson(result.g0, "nominal speed response (I + G1 G2)^-1 G1");
   out["solver"] = {{"method", fit.method},
                    {"start_kp", fit.start_kp},
+                   {"starts", fit.grid_size},
                    {"iterations", fit.iterations},
                    {"cost_evaluations", fit.evaluations},
                    {"summary", fit.summary}};
@@ -242,7 +243,8 @@ json WeightingResultToJson(const WeightingRequest& request, const WeightingResul
       "sigma_max(G_F0) = sigma_max(G0)";
   interpretation["constraint"] =
       "d_i >= e_i kept exact: (b', c1) is the exact constrained least-squares solution for each "
-      "kp (variable projection); Ceres minimises over log kp from the convex-relaxation start";
+      "kp (variable projection); Ceres (BFGS) minimises over log kp from a deterministic "
+      "multi-start: the convex relaxation's kp, both ends of the kp interval, one per decade";
   interpretation["sign_constraints"] = "b' >= 0 and c1 >= 0 (closure of the paper's > 0)";
   interpretation["baseline"] =
       "paper eq. (10): plain least squares per kp on a grid, no covering constraint; its "

@@ -98,7 +98,8 @@ struct CoverFit {
   double objective = 0.0;
   double min_margin = 0.0;
   std::vector<double> d;  // b' + c1 x_i(kp)
-  // Grid methods: number of kp values tried. Ceres: iterations and cost evaluations.
+  // Grid methods: number of kp values tried; Ceres: number of starts. Ceres: iterations and
+  // cost evaluations summed over the starts, and the start the best descent came from.
   int grid_size = 0;
   int iterations = 0;
   int evaluations = 0;
@@ -129,15 +130,16 @@ struct JointFitOptions {
   // band. Must satisfy 0 < kp_min < kp_max when given.
   double kp_min = 0.0;
   double kp_max = 0.0;
-  // Start; 0 (default) means kp of SolveRelaxedCover (deterministic). phi(kp) is flat for
-  // kp << w_min and kp >> w_max and can have a local maximum in between, so a start on the
-  // wrong plateau converges to that plateau's local minimum.
+  // Start; 0 (default): the deterministic multi-start (kp of SolveRelaxedCover, kp_min,
+  // kp_max and one start per decade between them; the best descent wins). phi(kp) can be flat
+  // and have local maxima, so one local descent alone is not robust. A positive kp_start is
+  // used alone (a start on the wrong plateau then ends at that plateau's local minimum).
   double kp_start = 0.0;
   // Ceres line-search iterations, default 100.
   int max_iterations = 100;
-  // Ceres tolerances on the relative change of phi and on the gradient, defaults 1e-12, 1e-10.
+  // Ceres tolerances on the relative change of phi and on the gradient, defaults 1e-12, 1e-14.
   double function_tolerance = 1e-12;
-  double gradient_tolerance = 1e-10;
+  double gradient_tolerance = 1e-14;
   Status Validate() const;
 };
 CoverFit FitJointCeres(const CoverProblem& problem, const JointFitOptions& options,

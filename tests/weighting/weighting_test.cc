@@ -1,0 +1,397 @@
+#include "rdesign/weighting/weighting.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include "rdesign/core/frequency.h"
+#include "rdesign/weighting/design.h"
+
+namespace rdesign::weighting {
+namespace {
+
+using Complex = std::complex<double>;
+
+stewart::PerturbationSpec PaperSpec(int count, uint64_t seed) {
+  stewart::PerturbationSpec spec;
+  for (const char* name : {"Ke", "KV", "Ks", "Kc", "Kf", "J"}) {
+    for (int p = 0; p < 10; ++p) {
+      if (stewart::LegParameterNames()[p] == name) spec.leg[p] = 0.05;
+    }
+  }
+  spec.J12 = 0.05;
+  spec.count = count;
+  spec.seed = seed;
+  return spec;
+}
+
+WeightingRequest PaperRequest() {
+  WeightingRequest r;
+  r.plant = stewart::PaperExamplePlant();
+  r.perturbation = PaperSpec(100, 1);
+  r.frequencies_rad_s = MakeFrequencyGrid(1.0, 1000.0, 60, GridSpacing::kLog);
+  return r;
+}
+
+CoverProblem ProblemOf(const WeightingRequest& request) {
+  CoverProblem problem;
+  problem.frequencies_rad_s = request.frequencies_rad_s;
+  problem.e = ComputeErrorEnvelope(request).value().e;
+  for (double w : request.frequencies_rad_s) {
+    problem.sigma_g0.push_back(SigmaMax2(stewart::SpeedResponse(request.plant, w)));
+  }
+  return problem;
+}
+
+// A shared, computed-once paper design (the W_c tests read it).
+const WeightingResult& PaperResult() {
+  static const WeightingResult result = DesignWeighting(PaperRequest()).value();
+  return result;
+}
+
+TEST(Sigma2x2, ClosedFormMatchesTheSvd) {
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n(0.0, 1.0);
+  for (int k = 0; k < 50; ++k) {
+    Eigen::Matrix2cd a;
+    for (int i = 0; i < 4; ++i)
+      a(i / 2, i % 2) = Complex(n(rng), n(rng)) * std::pow(10.0, k % 7 - 3);
+    Eigen::JacobiSVD<Eigen::Matrix2cd> svd(a);
+    EXPECT_NEAR(SigmaMax2(a), svd.singularValues()[0], 1e-12 * svd.singularValues()[0]);
+    EXPECT_NEAR(SigmaMin2(a), svd.singularValues()[1], 1e-9 * svd.singularValues()[0]);
+    EXPECT_NEAR(SigmaMax2(a), SigmaMax(a), 1e-12 * SigmaMax(a));
+  }
+}
+
+TEST(ErrorEnvelope, IsZeroForUnperturbedModels) {
+  for (ErrorForm form : {ErrorForm::kOutputInverseMultiplicative, ErrorForm::kInputMultiplicative,
+                         ErrorForm::kAdditive}) {
+    WeightingRequest r = PaperRequest();
+    r.perturbation = stewart::PerturbationSpec();  // all spreads 0
+    r.perturbation->count = 5;
+    r.options.error_form = form;
+    const ErrorEnvelope env = ComputeErrorEnvelope(r).value();
+    for (double e : env.e) EXPECT_EQ(e, 0.0) << ErrorFormName(form);
+  }
+}
+
+// Only the amplifier gains perturbed: P_k = P0 D_k with D_k = diag(KV_k / KV0). Then
+// P0^-1 (P_k - P0) = D_k - I (input-multiplicative error = max |delta|, coupling or not), and
+// with J12 = 0 the output inverse-multiplicative error is max |1/(1+delta) - 1|.
+TEST(ErrorEnvelope, AmplifierGainErrorsHaveTheirClosedForms) {
+  WeightingRequest r = PaperRequest();
+  stewart::PerturbationSpec spec;
+  spec.leg[7] = 0.08;  // KV
+  spec.count = 30;
+  spec.seed = 11;
+  r.perturbation = spec;
+  double max_delta = 0.0, max_inverse = 0.0;
+  for (int k = 0; k < spec.count; ++k) {
+    const stewart::DidoPlant m = stewart::PerturbedPlant(r.plant, spec, k);
+    for (int leg = 0; leg < 2; ++leg) {
+      const double ratio = m.legs[leg].KV / r.plant.legs[leg].KV;
+      max_delta = std::max(max_delta, std::abs(ratio - 1.0));
+      max_inverse = std::max(max_inverse, std::abs(1.0 / ratio - 1.0));
+    }
+  }
+  r.options.error_form = ErrorForm::kInputMultiplicative;
+  const ErrorEnvelope input = ComputeErrorEnvelope(r).value();
+  for (double e : input.e) EXPECT_NEAR(e, max_delta, 1e-9);
+  r.plant.J12 = 0.0;
+  r.options.error_form = ErrorForm::kOutputInverseMultiplicative;
+  const ErrorEnvelope output = ComputeErrorEnvelope(r).value();
+  for (double e : output.e) EXPECT_NEAR(e, max_inverse, 1e-12);
+}
+
+// Three points solved by hand: x = (1, 2, 3), e = (1, 2, 2).
+//  Plain least squares: c = S_xe / S_xx = 1 / 2, b = 5/3 - 2 c = 2/3, residuals (1/6, -1/3, 1/6),
+//  objective 1/6, margin -1/3.
+//  Constrained: the middle point is active, b = 2 - 2c, residuals (1 - c, 0, c), minimised at
+//  c = 1/2, b = 1, objective 1/2 (KKT: lambda = 2 sum r = 2 >= 0 and 2 sum r x = 4 = lambda x_2).
+TEST(CoverLeastSquares, MatchesTheHandSolvedThreePointCase) {
+  const std::vector<double> x = {1.0, 2.0, 3.0};
+  const std::vector<double> e = {1.0, 2.0, 2.0};
+  const LinearFit plain = SolvePlainLeastSquares(x, e);
+  EXPECT_NEAR(plain.c, 0.5, 1e-15);
+  EXPECT_NEAR(plain.b, 2.0 / 3.0, 1e-15);
+  EXPECT_NEAR(plain.objective, 1.0 / 6.0, 1e-15);
+  EXPECT_NEAR(plain.min_margin, -1.0 / 3.0, 1e-15);
+  const LinearFit exact = SolveCoverLeastSquares(x, e);
+  EXPECT_NEAR(exact.c, 0.5, 1e-15);
+  EXPECT_NEAR(exact.b, 1.0, 1e-15);
+  EXPECT_NEAR(exact.objective, 0.5, 1e-15);
+  EXPECT_GE(exact.min_margin, 0.0);
+}
+
+// The paper's grid step goes through the same hand-solved numbers: with sigma chosen so that
+// x_i(kp) = (1, 2, 3) at kp = 2, FitPaperGrid reports eq. (10)'s solution and its violation.
+TEST(PaperGridBaseline, ReportsTheHandSolvedLeastSquaresAndItsViolation) {
+  CoverProblem problem;
+  problem.frequencies_rad_s = {1.0, 2.0, 4.0};
+  problem.e = {1.0, 2.0, 2.0};
+  const double kp = 2.0;
+  for (int i = 0; i < 3; ++i) {
+    const double w = problem.frequencies_rad_s[i];
+    problem.sigma_g0.push_back((i + 1.0) / (w * std::hypot(w, kp)));
+  }
+  const CoverFit fit = FitPaperGrid(problem, {kp});
+  ASSERT_TRUE(fit.is_success());
+  EXPECT_NEAR(fit.b_prime, 2.0 / 3.0, 1e-14);
+  EXPECT_NEAR(fit.c1, 0.5, 1e-14);
+  EXPECT_NEAR(fit.c2, 1.0, 1e-14);
+  EXPECT_NEAR(fit.objective, 1.0 / 6.0, 1e-14);
+  EXPECT_NEAR(fit.min_margin, -1.0 / 3.0, 1e-14);
+}
+
+// An independent second method for the exact inner problem: enumerate every candidate
+// active set (none; each single constraint, including b = 0 and c = 0; each pair), solve its
+// equality-constrained least squares, keep the feasible ones, take the best.
+LinearFit BruteForceCover(const std::vector<double>& x, const std::vector<double>& e) {
+  const int n = static_cast<int>(x.size());
+  // Constraint k: a_k . (b, c) >= r_k; rows 0..n-1 the covering ones, n: b >= 0, n+1: c >= 0.
+  std::vector<Eigen::Vector2d> a;
+  std::vector<double> rhs;
+  for (int i = 0; i < n; ++i) {
+    a.emplace_back(1.0, x[i]);
+    rhs.push_back(e[i]);
+  }
+  a.emplace_back(1.0, 0.0);
+  rhs.push_back(0.0);
+  a.emplace_back(0.0, 1.0);
+  rhs.push_back(0.0);
+  Eigen::Matrix2d h = Eigen::Matrix2d::Zero();
+  Eigen::Vector2d g = Eigen::Vector2d::Zero();
+  for (int i = 0; i < n; ++i) {
+    h += a[i] * a[i].transpose();
+    g += a[i] * e[i];
+  }
+  auto objective = [&](const Eigen::Vector2d& z) {
+    double sum = 0.0;
+    for (int i = 0; i < n; ++i) sum += std::pow(z[0] + z[1] * x[i] - e[i], 2);
+    return sum;
+  };
+  auto feasible = [&](const Eigen::Vector2d& z) {
+    for (size_t k = 0; k < a.size(); ++k) {
+      if (a[k].dot(z) < rhs[k] - 1e-10) return false;
+    }
+    return true;
+  };
+  LinearFit best;
+  best.objective = std::numeric_limits<double>::infinity();
+  auto consider = [&](const Eigen::Vector2d& z) {
+    if (feasible(z) && objective(z) < best.objective) {
+      best.b = z[0];
+      best.c = z[1];
+      best.objective = objective(z);
+    }
+  };
+  consider(h.ldlt().solve(g));
+  for (size_t k = 0; k < a.size(); ++k) {
+    // min (1/2) z'Hz - g'z s.t. a_k'z = r_k: KKT system.
+    Eigen::Matrix3d kkt = Eigen::Matrix3d::Zero();
+    kkt.topLeftCorner<2, 2>() = h;
+    kkt.block<2, 1>(0, 2) = a[k];
+    kkt.block<1, 2>(2, 0) = a[k].transpose();
+    Eigen::Vector3d r(g[0], g[1], rhs[k]);
+    consider(kkt.fullPivLu().solve(r).head<2>());
+    for (size_t l = k + 1; l < a.size(); ++l) {
+      Eigen::Matrix2d m;
+      m.row(0) = a[k].transpose();
+      m.row(1) = a[l].transpose();
+      if (std::abs(m.determinant()) < 1e-14) continue;
+      consider(m.inverse() * Eigen::Vector2d(rhs[k], rhs[l]));
+    }
+  }
+  return best;
+}
+
+TEST(CoverLeastSquares, AgreesWithActiveSetEnumerationOnRandomProblems) {
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int trial = 0; trial < 300; ++trial) {
+    const int n = 3 + trial % 9;
+    std::vector<double> x(n), e(n);
+    for (int i = 0; i < n; ++i) {
+      x[i] = std::pow(10.0, 3.0 * u(rng));
+      e[i] = trial % 3 == 0 ? 0.2 + 0.3 * u(rng) : 0.1 + 1e-3 * x[i] * u(rng) + 0.2 * u(rng);
+    }
+    const LinearFit fast = SolveCoverLeastSquares(x, e);
+    const LinearFit brute = BruteForceCover(x, e);
+    EXPECT_GE(fast.min_margin, -1e-12) << "trial " << trial;
+    EXPECT_NEAR(fast.objective, brute.objective, 1e-10 * std::max(1.0, brute.objective))
+        << "trial " << trial;
+  }
+}
+
+// A random Stewart problem: leg parameters within +-30 % of the paper's, coupling from 10 % to
+// 90 % of its positive-definite limit, random spreads, models and band.
+WeightingRequest RandomStewartRequest(std::mt19937& rng) {
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  WeightingRequest r;
+  r.plant = stewart::PaperExamplePlant();
+  for (auto& leg : r.plant.legs) {
+    for (int p = 0; p < 10; ++p) stewart::LegParameter(leg, p) *= 0.7 + 0.6 * u(rng);
+  }
+  r.plant.J12 = -(0.1 + 0.8 * u(rng)) * std::sqrt(r.plant.legs[0].J * r.plant.legs[1].J);
+  stewart::PerturbationSpec spec = PaperSpec(12 + static_cast<int>(20 * u(rng)), 1 + rng() % 1000);
+  for (double& s : spec.leg) s *= 0.4 + 1.6 * u(rng);
+  spec.J12 *= 0.4 + 1.6 * u(rng);
+  r.perturbation = spec;
+  r.frequencies_rad_s = MakeFrequencyGrid(0.3 + 3.0 * u(rng), 200.0 + 3000.0 * u(rng),
+                                          30 + static_cast<int>(30 * u(rng)), GridSpacing::kLog);
+  return r;
+}
+
+// A random synthetic problem: a smooth sigmoid-shaped e over a random band, with ripple, on
+// the paper plant's sigma_max(G0).
+CoverProblem RandomSyntheticProblem(std::mt19937& rng) {
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  CoverProblem p;
+  const double lo = std::log(0.5 + 5.0 * u(rng)), hi = std::log(300.0 + 3000.0 * u(rng));
+  const int n = 25 + static_cast<int>(40 * u(rng));
+  const double level = 0.05 + 0.5 * u(rng), rise = 0.5 * u(rng) - 0.1;
+  const double centre = lo + (hi - lo) * u(rng), ripple = 0.05 * u(rng);
+  for (int i = 0; i < n; ++i) {
+    const double lw = lo + (hi - lo) * i / (n - 1);
+    const double w = std::exp(lw);
+    p.frequencies_rad_s.push_back(w);
+    p.e.push_back(level * (1.0 + rise * std::tanh(lw - centre)) *
+                  (1.0 + ripple * std::sin(3.0 * lw + 7.0 * u(rng))));
+    p.sigma_g0.push_back(SigmaMax2(stewart::SpeedResponse(stewart::PaperExamplePlant(), w)));
+  }
+  return p;
+}
+
+void ExpectFeasibleAndNoWorseThanTheDenseGrid(const CoverProblem& problem, int label) {
+  const CoverFit ceres = FitJointCeres(problem, JointFitOptions());
+  ASSERT_TRUE(ceres.is_success()) << ceres.summary;
+  const double w_min = problem.frequencies_rad_s.front();
+  const double w_max = problem.frequencies_rad_s.back();
+  const CoverFit grid = FitConstrainedGrid(problem, LogKpGrid(w_min / 100.0, w_max * 100.0, 2001));
+  const double e_max = *std::max_element(problem.e.begin(), problem.e.end());
+  EXPECT_GE(ceres.min_margin, -1e-12 * e_max) << "problem " << label;
+  for (size_t i = 0; i < problem.e.size(); ++i) {
+    EXPECT_GE(ceres.d[i] - problem.e[i], -1e-12 * e_max) << "problem " << label << " i " << i;
+  }
+  EXPECT_LE(ceres.objective, grid.objective * (1.0 + 1e-9) + 1e-18)
+      << "problem " << label << ": Ceres kp " << ceres.kp << " (start " << ceres.start_kp
+      << "), grid kp " << grid.kp;
+  EXPECT_GE(ceres.b_prime, 0.0);
+  EXPECT_GE(ceres.c1, 0.0);
+}
+
+TEST(JointFit, OnTwentyRandomStewartProblemsIsFeasibleAndNoWorseThanTheDenseGrid) {
+  std::mt19937 rng(2024);
+  for (int k = 0; k < 20; ++k) {
+    const WeightingRequest r = RandomStewartRequest(rng);
+    ExpectFeasibleAndNoWorseThanTheDenseGrid(ProblemOf(r), k);
+  }
+}
+
+TEST(JointFit, OnTwentyRandomSyntheticProblemsIsFeasibleAndNoWorseThanTheDenseGrid) {
+  std::mt19937 rng(99);
+  for (int k = 0; k < 20; ++k)
+    ExpectFeasibleAndNoWorseThanTheDenseGrid(RandomSyntheticProblem(rng), k);
+}
+
+TEST(JointFit, ConvergesToTheSameOptimumFromSeveralStarts) {
+  const CoverProblem problem = ProblemOf(PaperRequest());
+  const CoverFit reference = FitJointCeres(problem, JointFitOptions());
+  ASSERT_TRUE(reference.is_success());
+  for (double start : {200.0, 1000.0, 3000.0, 30000.0, 100000.0}) {
+    JointFitOptions options;
+    options.kp_start = start;
+    const CoverFit fit = FitJointCeres(problem, options);
+    ASSERT_TRUE(fit.is_success());
+    EXPECT_NEAR(fit.kp, reference.kp, 1e-3 * reference.kp) << "start " << start;
+    EXPECT_NEAR(fit.objective, reference.objective, 1e-8 * reference.objective)
+        << "start " << start;
+  }
+}
+
+TEST(JointFit, PaperExampleCoversWhereThePaperGridViolates) {
+  const WeightingResult& r = PaperResult();
+  EXPECT_GE(r.ceres.min_margin, 0.0);
+  // The eq. (10) step has no constraint: on this example its best grid point undercuts e_i.
+  EXPECT_LT(r.baseline.min_margin, 0.0);
+  // The constrained optimum over kp beats every constrained grid point.
+  ASSERT_TRUE(r.reference.is_success());
+  EXPECT_LE(r.ceres.objective, r.reference.objective);
+}
+
+TEST(WcFit, BoundsFOnTheCheckGridAndOnAnIndependentDenserGrid) {
+  const WeightingResult& r = PaperResult();
+  ASSERT_TRUE(r.wc.is_success());
+  EXPECT_GE(r.wc.check_frequencies_rad_s.size(), 10 * (r.problem.e.size() - 1) + 1);
+  for (size_t k = 0; k < r.wc.f.size(); ++k) {
+    EXPECT_GE(r.wc.wc_magnitude[k], r.wc.f[k] * (1.0 - 1e-12));
+  }
+  // A grid the fit never saw (97 per data interval, not a multiple of 10 or 20).
+  const std::vector<double> w = DenseLogGrid(r.problem.frequencies_rad_s, 97);
+  const std::vector<double> f = WcTargetOnGrid(PaperRequest().plant, r.ceres, w);
+  double worst_db = 1e9;
+  for (size_t k = 0; k < w.size(); ++k) {
+    worst_db = std::min(worst_db, 20.0 * std::log10(std::abs(r.wc.wc.AtFrequency(w[k])) / f[k]));
+  }
+  EXPECT_GE(worst_db, -1e-3);
+  EXPECT_GE(r.wc.overbound_min_db, -1e-9);
+  EXPECT_GE(r.wc.overbound_max_db, r.wc.overbound_mean_db);
+}
+
+TEST(WcFit, IsStableMinimumPhaseAndOfTheRequestedOrder) {
+  for (int order : {1, 3, 5}) {
+    WeightingRequest request = PaperRequest();
+    request.perturbation->count = 20;
+    request.options.wc.order = order;
+    request.options.reference_grid_count = 0;
+    const WeightingResult r = DesignWeighting(request).value();
+    for (const WcFit* wc : {&r.wc, &r.baseline_wc}) {
+      if (!wc->is_success()) continue;
+      EXPECT_EQ(wc->wc.den().degree(), order);
+      EXPECT_EQ(wc->wc.num().degree(), order);
+      EXPECT_TRUE(wc->wc.IsStable());
+      EXPECT_TRUE(wc->wc.IsMinimumPhase());
+      for (const auto& p : wc->wc.Poles()) EXPECT_LT(p.real(), 0.0);
+      for (const auto& z : wc->wc.Zeros()) EXPECT_LT(z.real(), 0.0);
+      EXPECT_GE(wc->overbound_min_db, -1e-9);
+    }
+  }
+}
+
+// A target that is exactly a first-order rational magnitude, |K (jw + z) / (jw + p)|, must be
+// recovered with a near-zero over-bound.
+TEST(WcFit, RecoversAnExactlyRationalTarget) {
+  const std::vector<double> data = MakeFrequencyGrid(1.0, 1000.0, 30, GridSpacing::kLog);
+  const std::vector<double> fit_w = DenseLogGrid(data, 20), check_w = DenseLogGrid(data, 10);
+  auto target = [](double w) { return 3.0 * std::hypot(w, 50.0) / std::hypot(w, 2.0); };
+  std::vector<double> fit_f, check_f;
+  for (double w : fit_w) fit_f.push_back(target(w));
+  for (double w : check_w) check_f.push_back(target(w));
+  WcFitOptions options;
+  options.order = 1;
+  const WcFit wc = FitWc(fit_w, fit_f, check_w, check_f, options);
+  ASSERT_TRUE(wc.is_success()) << wc.summary;
+  EXPECT_LT(wc.overbound_max_db, 1e-3);
+  EXPECT_NEAR(wc.zeros[0], 50.0, 0.1);
+  EXPECT_NEAR(wc.poles[0], 2.0, 0.01);
+}
+
+TEST(Wtm, EqualsWcTimesShapingTimesSwappedG0) {
+  const WeightingResult& r = PaperResult();
+  const stewart::DidoPlant plant = stewart::PaperExamplePlant();
+  Eigen::Matrix2cd swap;
+  swap << 0, 1, 1, 0;
+  for (double w : {1.0, 30.0, 700.0}) {
+    const Complex s(0.0, w);
+    const Eigen::Matrix2cd expected = r.wc.wc.AtFrequency(w) *
+                                      (r.ceres.c1 * s * s + r.ceres.c2 * s) * swap *
+                                      stewart::SpeedResponse(plant, w);
+    EXPECT_LT((r.wtm.AtFrequency(w) - expected).norm(), 1e-9 * expected.norm()) << w;
+  }
+}
+
+}  // namespace
+}  // namespace rdesign::weighting
