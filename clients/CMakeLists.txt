@@ -5,3 +5,18 @@ target_link_libraries(rdesign_cli_common PUBLIC rdesign::core nlohmann_json::nlo
 
 add_executable(rdesign rdesign/main.cc)
 target_link_libraries(rdesign PRIVATE rdesign::cli_common rdesign::designs CLI11::CLI11)
+
+if(TARGET rdesign_dds)
+  # The service client: instance choice from the status topic, matching, retries, failover.
+  add_library(rdesign_service_client STATIC common/service_client.cc)
+  add_library(rdesign::service_client ALIAS rdesign_service_client)
+  target_include_directories(rdesign_service_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(rdesign_service_client PUBLIC rdesign::dds)
+
+  target_link_libraries(rdesign PRIVATE rdesign::service_client)
+  target_compile_definitions(rdesign PRIVATE RDESIGN_HAVE_SERVICE=1)
+
+  add_executable(rdesign-load rdesign-load/main.cc)
+  target_link_libraries(rdesign-load PRIVATE rdesign::service_client rdesign::cli_common
+                        rdesign::io CLI11::CLI11)
+endif()

@@ -25,7 +25,7 @@ int ServiceMain(int argc, char** argv, std::vector<io::DesignKind> kinds) {
                  "XML profiles (env RDESIGN_DDS_PROFILES_FILE)");
   app.add_option("--instance-id", options.instance_id, "default: <hostname>-<pid>");
   app.add_option("--workers", options.workers, "worker threads")->capture_default_str();
-  app.add_option("--queue", options.queue_capacity, "queued requests before RESOURCE_EXHAUSTED")
+  app.add_option("--queue,--queue-capacity", options.queue_capacity, "queued requests before RESOURCE_EXHAUSTED")
       ->capture_default_str();
   app.add_option("--cache", options.cache_capacity, "replies remembered for retries")
       ->capture_default_str();

@@ -1,13 +1,21 @@
 // rdesign: the command-line client. `rdesign KIND REQUEST.json --local --output RESULT.json`
 // runs a design in-process; the same request goes to the service without --local.
+#include <unistd.h>
+
+#include <algorithm>
 #include <csignal>
+#include <cstdio>
 #include <iostream>
+#include <mutex>
 
 #include <CLI/CLI.hpp>
 
 #include "common/cli_common.h"
 #include "rdesign/io/design_registry.h"
 #include "rdesign/io/json_cursor.h"
+#ifdef RDESIGN_HAVE_SERVICE
+#include "common/service_client.h"
+#endif
 
 namespace {
 std::atomic<bool> g_cancel{false};
@@ -19,7 +27,59 @@ struct Options {
   std::string output_path;
   std::string artifacts_dir;
   bool no_artifacts = false;
+#ifdef RDESIGN_HAVE_SERVICE
+  // Service path (without --local).
+  rdesign::client::ClientOptions client;
+  double timeout_s = 0;
+  double deadline_ms = 0;
+  bool progress = false;
+  bool no_progress = false;
+#endif
 };
+
+#ifdef RDESIGN_HAVE_SERVICE
+// The request to the service; the same result JSON as the local path, or the service's error.
+rdesign::StatusOr<nlohmann::json> RunRemote(const rdesign::io::DesignKind& kind,
+                                            const nlohmann::json& request,
+                                            const Options& options) {
+  rdesign::client::ClientOptions client = options.client;
+  client.kinds = {kind.name};
+  auto service = rdesign::client::ServiceClient::Create(client);
+  if (!service.ok()) return service.status();
+  const bool show_progress = !options.no_progress && (options.progress || isatty(2));
+  std::mutex print_mutex;
+  bool printed = false;
+  rdesign::client::CallOptions call;
+  call.timeout_s = options.timeout_s;
+  call.deadline_ms = options.deadline_ms;
+  call.cancel = &g_cancel;
+  if (show_progress) {
+    call.on_progress = [&](double fraction, const std::string& stage) {
+      std::lock_guard<std::mutex> lock(print_mutex);
+      const int width = 30;
+      const int filled = static_cast<int>(std::clamp(fraction, 0.0, 1.0) * width + 0.5);
+      std::fprintf(stderr, "\r[%s%s] %3d%% %-30.30s", std::string(filled, '#').c_str(),
+                   std::string(width - filled, ' ').c_str(), static_cast<int>(fraction * 100),
+                   stage.c_str());
+      std::fflush(stderr);
+      printed = true;
+    };
+  }
+  rdesign::client::CallResult reply = (*service)->Call(kind.name, request, call);
+  {
+    std::lock_guard<std::mutex> lock(print_mutex);
+    if (printed) std::fprintf(stderr, "\n");
+    call.on_progress = nullptr;
+  }
+  if (!reply.status.ok()) return reply.status;
+  std::cerr << "rdesign: " << kind.name << " answered by " << reply.header.instance_id()
+            << " in " << reply.header.timings().total_ms() << " ms (run "
+            << reply.header.timings().run_ms() << " ms"
+            << (reply.attempts > 1 ? ", " + std::to_string(reply.attempts) + " sends" : "")
+            << ")\n";
+  return std::move(reply.result);
+}
+#endif
 
 int RunKind(const rdesign::io::DesignKind& kind, const Options& options) {
   using rdesign::Status;
@@ -28,15 +88,19 @@ int RunKind(const rdesign::io::DesignKind& kind, const Options& options) {
     rdesign::cli::PrintError("rdesign", request.status());
     return rdesign::cli::ExitCodeFor(request.status());
   }
-  if (!options.local) {
-    const Status status(rdesign::StatusCode::kUnavailable,
-                        "this build has no service transport yet; run with --local");
-    rdesign::cli::PrintError("rdesign", status);
-    return rdesign::cli::ExitCodeFor(status);
+  rdesign::StatusOr<nlohmann::json> result = rdesign::InternalError("not run");
+  if (options.local) {
+    rdesign::RunControl control;
+    control.cancel_flag = &g_cancel;
+    result = kind.run(*request, control);
+  } else {
+#ifdef RDESIGN_HAVE_SERVICE
+    result = RunRemote(kind, *request, options);
+#else
+    result = rdesign::Status(rdesign::StatusCode::kUnavailable,
+                             "this build has no service transport; run with --local");
+#endif
   }
-  rdesign::RunControl control;
-  control.cancel_flag = &g_cancel;
-  auto result = kind.run(*request, control);
   if (!result.ok()) {
     rdesign::cli::PrintError("rdesign", result.status());
     return rdesign::cli::ExitCodeFor(result.status());
@@ -82,6 +146,23 @@ int main(int argc, char** argv) {
     sub->add_option("--artifacts-dir", options.artifacts_dir,
                     "where plots and exports go (default: beside the result)");
     sub->add_flag("--no-artifacts", options.no_artifacts, "write the result JSON only");
+#ifdef RDESIGN_HAVE_SERVICE
+    sub->add_option("--domain", options.client.dds.domain, "DDS domain id (env RDESIGN_DOMAIN)");
+    sub->add_option("--profile", options.client.dds.profile,
+                    "DDS participant profile (env RDESIGN_DDS_PROFILE)");
+    sub->add_option("--profiles-file", options.client.dds.profiles_file,
+                    "DDS XML profiles (env RDESIGN_DDS_PROFILES_FILE)");
+    sub->add_option("--instance", options.client.target_instance,
+                    "send to this rdesignd instance only (default: the least loaded)");
+    sub->add_option("--timeout", options.timeout_s, "give up after this many seconds (0: never)");
+    sub->add_option("--deadline-ms", options.deadline_ms,
+                    "deadline the service enforces for this request (0: none)");
+    sub->add_option("--failover-timeout", options.client.failover_timeout_s,
+                    "seconds to wait for a live service (at start and after a loss)")
+        ->capture_default_str();
+    sub->add_flag("--progress", options.progress, "show progress even if stderr is no terminal");
+    sub->add_flag("--no-progress", options.no_progress, "never show progress");
+#endif
     sub->callback([&options, &kind, &exit_code]() { exit_code = RunKind(kind, options); });
   }
   try {

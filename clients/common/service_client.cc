@@ -1,0 +1,360 @@
+#include "common/service_client.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <functional>
+#include <random>
+
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+
+#include "codec/codec.h"
+#include "rdesignPubSubTypes.h"
+
+namespace rdesign::client {
+namespace {
+
+namespace fdds = eprosima::fastdds::dds;
+using Clock = std::chrono::steady_clock;
+
+std::string DefaultClientId() {
+  char host[128] = {0};
+  gethostname(host, sizeof host - 1);
+  std::random_device random;
+  return std::string(host) + "-" + std::to_string(getpid()) + "-" +
+         std::to_string(random() % 1000000);
+}
+
+Clock::duration Seconds(double s) {
+  return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
+}
+
+}  // namespace
+
+StatusOr<std::unique_ptr<ServiceClient>> ServiceClient::Create(ClientOptions options) {
+  if (options.client_id.empty()) options.client_id = DefaultClientId();
+  if (options.client_id.find('\'') != std::string::npos) {
+    return InvalidArgument("client_id", "must not contain a quote");
+  }
+  std::unique_ptr<ServiceClient> self(new ServiceClient(options));
+  RDESIGN_ASSIGN_OR_RETURN(self->participant_,
+                           dds::Participant::Create(options.dds, "rdesign " + options.client_id));
+  {
+    std::random_device random;
+    // Request ids start at a random point so that a restarted client reusing its client id
+    // never collides with replies the service still remembers.
+    self->next_request_id_ = (static_cast<std::uint64_t>(random()) << 20) + 1;
+  }
+  ServiceClient* raw = self.get();
+  fdds::Topic* status_topic = self->participant_->GetTopic(
+      dds::kStatusTopic, fdds::TypeSupport(new idl::ServiceStatusPubSubType()));
+  fdds::Topic* progress_topic = self->participant_->GetTopic(
+      dds::kProgressTopic, fdds::TypeSupport(new idl::ProgressPubSubType()));
+  fdds::Topic* cancel_topic = self->participant_->GetTopic(
+      dds::kCancelTopic, fdds::TypeSupport(new idl::CancelPubSubType()));
+  self->status_listener_.on_data = [raw] { raw->OnStatus(); };
+  self->status_reader_ = self->participant_->CreateReader(status_topic, "rdesign_status_reader",
+                                                          &self->status_listener_);
+  self->progress_filter_ = self->participant_->CreateFilter(
+      std::string(dds::kProgressTopic) + "/for/" + options.client_id, progress_topic,
+      "client_id = %0", {dds::SqlString(options.client_id)});
+  self->progress_listener_.on_data = [raw] { raw->OnProgress(); };
+  self->progress_reader_ = self->participant_->CreateReader(
+      self->progress_filter_, "rdesign_progress_reader", &self->progress_listener_);
+  self->cancel_writer_ =
+      self->participant_->CreateWriter(cancel_topic, "rdesign_cancel_writer", nullptr);
+  if (self->status_reader_ == nullptr || self->progress_reader_ == nullptr ||
+      self->cancel_writer_ == nullptr) {
+    return Unavailable("cannot create the status/progress/cancel endpoints");
+  }
+  for (const auto& kind : options.kinds) {
+    RDESIGN_RETURN_IF_ERROR(self->Endpoint(kind).status());
+  }
+  return self;
+}
+
+ServiceClient::~ServiceClient() {
+  // Endpoints and readers first: their listeners point into this object.
+  {
+    std::lock_guard<std::mutex> lock(endpoints_mutex_);
+    endpoints_.clear();
+  }
+  if (participant_ != nullptr) {
+    participant_->DeleteReader(status_reader_);
+    participant_->DeleteReader(progress_reader_);
+    if (progress_filter_ != nullptr) {
+      participant_->get()->delete_contentfilteredtopic(progress_filter_);
+    }
+  }
+  participant_.reset();
+}
+
+std::uint64_t ServiceClient::NewRequestId() { return next_request_id_++; }
+
+StatusOr<dds::ClientEndpoint*> ServiceClient::Endpoint(const std::string& kind) {
+  std::lock_guard<std::mutex> lock(endpoints_mutex_);
+  if (auto it = endpoints_.find(kind); it != endpoints_.end()) return it->second.get();
+  RDESIGN_ASSIGN_OR_RETURN(
+      auto endpoint, dds::MakeClientEndpoint(*participant_, kind, options_.client_id,
+                                             [this, kind] { OnReplies(kind); }));
+  dds::ClientEndpoint* raw = endpoint.get();
+  endpoints_[kind] = std::move(endpoint);
+  return raw;
+}
+
+void ServiceClient::OnReplies(const std::string& kind) {
+  dds::ClientEndpoint* endpoint = nullptr;
+  {
+    std::lock_guard<std::mutex> lock(endpoints_mutex_);
+    auto it = endpoints_.find(kind);
+    if (it == endpoints_.end()) return;  // during construction; taken on the next callback
+    endpoint = it->second.get();
+  }
+  dds::ReceivedReply reply;
+  while (endpoint->TakeReply(&reply)) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto it = pending_.find(reply.header.request_id());
+    if (it == pending_.end() || it->second.done) {
+      ++duplicates_;
+    } else {
+      it->second.done = true;
+      it->second.reply = std::move(reply);
+    }
+    reply = dds::ReceivedReply();
+  }
+  changed_.notify_all();
+}
+
+void ServiceClient::OnStatus() {
+  idl::ServiceStatus status;
+  fdds::SampleInfo info;
+  std::lock_guard<std::mutex> lock(mutex_);
+  while (status_reader_->take_next_sample(&status, &info) == ReturnCode_t::RETCODE_OK) {
+    if (info.valid_data) {
+      InstanceInfo& instance = instances_[status.instance_id()];
+      instance.status = status;
+      instance.last_seen = Clock::now();
+      instance.alive = info.instance_state == fdds::ALIVE_INSTANCE_STATE;
+    } else {
+      // Disposed or no writer left: find it by its key's handle.
+      for (auto& [id, instance] : instances_) {
+        idl::ServiceStatus key;
+        key.instance_id(id);
+        if (status_reader_->lookup_instance(&key) == info.instance_handle) instance.alive = false;
+      }
+    }
+  }
+  changed_.notify_all();
+}
+
+void ServiceClient::OnProgress() {
+  idl::Progress progress;
+  fdds::SampleInfo info;
+  while (progress_reader_->take_next_sample(&progress, &info) == ReturnCode_t::RETCODE_OK) {
+    if (!info.valid_data) continue;
+    std::function<void(double, const std::string&)> callback;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      auto it = pending_.find(progress.request_id());
+      if (it != pending_.end()) callback = it->second.on_progress;
+    }
+    if (callback) callback(progress.fraction(), progress.stage());
+  }
+}
+
+std::vector<InstanceInfo> ServiceClient::Instances() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::vector<InstanceInfo> out;
+  for (const auto& [id, instance] : instances_) {
+    if (instance.alive && Clock::now() - instance.last_seen < Seconds(options_.instance_timeout_s)) {
+      out.push_back(instance);
+    }
+  }
+  return out;
+}
+
+bool ServiceClient::IsAlive(const std::string& instance_id, const std::string& prefix) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto it = instances_.find(instance_id);
+  return it != instances_.end() && it->second.alive &&
+         it->second.status.participant_guid_prefix() == prefix &&
+         Clock::now() - it->second.last_seen < Seconds(options_.instance_timeout_s);
+}
+
+std::optional<InstanceInfo> ServiceClient::Pick(const std::string& kind,
+                                                const std::set<std::string>& avoid) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::optional<InstanceInfo> best;
+  double best_score = 0;
+  std::size_t best_tie = 0;
+  for (const auto& [id, instance] : instances_) {
+    const idl::ServiceStatus& s = instance.status;
+    if (!instance.alive || !s.accepting() ||
+        Clock::now() - instance.last_seen >= Seconds(options_.instance_timeout_s)) {
+      continue;
+    }
+    if (!options_.target_instance.empty() && id != options_.target_instance) continue;
+    if (avoid.count(id + "/" + s.participant_guid_prefix()) != 0) continue;
+    if (std::find(s.kinds().begin(), s.kinds().end(), kind) == s.kinds().end()) continue;
+    const double score =
+        (s.queue_depth() + s.in_flight()) / static_cast<double>(std::max<std::uint32_t>(1, s.workers()));
+    // Equal loads: spread clients by a hash, so that many clients starting together do not all
+    // pick the same instance from the same stale status.
+    const std::size_t tie = std::hash<std::string>()(options_.client_id + "/" + id);
+    if (!best || score < best_score || (score == best_score && tie < best_tie)) {
+      best = instance;
+      best_score = score;
+      best_tie = tie;
+    }
+  }
+  return best;
+}
+
+bool ServiceClient::WaitForInstance(const std::string& kind, Clock::duration timeout) {
+  const Clock::time_point end = Clock::now() + timeout;
+  while (Clock::now() < end) {
+    if (Pick(kind, {})) return true;
+    std::unique_lock<std::mutex> lock(mutex_);
+    changed_.wait_for(lock, std::chrono::milliseconds(50));
+  }
+  return false;
+}
+
+void ServiceClient::SendCancel(const std::string& instance, std::uint64_t request_id) {
+  idl::Cancel cancel;
+  cancel.client_id(options_.client_id);
+  cancel.request_id(request_id);
+  cancel.target_instance(instance);
+  cancel_writer_->write(&cancel);
+}
+
+CallResult ServiceClient::Call(const std::string& kind, const nlohmann::json& request,
+                               const CallOptions& call) {
+  CallResult out;
+  out.request_id = call.request_id != 0 ? call.request_id : NewRequestId();
+  auto endpoint_or = Endpoint(kind);
+  if (!endpoint_or.ok()) {
+    out.status = endpoint_or.status();
+    return out;
+  }
+  dds::ClientEndpoint* endpoint = *endpoint_or;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    pending_[out.request_id].on_progress = call.on_progress;
+  }
+  const Clock::time_point start = Clock::now();
+  const auto timed_out = [&] {
+    return call.timeout_s > 0 && Clock::now() - start > Seconds(call.timeout_s);
+  };
+  std::set<std::string> avoid;  // "instance/prefix" that answered SHUTTING_DOWN
+  std::optional<InstanceInfo> current;
+  eprosima::fastrtps::rtps::GuidPrefix_t prefix;
+  Clock::time_point sent_at, lost_since = start;
+  bool cancel_sent = false;
+  std::vector<eprosima::fastrtps::rtps::SampleIdentity> sent;
+
+  auto send = [&] {
+    idl::RequestHeader header;
+    header.client_id(options_.client_id);
+    header.request_id(out.request_id);
+    header.target_instance(current->status.instance_id());
+    header.kind(kind);
+    header.deadline_ms(call.deadline_ms);
+    header.attempt(static_cast<std::uint32_t>(++out.attempts));
+    auto identity = endpoint->SendRequest(header, request);
+    if (identity.ok()) sent.push_back(*identity);
+    out.instances.push_back(current->status.instance_id());
+    sent_at = Clock::now();
+  };
+
+  while (true) {
+    if (call.cancel != nullptr && call.cancel->load() && !cancel_sent && current) {
+      SendCancel(current->status.instance_id(), out.request_id);
+      cancel_sent = true;
+    }
+    if (!current) {
+      current = Pick(kind, avoid);
+      if (!current) {
+        if (Clock::now() - lost_since > Seconds(options_.failover_timeout_s) || timed_out() ||
+            (call.cancel != nullptr && call.cancel->load())) {
+          out.status = Unavailable(
+              "no live rdesignd instance serves \"" + kind + "\" on domain " +
+              std::to_string(options_.dds.domain) + " (profile " + options_.dds.profile +
+              ") after " + std::to_string(static_cast<int>(options_.failover_timeout_s)) + " s" +
+              (out.attempts > 0 ? " (the request was sent " + std::to_string(out.attempts) +
+                                      " times)"
+                                : ""));
+          break;
+        }
+        std::unique_lock<std::mutex> lock(mutex_);
+        changed_.wait_for(lock, std::chrono::milliseconds(50));
+        continue;
+      }
+      dds::PrefixFromString(current->status.participant_guid_prefix(), &prefix);
+      // Send only once both directions are matched with this instance (no lost request, and
+      // the reply reader is there before the reply is written).
+      const Clock::time_point match_end = Clock::now() + std::chrono::seconds(5);
+      while (Clock::now() < match_end &&
+             !(endpoint->request_matches().HasPrefix(prefix) &&
+               endpoint->reply_matches().HasPrefix(prefix))) {
+        endpoint->request_matches().WaitForPrefix(prefix, std::chrono::milliseconds(20));
+      }
+      if (!endpoint->request_matches().HasPrefix(prefix) ||
+          !endpoint->reply_matches().HasPrefix(prefix)) {
+        current.reset();  // not matched yet: pick again (maybe the same) and wait more
+        continue;
+      }
+      send();
+    }
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      changed_.wait_for(lock, std::chrono::milliseconds(50),
+                        [&] { return pending_[out.request_id].done; });
+      Pending& pending = pending_[out.request_id];
+      if (pending.done) {
+        const bool correlated =
+            std::find(sent.begin(), sent.end(), pending.reply.related) != sent.end();
+        const StatusCode code = idl_codec::FromIdl(pending.reply.header.status());
+        if (code == StatusCode::kShuttingDown && call.retry_shutting_down && !cancel_sent) {
+          // Not computed: send the same request id to the next (or restarted) instance.
+          avoid.insert(current->status.instance_id() + "/" +
+                       current->status.participant_guid_prefix());
+          pending.done = false;
+          current.reset();
+          lost_since = Clock::now();
+          continue;
+        }
+        out.header = pending.reply.header;
+        out.status = Status(code, pending.reply.header.message(), pending.reply.header.field_path());
+        if (code == StatusCode::kOk) {
+          if (pending.reply.result.ok()) {
+            out.result = std::move(*pending.reply.result);
+          } else {
+            out.status = pending.reply.result.status().WithContext("undecodable reply");
+          }
+        }
+        if (!correlated) ++uncorrelated_;
+        break;
+      }
+    }
+    if (!IsAlive(current->status.instance_id(), current->status.participant_guid_prefix())) {
+      current.reset();  // lost: the next live instance gets the same request id
+      lost_since = Clock::now();
+      continue;
+    }
+    if (Clock::now() - sent_at > Seconds(options_.resend_interval_s)) send();
+    if (timed_out()) {
+      out.status = DeadlineExceeded("no reply within " + std::to_string(call.timeout_s) + " s");
+      break;
+    }
+    if (cancel_sent && Clock::now() - sent_at > std::chrono::seconds(30)) {
+      out.status = Cancelled("cancelled (the service did not confirm)");
+      break;
+    }
+  }
+  std::lock_guard<std::mutex> lock(mutex_);
+  pending_.erase(out.request_id);
+  return out;
+}
+
+}  // namespace rdesign::client
