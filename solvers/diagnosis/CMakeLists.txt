@@ -3,3 +3,8 @@ rdesign_add_library(NAME diagnosis
   SOURCES nominal.cc effect_models.cc diagnosis.cc
   PUBLIC rdesign::core Eigen3::Eigen
   PRIVATE Ceres::ceres)
+
+# Nominals of the project's plants (Stewart, arm) and the `diagnose` request layer.
+rdesign_add_library(NAME diagnosis_json
+  SOURCES plant_nominals.cc diagnosis_json.cc
+  PUBLIC rdesign::diagnosis rdesign::io rdesign::stewart_json rdesign::arm_json)

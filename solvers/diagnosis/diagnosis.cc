@@ -96,6 +96,16 @@ struct PointResidual {
   }
 };
 
+// Distance of the model from a measurement beyond the model set, honouring the noise floor:
+// at a measurement indistinguishable from noise only a model above it can be wrong.
+double ExcessDistance(std::complex<double> measured, std::complex<double> model, double allowance,
+                      double noise, double min_snr) {
+  const double magnitude = std::abs(measured);
+  const double dist = magnitude < min_snr * noise ? std::max(0.0, std::abs(model) - magnitude)
+                                                  : std::abs(measured - model);
+  return std::max(0.0, dist - allowance);
+}
+
 struct Data {
   const NominalModel* nominal;
   std::vector<double> omega;
@@ -105,6 +115,7 @@ struct Data {
   std::vector<bool> held;
   int rows = 0;
   int cols = 0;
+  double min_snr = 3.0;
 };
 
 // RMS over held-out points of the excess beyond the model set, in noise units (clipped at 30
@@ -235,6 +246,8 @@ Status DiagnosisOptions::Validate() const {
   if (!(ambiguity_delta_bic >= 0.0) || !std::isfinite(ambiguity_delta_bic)) {
     return InvalidArgument("ambiguity_delta_bic", "must be >= 0");
   }
+  if (!(min_snr >= 0.0) || !std::isfinite(min_snr))
+    return InvalidArgument("min_snr", "must be >= 0");
   if (max_iterations < 1) return InvalidArgument("max_iterations", "must be >= 1");
   return Status::Ok();
 }
@@ -311,6 +324,7 @@ DiagnosisResult Diagnose(const NominalModel& nominal, const FrequencyResponseDat
   data.omega = measured.frequencies_rad_s;
   data.rows = nominal.num_outputs();
   data.cols = nominal.num_inputs();
+  data.min_snr = options.min_snr;
   const int n = static_cast<int>(data.omega.size());
   for (double w : data.omega) {
     Eigen::MatrixXcd value = nominal.response(w);
@@ -442,12 +456,17 @@ DiagnosisResult Diagnose(const NominalModel& nominal, const FrequencyResponseDat
         double rel = 0.0;
         double excess = 0.0;
         double noise_rel = 0.0;
+        bool floor_everywhere = true;
         for (const auto& g : data.groups) {
+          floor_everywhere =
+              floor_everywhere && std::abs(g.medoid[i](r, c)) < options.min_snr * g.noise[i](r, c);
           const double dist = std::abs(g.medoid[i](r, c) - nom(r, c));
           err_num += dist * dist;
           err_den += std::norm(nom(r, c));
           rel = std::max(rel, dist / scale);
-          const double beyond = std::max(0.0, dist - data.allowance[i](r, c));
+          const double beyond =
+              ExcessDistance(g.medoid[i](r, c), nom(r, c), data.allowance[i](r, c),
+                             g.noise[i](r, c), options.min_snr);
           if (beyond / g.noise[i](r, c) > excess) {
             excess = beyond / g.noise[i](r, c);
             rel_excess[i] = beyond / scale;
@@ -458,6 +477,7 @@ DiagnosisResult Diagnose(const NominalModel& nominal, const FrequencyResponseDat
         channel.relative_error.push_back(rel);
         channel.excess_sigma.push_back(excess);
         channel.noise_relative.push_back(noise_rel);
+        channel.at_noise_floor.push_back(floor_everywhere);
         row_excess[r] += std::min(excess, 30.0) * std::min(excess, 30.0);
       }
       for (int i = 0; i < n;) {

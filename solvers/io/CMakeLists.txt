@@ -7,4 +7,4 @@ rdesign_add_library(NAME io
 # (rdesign::<engine>_json) is linked here and adds one entry in design_registry.cc.
 rdesign_add_library(NAME designs
   SOURCES design_registry.cc
-  PUBLIC rdesign::io rdesign::weighting_json)
+  PUBLIC rdesign::io rdesign::weighting_json rdesign::diagnosis_json rdesign::placement_json)

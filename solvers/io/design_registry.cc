@@ -1,5 +1,7 @@
 #include "rdesign/io/design_registry.h"
 
+#include "rdesign/diagnosis/diagnosis_json.h"
+#include "rdesign/placement/placement_json.h"
 #include "rdesign/weighting/weighting_json.h"
 
 namespace rdesign::io {
@@ -8,6 +10,8 @@ const std::vector<DesignKind>& DesignKinds() {
   // Each engine's JSON layer adds its entry here (see docs/architecture.md).
   static const std::vector<DesignKind> kinds = {
       weighting::WeightingDesignKind(),
+      placement::PlacementDesignKind(),
+      diagnosis::DiagnoseDesignKind(),
   };
   return kinds;
 }

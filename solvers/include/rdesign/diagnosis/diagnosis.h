@@ -49,6 +49,10 @@ struct DiagnosisOptions {
   // Noise floor never below this fraction of the largest measured magnitude of the channel (a
   // measurement resolution); default 1e-4.
   double noise_floor_fraction = 1e-4;
+  // A measurement whose magnitude is below this many noise standard deviations is at the noise
+  // floor: it can show a gap only where the model predicts more than was measured (magnitudes
+  // compared); default 3.
+  double min_snr = 3.0;
   // Huber loss scale, in noise standard deviations; default 3.
   double huber_scale_sigma = 3.0;
   // An effect explains the gap when its held-out shrink is at least this (percent); default 50.
@@ -78,6 +82,7 @@ struct ChannelGap {
   std::vector<double> relative_error;  // |H - N| / max(|N|, floor) per frequency (all groups)
   std::vector<double> excess_sigma;    // max(0, |H - N| - allowance) / noise per frequency
   std::vector<double> noise_relative;  // noise / |H| per frequency
+  std::vector<bool> at_noise_floor;    // |H| < min_snr x noise (in every amplitude group)
   std::vector<GapBand> bands;
 };
 

@@ -1,0 +1,770 @@
+#include "rdesign/diagnosis/diagnosis_json.h"
+
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+#include "rdesign/arm/arm_json.h"
+#include "rdesign/diagnosis/plant_nominals.h"
+#include "rdesign/io/json_cursor.h"
+#include "rdesign/io/plot.h"
+#include "rdesign/stewart/stewart_json.h"
+
+namespace rdesign::diagnosis {
+namespace {
+
+using io::JsonCursor;
+using io::NumberRule;
+using nlohmann::json;
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+std::vector<std::string> DefaultNames(const std::string& stem, size_t count) {
+  if (count == 1) return {stem};
+  std::vector<std::string> names;
+  for (size_t k = 0; k < count; ++k) names.push_back(stem + std::to_string(k + 1));
+  return names;
+}
+
+TransferFunction ReadTransferFunction(const JsonCursor& num_cursor, const JsonCursor& den_cursor) {
+  const std::vector<double> num = num_cursor.AsNumberArray(NumberRule::Any(), 1);
+  const std::vector<double> den = den_cursor.AsNumberArray(NumberRule::Any(), 1);
+  if (!den_cursor.ok()) return {};
+  bool zero = true;
+  for (double d : den) zero = zero && d == 0.0;
+  if (zero) {
+    den_cursor.Fail("the denominator must not be zero");
+    return {};
+  }
+  TransferFunction tf{Polynomial(num), Polynomial(den)};
+  if (!tf.IsProper()) num_cursor.Fail("the transfer function must be proper (deg num <= deg den)");
+  return tf;
+}
+
+std::optional<NominalModel> ReadNominal(const JsonCursor& root) {
+  const JsonCursor nominal = root.Member("nominal");
+  const std::string type =
+      nominal.Member("type").AsEnum({"transfer_function", "stewart_dido", "flexible_arm"});
+  const auto uncertainty = root.OptionalMember("uncertainty");
+  if (!root.ok()) return std::nullopt;
+  if (type == "transfer_function") {
+    nominal.ExpectOnlyKeys({"type", "num", "den", "matrix", "inputs", "outputs"});
+    std::optional<TransferMatrix> matrix;
+    if (nominal.Has("matrix")) {
+      if (nominal.Has("num") || nominal.Has("den")) {
+        nominal.Member("matrix").Fail("give either num/den (SISO) or matrix, not both");
+        return std::nullopt;
+      }
+      const JsonCursor rows = nominal.Member("matrix");
+      const size_t n_rows = rows.ExpectArraySize(1, 16);
+      size_t n_cols = 0;
+      for (size_t r = 0; r < n_rows && root.ok(); ++r) {
+        const JsonCursor row = rows.Element(r);
+        const size_t c_count = row.ExpectArraySize(1, 16);
+        if (r == 0) {
+          n_cols = c_count;
+          matrix.emplace(static_cast<int>(n_rows), static_cast<int>(n_cols));
+        } else if (c_count != n_cols) {
+          row.Fail("every row must have " + std::to_string(n_cols) + " entries (got " +
+                   std::to_string(c_count) + ")");
+        }
+        for (size_t c = 0; c < c_count && root.ok(); ++c) {
+          const JsonCursor entry = row.Element(c);
+          entry.ExpectOnlyKeys({"num", "den"});
+          TransferFunction tf = ReadTransferFunction(entry.Member("num"), entry.Member("den"));
+          if (root.ok()) matrix->at(static_cast<int>(r), static_cast<int>(c)) = tf;
+        }
+      }
+    } else {
+      TransferFunction tf = ReadTransferFunction(nominal.Member("num"), nominal.Member("den"));
+      matrix.emplace(1, 1);
+      matrix->at(0, 0) = tf;
+    }
+    if (!root.ok()) return std::nullopt;
+    std::vector<std::string> outputs = DefaultNames("y", matrix->rows());
+    std::vector<std::string> inputs = DefaultNames("u", matrix->cols());
+    if (auto o = nominal.OptionalMember("outputs")) {
+      outputs = o->AsStringArray(matrix->rows(), matrix->rows());
+    }
+    if (auto i = nominal.OptionalMember("inputs")) {
+      inputs = i->AsStringArray(matrix->cols(), matrix->cols());
+    }
+    double relative = 0.0;
+    if (uncertainty) {
+      uncertainty->ExpectOnlyKeys({"relative"});
+      relative = uncertainty->Member("relative").AsNumber(NumberRule{std::nullopt, 0.0, 1.0});
+    }
+    if (!root.ok()) return std::nullopt;
+    return MakeTransferFunctionNominal(*matrix, outputs, inputs, relative);
+  }
+  if (type == "stewart_dido") {
+    const stewart::DidoPlant plant = stewart::ReadStewartPlant(nominal);
+    std::optional<stewart::PerturbationSpec> spec;
+    if (uncertainty) spec = stewart::ReadPerturbationSpec(*uncertainty);
+    if (!root.ok()) return std::nullopt;
+    return MakeStewartNominal(plant, spec);
+  }
+  // flexible_arm
+  nominal.ExpectOnlyKeys({"type", "arm", "modes"});
+  const arm::ArmParameters arm = arm::ReadFlexibleArm(nominal.Member("arm"));
+  const int modes = static_cast<int>(nominal.Member("modes").AsInteger(1, 8));
+  std::optional<arm::ArmUncertainty> range;
+  if (uncertainty) {
+    uncertainty->ExpectOnlyKeys({"tip_mass", "EI", "grid_points"});
+    arm::ArmUncertainty u;
+    u.tip_mass_lo = u.tip_mass_hi = arm.tip_mass;
+    u.EI_lo = u.EI_hi = arm.EI;
+    if (auto m = uncertainty->OptionalMember("tip_mass")) {
+      std::tie(u.tip_mass_lo, u.tip_mass_hi) = arm::ReadInterval(*m, NumberRule::NonNegative());
+    }
+    if (auto e = uncertainty->OptionalMember("EI")) {
+      std::tie(u.EI_lo, u.EI_hi) = arm::ReadInterval(*e, NumberRule::Positive());
+    }
+    if (auto g = uncertainty->OptionalMember("grid_points")) {
+      u.grid_points = static_cast<int>(g->AsInteger(2, 101));
+    }
+    if (root.ok()) {
+      if (Status s = u.Validate(arm); !s.ok()) {
+        uncertainty->Fail(s.message());
+        return std::nullopt;
+      }
+    }
+    range = u;
+  }
+  if (!root.ok()) return std::nullopt;
+  auto model = MakeArmNominal(arm, modes, range);
+  if (!model.ok()) {
+    nominal.Fail(model.status().message());
+    return std::nullopt;
+  }
+  return *model;
+}
+
+std::vector<std::string> SplitFields(const std::string& line) {
+  std::vector<std::string> fields;
+  std::string current;
+  for (char ch : line) {
+    if (ch == ',' || ch == ';' || ch == '\t' || ch == ' ') {
+      if (!current.empty()) fields.push_back(current);
+      current.clear();
+    } else if (ch != '\r') {
+      current.push_back(ch);
+    }
+  }
+  if (!current.empty()) fields.push_back(current);
+  return fields;
+}
+
+std::optional<FrequencyResponseData> ReadMeasuredSource(const JsonCursor& m) {
+  if (!m.IsObject()) {
+    m.Fail("expected an frd/1 object, {\"file\": PATH} or a CSV source");
+    return std::nullopt;
+  }
+  const bool is_csv_format =
+      m.Has("format") && m.Member("format").IsString() && m.Member("format").AsString() == "csv";
+  std::string file;
+  if (m.Has("file")) file = m.Member("file").AsString();
+  const bool csv =
+      is_csv_format ||
+      (!file.empty() && file.size() > 4 &&
+       (file.substr(file.size() - 4) == ".csv" || file.substr(file.size() - 4) == ".CSV"));
+  if (!m.ok()) return std::nullopt;
+  if (csv) {
+    m.ExpectOnlyKeys({"format", "file", "text", "layout", "frequency_unit", "gain_unit",
+                      "phase_unit", "input", "output", "amplitude"});
+    CsvLayout layout;
+    if (auto l = m.OptionalMember("layout")) {
+      const std::string v = l->AsEnum({"auto", "rows", "columns"});
+      layout.orientation = v == "rows"      ? CsvLayout::Orientation::kRows
+                           : v == "columns" ? CsvLayout::Orientation::kColumns
+                                            : CsvLayout::Orientation::kAuto;
+    }
+    if (auto f = m.OptionalMember("frequency_unit"))
+      layout.frequency_in_hz = f->AsEnum({"rad/s", "hz"}) == "hz";
+    if (auto g = m.OptionalMember("gain_unit"))
+      layout.gain_in_db = g->AsEnum({"linear", "db"}) == "db";
+    if (auto p = m.OptionalMember("phase_unit"))
+      layout.phase_in_degrees = p->AsEnum({"rad", "deg"}) == "deg";
+    if (auto i = m.OptionalMember("input")) layout.input = i->AsString();
+    if (auto o = m.OptionalMember("output")) layout.output = o->AsString();
+    if (auto a = m.OptionalMember("amplitude"))
+      layout.amplitude = a->AsNumber(NumberRule::Positive());
+    std::string text;
+    std::string where;
+    if (m.Has("text")) {
+      if (!file.empty()) {
+        m.Member("text").Fail("give either file or text, not both");
+        return std::nullopt;
+      }
+      text = m.Member("text").AsString();
+      where = m.ChildPath("text");
+    } else {
+      if (file.empty()) m.Member("file");  // records the missing key
+      if (!m.ok()) return std::nullopt;
+      std::ifstream in(file, std::ios::binary);
+      if (!in) {
+        m.Member("file").Fail("cannot read \"" + file +
+                              "\" (relative paths are resolved against the working directory)");
+        return std::nullopt;
+      }
+      std::stringstream buffer;
+      buffer << in.rdbuf();
+      text = buffer.str();
+      where = m.ChildPath("file");
+    }
+    if (!m.ok()) return std::nullopt;
+    auto data = ParseGainPhaseCsv(text, layout, where);
+    if (!data.ok()) {
+      m.Fail(data.status().message());
+      return std::nullopt;
+    }
+    return *data;
+  }
+  if (!file.empty()) {
+    m.ExpectOnlyKeys({"file"});
+    if (!m.ok()) return std::nullopt;
+    auto doc = io::ReadJsonFile(file);
+    if (!doc.ok()) {
+      m.Member("file").Fail(doc.status().message());
+      return std::nullopt;
+    }
+    const JsonCursor inner = JsonCursor::Root(*doc);
+    FrequencyResponseData data = io::ReadFrd(inner);
+    if (!inner.ok()) {
+      m.Member("file").Fail("in \"" + file + "\" at " + inner.status().field_path() + ": " +
+                            inner.status().message());
+      return std::nullopt;
+    }
+    return data;
+  }
+  FrequencyResponseData data = io::ReadFrd(m);
+  if (!m.ok()) return std::nullopt;
+  return data;
+}
+
+std::optional<FrequencyResponseData> ReadMeasured(const JsonCursor& root) {
+  const JsonCursor m = root.Member("measured");
+  if (!m.valid()) return std::nullopt;
+  if (!m.IsArray()) return ReadMeasuredSource(m);
+  const size_t count = m.ExpectArraySize(1, 64);
+  std::optional<FrequencyResponseData> merged;
+  for (size_t k = 0; k < count && root.ok(); ++k) {
+    auto part = ReadMeasuredSource(m.Element(k));
+    if (!part) return std::nullopt;
+    if (!merged) {
+      merged = std::move(part);
+      continue;
+    }
+    if (part->inputs != merged->inputs || part->outputs != merged->outputs) {
+      m.Element(k).Fail("channels differ from those of measured[0]");
+      return std::nullopt;
+    }
+    if (part->frequencies_rad_s.size() != merged->frequencies_rad_s.size()) {
+      m.Element(k).Fail("has " + std::to_string(part->frequencies_rad_s.size()) +
+                        " frequencies, measured[0] has " +
+                        std::to_string(merged->frequencies_rad_s.size()));
+      return std::nullopt;
+    }
+    for (size_t i = 0; i < part->frequencies_rad_s.size(); ++i) {
+      const double a = part->frequencies_rad_s[i];
+      const double b = merged->frequencies_rad_s[i];
+      if (std::abs(a - b) > 1e-9 * std::max(std::abs(a), std::abs(b))) {
+        m.Element(k).Fail("frequency " + std::to_string(i) + " differs from measured[0]");
+        return std::nullopt;
+      }
+    }
+    for (auto& e : part->experiments) merged->experiments.push_back(std::move(e));
+  }
+  return merged;
+}
+
+DiagnosisOptions ReadOptions(const JsonCursor& root) {
+  DiagnosisOptions options;
+  const auto o = root.OptionalMember("options");
+  if (!o) return options;
+  o->ExpectOnlyKeys({"effects", "split", "gap_threshold_sigma", "min_band_points",
+                     "assumed_noise_relative", "noise_floor_fraction", "huber_scale_sigma",
+                     "min_shrink_pct", "ambiguity_delta_bic", "max_iterations", "min_snr"});
+  if (auto e = o->OptionalMember("effects")) {
+    const std::vector<std::string> names = e->AsStringArray(1, 32);
+    for (size_t k = 0; k < names.size() && root.ok(); ++k) {
+      auto effect = EffectFromName(names[k]);
+      if (!effect) {
+        std::string known;
+        for (Effect x : AllEffects())
+          known += (known.empty() ? "" : ", ") + std::string(EffectName(x));
+        e->Element(k).Fail("unknown effect \"" + names[k] + "\" (known: " + known + ")");
+        break;
+      }
+      for (Effect seen : options.effects) {
+        if (seen == *effect) e->Element(k).Fail("effect \"" + names[k] + "\" is listed twice");
+      }
+      options.effects.push_back(*effect);
+    }
+  }
+  if (auto s = o->OptionalMember("split")) {
+    s->ExpectOnlyKeys({"method", "holdout_fraction", "seed"});
+    if (auto m = s->OptionalMember("method")) {
+      options.split = m->AsEnum({"interleaved", "random"}) == "random" ? SplitMethod::kRandom
+                                                                       : SplitMethod::kInterleaved;
+    }
+    if (auto f = s->OptionalMember("holdout_fraction"))
+      options.holdout_fraction = f->AsNumber(NumberRule::Between(0.1, 0.5));
+    if (auto seed = s->OptionalMember("seed"))
+      options.seed = static_cast<uint64_t>(seed->AsInteger(0, int64_t{1} << 53));
+  }
+  if (auto v = o->OptionalMember("gap_threshold_sigma"))
+    options.gap_threshold_sigma = v->AsNumber(NumberRule::Positive());
+  if (auto v = o->OptionalMember("min_band_points"))
+    options.min_band_points = static_cast<int>(v->AsInteger(1, 1000));
+  if (auto v = o->OptionalMember("assumed_noise_relative")) {
+    options.assumed_noise_relative = v->AsNumber(NumberRule{0.0, std::nullopt, 1.0, std::nullopt});
+  }
+  if (auto v = o->OptionalMember("noise_floor_fraction")) {
+    options.noise_floor_fraction = v->AsNumber(NumberRule{std::nullopt, 0.0, 1.0, std::nullopt});
+  }
+  if (auto v = o->OptionalMember("huber_scale_sigma"))
+    options.huber_scale_sigma = v->AsNumber(NumberRule::Positive());
+  if (auto v = o->OptionalMember("min_shrink_pct")) {
+    options.min_shrink_pct = v->AsNumber(NumberRule{0.0, std::nullopt, 100.0, std::nullopt});
+  }
+  if (auto v = o->OptionalMember("ambiguity_delta_bic"))
+    options.ambiguity_delta_bic = v->AsNumber(NumberRule::NonNegative());
+  if (auto v = o->OptionalMember("min_snr"))
+    options.min_snr = v->AsNumber(NumberRule::NonNegative());
+  if (auto v = o->OptionalMember("max_iterations"))
+    options.max_iterations = static_cast<int>(v->AsInteger(1, 10000));
+  if (root.ok()) {
+    if (Status s = options.Validate(); !s.ok()) o->Member(s.field_path()).Fail(s.message());
+  }
+  return options;
+}
+
+json ComplexArrays(const std::vector<Eigen::MatrixXcd>& values, int r, int c) {
+  json re = json::array();
+  json im = json::array();
+  for (const auto& m : values) {
+    re.push_back(m(r, c).real());
+    im.push_back(m(r, c).imag());
+  }
+  return json{{"re", re}, {"im", im}};
+}
+
+json Finite(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+}  // namespace
+
+StatusOr<FrequencyResponseData> ParseGainPhaseCsv(std::string_view text, const CsvLayout& layout,
+                                                  const std::string& path) {
+  std::vector<std::vector<double>> table;
+  std::vector<int> line_numbers;
+  std::istringstream in{std::string(text)};
+  std::string line;
+  int line_number = 0;
+  while (std::getline(in, line)) {
+    ++line_number;
+    const auto fields = SplitFields(line);
+    if (fields.empty()) continue;
+    std::vector<double> row;
+    bool numeric = true;
+    for (size_t k = 0; k < fields.size(); ++k) {
+      char* end = nullptr;
+      const double v = std::strtod(fields[k].c_str(), &end);
+      if (end == fields[k].c_str() || *end != '\0') {
+        numeric = false;
+        break;
+      }
+      if (!std::isfinite(v)) {
+        return InvalidArgument(path, "line " + std::to_string(line_number) + ", entry " +
+                                         std::to_string(k + 1) + ": not a finite number (\"" +
+                                         fields[k] + "\")");
+      }
+      row.push_back(v);
+    }
+    if (!numeric) {
+      if (table.empty()) continue;  // a header line
+      return InvalidArgument(path, "line " + std::to_string(line_number) + ": not numeric");
+    }
+    table.push_back(row);
+    line_numbers.push_back(line_number);
+  }
+  if (table.empty()) return InvalidArgument(path, "no numeric data");
+  CsvLayout::Orientation orientation = layout.orientation;
+  if (orientation == CsvLayout::Orientation::kAuto) {
+    orientation = (table.size() == 3 && table[0].size() > 3) ? CsvLayout::Orientation::kRows
+                                                             : CsvLayout::Orientation::kColumns;
+  }
+  std::vector<double> f, g, p;
+  if (orientation == CsvLayout::Orientation::kRows) {
+    if (table.size() != 3) {
+      return InvalidArgument(path,
+                             "the row layout needs exactly 3 rows (frequency, gain, phase), got " +
+                                 std::to_string(table.size()));
+    }
+    if (table[1].size() != table[0].size() || table[2].size() != table[0].size()) {
+      return InvalidArgument(
+          path, "rows have different lengths (" + std::to_string(table[0].size()) + ", " +
+                    std::to_string(table[1].size()) + ", " + std::to_string(table[2].size()) + ")");
+    }
+    f = table[0];
+    g = table[1];
+    p = table[2];
+  } else {
+    for (size_t k = 0; k < table.size(); ++k) {
+      if (table[k].size() != 3) {
+        return InvalidArgument(path, "line " + std::to_string(line_numbers[k]) +
+                                         ": expected 3 columns (frequency, gain, phase), got " +
+                                         std::to_string(table[k].size()));
+      }
+      f.push_back(table[k][0]);
+      g.push_back(table[k][1]);
+      p.push_back(table[k][2]);
+    }
+  }
+  for (size_t k = 0; k < f.size(); ++k) {
+    if (!(f[k] > 0.0))
+      return InvalidArgument(path, "frequency " + std::to_string(k + 1) + " must be > 0");
+    if (!layout.gain_in_db && !(g[k] >= 0.0)) {
+      return InvalidArgument(path, "gain " + std::to_string(k + 1) + " must be >= 0 (linear gain)");
+    }
+  }
+  // Repeats: adjacent (f1 f1 f2 f2 ...) or whole sweeps one after another.
+  const double tol = 1e-9;
+  auto same = [tol](double a, double b) { return std::abs(a - b) <= tol * std::max(a, b); };
+  std::vector<double> unique;
+  std::vector<std::vector<size_t>> occurrences;
+  bool adjacent = true;
+  for (size_t k = 0; k < f.size(); ++k) {
+    if (!unique.empty() && same(f[k], unique.back())) {
+      occurrences.back().push_back(k);
+    } else if (unique.empty() || f[k] > unique.back()) {
+      unique.push_back(f[k]);
+      occurrences.push_back({k});
+    } else {
+      adjacent = false;
+      break;
+    }
+  }
+  if (!adjacent) {
+    // Sweeps: the first sweep runs until the frequency first drops.
+    size_t sweep = 1;
+    while (sweep < f.size() && f[sweep] > f[sweep - 1] && !same(f[sweep], f[sweep - 1])) ++sweep;
+    if (f.size() % sweep != 0) {
+      return InvalidArgument(path, "frequencies must increase (entry " + std::to_string(sweep + 1) +
+                                       " is not above entry " + std::to_string(sweep) +
+                                       " and the data are not whole repeated sweeps)");
+    }
+    unique.assign(f.begin(), f.begin() + sweep);
+    occurrences.assign(sweep, {});
+    for (size_t k = 0; k < f.size(); ++k) {
+      if (!same(f[k], unique[k % sweep])) {
+        return InvalidArgument(path, "frequencies must increase (entry " + std::to_string(k + 1) +
+                                         ": " + io::FormatNumber(f[k]) +
+                                         " breaks the repeated sweep)");
+      }
+      occurrences[k % sweep].push_back(k);
+    }
+  }
+  const size_t repeats = occurrences.front().size();
+  for (size_t i = 0; i < unique.size(); ++i) {
+    if (occurrences[i].size() != repeats) {
+      return InvalidArgument(path, "frequency " + io::FormatNumber(unique[i]) + " appears " +
+                                       std::to_string(occurrences[i].size()) +
+                                       " times, the first " + std::to_string(repeats) +
+                                       " (every frequency needs the same repeats)");
+    }
+  }
+  if (unique.size() < 2) return InvalidArgument(path, "needs at least 2 distinct frequencies");
+  FrequencyResponseData data;
+  data.inputs = {layout.input};
+  data.outputs = {layout.output};
+  const double f_scale = layout.frequency_in_hz ? 2.0 * 3.14159265358979323846 : 1.0;
+  for (double w : unique) data.frequencies_rad_s.push_back(w * f_scale);
+  for (size_t k = 0; k < repeats; ++k) {
+    FrdExperiment e;
+    e.id = "repeat" + std::to_string(k + 1);
+    e.amplitude = layout.amplitude;
+    for (size_t i = 0; i < unique.size(); ++i) {
+      const size_t idx = occurrences[i][k];
+      const double gain = layout.gain_in_db ? std::pow(10.0, g[idx] / 20.0) : g[idx];
+      const double phase =
+          layout.phase_in_degrees ? p[idx] * 3.14159265358979323846 / 180.0 : p[idx];
+      Eigen::MatrixXcd m(1, 1);
+      m(0, 0) = std::polar(gain, phase);
+      e.response.push_back(m);
+    }
+    data.experiments.push_back(std::move(e));
+  }
+  return data;
+}
+
+StatusOr<DiagnoseRequest> ReadDiagnoseRequest(const nlohmann::json& request) {
+  const JsonCursor root = JsonCursor::Root(request);
+  if (!request.is_object()) return InvalidArgument("$", "the request must be a JSON object");
+  root.ExpectOnlyKeys({"version", "nominal", "uncertainty", "measured", "options"});
+  if (auto v = root.OptionalMember("version")) v->AsInteger(1, 1);
+  RDESIGN_RETURN_IF_ERROR(root.status());
+  auto nominal = ReadNominal(root);
+  RDESIGN_RETURN_IF_ERROR(root.status());
+  auto measured = ReadMeasured(root);
+  RDESIGN_RETURN_IF_ERROR(root.status());
+  DiagnosisOptions options = ReadOptions(root);
+  RDESIGN_RETURN_IF_ERROR(root.status());
+  const JsonCursor m = root.Member("measured");
+  auto selected = SelectChannels(*nominal, measured->outputs, measured->inputs);
+  if (!selected.ok()) {
+    const std::string base = m.IsArray() ? m.ElementPath(0) : m.path();
+    return InvalidArgument(base + "." + selected.status().field_path(),
+                           selected.status().message());
+  }
+  if (Status s = CheckMeasuredData(*selected, *measured); !s.ok()) {
+    return InvalidArgument(m.path() + "." + s.field_path(), s.message());
+  }
+  DiagnoseRequest out;
+  out.nominal = std::move(*selected);
+  out.measured = std::move(*measured);
+  out.options = options;
+  out.measured_source = m.IsObject() && m.Has("file") ? m.Member("file").AsString() : "inline";
+  return out;
+}
+
+Status ValidateDiagnoseRequest(const nlohmann::json& request) {
+  return ReadDiagnoseRequest(request).status();
+}
+
+nlohmann::json DiagnosisResultToJson(const DiagnosisResult& result,
+                                     const DiagnoseRequest& request) {
+  const NominalModel& nominal = request.nominal;
+  json out;
+  out["schema"] = "rdesign/diagnosis-result/1";
+  out["summary"] = result.summary;
+  out["nominal_type"] = nominal.type;
+  out["inputs"] = nominal.inputs;
+  out["outputs"] = nominal.outputs;
+  out["measured_source"] = request.measured_source;
+  json gap;
+  json channels = json::array();
+  for (const auto& ch : result.gap.channels) {
+    json c;
+    c["output"] = nominal.outputs[ch.output];
+    c["input"] = nominal.inputs[ch.input];
+    json bands = json::array();
+    for (const auto& b : ch.bands) {
+      bands.push_back({{"omega_lo_rad_s", b.omega_lo_rad_s},
+                       {"omega_hi_rad_s", b.omega_hi_rad_s},
+                       {"omega_peak_rad_s", b.omega_peak_rad_s},
+                       {"peak_relative_excess", b.peak_relative_excess},
+                       {"peak_excess_sigma", b.peak_excess_sigma},
+                       {"points", b.points}});
+    }
+    c["bands"] = bands;
+    double max_rel = 0.0;
+    for (double v : ch.relative_error) max_rel = std::max(max_rel, v);
+    c["max_relative_error"] = max_rel;
+    // Bands where the measurement is at its noise floor (no gap can be claimed there unless the
+    // model predicts more than was measured).
+    json floor_bands = json::array();
+    for (size_t i = 0; i < ch.at_noise_floor.size();) {
+      if (!ch.at_noise_floor[i]) {
+        ++i;
+        continue;
+      }
+      size_t j = i;
+      while (j + 1 < ch.at_noise_floor.size() && ch.at_noise_floor[j + 1]) ++j;
+      floor_bands.push_back({{"omega_lo_rad_s", result.frequencies_rad_s[i]},
+                             {"omega_hi_rad_s", result.frequencies_rad_s[j]},
+                             {"points", j - i + 1}});
+      i = j + 1;
+    }
+    c["noise_floor_bands"] = floor_bands;
+    gap["channels"].push_back(c);
+    channels.push_back(c);
+  }
+  gap["channels"] = channels;
+  gap["noise_from_repeats"] = result.gap.noise_from_repeats;
+  gap["amplitude_groups"] = result.gap.amplitude_groups;
+  gap["amplitude_dependent"] = result.gap.amplitude_dependent;
+  gap["amplitude_dependent_fraction"] = result.gap.amplitude_dependent_fraction;
+  gap["overall_relative_error_before"] = result.gap.overall_relative_error;
+  gap["frequencies_in_gap"] = result.gap.frequencies_in_gap;
+  out["gap"] = gap;
+  json ranking = json::array();
+  for (const auto& f : result.ranking) {
+    json item;
+    item["effect"] = std::string(EffectName(f.effect));
+    item["applicable"] = f.applicable;
+    if (!f.applicable) {
+      item["skipped_reason"] = f.skipped_reason;
+      ranking.push_back(item);
+      continue;
+    }
+    item["variant"] = f.variant;
+    item["where"] = f.where;
+    json params = json::array();
+    for (const auto& p : f.parameters) {
+      params.push_back({{"name", p.name},
+                        {"unit", p.unit},
+                        {"value", Finite(p.value)},
+                        {"std_error", Finite(p.std_error)}});
+    }
+    item["parameters"] = params;
+    item["num_parameters"] = f.num_parameters;
+    item["heldout_error_before"] = f.heldout_before;
+    item["heldout_error_after"] = f.heldout_after;
+    item["shrink_pct"] = f.shrink_pct;
+    item["bic"] = f.bic;
+    item["aic"] = f.aic;
+    item["training_chi2"] = f.training_cost;
+    item["converged"] = f.converged;
+    item["fit_internal"] = f.internal;
+    item["target_output"] = f.target_output;
+    item["reference_amplitude"] = f.reference_amplitude;
+    ranking.push_back(item);
+  }
+  out["ranking"] = ranking;
+  json verdict;
+  verdict["effect"] = result.verdict.effect;
+  verdict["where"] = result.verdict.where;
+  verdict["shrink_pct"] = result.verdict.shrink_pct;
+  verdict["confidence"] = result.verdict.confidence;
+  verdict["contenders"] = result.verdict.contenders;
+  verdict["reason"] = result.verdict.reason;
+  out["verdict"] = verdict;
+  out["interpretation"] = result.interpretation;
+  // Plot data (artefacts are drawn from the result alone).
+  json plot;
+  plot["frequencies_rad_s"] = result.frequencies_rad_s;
+  plot["heldout"] = result.heldout;
+  json per_channel = json::array();
+  for (const auto& ch : result.gap.channels) {
+    json c;
+    c["output"] = nominal.outputs[ch.output];
+    c["input"] = nominal.inputs[ch.input];
+    c["nominal"] = ComplexArrays(result.nominal, ch.output, ch.input);
+    c["excess_sigma"] = ch.excess_sigma;
+    json groups = json::array();
+    for (size_t g = 0; g < result.measured.size(); ++g) {
+      json grp;
+      grp["amplitude"] = Finite(result.group_amplitudes[g]);
+      grp["measured"] = ComplexArrays(result.measured[g], ch.output, ch.input);
+      if (g < result.augmented.size())
+        grp["augmented"] = ComplexArrays(result.augmented[g], ch.output, ch.input);
+      groups.push_back(grp);
+    }
+    c["groups"] = groups;
+    per_channel.push_back(c);
+  }
+  plot["channels"] = per_channel;
+  plot["gap_threshold_sigma"] = request.options.gap_threshold_sigma;
+  out["plot_data"] = plot;
+  return out;
+}
+
+StatusOr<nlohmann::json> RunDiagnoseRequest(const nlohmann::json& request,
+                                            const RunControl& control) {
+  RDESIGN_ASSIGN_OR_RETURN(DiagnoseRequest parsed, ReadDiagnoseRequest(request));
+  const DiagnosisResult result = Diagnose(parsed.nominal, parsed.measured, parsed.options, control);
+  if (!result.is_success()) return result.status;
+  return DiagnosisResultToJson(result, parsed);
+}
+
+StatusOr<std::vector<std::filesystem::path>> WriteDiagnosisArtifacts(
+    const nlohmann::json& request, const nlohmann::json& result,
+    const std::filesystem::path& directory, const std::string& stem) {
+  std::vector<std::filesystem::path> files;
+  if (!result.contains("plot_data")) return InvalidArgument("$", "the result has no plot_data");
+  try {
+    const json& plot = result.at("plot_data");
+    const std::vector<double> w = plot.at("frequencies_rad_s").get<std::vector<double>>();
+    const double threshold = plot.value("gap_threshold_sigma", 4.0);
+    auto magnitude = [](const json& c) {
+      std::vector<double> out;
+      const auto re = c.at("re").get<std::vector<double>>();
+      const auto im = c.at("im").get<std::vector<double>>();
+      for (size_t i = 0; i < re.size(); ++i)
+        out.push_back(std::max(std::hypot(re[i], im[i]), 1e-300));
+      return out;
+    };
+    auto phase_deg = [](const json& c) {
+      std::vector<double> out;
+      const auto re = c.at("re").get<std::vector<double>>();
+      const auto im = c.at("im").get<std::vector<double>>();
+      double previous = 0.0;
+      for (size_t i = 0; i < re.size(); ++i) {
+        double p = std::atan2(im[i], re[i]) * 180.0 / 3.14159265358979323846;
+        if (i > 0) {
+          while (p - previous > 180.0) p -= 360.0;
+          while (p - previous < -180.0) p += 360.0;
+        }
+        previous = p;
+        out.push_back(p);
+      }
+      return out;
+    };
+    io::Figure gap_map;
+    gap_map.title = "Gap map: excess over the model set in noise standard deviations";
+    gap_map.height_px_per_panel = 220;
+    for (const auto& ch : plot.at("channels")) {
+      const std::string name =
+          ch.at("output").get<std::string>() + "/" + ch.at("input").get<std::string>();
+      io::Figure bode;
+      bode.title = "Bode " + name +
+                   " (verdict: " + result.at("verdict").at("effect").get<std::string>() + ")";
+      io::Panel mag{"magnitude", "omega [rad/s]", "|H|", true, true, {}, {}, {}, false};
+      io::Panel pha{"phase", "omega [rad/s]", "phase [deg]", true, false, {}, {}, {}, false};
+      int g_index = 0;
+      for (const auto& g : ch.at("groups")) {
+        std::string label = "measured";
+        if (!g.at("amplitude").is_null())
+          label += " a=" + io::FormatNumber(g.at("amplitude").get<double>());
+        mag.series.push_back({label, w, magnitude(g.at("measured")), "points", "", 1});
+        pha.series.push_back({label, w, phase_deg(g.at("measured")), "points", "", 1});
+        if (g.contains("augmented")) {
+          mag.series.push_back(
+              {"augmented" + (g_index > 0 ? " " + std::to_string(g_index) : std::string()), w,
+               magnitude(g.at("augmented")), "lines", "#2ca02c", 2});
+          pha.series.push_back(
+              {"augmented" + (g_index > 0 ? " " + std::to_string(g_index) : std::string()), w,
+               phase_deg(g.at("augmented")), "lines", "#2ca02c", 2});
+        }
+        ++g_index;
+      }
+      mag.series.push_back({"nominal", w, magnitude(ch.at("nominal")), "lines", "#d62728", 2});
+      pha.series.push_back({"nominal", w, phase_deg(ch.at("nominal")), "lines", "#d62728", 2});
+      bode.panels = {mag, pha};
+      std::string safe = name;
+      for (char& c : safe) {
+        if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+      }
+      RDESIGN_ASSIGN_OR_RETURN(auto file,
+                               io::RenderFigure(bode, directory, stem + "-bode-" + safe));
+      files.push_back(file);
+      io::Panel map_panel{name, "omega [rad/s]", "excess [sigma]", true, false, {}, {threshold}, {},
+                          false};
+      std::vector<double> excess = ch.at("excess_sigma").get<std::vector<double>>();
+      for (double& e : excess) e = std::min(e, 100.0);
+      map_panel.series.push_back({"excess", w, excess, "impulses", "#1f77b4", 3});
+      gap_map.panels.push_back(map_panel);
+    }
+    RDESIGN_ASSIGN_OR_RETURN(auto file, io::RenderFigure(gap_map, directory, stem + "-gap-map"));
+    files.push_back(file);
+  } catch (const json::exception& e) {
+    return InvalidArgument("$", std::string("malformed diagnosis result: ") + e.what());
+  }
+  (void)request;
+  return files;
+}
+
+io::DesignKind DiagnoseDesignKind() {
+  io::DesignKind kind;
+  kind.name = "diagnose";
+  kind.summary =
+      "sim-to-real gap diagnosis: where measured data leave the model, which effect explains it";
+  kind.validate = ValidateDiagnoseRequest;
+  kind.run = RunDiagnoseRequest;
+  kind.write_artifacts = WriteDiagnosisArtifacts;
+  return kind;
+}
+
+}  // namespace rdesign::diagnosis

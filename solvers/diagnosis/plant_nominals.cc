@@ -1,0 +1,175 @@
+#include "rdesign/diagnosis/plant_nominals.h"
+
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <mutex>
+
+namespace rdesign::diagnosis {
+
+NominalModel MakeStewartNominal(const stewart::DidoPlant& plant,
+                                const std::optional<stewart::PerturbationSpec>& uncertainty) {
+  NominalModel model;
+  model.type = "stewart_dido";
+  model.inputs = {"u1", "u2"};
+  model.outputs = {"theta1", "theta2"};
+  model.response = [plant](double w) -> Eigen::MatrixXcd {
+    return stewart::AngleResponse(plant, w);
+  };
+  if (uncertainty) {
+    auto members = std::make_shared<const std::vector<stewart::DidoPlant>>(
+        stewart::SamplePerturbedPlants(plant, *uncertainty));
+    model.allowance = [plant, members](double w) -> Eigen::MatrixXd {
+      const Eigen::Matrix2cd n = stewart::AngleResponse(plant, w);
+      Eigen::MatrixXd worst = Eigen::MatrixXd::Zero(2, 2);
+      for (const auto& member : *members) {
+        worst = worst.cwiseMax((stewart::AngleResponse(member, w) - n).cwiseAbs());
+      }
+      return worst;
+    };
+    model.notes.push_back("model set: " + std::to_string(uncertainty->count) +
+                          " perturbed plants of the perturbation spec; allowance = largest "
+                          "|P_k - N| per channel and frequency");
+  }
+  return model;
+}
+
+namespace {
+
+// Responses of one model at any frequency, with its state space built once.
+struct ArmEvaluator {
+  arm::ArmStateSpace ss;
+  Eigen::MatrixXcd At(double w) const {
+    const Eigen::MatrixXcd row = arm::FrequencyResponse(ss, {w});
+    Eigen::MatrixXcd out(2, 1);
+    out(0, 0) = row(0, 0);
+    out(1, 0) = row(0, 1);
+    return out;
+  }
+};
+
+// Caches the state space of the last parameter value (the fit evaluates one parameter vector
+// at every frequency before it moves on).
+class CachedVariation {
+ public:
+  explicit CachedVariation(std::function<StatusOr<arm::ArmModel>(const double*)> build, int size)
+      : build_(std::move(build)), size_(size) {}
+  Eigen::MatrixXcd At(double w, const double* p) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    bool same = !last_.empty();
+    for (int k = 0; same && k < size_; ++k) same = last_[k] == p[k];
+    if (!same) {
+      last_.assign(p, p + size_);
+      auto model = build_(p);
+      valid_ = model.ok();
+      if (valid_) evaluator_.ss = arm::LinearStateSpace(*model);
+    }
+    if (!valid_) return Eigen::MatrixXcd::Constant(2, 1, std::numeric_limits<double>::quiet_NaN());
+    return evaluator_.At(w);
+  }
+
+ private:
+  std::function<StatusOr<arm::ArmModel>(const double*)> build_;
+  int size_;
+  std::mutex mutex_;
+  std::vector<double> last_;
+  bool valid_ = false;
+  ArmEvaluator evaluator_;
+};
+
+}  // namespace
+
+StatusOr<NominalModel> MakeArmNominal(const arm::ArmParameters& arm, int modes,
+                                      const std::optional<arm::ArmUncertainty>& uncertainty) {
+  RDESIGN_ASSIGN_OR_RETURN(arm::ArmModel base, arm::BuildArmModel(arm, modes));
+  RDESIGN_ASSIGN_OR_RETURN(arm::ArmModel extended, arm::BuildArmModel(arm, modes + 1));
+  auto nominal_eval = std::make_shared<ArmEvaluator>(ArmEvaluator{arm::LinearStateSpace(base)});
+  NominalModel model;
+  model.type = "flexible_arm";
+  model.inputs = {"torque"};
+  model.outputs = {"theta", "tip_deflection"};
+  model.response = [nominal_eval](double w) { return nominal_eval->At(w); };
+  if (uncertainty) {
+    auto members = std::make_shared<std::vector<ArmEvaluator>>();
+    const int points = std::max(2, std::min(uncertainty->grid_points, 9));
+    for (int i = 0; i < points; ++i) {
+      for (double ei : {uncertainty->EI_lo, uncertainty->EI_hi}) {
+        arm::ArmParameters member = arm;
+        member.tip_mass = uncertainty->tip_mass_lo +
+                          (uncertainty->tip_mass_hi - uncertainty->tip_mass_lo) * i / (points - 1);
+        member.EI = ei;
+        RDESIGN_ASSIGN_OR_RETURN(arm::ArmModel m, arm::BuildArmModel(member, modes));
+        members->push_back(ArmEvaluator{arm::LinearStateSpace(m)});
+      }
+    }
+    model.allowance = [nominal_eval, members](double w) -> Eigen::MatrixXd {
+      const Eigen::MatrixXcd n = nominal_eval->At(w);
+      Eigen::MatrixXd worst = Eigen::MatrixXd::Zero(2, 1);
+      for (const auto& m : *members) worst = worst.cwiseMax((m.At(w) - n).cwiseAbs());
+      return worst;
+    };
+    model.notes.push_back("model set: payload grid x {EI_lo, EI_hi} (" +
+                          std::to_string(members->size()) +
+                          " arms); allowance = largest deviation");
+  }
+  // truncated_mode: mode `modes + 1` added, its frequency scaled by exp(p0), damping exp(p1).
+  {
+    const double omega_next = std::sqrt(extended.modal.A.back());
+    const double mass_next = extended.modal.M.empty() ? 1.0 : extended.modal.M.back();
+    auto cache = std::make_shared<CachedVariation>(
+        [extended, omega_next, mass_next](const double* p) -> StatusOr<arm::ArmModel> {
+          arm::ArmModel m = extended;
+          const int j = m.modes();
+          const double f = std::exp(p[0]);
+          m.stiffness[j] = mass_next * omega_next * omega_next * f * f;
+          m.damping[j] = 2.0 * std::exp(p[1]) * omega_next * f * mass_next;
+          return m;
+        },
+        2);
+    NominalVariation v;
+    v.effect = Effect::kTruncatedMode;
+    v.parameter_names = {"mode_frequency", "mode_damping_ratio"};
+    v.parameter_units = {"rad/s", ""};
+    v.starts = {{0.0, std::log(0.02)},
+                {0.0, std::log(0.1)},
+                {std::log(0.9), std::log(0.03)},
+                {std::log(1.1), std::log(0.03)}};
+    v.response = [cache](double w, const double* p) { return cache->At(w, p); };
+    v.physical = [omega_next](const double* p, std::vector<double>* value,
+                              std::vector<double>* slope) {
+      value->assign({omega_next * std::exp(p[0]), std::exp(p[1])});
+      slope->assign({omega_next * std::exp(p[0]), std::exp(p[1])});
+    };
+    v.where = "mode " + std::to_string(modes + 1) + " (nominal " +
+              std::to_string(static_cast<int>(std::lround(omega_next))) + " rad/s)";
+    model.variations.push_back(std::move(v));
+  }
+  // payload_mismatch: tip mass = reference * exp(p0).
+  {
+    const double reference = std::max(arm.tip_mass, 0.05 * arm.rho_a * arm.length);
+    auto cache = std::make_shared<CachedVariation>(
+        [arm, modes, reference](const double* p) -> StatusOr<arm::ArmModel> {
+          arm::ArmParameters changed = arm;
+          changed.tip_mass = reference * std::exp(p[0]);
+          return arm::BuildArmModel(changed, modes);
+        },
+        1);
+    NominalVariation v;
+    v.effect = Effect::kPayloadMismatch;
+    v.parameter_names = {"tip_mass"};
+    v.parameter_units = {"kg"};
+    const double start = std::log(std::max(arm.tip_mass, 1e-9) / reference);
+    v.starts = {{start + std::log(0.5)}, {start + std::log(1.5)}, {start + std::log(3.0)}};
+    v.response = [cache](double w, const double* p) { return cache->At(w, p); };
+    v.physical = [reference](const double* p, std::vector<double>* value,
+                             std::vector<double>* slope) {
+      value->assign({reference * std::exp(p[0])});
+      slope->assign({reference * std::exp(p[0])});
+    };
+    v.where = "tip mass (nominal " + std::to_string(arm.tip_mass) + " kg)";
+    model.variations.push_back(std::move(v));
+  }
+  return model;
+}
+
+}  // namespace rdesign::diagnosis

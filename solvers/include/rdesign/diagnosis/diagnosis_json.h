@@ -1,0 +1,66 @@
+// The `diagnose` request: the one place where it is validated (CLI and service both call
+// ReadDiagnoseRequest), its result encoding, and its artefacts.
+//
+// Request (docs/diagnosis.md, docs/schemas/diagnose-request.schema.json):
+//   {"version": 1?, "nominal": NOMINAL, "uncertainty": UNCERTAINTY?, "measured": MEASURED,
+//    "options": {...}?}
+// Relative `file` paths in `measured` are resolved against the current working directory
+// (scripts/run-examples.sh runs from the repository root).
+#pragma once
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "rdesign/core/frequency.h"
+#include "rdesign/core/run_control.h"
+#include "rdesign/core/status.h"
+#include "rdesign/diagnosis/diagnosis.h"
+#include "rdesign/io/design_registry.h"
+
+namespace rdesign::diagnosis {
+
+struct DiagnoseRequest {
+  NominalModel nominal;  // restricted to the channels of the data
+  FrequencyResponseData measured;
+  DiagnosisOptions options;
+  std::string measured_source;  // "inline", a file name
+};
+
+// Everything is checked here; errors carry the JSON path ("$.measured.frequencies_rad_s[3]").
+StatusOr<DiagnoseRequest> ReadDiagnoseRequest(const nlohmann::json& request);
+
+// The CSV layout of frequency, gain and phase (three rows, or rows of three columns; an
+// optional header line). Repeated frequencies are repeated measurements: either adjacent
+// (f1 f1 f1 f2 f2 f2 ...) or whole sweeps one after another. Errors name `path`.
+struct CsvLayout {
+  enum class Orientation { kAuto, kRows, kColumns } orientation = Orientation::kAuto;
+  bool frequency_in_hz = false;   // default rad/s
+  bool gain_in_db = false;        // default linear
+  bool phase_in_degrees = false;  // default rad
+  std::string input = "u";
+  std::string output = "y";
+  std::optional<double> amplitude;
+};
+StatusOr<FrequencyResponseData> ParseGainPhaseCsv(std::string_view text, const CsvLayout& layout,
+                                                  const std::string& path);
+
+nlohmann::json DiagnosisResultToJson(const DiagnosisResult& result, const DiagnoseRequest& request);
+
+// Validate, diagnose, encode: the registry's `run`.
+StatusOr<nlohmann::json> RunDiagnoseRequest(const nlohmann::json& request,
+                                            const RunControl& control);
+Status ValidateDiagnoseRequest(const nlohmann::json& request);
+
+// Bode plot (magnitude and phase: measured per amplitude, nominal, augmented) per channel and
+// a channel-by-frequency gap map, from the result JSON.
+StatusOr<std::vector<std::filesystem::path>> WriteDiagnosisArtifacts(
+    const nlohmann::json& request, const nlohmann::json& result,
+    const std::filesystem::path& directory, const std::string& stem);
+
+// The registry entry of kind "diagnose".
+io::DesignKind DiagnoseDesignKind();
+
+}  // namespace rdesign::diagnosis
