@@ -358,6 +358,29 @@ nlohmann::json WriteFrd(const FrequencyResponseData& data) {
 }
 
 StatusOr<nlohmann::json> ParseJsonText(std::string_view text, std::string_view source_name) {
+  // Bounded nesting (issue 6, found by tests/fuzz): no request is deeper than a few levels, and
+  // the recursive walks after parsing (the IDL codec, validators) must not overflow the stack on
+  // a hostile document. 256 matches the IDL decoder's bound, so what parses also travels.
+  constexpr int kMaxDepth = 256;
+  int depth = 0;
+  bool in_string = false;
+  for (size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (in_string) {
+      if (c == '\\') ++i;
+      else if (c == '"') in_string = false;
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      if (++depth > kMaxDepth) {
+        return InvalidArgument("$", std::string(source_name) + " nests arrays/objects deeper than " +
+                                        std::to_string(kMaxDepth) + " levels (at byte " +
+                                        std::to_string(i) + ")");
+      }
+    } else if (c == ']' || c == '}') {
+      --depth;
+    }
+  }
   try {
     return nlohmann::json::parse(text.begin(), text.end());
   } catch (const nlohmann::json::exception& error) {
