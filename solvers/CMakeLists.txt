@@ -2,6 +2,7 @@
 add_subdirectory(core)
 add_subdirectory(io)
 add_subdirectory(arm)
+add_subdirectory(placement)
 add_subdirectory(stewart)
 add_subdirectory(diagnosis)
 add_subdirectory(weighting)

@@ -1,0 +1,691 @@
+#include "rdesign/placement/design.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <mutex>
+
+#include "IpIpoptApplication.hpp"
+#include "placement/pole_design_internal.h"
+
+namespace rdesign::placement {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kInfinity = 2e19;  // Ipopt's "no bound"
+
+std::string Num(double v) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof(buffer), "%.6g", v);
+  return buffer;
+}
+
+// Debian's Ipopt 3.11 is built with the sequential MUMPS (libdmumps_seq), which keeps global
+// state and is NOT thread-safe: two concurrent solves in one process corrupt each other. Every
+// Ipopt solve in rdesign takes this process-wide lock (the only shared mutable state in
+// solvers/, see docs/architecture.md). Concurrent requests therefore queue for the solver.
+std::mutex& IpoptMutex() {
+  static std::mutex mutex;
+  return mutex;
+}
+
+double LargestInterlacingFrequency(const arm::ModalData& nominal) {
+  double w = std::sqrt(nominal.h);
+  for (double a : nominal.A) w = std::max(w, std::sqrt(a));
+  return w;
+}
+
+double ResolvedModulus(const DesignProblem& problem) {
+  return problem.options.max_pole_modulus > 0.0
+             ? problem.options.max_pole_modulus
+             : 20.0 * LargestInterlacingFrequency(problem.nominal);
+}
+
+double ResolvedRequiredSigma(const DesignProblem& problem) {
+  return problem.options.required_sigma > 0.0
+             ? problem.options.required_sigma
+             : (1.0 + problem.options.sigma_margin) * problem.uncertainty.sup_abs_dA;
+}
+
+double SeparationValue(Complex a, Complex b, double s, double modulus) {
+  return (std::norm(a - b) - s * s * (std::norm(a) + std::norm(b)) / 2.0) / (modulus * modulus);
+}
+
+}  // namespace
+
+std::string ObjectiveName(DesignOptions::Objective objective) {
+  return objective == DesignOptions::Objective::kMaxMargin ? "max_margin" : "min_gain";
+}
+
+Status DesignOptions::Validate() const {
+  if (!(phase_margin >= 0.0 && phase_margin < 0.7)) {
+    return InvalidArgument("phase_margin", "must be in [0, 0.7) (got " + Num(phase_margin) + ")");
+  }
+  if (!(sigma_margin >= 0.0 && std::isfinite(sigma_margin))) {
+    return InvalidArgument("sigma_margin", "must be >= 0");
+  }
+  if (!(std::isfinite(required_sigma) && required_sigma >= 0.0)) {
+    return InvalidArgument("required_sigma", "must be >= 0");
+  }
+  if (!(min_pole_separation >= 0.0 && min_pole_separation < 1.0)) {
+    return InvalidArgument("min_pole_separation", "must be in [0, 1)");
+  }
+  if (!(std::isfinite(max_pole_modulus) && max_pole_modulus >= 0.0)) {
+    return InvalidArgument("max_pole_modulus", "must be >= 0 (0: automatic)");
+  }
+  if (!(tolerance > 0.0 && tolerance < 1e-2))
+    return InvalidArgument("tolerance", "must be in (0, 1e-2)");
+  if (max_iterations < 1 || max_iterations > 100000) {
+    return InvalidArgument("max_iterations", "must be in [1, 100000]");
+  }
+  return Status::Ok();
+}
+
+double InterlacingMargin(const arm::ModalData& nominal, const PoleSet& poles) {
+  double margin = std::numeric_limits<double>::infinity();
+  for (const InterlacingPoint& p : InterlacingPoints(nominal)) {
+    const Complex L = poles.Evaluate(Complex(0.0, p.omega));
+    const double magnitude = std::abs(L);
+    margin = std::min({margin, p.sign * L.real() / magnitude, p.sign * L.imag() / magnitude});
+  }
+  return margin;
+}
+
+bool ConstraintCheck::all_hold(double tolerance) const {
+  return interlacing >= -tolerance && sigma_excess >= -tolerance && separation >= -tolerance &&
+         modulus >= -tolerance;
+}
+
+ConstraintCheck CheckConstraints(const DesignProblem& problem, const PoleSet& poles,
+                                 double max_pole_modulus, double required_sigma) {
+  ConstraintCheck check;
+  check.interlacing = InterlacingMargin(problem.nominal, poles) - problem.options.phase_margin;
+  const std::vector<Complex> all = poles.All();
+  double sigma = std::numeric_limits<double>::infinity(), largest = 0.0;
+  for (const Complex& p : all) {
+    sigma = std::min(sigma, -p.real());
+    largest = std::max(largest, std::abs(p));
+  }
+  check.sigma_excess = (sigma - required_sigma) / max_pole_modulus;
+  check.modulus = (max_pole_modulus - largest) / max_pole_modulus;
+  check.separation = std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < all.size(); ++i) {
+    for (size_t j = i + 1; j < all.size(); ++j) {
+      check.separation = std::min(
+          check.separation,
+          SeparationValue(all[i], all[j], problem.options.min_pole_separation, max_pole_modulus));
+    }
+  }
+  return check;
+}
+
+StatusOr<ConstructiveStart> Theorem3Start(const DesignProblem& problem) {
+  const arm::ModalData& nominal = problem.nominal;
+  RDESIGN_RETURN_IF_ERROR(CheckTheorem1Preconditions(nominal));
+  const std::vector<InterlacingPoint> points = InterlacingPoints(nominal);
+  const int r = nominal.modes();
+  const double modulus = ResolvedModulus(problem);
+  const double w_top = points.back().omega;
+  if (w_top >= 0.95 * modulus) {
+    return Infeasible("condition i: the interlacing frequency sqrt(" + points.back().label +
+                      ") = " + Num(w_top) + " rad/s is not below the pole modulus bound " +
+                      Num(modulus) + " rad/s; no pole set can interlace with it");
+  }
+  ConstructiveStart best;
+  best.phase_margin = -std::numeric_limits<double>::infinity();
+  const double ts[] = {0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9};
+  const double zetas[] = {0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 0.9, 1.5};
+  const double epsilons[] = {kPi / 24, kPi / 12, kPi / 8, kPi / 6, kPi / 4};
+  for (double t : ts) {
+    for (double zeta : zetas) {
+      for (double eps : epsilons) {
+        PoleSet poles;
+        bool usable = true;
+        for (int k = 0; k <= r; ++k) {
+          const double w_next = k < r ? points[k + 1].omega : 3.0 * points[k].omega;
+          double omega = std::pow(points[k].omega, 1.0 - t) * std::pow(w_next, t);
+          omega = std::min(omega, 0.95 * modulus / std::max(1.0, zeta + 1.0));
+          if (zeta < 1.0) {
+            const Complex pole(-zeta * omega, omega * std::sqrt(1.0 - zeta * zeta));
+            poles.first.push_back(pole);
+            poles.second.push_back(std::conj(pole));
+          } else {
+            const double root = std::sqrt(zeta * zeta - 1.0);
+            poles.first.push_back(Complex(-omega * (zeta + root), 0.0));
+            poles.second.push_back(Complex(-omega * (zeta - root), 0.0));
+          }
+        }
+        poles.real = -std::min(w_top / std::tan(eps), 0.9 * modulus);
+        if (!poles.Validate(1e-6).ok()) usable = false;
+        if (!usable) continue;
+        const ConstraintCheck check = CheckConstraints(problem, poles, modulus, 0.0);
+        if (check.separation < 0.0 || check.modulus < 0.0) continue;
+        const double margin = InterlacingMargin(nominal, poles);
+        if (margin > best.phase_margin) {
+          best.poles = poles;
+          best.rho = t;
+          best.zeta = zeta;
+          best.eps = eps;
+          best.phase_margin = margin;
+        }
+      }
+    }
+  }
+  if (best.poles.pairs() == 0) {
+    return Infeasible(
+        "Theorem 3 start: no candidate satisfies the pole separation and modulus "
+        "bounds");
+  }
+  best.sigma = std::numeric_limits<double>::infinity();
+  for (const Complex& p : best.poles.All()) best.sigma = std::min(best.sigma, -p.real());
+  return best;
+}
+
+namespace internal {
+
+PoleDesignNlp::PoleDesignNlp(const DesignProblem& problem, PoleLayout layout, double max_modulus,
+                             double sigma_lower, double gain_normaliser)
+    : problem_(problem),
+      layout_(std::move(layout)),
+      max_modulus_(max_modulus),
+      sigma_lower_(sigma_lower),
+      gain_normaliser_(gain_normaliser),
+      points_(InterlacingPoints(problem.nominal)) {
+  int representatives = layout_.pairs() + 1;  // upper complex poles or reals
+  for (bool c : layout_.complex_pair) representatives += c ? 0 : 1;
+  int complex_pairs = 0;
+  for (bool c : layout_.complex_pair) complex_pairs += c ? 1 : 0;
+  const int decays = representatives;  // each representative has one decay variable
+  int separations = complex_pairs;     // conjugate pairs' own separation
+  // Between two representatives: one constraint, or two if both are complex (lambda_j, conj).
+  std::vector<bool> is_complex;
+  for (bool c : layout_.complex_pair) {
+    is_complex.push_back(c);
+    if (!c) is_complex.push_back(false);
+  }
+  is_complex.push_back(false);
+  for (size_t i = 0; i < is_complex.size(); ++i) {
+    for (size_t j = i + 1; j < is_complex.size(); ++j) {
+      separations += (is_complex[i] && is_complex[j]) ? 2 : 1;
+    }
+  }
+  constraints_ = 2 * static_cast<int>(points_.size()) + decays + complex_pairs + separations;
+}
+
+template <typename T>
+void PoleDesignNlp::Evaluate(const T* x, T* objective, T* g) const {
+  using std::atan2;
+  using std::cos;
+  using std::sin;
+  const int pairs = layout_.pairs();
+  const double s = problem_.options.min_pole_separation;
+  const double w_scaled = max_modulus_ / layout_.scale;
+  // Representatives: upper complex poles and reals, with their decay variable index.
+  struct Rep {
+    T re, im;
+    bool complex;
+    int decay_index;
+  };
+  std::vector<Rep> reps;
+  for (int n = 0; n < pairs; ++n) {
+    if (layout_.complex_pair[n]) {
+      reps.push_back({-x[2 * n], x[2 * n + 1], true, 2 * n});
+    } else {
+      reps.push_back({-x[2 * n], T(0.0), false, 2 * n});
+      reps.push_back({-x[2 * n + 1], T(0.0), false, 2 * n + 1});
+    }
+  }
+  reps.push_back({-x[2 * pairs], T(0.0), false, 2 * pairs});
+  const T sigma = x[layout_.sigma_index()];
+  int row = 0;
+  // Conditions i-ii: the phase of Lambda(j w) at every interlacing frequency.
+  for (const InterlacingPoint& p : points_) {
+    const double w = p.omega / layout_.scale;
+    T phase(0.0);
+    for (const Rep& rep : reps) {
+      phase += atan2(T(w) - rep.im, -rep.re);
+      if (rep.complex) phase += atan2(T(w) + rep.im, -rep.re);
+    }
+    g[row++] = p.sign * cos(phase) - problem_.options.phase_margin;
+    g[row++] = p.sign * sin(phase) - problem_.options.phase_margin;
+  }
+  // Condition iii: every decay >= sigma.
+  for (const Rep& rep : reps) g[row++] = -rep.re - sigma;
+  // Modulus bound of complex pairs (reals are bounded by their variable bounds).
+  for (const Rep& rep : reps) {
+    if (rep.complex)
+      g[row++] = T(1.0) - (rep.re * rep.re + rep.im * rep.im) / (w_scaled * w_scaled);
+  }
+  // Separation.
+  auto separation = [&](const T& re1, const T& im1, const T& re2, const T& im2) {
+    const T d2 = (re1 - re2) * (re1 - re2) + (im1 - im2) * (im1 - im2);
+    const T n2 = re1 * re1 + im1 * im1 + re2 * re2 + im2 * im2;
+    return (d2 - s * s * n2 / 2.0) / (w_scaled * w_scaled);
+  };
+  for (const Rep& rep : reps) {
+    if (rep.complex) g[row++] = separation(rep.re, rep.im, rep.re, -rep.im);
+  }
+  for (size_t i = 0; i < reps.size(); ++i) {
+    for (size_t j = i + 1; j < reps.size(); ++j) {
+      g[row++] = separation(reps[i].re, reps[i].im, reps[j].re, reps[j].im);
+      if (reps[i].complex && reps[j].complex) {
+        g[row++] = separation(reps[i].re, reps[i].im, reps[j].re, -reps[j].im);
+      }
+    }
+  }
+  // Objective.
+  if (problem_.options.objective == DesignOptions::Objective::kMaxMargin) {
+    *objective = -sigma;
+    return;
+  }
+  // min_gain: ||coefficients||^2 from the explicit Theorem 1 formulas (physical units).
+  const arm::ModalData& m = problem_.nominal;
+  const int r = m.modes();
+  const int degree = 2 * r + 3;
+  const double unit = std::pow(layout_.scale, degree);
+  auto lambda_at = [&](double w_physical, T* re_out, T* im_out) {
+    const double w = w_physical / layout_.scale;
+    T re(1.0), im(0.0);
+    for (const Rep& rep : reps) {
+      // (j w - rep) and, for complex, (j w - conj rep).
+      T fr = -rep.re, fi = T(w) - rep.im;
+      T nr = re * fr - im * fi, ni = re * fi + im * fr;
+      re = nr;
+      im = ni;
+      if (rep.complex) {
+        fr = -rep.re;
+        fi = T(w) + rep.im;
+        nr = re * fr - im * fi;
+        ni = re * fi + im * fr;
+        re = nr;
+        im = ni;
+      }
+    }
+    *re_out = re * unit;
+    *im_out = im * unit;
+  };
+  double A0 = 1.0;
+  for (double a : m.A) A0 *= a;
+  T l0r, l0i, lhr, lhi;
+  lambda_at(0.0, &l0r, &l0i);
+  const T k = l0r / (A0 * (1.0 - m.beta));
+  const double h = m.h, f_h = ModalProduct(m, -h);
+  lambda_at(std::sqrt(h), &lhr, &lhi);
+  const T p0 = k / h - lhr / (h * f_h);
+  const T pb0 = T(h) + lhi / (std::sqrt(h) * f_h);
+  T sum = k * k + p0 * p0 + pb0 * pb0;
+  for (int j = 0; j < r; ++j) {
+    const double a = m.A[j], alpha = a - h, gj = ModalProductExcept(m, j, -a);
+    T ljr, lji;
+    lambda_at(std::sqrt(a), &ljr, &lji);
+    const T pj = k * (m.phi_e[j] / (a * m.length)) - ljr / (a * m.B[j] * alpha * gj);
+    const T pbj = lji / (std::sqrt(a) * m.B[j] * alpha * gj);
+    sum += pj * pj + pbj * pbj;
+  }
+  *objective = sum / gain_normaliser_;
+}
+
+std::vector<double> PoleDesignNlp::FromPoles(const PoleSet& poles) const {
+  std::vector<double> x(layout_.variables());
+  double sigma = std::numeric_limits<double>::infinity();
+  for (int n = 0; n < poles.pairs(); ++n) {
+    if (layout_.complex_pair[n]) {
+      x[2 * n] = -poles.first[n].real() / layout_.scale;
+      x[2 * n + 1] = std::abs(poles.first[n].imag()) / layout_.scale;
+    } else {
+      x[2 * n] = -poles.first[n].real() / layout_.scale;
+      x[2 * n + 1] = -poles.second[n].real() / layout_.scale;
+    }
+  }
+  x[2 * poles.pairs()] = -poles.real / layout_.scale;
+  for (const Complex& p : poles.All()) sigma = std::min(sigma, -p.real());
+  x[layout_.sigma_index()] = std::max(sigma, sigma_lower_) / layout_.scale;
+  return x;
+}
+
+PoleSet PoleDesignNlp::ToPoles(const double* x) const {
+  PoleSet poles;
+  for (int n = 0; n < layout_.pairs(); ++n) {
+    if (layout_.complex_pair[n]) {
+      const Complex pole(-x[2 * n] * layout_.scale, x[2 * n + 1] * layout_.scale);
+      poles.first.push_back(pole);
+      poles.second.push_back(std::conj(pole));
+    } else {
+      poles.first.push_back(Complex(-x[2 * n] * layout_.scale, 0.0));
+      poles.second.push_back(Complex(-x[2 * n + 1] * layout_.scale, 0.0));
+    }
+  }
+  poles.real = -x[2 * layout_.pairs()] * layout_.scale;
+  return poles;
+}
+
+PoleDesignTnlp::PoleDesignTnlp(const PoleDesignNlp& nlp, std::vector<double> start,
+                               const RunControl& control)
+    : nlp_(nlp), start_(std::move(start)), control_(control) {}
+
+bool PoleDesignTnlp::get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac_g,
+                                  Ipopt::Index& nnz_h_lag, IndexStyleEnum& index_style) {
+  n = nlp_.layout().variables();
+  m = nlp_.constraints();
+  nnz_jac_g = n * m;
+  nnz_h_lag = 0;  // limited-memory Hessian
+  index_style = C_STYLE;
+  return true;
+}
+
+bool PoleDesignTnlp::get_bounds_info(Ipopt::Index n, Ipopt::Number* x_l, Ipopt::Number* x_u,
+                                     Ipopt::Index m, Ipopt::Number* g_l, Ipopt::Number* g_u) {
+  const PoleLayout& layout = nlp_.layout();
+  const double w = nlp_.max_modulus() / layout.scale;
+  for (int i = 0; i < n; ++i) {
+    x_l[i] = 1e-9;
+    x_u[i] = w;
+  }
+  for (int p = 0; p < layout.pairs(); ++p) {
+    if (layout.complex_pair[p]) x_l[2 * p + 1] = 0.0;  // imaginary part
+  }
+  x_l[layout.sigma_index()] = nlp_.sigma_lower() / layout.scale;
+  for (int i = 0; i < m; ++i) {
+    g_l[i] = 0.0;
+    g_u[i] = kInfinity;
+  }
+  return true;
+}
+
+bool PoleDesignTnlp::get_starting_point(Ipopt::Index n, bool init_x, Ipopt::Number* x, bool,
+                                        Ipopt::Number*, Ipopt::Number*, Ipopt::Index, bool,
+                                        Ipopt::Number*) {
+  if (init_x) std::copy(start_.begin(), start_.end(), x);
+  return true;
+}
+
+void PoleDesignTnlp::EvaluateJets(const double* x) {
+  const int n = nlp_.layout().variables();
+  if (!cached_x_.empty() && std::equal(cached_x_.begin(), cached_x_.end(), x)) return;
+  std::vector<Jet> xj(n);
+  for (int i = 0; i < n; ++i) xj[i] = Jet(x[i], i);
+  cached_g_.assign(nlp_.constraints(), Jet(0.0));
+  nlp_.Evaluate(xj.data(), &cached_f_, cached_g_.data());
+  cached_x_.assign(x, x + n);
+}
+
+bool PoleDesignTnlp::eval_f(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Number& obj_value) {
+  EvaluateJets(x);
+  obj_value = cached_f_.a;
+  return std::isfinite(obj_value);
+}
+
+bool PoleDesignTnlp::eval_grad_f(Ipopt::Index n, const Ipopt::Number* x, bool,
+                                 Ipopt::Number* grad_f) {
+  EvaluateJets(x);
+  for (int i = 0; i < n; ++i) grad_f[i] = cached_f_.v[i];
+  return true;
+}
+
+bool PoleDesignTnlp::eval_g(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Index m,
+                            Ipopt::Number* g) {
+  EvaluateJets(x);
+  for (int i = 0; i < m; ++i) g[i] = cached_g_[i].a;
+  return true;
+}
+
+bool PoleDesignTnlp::eval_jac_g(Ipopt::Index n, const Ipopt::Number* x, bool, Ipopt::Index m,
+                                Ipopt::Index, Ipopt::Index* iRow, Ipopt::Index* jCol,
+                                Ipopt::Number* values) {
+  if (values == nullptr) {
+    int k = 0;
+    for (int i = 0; i < m; ++i) {
+      for (int j = 0; j < n; ++j) {
+        iRow[k] = i;
+        jCol[k] = j;
+        ++k;
+      }
+    }
+    return true;
+  }
+  EvaluateJets(x);
+  int k = 0;
+  for (int i = 0; i < m; ++i) {
+    for (int j = 0; j < n; ++j) values[k++] = cached_g_[i].v[j];
+  }
+  return true;
+}
+
+bool PoleDesignTnlp::intermediate_callback(Ipopt::AlgorithmMode, Ipopt::Index iter, Ipopt::Number,
+                                           Ipopt::Number, Ipopt::Number, Ipopt::Number,
+                                           Ipopt::Number, Ipopt::Number, Ipopt::Number,
+                                           Ipopt::Number, Ipopt::Index, const Ipopt::IpoptData*,
+                                           Ipopt::IpoptCalculatedQuantities*) {
+  iterations_ = iter;
+  const Status status = control_.Check("pole design (Ipopt)");
+  if (!status.ok()) {
+    interrupted_ = status;
+    return false;
+  }
+  return true;
+}
+
+void PoleDesignTnlp::finalize_solution(Ipopt::SolverReturn, Ipopt::Index n, const Ipopt::Number* x,
+                                       const Ipopt::Number*, const Ipopt::Number*, Ipopt::Index,
+                                       const Ipopt::Number*, const Ipopt::Number*, Ipopt::Number,
+                                       const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) {
+  solution_.assign(x, x + n);
+}
+
+}  // namespace internal
+
+namespace {
+
+struct SolveOutcome {
+  Status status;
+  PoleSet poles;
+  int iterations = 0;
+  std::string ipopt_status;
+};
+
+std::string ApplicationStatusName(Ipopt::ApplicationReturnStatus status) {
+  switch (status) {
+    case Ipopt::Solve_Succeeded:
+      return "Solve_Succeeded";
+    case Ipopt::Solved_To_Acceptable_Level:
+      return "Solved_To_Acceptable_Level";
+    case Ipopt::Infeasible_Problem_Detected:
+      return "Infeasible_Problem_Detected";
+    case Ipopt::Search_Direction_Becomes_Too_Small:
+      return "Search_Direction_Becomes_Too_Small";
+    case Ipopt::Diverging_Iterates:
+      return "Diverging_Iterates";
+    case Ipopt::User_Requested_Stop:
+      return "User_Requested_Stop";
+    case Ipopt::Feasible_Point_Found:
+      return "Feasible_Point_Found";
+    case Ipopt::Maximum_Iterations_Exceeded:
+      return "Maximum_Iterations_Exceeded";
+    case Ipopt::Restoration_Failed:
+      return "Restoration_Failed";
+    case Ipopt::Error_In_Step_Computation:
+      return "Error_In_Step_Computation";
+    case Ipopt::Maximum_CpuTime_Exceeded:
+      return "Maximum_CpuTime_Exceeded";
+    default:
+      return "Ipopt status " + std::to_string(static_cast<int>(status));
+  }
+}
+
+SolveOutcome Solve(const DesignProblem& problem, const internal::PoleDesignNlp& nlp,
+                   const PoleSet& start, const RunControl& control) {
+  SolveOutcome outcome;
+  Ipopt::SmartPtr<internal::PoleDesignTnlp> tnlp =
+      new internal::PoleDesignTnlp(nlp, nlp.FromPoles(start), control);
+  std::lock_guard<std::mutex> lock(IpoptMutex());  // MUMPS is not thread-safe (see above)
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
+  app->Options()->SetIntegerValue("print_level", 0);
+  app->Options()->SetStringValue("sb", "yes");
+  app->Options()->SetStringValue("hessian_approximation", "limited-memory");
+  app->Options()->SetStringValue("mu_strategy", "adaptive");
+  app->Options()->SetNumericValue("tol", problem.options.tolerance);
+  app->Options()->SetNumericValue("constr_viol_tol", 1e-9);
+  app->Options()->SetIntegerValue("max_iter", problem.options.max_iterations);
+  if (app->Initialize() != Ipopt::Solve_Succeeded) {
+    outcome.status = InternalError("Ipopt failed to initialise");
+    return outcome;
+  }
+  const Ipopt::ApplicationReturnStatus status = app->OptimizeTNLP(tnlp);
+  outcome.ipopt_status = ApplicationStatusName(status);
+  outcome.iterations = tnlp->iterations();
+  if (!tnlp->interrupted().ok()) {
+    outcome.status = tnlp->interrupted();
+    return outcome;
+  }
+  if (tnlp->solution().empty()) {
+    outcome.status = InternalError("Ipopt returned no point (" + outcome.ipopt_status + ")");
+    return outcome;
+  }
+  outcome.poles = nlp.ToPoles(tnlp->solution().data());
+  outcome.status = Status::Ok();
+  return outcome;
+}
+
+internal::PoleLayout LayoutOf(const PoleSet& poles, double scale) {
+  internal::PoleLayout layout;
+  for (int n = 0; n < poles.pairs(); ++n)
+    layout.complex_pair.push_back(poles.first[n].imag() != 0.0);
+  layout.scale = scale;
+  return layout;
+}
+
+// The condition that is violated most at `poles` (for INFEASIBLE messages).
+std::string BindingCondition(const ConstraintCheck& check) {
+  struct Item {
+    double value;
+    const char* name;
+  };
+  const Item items[] = {
+      {check.interlacing, "Theorem 2 i-ii (interlacing of Lambda(j sqrt(h)), Lambda(j sqrt(A_j)))"},
+      {check.sigma_excess, "Theorem 2 v (sigma > sup |dA_j|)"},
+      {check.separation, "minimum pole separation"},
+      {check.modulus, "pole modulus bound"}};
+  const Item* worst = &items[0];
+  for (const Item& item : items) {
+    if (item.value < worst->value) worst = &item;
+  }
+  return worst->name;
+}
+
+}  // namespace
+
+DesignResult DesignPoles(const DesignProblem& problem, const RunControl& control) {
+  DesignResult result;
+  if (Status s = problem.options.Validate(); !s.ok()) {
+    result.status = s;
+    return result;
+  }
+  const int r = problem.nominal.modes();
+  if (r > internal::kMaxModes) {
+    result.status = InvalidArgument(
+        "modes", "the Ipopt design supports r <= " + std::to_string(internal::kMaxModes));
+    return result;
+  }
+  result.max_pole_modulus = ResolvedModulus(problem);
+  result.required_sigma = ResolvedRequiredSigma(problem);
+  auto start = Theorem3Start(problem);
+  if (!start.ok()) {
+    result.status = start.status();
+    return result;
+  }
+  result.start = *start;
+  const double scale = LargestInterlacingFrequency(problem.nominal);
+  const internal::PoleLayout layout = LayoutOf(start->poles, scale);
+
+  // Phase A: the largest sigma with i-iii, separation and modulus bound.
+  DesignProblem margin_problem = problem;
+  margin_problem.options.objective = DesignOptions::Objective::kMaxMargin;
+  const internal::PoleDesignNlp margin_nlp(margin_problem, layout, result.max_pole_modulus, 0.0,
+                                           1.0);
+  SolveOutcome a = Solve(margin_problem, margin_nlp, start->poles, control);
+  result.iterations = a.iterations;
+  result.ipopt_status = a.ipopt_status;
+  if (!a.status.ok()) {
+    result.status = a.status;
+    return result;
+  }
+  ConstraintCheck check_a = CheckConstraints(margin_problem, a.poles, result.max_pole_modulus, 0.0);
+  if (!check_a.all_hold(1e-7)) {
+    result.status = Infeasible("no poles satisfy the design constraints (Ipopt: " + a.ipopt_status +
+                               "); binding: " + BindingCondition(check_a));
+    return result;
+  }
+  double sigma_a = std::numeric_limits<double>::infinity();
+  for (const Complex& p : a.poles.All()) sigma_a = std::min(sigma_a, -p.real());
+  const bool sigma_short = sigma_a < result.required_sigma;
+  if (sigma_short && problem.options.enforce_sigma_condition) {
+    result.status = Infeasible(
+        "binding: Theorem 2 v (sigma > sup |dA_j|): the uncertainty needs sigma >= " +
+        Num(result.required_sigma) + " (sup |dA_j| = " + Num(problem.uncertainty.sup_abs_dA) +
+        ", margin " + Num(problem.options.sigma_margin) +
+        ") but the largest sigma with i-iii, the pole separation and |pole| <= " +
+        Num(result.max_pole_modulus) + " is " + Num(sigma_a));
+    result.poles = a.poles;
+    result.sigma = sigma_a;
+    return result;
+  }
+  PoleSet chosen = a.poles;
+  if (problem.options.objective == DesignOptions::Objective::kMinGain && !sigma_short) {
+    // Phase B: smallest coefficient norm with sigma >= required, from the phase A optimum.
+    auto norm2 = [&](const PoleSet& poles) {
+      auto c = ExplicitCoefficients(problem.nominal, poles);
+      return c.ok() ? c->AsVector().squaredNorm() : std::numeric_limits<double>::infinity();
+    };
+    const double normaliser = std::max(norm2(a.poles), 1e-300);
+    const internal::PoleDesignNlp gain_nlp(problem, layout, result.max_pole_modulus,
+                                           result.required_sigma, normaliser);
+    SolveOutcome b = Solve(problem, gain_nlp, a.poles, control);
+    result.iterations += b.iterations;
+    result.ipopt_status = b.ipopt_status;
+    if (!b.status.ok()) {
+      result.status = b.status;
+      return result;
+    }
+    const ConstraintCheck check_b =
+        CheckConstraints(problem, b.poles, result.max_pole_modulus, result.required_sigma);
+    if (check_b.all_hold(1e-7) && norm2(b.poles) <= norm2(a.poles)) chosen = b.poles;
+  }
+  auto coefficients = ExplicitCoefficients(problem.nominal, chosen);
+  if (!coefficients.ok()) {
+    result.status = coefficients.status().WithContext("designed poles");
+    return result;
+  }
+  result.poles = chosen;
+  result.coefficients = *coefficients;
+  result.sigma = std::numeric_limits<double>::infinity();
+  for (const Complex& p : chosen.All()) result.sigma = std::min(result.sigma, -p.real());
+  const ConstraintCheck final_check = CheckConstraints(
+      problem, chosen, result.max_pole_modulus,
+      problem.options.objective == DesignOptions::Objective::kMinGain && !sigma_short
+          ? result.required_sigma
+          : 0.0);
+  result.max_constraint_violation =
+      std::max({0.0, -final_check.interlacing, -final_check.sigma_excess, -final_check.separation,
+                -final_check.modulus});
+  if (problem.options.objective == DesignOptions::Objective::kMaxMargin) {
+    result.objective = result.sigma;
+    result.start_objective = start->sigma;
+  } else {
+    result.objective = result.coefficients.AsVector().norm();
+    auto start_c = ExplicitCoefficients(problem.nominal, start->poles);
+    result.start_objective =
+        start_c.ok() ? start_c->AsVector().norm() : std::numeric_limits<double>::infinity();
+  }
+  result.summary = ObjectiveName(problem.options.objective) + ": sigma = " + Num(result.sigma) +
+                   " (Theorem 3 start " + Num(start->sigma) + "), required " +
+                   Num(result.required_sigma) + ", Ipopt " + result.ipopt_status;
+  if (sigma_short) {
+    result.summary += "; WARNING: sigma is below the required " + Num(result.required_sigma) +
+                      " (Theorem 2 v fails; enforce_sigma_condition = false)";
+  }
+  result.status = Status::Ok();
+  return result;
+}
+
+}  // namespace rdesign::placement

@@ -1,0 +1,332 @@
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <iostream>
+#include <random>
+
+#include "rdesign/arm/flexible_arm.h"
+#include "rdesign/placement/design.h"
+#include "rdesign/placement/simulation.h"
+#include "rdesign/placement/sliding_mode.h"
+#include "rdesign/placement/verification.h"
+
+namespace rdesign::placement {
+namespace {
+
+// A lab-scale aluminium strip (1 m x 50 mm x 3 mm), 0.1 kg payload, 0.01 kg m^2 hub.
+arm::ArmParameters LabArm() {
+  arm::ArmParameters a;
+  a.EI = 7.875;
+  a.rho_a = 0.405;
+  a.length = 1.0;
+  a.tip_mass = 0.1;
+  a.hub_inertia = 0.01;
+  a.g = 9.81;
+  return a;
+}
+
+arm::ModalData LabModal(int r) {
+  auto data = arm::ComputeModalData(LabArm(), r);
+  EXPECT_TRUE(data.ok());
+  return *data;
+}
+
+TEST(SlidingStateMatrix, CharacteristicPolynomialEqualsEq32AtRandomComplexPoints) {
+  std::mt19937 rng(42);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int r = 1; r <= 4; ++r) {
+    std::vector<double> A, B, phi;
+    for (int j = 0; j < r; ++j) {
+      A.push_back((j + 1) * (j + 1) * 3.0 + 0.5 * u(rng));
+      B.push_back(0.3 * u(rng) + (j % 2 ? -0.5 : 0.5));
+      phi.push_back(1.0 + 0.5 * u(rng));
+    }
+    auto modal = arm::MakeModalData(A, B, phi, 0.8, 9.81);
+    ASSERT_TRUE(modal.ok());
+    SwitchingCoefficients c;
+    c.k = 2.0 * u(rng);
+    c.p0 = 3.0 * u(rng);
+    c.pb0 = 4.0 * u(rng);
+    for (int j = 0; j < r; ++j) {
+      c.p.push_back(u(rng));
+      c.pb.push_back(u(rng));
+    }
+    const Eigen::MatrixXd m = SlidingStateMatrix(*modal, c);
+    ASSERT_EQ(m.rows(), 2 * r + 3);
+    for (int trial = 0; trial < 5; ++trial) {
+      const Complex z(3.0 * u(rng), 3.0 * u(rng));
+      const Eigen::MatrixXcd shifted =
+          z * Eigen::MatrixXcd::Identity(2 * r + 3, 2 * r + 3) - m.cast<Complex>();
+      const Complex det = shifted.partialPivLu().determinant();
+      const Complex g = CharacteristicPolynomial(*modal, c, z);
+      EXPECT_LT(std::abs(det - g), 1e-10 * std::max(1.0, std::abs(g))) << "r = " << r;
+    }
+  }
+}
+
+// Well separated poles around the interlacing frequencies of the lab arm.
+PoleSet TestPoles(const arm::ModalData& modal) {
+  DesignProblem problem;
+  problem.nominal = modal;
+  auto start = Theorem3Start(problem);
+  EXPECT_TRUE(start.ok()) << start.status().ToString();
+  return start->poles;
+}
+
+TEST(Theorem1, ExplicitAndGenericCoefficientsAgreeAndPlaceThePoles) {
+  for (int r = 1; r <= 4; ++r) {
+    const arm::ModalData modal = LabModal(r);
+    const PoleSet poles = TestPoles(modal);
+    auto explicit_c = ExplicitCoefficients(modal, poles);
+    auto generic_c = GenericCoefficients(modal, poles);
+    ASSERT_TRUE(explicit_c.ok() && generic_c.ok()) << explicit_c.status().ToString();
+    const Eigen::VectorXd a = explicit_c->AsVector(), b = generic_c->AsVector();
+    for (int i = 0; i < a.size(); ++i) {
+      EXPECT_NEAR(a[i], b[i], 1e-9 * std::abs(a[i]) + 1e-12 * a.norm())
+          << "r = " << r << " coefficient " << i;
+    }
+    // Independent check: the eigenvalues of the state matrix.
+    const std::vector<Complex> wanted = poles.All();
+    EXPECT_LT(WorstRelativePoleError(wanted, Eigenvalues(SlidingStateMatrix(modal, *explicit_c))),
+              1e-9)
+        << "r = " << r;
+    EXPECT_LT(WorstRelativePoleError(wanted, Eigenvalues(SlidingStateMatrix(modal, *generic_c))),
+              1e-9)
+        << "r = " << r;
+  }
+}
+
+TEST(Theorem1, ExplicitCoefficientsMatchHandPolesForOneMode) {
+  // r = 1 with hand-picked poles; checks sum of poles = -(p0 - B pb1 ... ) via eq. (3.12):
+  // the lambda^{2r+2} coefficient gives p0 - B_1 p_1 = -(sum of poles).
+  auto modal = arm::MakeModalData({25.0}, {0.4}, {1.2}, 1.0, 9.81);
+  ASSERT_TRUE(modal.ok());
+  auto poles =
+      PoleSet::FromList({{-1.0, 2.0}, {-1.0, -2.0}, {-3.0, 6.0}, {-3.0, -6.0}, {-8.0, 0.0}});
+  ASSERT_TRUE(poles.ok());
+  auto c = ExplicitCoefficients(*modal, *poles);
+  ASSERT_TRUE(c.ok());
+  EXPECT_NEAR(c->p0 - modal->B[0] * c->p[0], 1.0 + 1.0 + 3.0 + 3.0 + 8.0, 1e-10);
+}
+
+TEST(Theorem1, RejectsTheDegenerateCasesWithClearErrors) {
+  const double h = 2.0 * 9.81 / (M_PI * 1.0);
+  auto poles =
+      PoleSet::FromList({{-1.0, 2.0}, {-1.0, -2.0}, {-3.0, 6.0}, {-3.0, -6.0}, {-8.0, 0.0}});
+  ASSERT_TRUE(poles.ok());
+  // A_j0 = h.
+  auto on_h = arm::MakeModalData({h}, {0.4}, {1.2}, 1.0, 9.81);
+  ASSERT_TRUE(on_h.ok());
+  auto s = ExplicitCoefficients(*on_h, *poles).status();
+  EXPECT_EQ(s.field_path(), "modal.A[0]");
+  EXPECT_NE(s.message().find("A_j0 = h"), std::string::npos);
+  // beta = 1: B phi h / (A l) = 1.
+  auto beta_one = arm::MakeModalData({25.0}, {25.0 / h}, {1.0}, 1.0, 9.81);
+  ASSERT_TRUE(beta_one.ok());
+  EXPECT_NEAR(beta_one->beta, 1.0, 1e-15);
+  EXPECT_NE(ExplicitCoefficients(*beta_one, *poles).status().message().find("beta"),
+            std::string::npos);
+  // B_j0 = 0 is refused when the modal data are built.
+  EXPECT_EQ(arm::MakeModalData({25.0}, {0.0}, {1.0}, 1.0, 9.81).status().field_path(), "B[0]");
+  // Repeated A_j0.
+  arm::ModalData repeated = *arm::MakeModalData({25.0, 36.0}, {0.4, 0.3}, {1.0, 1.0}, 1.0, 9.81);
+  repeated.A[1] = 25.0;
+  repeated.UpdateDerived();
+  auto poles2 = PoleSet::FromList({{-1.0, 2.0},
+                                   {-1.0, -2.0},
+                                   {-3.0, 6.0},
+                                   {-3.0, -6.0},
+                                   {-4.0, 9.0},
+                                   {-4.0, -9.0},
+                                   {-8.0, 0.0}});
+  ASSERT_TRUE(poles2.ok());
+  EXPECT_NE(ExplicitCoefficients(repeated, *poles2).status().message().find("repeated A_j0"),
+            std::string::npos);
+  // Repeated and non-conjugate poles.
+  EXPECT_NE(PoleSet::FromList({{-1.0, 0.0}, {-1.0, 0.0}, {-2.0, 0.0}})
+                .status()
+                .message()
+                .find("repeated"),
+            std::string::npos);
+  EXPECT_NE(PoleSet::FromList({{-1.0, 2.0}, {-1.0, -2.5}, {-2.0, 0.0}})
+                .status()
+                .message()
+                .find("conjugate"),
+            std::string::npos);
+}
+
+TEST(Theorem2, HandBuiltCaseWithSmallUncertaintyPasses) {
+  // One mode with B phi > 0, poles from the Theorem 3 start, a tiny uncertainty.
+  auto modal = arm::MakeModalData({100.0}, {0.3}, {1.5}, 1.0, 9.81);
+  ASSERT_TRUE(modal.ok());
+  const PoleSet poles = TestPoles(*modal);
+  UncertaintyMeasure small;
+  small.sup_abs_dA = 0.01;
+  small.max_rel_dB = 0.01;
+  small.max_rel_d_phiB_over_A = 0.02;
+  const Theorem2Report report = EvaluateTheorem2(*modal, poles, small);
+  EXPECT_TRUE(report.holds) << report.first_failure;
+  for (const ConditionReport& c : report.conditions) EXPECT_TRUE(c.holds) << c.name;
+  EXPECT_GT(report.sigma, small.sup_abs_dA);
+}
+
+TEST(Theorem2, FastPolesBreakInterlacingAndLargeUncertaintyBreaksV) {
+  auto modal = arm::MakeModalData({100.0}, {0.3}, {1.5}, 1.0, 9.81);
+  ASSERT_TRUE(modal.ok());
+  // All poles far beyond sqrt(A_1) = 10: the phase of Lambda(j 10) stays below pi, so
+  // -Re L_1 > 0 fails (condition i), while ii (at sqrt(h) ~ 2.5) still holds.
+  auto fast = PoleSet::FromList(
+      {{-50.0, 10.0}, {-50.0, -10.0}, {-60.0, 20.0}, {-60.0, -20.0}, {-80.0, 0.0}});
+  ASSERT_TRUE(fast.ok());
+  UncertaintyMeasure big;
+  big.sup_abs_dA = 100.0;  // > sigma = 50
+  const Theorem2Report report = EvaluateTheorem2(*modal, *fast, big);
+  EXPECT_FALSE(report.holds);
+  EXPECT_EQ(report.first_failure, "i");
+  EXPECT_TRUE(report.conditions[1].holds);   // ii
+  EXPECT_TRUE(report.conditions[2].holds);   // iii
+  EXPECT_FALSE(report.conditions[4].holds);  // v
+  EXPECT_NEAR(report.sigma, 50.0, 1e-12);
+  // The sign-based verdicts agree with the coefficient form of i: B p_1 - k phi B/(A l) > 0.
+  auto c = ExplicitCoefficients(*modal, *fast);
+  ASSERT_TRUE(c.ok());
+  const double coefficient_form =
+      modal->B[0] * c->p[0] - c->k * modal->phi_e[0] * modal->B[0] / (modal->A[0] * 1.0);
+  EXPECT_EQ(coefficient_form > 0.0 && -modal->B[0] * c->pb[0] > 0.0, report.conditions[0].holds);
+}
+
+TEST(Theorem3, StartSatisfiesInterlacingForTheLabArm) {
+  for (int r = 1; r <= 6; ++r) {
+    DesignProblem problem;
+    problem.nominal = LabModal(r);
+    auto start = Theorem3Start(problem);
+    ASSERT_TRUE(start.ok()) << start.status().ToString();
+    const Theorem2Report report = EvaluateTheorem2(problem.nominal, start->poles, {});
+    EXPECT_TRUE(report.conditions[0].holds) << "r = " << r;
+    EXPECT_TRUE(report.conditions[1].holds) << "r = " << r;
+    EXPECT_TRUE(report.conditions[2].holds) << "r = " << r;
+    EXPECT_GT(start->phase_margin, 0.0);
+  }
+}
+
+DesignProblem LabProblem(int r, double payload_spread) {
+  DesignProblem problem;
+  arm::ArmUncertainty u;
+  u.tip_mass_lo = 0.1 - payload_spread;
+  u.tip_mass_hi = 0.1 + payload_spread;
+  u.EI_lo = u.EI_hi = LabArm().EI;
+  auto range = arm::ComputeModalRange(LabArm(), u, r);
+  EXPECT_TRUE(range.ok());
+  problem.nominal = range->nominal;
+  problem.uncertainty = MeasureOf(*range);
+  return problem;
+}
+
+TEST(IpoptDesign, MaxMarginSatisfiesEveryConstraintAndBeatsTheStart) {
+  for (int r = 1; r <= 3; ++r) {
+    const DesignProblem problem = LabProblem(r, 1e-4);
+    const DesignResult result = DesignPoles(problem, RunControl{});
+    ASSERT_TRUE(result.is_success()) << result.status.ToString();
+    std::cout << "r=" << r << " " << result.summary << " iterations " << result.iterations << "\n";
+    for (auto p : result.poles.All()) std::cout << "  " << p << "\n";
+    const ConstraintCheck check =
+        CheckConstraints(problem, result.poles, result.max_pole_modulus, 0.0);
+    EXPECT_TRUE(check.all_hold(1e-7));
+    EXPECT_GT(result.sigma, result.start.sigma * 1.01);
+    EXPECT_GE(result.sigma, result.required_sigma);
+    const Theorem2Report report =
+        EvaluateTheorem2(problem.nominal, result.poles, problem.uncertainty);
+    EXPECT_TRUE(report.conditions[0].holds && report.conditions[1].holds &&
+                report.conditions[2].holds && report.conditions[4].holds);
+    // The coefficients place the designed poles.
+    EXPECT_LT(WorstRelativePoleError(
+                  result.poles.All(),
+                  Eigenvalues(SlidingStateMatrix(problem.nominal, result.coefficients))),
+              1e-6);
+  }
+}
+
+TEST(IpoptDesign, MinGainReachesTheRequiredSigmaWithASmallerNormThanTheStart) {
+  DesignProblem problem = LabProblem(2, 0.001);
+  problem.options.objective = DesignOptions::Objective::kMinGain;
+  auto start = Theorem3Start(problem);
+  ASSERT_TRUE(start.ok());
+  problem.options.required_sigma = 0.9 * start->sigma;  // the start is feasible
+  const DesignResult result = DesignPoles(problem, RunControl{});
+  ASSERT_TRUE(result.is_success()) << result.status.ToString();
+  std::cout << result.summary << " norm " << result.objective << " start " << result.start_objective
+            << "\n";
+  EXPECT_TRUE(CheckConstraints(problem, result.poles, result.max_pole_modulus,
+                               problem.options.required_sigma)
+                  .all_hold(1e-7));
+  EXPECT_LT(result.objective, result.start_objective);
+}
+
+TEST(IpoptDesign, LargeUncertaintyIsInfeasibleAndNamesConditionV) {
+  const DesignProblem problem = LabProblem(2, 0.09);
+  const DesignResult result = DesignPoles(problem, RunControl{});
+  ASSERT_FALSE(result.is_success());
+  EXPECT_EQ(result.status.code(), StatusCode::kInfeasible);
+  EXPECT_NE(result.status.message().find("Theorem 2 v"), std::string::npos)
+      << result.status.message();
+}
+
+TEST(Verification, MonteCarloOnTheDesignedPolesIsStable) {
+  const DesignProblem problem = LabProblem(2, 0.001);
+  const DesignResult result = DesignPoles(problem, RunControl{});
+  ASSERT_TRUE(result.is_success());
+  arm::ArmUncertainty u;
+  u.tip_mass_lo = 0.099;
+  u.tip_mass_hi = 0.101;
+  u.EI_lo = u.EI_hi = LabArm().EI;
+  MonteCarloOptions options;
+  options.samples = 100;
+  auto mc = MonteCarloPhysical(LabArm(), u, 2, result.coefficients, options, RunControl{});
+  ASSERT_TRUE(mc.ok());
+  EXPECT_EQ(mc->stable_fraction, 1.0);
+  EXPECT_LT(mc->worst_abscissa, 0.0);
+  // A payload far outside every range: the search finds where stability ends, and there the
+  // abscissa changes sign.
+  auto range = StablePayloadRange(LabArm(), 2, result.coefficients, 5.0, RunControl{});
+  ASSERT_TRUE(range.ok());
+  std::cout << "stable payload [" << range->lo << ", " << range->hi << "]\n";
+  EXPECT_LE(range->lo, 0.099);
+  EXPECT_GE(range->hi, 0.101);
+  if (!range->capped_hi) {
+    EXPECT_LT(*AbscissaAtPayload(LabArm(), range->hi * 0.999, 2, result.coefficients), 0.0);
+    EXPECT_GE(*AbscissaAtPayload(LabArm(), range->hi * 1.001 + 1e-9, 2, result.coefficients), 0.0);
+  }
+  auto t2 = Theorem2PayloadRange(LabArm(), 2, result.poles, 5.0);
+  ASSERT_TRUE(t2.ok());
+  if (t2->has_value()) std::cout << "theorem2 payload [" << (*t2)->lo << ", " << (*t2)->hi << "]\n";
+}
+
+TEST(Simulation, SlidingModeLawSettlesTheTipOnTheTargetWithSpillover) {
+  const DesignProblem problem = LabProblem(2, 0.001);
+  const DesignResult design = DesignPoles(problem, RunControl{});
+  ASSERT_TRUE(design.is_success());
+  arm::ArmUncertainty u;
+  u.tip_mass_lo = 0.099;
+  u.tip_mass_hi = 0.101;
+  u.EI_lo = u.EI_hi = LabArm().EI;
+  SimulationOptions options;
+  options.duration = 4.0;
+  options.plant_tip_mass = 0.1005;
+  double largest = 0.0;
+  for (auto p : design.poles.All()) largest = std::max(largest, std::abs(p));
+  const SimulationResult sim = SimulateClosedLoop(LabArm(), u, problem.nominal, design.coefficients,
+                                                  largest, options, RunControl{});
+  ASSERT_TRUE(sim.is_success()) << sim.status.ToString();
+  std::cout << "settle " << sim.settling_time << " overshoot " << sim.overshoot_percent
+            << " residual " << sim.residual_tip_vibration << " tip err "
+            << sim.final_tip_angle_error << " maxT " << sim.max_abs_torque << " rmsT "
+            << sim.rms_torque << " max|s| " << sim.max_abs_s << " phi " << sim.boundary_layer
+            << " dt " << sim.time_step << "\n";
+  EXPECT_TRUE(sim.settled);
+  EXPECT_LT(std::abs(sim.final_tip_angle_error), 1e-3);
+  EXPECT_EQ(sim.plant_modes, 4);
+}
+
+}  // namespace
+}  // namespace rdesign::placement
