@@ -300,7 +300,8 @@ Status CheckMeasuredData(const NominalModel& nominal, const FrequencyResponseDat
 Eigen::MatrixXcd AugmentedResponse(const NominalModel& nominal, const EffectFit& fit,
                                    double omega_rad_s, double amplitude) {
   auto model = internal::MakeEffectModelVariant(fit.effect, fit.variant, nominal, fit.target_output,
-                                                fit.reference_amplitude);
+                                                fit.reference_amplitude, fit.band_lo_rad_s,
+                                                fit.band_hi_rad_s);
   const Eigen::MatrixXcd n = nominal.response(omega_rad_s);
   if (model == nullptr || fit.internal.size() != static_cast<size_t>(model->num_parameters())) {
     return n;
@@ -573,9 +574,9 @@ DiagnosisResult Diagnose(const NominalModel& nominal, const FrequencyResponseDat
       return result;
     }
     std::string reason;
-    auto models = internal::MakeEffectModels(effect, nominal, target_output,
-                                             std::isfinite(min_amplitude) ? min_amplitude : 0.0,
-                                             static_cast<int>(data.groups.size()), &reason);
+    auto models = internal::MakeEffectModels(
+        effect, nominal, target_output, std::isfinite(min_amplitude) ? min_amplitude : 0.0,
+        static_cast<int>(data.groups.size()), data.omega.front(), data.omega.back(), &reason);
     EffectFit fit;
     fit.effect = effect;
     if (models.empty()) {
@@ -605,6 +606,8 @@ DiagnosisResult Diagnose(const NominalModel& nominal, const FrequencyResponseDat
       fit.internal = v.p;
       fit.target_output = model->target_output();
       fit.reference_amplitude = model->reference_amplitude();
+      fit.band_lo_rad_s = data.omega.front();
+      fit.band_hi_rad_s = data.omega.back();
       fit.parameters.clear();
       std::vector<double> slope;
       model->Describe(v.p.data(), &fit.parameters, &slope);

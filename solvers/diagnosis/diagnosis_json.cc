@@ -620,6 +620,7 @@ nlohmann::json DiagnosisResultToJson(const DiagnosisResult& result,
     item["fit_internal"] = f.internal;
     item["target_output"] = f.target_output;
     item["reference_amplitude"] = f.reference_amplitude;
+    item["band_rad_s"] = {f.band_lo_rad_s, f.band_hi_rad_s};
     ranking.push_back(item);
   }
   out["ranking"] = ranking;

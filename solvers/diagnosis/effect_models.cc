@@ -1,5 +1,6 @@
 #include "diagnosis/effect_models.h"
 
+#include <algorithm>
 #include <cmath>
 #include <complex>
 
@@ -72,6 +73,9 @@ class LagModel : public EffectModel {
   }
 };
 
+// A lightly damped mode: damping ratios are bounded to (0, 0.5) and the frequencies to the
+// measured band widened by a factor 2 (a mode outside the band is not identifiable as a mode),
+// through logistic maps.
 class ResonanceModel : public EffectModel {
  public:
   ResonanceModel(bool with_zero, int output, const std::string& output_name)
@@ -82,15 +86,19 @@ class ResonanceModel : public EffectModel {
     num_parameters_ = with_zero ? 4 : 2;
     target_output_ = output;
   }
+  void SetBand(double lo, double hi) {
+    log_lo_ = std::log(lo / 2.0);
+    log_hi_ = std::log(hi * 2.0);
+  }
   Eigen::MatrixXcd Evaluate(const double* p, double omega, const Eigen::MatrixXcd& nominal,
                             double) const override {
     const cd s(0.0, omega);
-    const double wn = std::exp(p[0]);
-    const double zn = std::exp(p[1]);
+    const double wn = Frequency(p[0]);
+    const double zn = Damping(p[1]);
     cd factor = wn * wn / (s * s + 2.0 * zn * wn * s + wn * wn);
     if (with_zero_) {
-      const double wz = std::exp(p[2]);
-      const double zz = std::exp(p[3]);
+      const double wz = Frequency(p[2]);
+      const double zz = Damping(p[3]);
       factor *= (s * s + 2.0 * zz * wz * s + wz * wz) / (wz * wz);
     }
     Eigen::MatrixXcd out = nominal;
@@ -106,10 +114,11 @@ class ResonanceModel : public EffectModel {
     std::vector<std::vector<double>> starts;
     for (double w : centres) {
       if (!with_zero_) {
-        starts.push_back({std::log(w), std::log(0.05)});
+        starts.push_back({FrequencyInverse(w), DampingInverse(0.05)});
       } else {
         for (double ratio : {0.75, 1.33}) {
-          starts.push_back({std::log(w), std::log(0.05), std::log(w * ratio), std::log(0.05)});
+          starts.push_back({FrequencyInverse(w), DampingInverse(0.05), FrequencyInverse(w * ratio),
+                            DampingInverse(0.05)});
         }
       }
     }
@@ -117,20 +126,31 @@ class ResonanceModel : public EffectModel {
   }
   void Describe(const double* p, std::vector<FittedParameter>* out,
                 std::vector<double>* slope) const override {
-    out->push_back({"natural_frequency", "rad/s", std::exp(p[0]), 0.0});
-    out->push_back({"damping_ratio", "", std::exp(p[1]), 0.0});
-    slope->push_back(std::exp(p[0]));
-    slope->push_back(std::exp(p[1]));
-    if (with_zero_) {
-      out->push_back({"antiresonance_frequency", "rad/s", std::exp(p[2]), 0.0});
-      out->push_back({"antiresonance_damping_ratio", "", std::exp(p[3]), 0.0});
-      slope->push_back(std::exp(p[2]));
-      slope->push_back(std::exp(p[3]));
+    const char* names[] = {"natural_frequency", "damping_ratio", "antiresonance_frequency",
+                           "antiresonance_damping_ratio"};
+    for (int k = 0; k < num_parameters_; ++k) {
+      const bool frequency = k % 2 == 0;
+      const double value = frequency ? Frequency(p[k]) : Damping(p[k]);
+      const double y = Logistic(p[k]);
+      const double d =
+          frequency ? value * (log_hi_ - log_lo_) * y * (1.0 - y) : 0.5 * y * (1.0 - y);
+      out->push_back({names[k], frequency ? "rad/s" : "", value, 0.0});
+      slope->push_back(d);
     }
   }
 
  private:
+  double Frequency(double p) const { return std::exp(log_lo_ + (log_hi_ - log_lo_) * Logistic(p)); }
+  double FrequencyInverse(double w) const {
+    const double y = std::clamp((std::log(w) - log_lo_) / (log_hi_ - log_lo_), 1e-6, 1.0 - 1e-6);
+    return Logit(y);
+  }
+  static double Damping(double p) { return 0.5 * Logistic(p); }
+  static double DampingInverse(double z) { return Logit(z / 0.5); }
+
   bool with_zero_;
+  double log_lo_ = std::log(0.5);
+  double log_hi_ = std::log(2000.0);
 };
 
 class GainModel : public EffectModel {
@@ -306,16 +326,20 @@ const NominalVariation* FindVariation(const NominalModel& nominal, Effect effect
 
 std::unique_ptr<EffectModel> MakeEffectModelVariant(Effect effect, const std::string& variant,
                                                     const NominalModel& nominal, int target_output,
-                                                    double reference_amplitude) {
+                                                    double reference_amplitude, double band_lo,
+                                                    double band_hi) {
   switch (effect) {
     case Effect::kDelay:
       return std::make_unique<DelayModel>();
     case Effect::kActuatorLag:
       return std::make_unique<LagModel>();
-    case Effect::kResonance:
-      return std::make_unique<ResonanceModel>(variant == "mode_with_antiresonance",
-                                              std::max(target_output, 0),
-                                              nominal.outputs[std::max(target_output, 0)]);
+    case Effect::kResonance: {
+      auto model = std::make_unique<ResonanceModel>(variant == "mode_with_antiresonance",
+                                                    std::max(target_output, 0),
+                                                    nominal.outputs[std::max(target_output, 0)]);
+      model->SetBand(band_lo, band_hi);
+      return model;
+    }
     case Effect::kGainError:
       return std::make_unique<GainModel>(nominal.outputs);
     case Effect::kCrossCoupling:
@@ -336,14 +360,14 @@ std::unique_ptr<EffectModel> MakeEffectModelVariant(Effect effect, const std::st
 
 std::vector<std::unique_ptr<EffectModel>> MakeEffectModels(
     Effect effect, const NominalModel& nominal, int target_output, double reference_amplitude,
-    int amplitude_groups, std::string* skipped_reason) {
+    int amplitude_groups, double band_lo, double band_hi, std::string* skipped_reason) {
   std::vector<std::unique_ptr<EffectModel>> models;
-  const bool square = nominal.num_inputs() == nominal.num_outputs();
   switch (effect) {
     case Effect::kResonance:
-      models.push_back(MakeEffectModelVariant(effect, "mode", nominal, target_output, 0.0));
       models.push_back(
-          MakeEffectModelVariant(effect, "mode_with_antiresonance", nominal, target_output, 0.0));
+          MakeEffectModelVariant(effect, "mode", nominal, target_output, 0.0, band_lo, band_hi));
+      models.push_back(MakeEffectModelVariant(effect, "mode_with_antiresonance", nominal,
+                                              target_output, 0.0, band_lo, band_hi));
       return models;
     case Effect::kCrossCoupling:
       if (nominal.num_outputs() < 2) {
@@ -357,8 +381,8 @@ std::vector<std::unique_ptr<EffectModel>> MakeEffectModels(
         *skipped_reason = "needs experiments at two or more stated excitation amplitudes";
         return models;
       }
-      if (effect == Effect::kCoulombFriction && !square) {
-        *skipped_reason = "needs a square plant (friction at input c acts on output c)";
+      if (effect == Effect::kCoulombFriction && nominal.num_inputs() > nominal.num_outputs()) {
+        *skipped_reason = "needs inputs <= outputs (friction at input c acts on output c)";
         return models;
       }
       break;
@@ -372,7 +396,8 @@ std::vector<std::unique_ptr<EffectModel>> MakeEffectModels(
     default:
       break;
   }
-  models.push_back(MakeEffectModelVariant(effect, "", nominal, target_output, reference_amplitude));
+  models.push_back(MakeEffectModelVariant(effect, "", nominal, target_output, reference_amplitude,
+                                          band_lo, band_hi));
   return models;
 }
 

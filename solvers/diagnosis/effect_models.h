@@ -57,11 +57,12 @@ class EffectModel {
 // `reference_amplitude` the smallest stated amplitude (backlash is bounded by it).
 std::vector<std::unique_ptr<EffectModel>> MakeEffectModels(
     Effect effect, const NominalModel& nominal, int target_output, double reference_amplitude,
-    int amplitude_groups, std::string* skipped_reason);
+    int amplitude_groups, double band_lo, double band_hi, std::string* skipped_reason);
 
 // The model of one fitted variant (for AugmentedResponse).
 std::unique_ptr<EffectModel> MakeEffectModelVariant(Effect effect, const std::string& variant,
                                                     const NominalModel& nominal, int target_output,
-                                                    double reference_amplitude);
+                                                    double reference_amplitude, double band_lo,
+                                                    double band_hi);
 
 }  // namespace rdesign::diagnosis::internal

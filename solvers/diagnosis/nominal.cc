@@ -142,35 +142,36 @@ StatusOr<NominalModel> SelectChannels(const NominalModel& nominal,
 
 Eigen::VectorXcd FrictionColumnResponse(const Eigen::MatrixXcd& nominal, int column,
                                         double amplitude, double friction) {
-  const int n = static_cast<int>(nominal.rows());
+  const int n_out = static_cast<int>(nominal.rows());
+  const int n_in = static_cast<int>(nominal.cols());
   const Eigen::VectorXcd linear = nominal.col(column) * amplitude;
-  if (friction <= 0.0) return linear / amplitude;
-  // The friction force at input c is F sign(v_c); its describing function on the velocity
-  // amplitude V_c = omega Y_c is 4F / (pi V_c), so f = j (4F / (pi Y_c)) y and
-  // (I + N diag(j kappa / Y)) y = N e_c a.
+  if (friction <= 0.0) return nominal.col(column);
+  // The friction force at input c is F sign(v_c), v_c the velocity of output c; its describing
+  // function on the velocity amplitude V_c = omega Y_c is 4F / (pi V_c), so
+  // f_c = j (4F / (pi Y_c)) y_c and y = N (u - f).
   const double kappa = 4.0 * friction / kPi;
-  if (n == 1) {
-    // |Y + j kappa N| = a |N| solved for Y > 0; sticking (no real root) gives no motion.
+  if (n_in == 1) {
+    // |Y + j kappa N_0| = a |N_0| solved for Y > 0; sticking (no real root) gives no motion.
     const std::complex<double> p = nominal(0, 0);
     const double disc = amplitude * amplitude * std::norm(p) - kappa * kappa * p.real() * p.real();
-    if (disc <= 0.0) return Eigen::VectorXcd::Zero(1);
-    const double y = kappa * p.imag() + std::sqrt(disc);
-    if (y <= 0.0) return Eigen::VectorXcd::Zero(1);
-    Eigen::VectorXcd out(1);
-    out(0) = p / (1.0 + std::complex<double>(0.0, kappa) * p / y);
-    return out;
+    const double y = disc > 0.0 ? kappa * p.imag() + std::sqrt(disc) : 0.0;
+    if (y <= 0.0) return Eigen::VectorXcd::Zero(n_out);
+    const std::complex<double> y0 =
+        amplitude * p / (1.0 + std::complex<double>(0.0, kappa) * p / y);
+    const std::complex<double> force = std::complex<double>(0.0, kappa / y) * y0;
+    return nominal.col(0) * (amplitude - force) / amplitude;
   }
-  Eigen::VectorXd amplitudes = linear.cwiseAbs();
-  const double floor = 1e-9 * std::max(amplitudes.maxCoeff(), 1e-300);
+  Eigen::VectorXd amplitudes = linear.head(n_in).cwiseAbs();
+  const double floor = 1e-9 * std::max(linear.cwiseAbs().maxCoeff(), 1e-300);
   Eigen::VectorXcd y = linear;
   for (int iteration = 0; iteration < 200; ++iteration) {
-    Eigen::MatrixXcd system = Eigen::MatrixXcd::Identity(n, n);
-    for (int c = 0; c < n; ++c) {
+    Eigen::MatrixXcd system = Eigen::MatrixXcd::Identity(n_out, n_out);
+    for (int c = 0; c < n_in; ++c) {
       system.col(c) +=
           nominal.col(c) * std::complex<double>(0.0, kappa / std::max(amplitudes(c), floor));
     }
     y = system.partialPivLu().solve(linear);
-    const Eigen::VectorXd next = y.cwiseAbs();
+    const Eigen::VectorXd next = y.head(n_in).cwiseAbs();
     const double change = (next - amplitudes).norm() / std::max(amplitudes.norm(), floor);
     amplitudes = 0.5 * (amplitudes + next);
     if (change < 1e-12) break;

@@ -47,8 +47,8 @@ struct DiagnosisOptions {
   // Relative noise assumed when no experiment is repeated (no repeats, no estimate); default 0.02.
   double assumed_noise_relative = 0.02;
   // Noise floor never below this fraction of the largest measured magnitude of the channel (a
-  // measurement resolution); default 1e-4.
-  double noise_floor_fraction = 1e-4;
+  // measurement resolution; plants span many decades, so it is tiny); default 1e-9.
+  double noise_floor_fraction = 1e-9;
   // A measurement whose magnitude is below this many noise standard deviations is at the noise
   // floor: it can show a gap only where the model predicts more than was measured (magnitudes
   // compared); default 3.
@@ -125,6 +125,8 @@ struct EffectFit {
   std::vector<double> internal;    // fitted internal coordinates (for the augmented response)
   int target_output = -1;          // resonance: the output it sits on
   double reference_amplitude = 0;  // backlash: bound of the half-width (smallest amplitude)
+  double band_lo_rad_s = 0;        // resonance: the measured band (frequencies bounded to
+  double band_hi_rad_s = 0;        // [lo / 2, 2 hi])
 };
 
 struct Verdict {

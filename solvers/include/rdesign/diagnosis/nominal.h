@@ -84,8 +84,9 @@ StatusOr<NominalModel> SelectChannels(const NominalModel& nominal,
                                       const std::vector<std::string>& inputs);
 
 // Coulomb friction describing function solved for the response amplitude: the first-harmonic
-// response of y = N (u - f), f_c = F sign(dy_c/dt) at input c, to u = amplitude * e_column
-// (square N). Fixed-point iteration on the output amplitudes (closed form when SISO).
+// response of y = N (u - f), f_c = F sign(dy_c/dt) at input c (acting on the velocity of
+// output c; inputs <= outputs), to u = amplitude * e_column. Closed form for one input,
+// fixed-point iteration on the output amplitudes otherwise.
 Eigen::VectorXcd FrictionColumnResponse(const Eigen::MatrixXcd& nominal, int column,
                                         double amplitude, double friction);
 

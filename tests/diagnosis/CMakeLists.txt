@@ -1,0 +1,12 @@
+# Case generator shared by the per-effect tests and the blind suite.
+add_library(diagnosis_blind_cases STATIC blind_cases.cc)
+target_include_directories(diagnosis_blind_cases PUBLIC ${PROJECT_SOURCE_DIR}/tests)
+target_link_libraries(diagnosis_blind_cases PUBLIC rdesign::rig rdesign::diagnosis_json)
+
+# The blind suite: generate (labels apart), diagnose (requests only), score.
+add_executable(diagnosis_blind_suite blind_suite_main.cc)
+target_link_libraries(diagnosis_blind_suite PRIVATE diagnosis_blind_cases)
+set_target_properties(diagnosis_blind_suite PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+add_test(NAME diagnosis_blind_suite
+  COMMAND diagnosis_blind_suite all --cases 72 --seed 1 --dir ${PROJECT_BINARY_DIR}/blind-suite)
+set_tests_properties(diagnosis_blind_suite PROPERTIES TIMEOUT 420 LABELS "diagnosis")
