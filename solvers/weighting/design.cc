@@ -11,19 +11,6 @@ double MsSince(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 }
 
-WcFit FitWcFor(const stewart::DidoPlant& plant, const CoverFit& fit,
-               const std::vector<double>& frequencies, const WcFitOptions& options) {
-  WcFit wc;
-  if (!(fit.b_prime > 0.0 && fit.c1 > 0.0 && fit.c2 > 0.0)) {
-    wc.summary = "not fitted: f(w) needs b' > 0, c1 > 0, c2 > 0";
-    return wc;
-  }
-  const std::vector<double> fit_grid = DenseLogGrid(frequencies, options.fit_density);
-  const std::vector<double> check_grid = DenseLogGrid(frequencies, options.check_density);
-  return FitWc(fit_grid, WcTargetOnGrid(plant, fit, fit_grid), check_grid,
-               WcTargetOnGrid(plant, fit, check_grid), options);
-}
-
 }  // namespace
 
 Status WeightingOptions::Validate() const {
@@ -60,6 +47,23 @@ Status WeightingRequest::Validate() const {
     }
   }
   return Status::Ok();
+}
+
+WcFit FitWcForBound(const stewart::DidoPlant& plant, const CoverFit& fit,
+                    const std::vector<double>& frequencies, const WcFitOptions& options) {
+  WcFit wc;
+  if (!(fit.b_prime > 0.0 && fit.c1 > 0.0 && fit.c2 > 0.0)) {
+    wc.summary = "not fitted: f(w) needs b' > 0, c1 > 0, c2 > 0";
+    return wc;
+  }
+  std::vector<double> fit_grid = DenseLogGrid(frequencies, options.fit_density);
+  if (fit_grid.size() > static_cast<size_t>(options.max_fit_points)) {
+    fit_grid = MakeFrequencyGrid(frequencies.front(), frequencies.back(), options.max_fit_points,
+                                 GridSpacing::kLog);
+  }
+  const std::vector<double> check_grid = DenseLogGrid(frequencies, options.check_density);
+  return FitWc(fit_grid, WcTargetOnGrid(plant, fit, fit_grid), check_grid,
+               WcTargetOnGrid(plant, fit, check_grid), options);
 }
 
 std::vector<double> WcTargetOnGrid(const stewart::DidoPlant& plant, const CoverFit& fit,
@@ -166,10 +170,10 @@ StatusOr<WeightingResult> DesignWeighting(const WeightingRequest& request,
 
   t0 = Clock::now();
   result.g0 = stewart::SpeedTransferMatrix(request.plant);
-  result.wc = FitWcFor(request.plant, result.ceres, w, options.wc);
+  result.wc = FitWcForBound(request.plant, result.ceres, w, options.wc);
   if (!result.wc.is_success()) return InternalError("the W_c fit failed: " + result.wc.summary);
   result.wtm = MakeWtm(result.wc.wc, result.ceres.c1, result.ceres.c2, result.g0);
-  result.baseline_wc = FitWcFor(request.plant, result.baseline, w, options.wc);
+  result.baseline_wc = FitWcForBound(request.plant, result.baseline, w, options.wc);
   if (result.baseline_wc.is_success()) {
     result.baseline_wtm =
         MakeWtm(result.baseline_wc.wc, result.baseline.c1, result.baseline.c2, result.g0);

@@ -79,6 +79,7 @@ Status WcFitOptions::Validate() const {
     return InvalidArgument("fit_density", "must be >= check_density");
   }
   if (max_iterations < 1) return InvalidArgument("max_iterations", "must be >= 1");
+  if (max_fit_points < 100) return InvalidArgument("max_fit_points", "must be >= 100");
   return Status::Ok();
 }
 

@@ -77,6 +77,13 @@ StatusOr<WeightingResult> DesignWeighting(const WeightingRequest& request,
 StatusOr<ErrorEnvelope> ComputeErrorEnvelope(const WeightingRequest& request,
                                              const RunControl& control = RunControl());
 
+// W_c for the bound of `fit`: fitted on the data grid refined options.fit_density times (at
+// most options.max_fit_points log-spaced points), covering and reported on the check grid (the
+// data grid refined options.check_density >= 10 times). Fails (not fitted) unless b', c1,
+// c2 > 0.
+WcFit FitWcForBound(const stewart::DidoPlant& plant, const CoverFit& fit,
+                    const std::vector<double>& frequencies, const WcFitOptions& options);
+
 // f(w) of a fit on `frequencies` for the nominal plant.
 std::vector<double> WcTargetOnGrid(const stewart::DidoPlant& plant, const CoverFit& fit,
                                    const std::vector<double>& frequencies);

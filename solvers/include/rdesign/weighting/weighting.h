@@ -149,10 +149,11 @@ CoverFit FitJointCeres(const CoverProblem& problem, const JointFitOptions& optio
 double WcTarget(double omega, double sigma_min_g0, double b_prime, double c1, double c2);
 
 struct WcFitOptions {
-  int order = 3;             // numerator and denominator degree, default 3 (the paper's), 1..8
-  int check_density = 10;    // check grid = data grid refined this many times, default 10 (>= 10)
-  int fit_density = 20;      // grid the fit and the covering scale use, default 20 (>= check)
-  int max_iterations = 100;  // Ceres iterations per stage, default 100
+  int order = 3;           // numerator and denominator degree, default 3 (the paper's), 1..8
+  int check_density = 10;  // check grid = data grid refined this many times, default 10 (>= 10)
+  int fit_density = 20;  // fit grid = the data grid refined this many times, default 20 (>= check)
+  int max_fit_points = 2001;  // ... but at most this many log-spaced points, default 2001 (>= 100)
+  int max_iterations = 100;   // Ceres iterations per stage, default 100
   Status Validate() const;
 };
 

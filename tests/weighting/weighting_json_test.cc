@@ -1,0 +1,293 @@
+#include "rdesign/weighting/weighting_json.h"
+
+#include <gtest/gtest.h>
+#include <matio.h>
+#include <sys/wait.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+
+#include "rdesign/io/design_registry.h"
+#include "rdesign/io/json_cursor.h"
+#include "rdesign/stewart/stewart_json.h"
+
+namespace rdesign::weighting {
+namespace {
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+json PaperRequestJson() {
+  return io::ReadJsonFile(std::string(RDESIGN_SOURCE_DIR) +
+                          "/examples/weighting_paper.request.json")
+      .value();
+}
+
+// "$.path: message" of the parse, or "" when it is accepted.
+std::string ParseError(const json& request) {
+  const auto parsed = ParseWeightingRequest(request);
+  if (parsed.ok()) return "";
+  EXPECT_EQ(parsed.status().code(), StatusCode::kInvalidArgument);
+  return parsed.status().field_path() + ": " + parsed.status().message();
+}
+
+bool StartsWith(const std::string& text, const std::string& prefix) {
+  return text.rfind(prefix, 0) == 0;
+}
+
+TEST(WeightingRequest, ThePaperExampleParsesWithNegativeCoupling) {
+  const auto parsed = ParseWeightingRequest(PaperRequestJson());
+  ASSERT_TRUE(parsed.ok()) << parsed.status().ToString();
+  EXPECT_EQ(parsed->plant.J12, -0.008);
+  EXPECT_EQ(parsed->perturbation->count, 100);
+  EXPECT_EQ(parsed->frequencies_rad_s.size(), 60u);
+  EXPECT_EQ(parsed->frequencies_rad_s.front(), 1.0);
+  EXPECT_EQ(parsed->frequencies_rad_s.back(), 1000.0);
+}
+
+TEST(WeightingRequest, EveryBadInputNamesItsJsonPath) {
+  const json good = PaperRequestJson();
+  json r = good;
+  r.erase("plant");
+  EXPECT_EQ(ParseError(r), "$.plant: missing required key \"plant\"");
+  r = good;
+  r["frequencies"] = 1;
+  EXPECT_TRUE(StartsWith(ParseError(r), "$.frequencies: unknown key")) << ParseError(r);
+  r = good;
+  r["plant"]["legs"][0]["KT"] = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(ParseError(r), "$.plant.legs[0].KT: must be a finite number, got NaN");
+  r = good;
+  r["plant"]["legs"][1]["L"] = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(ParseError(r), "$.plant.legs[1].L: must be a finite number, got inf");
+  r = good;
+  r["plant"]["legs"][1]["J"] = -0.012;
+  EXPECT_EQ(ParseError(r), "$.plant.legs[1].J: must be > 0 (got -0.012)");
+  r = good;
+  r["plant"]["legs"][0]["R"] = 0;
+  EXPECT_EQ(ParseError(r), "$.plant.legs[0].R: must be > 0 (got 0)");
+  r = good;
+  r["plant"]["legs"].push_back(r["plant"]["legs"][0]);
+  EXPECT_TRUE(StartsWith(ParseError(r), "$.plant.legs: ")) << ParseError(r);
+  r = good;
+  r["frequencies_rad_s"] = json::array();
+  EXPECT_TRUE(StartsWith(ParseError(r), "$.frequencies_rad_s: ")) << ParseError(r);
+  r = good;
+  r["frequencies_rad_s"] = {1.0, 2.0, 2.0, 5.0};
+  EXPECT_TRUE(StartsWith(ParseError(r), "$.frequencies_rad_s[2]: frequencies must be strictly"))
+      << ParseError(r);
+  r = good;
+  r["frequencies_rad_s"]["count"] = 0;
+  EXPECT_TRUE(StartsWith(ParseError(r), "$.frequencies_rad_s.count: ")) << ParseError(r);
+  r = good;
+  r["perturbation"]["count"] = 0;
+  EXPECT_EQ(ParseError(r), "$.perturbation.count: must be an integer in [1, 100000] (got 0)");
+  r = good;
+  r["perturbation"]["relative"]["Kc"] = -0.05;
+  EXPECT_TRUE(StartsWith(ParseError(r), "$.perturbation.relative.Kc: ")) << ParseError(r);
+  r = good;
+  r["version"] = 2;
+  EXPECT_EQ(ParseError(r), "$.version: only version 1 is supported (got 2)");
+  r = good;
+  r["options"]["error_form"] = "multiplicative";
+  EXPECT_TRUE(StartsWith(ParseError(r), "$.options.error_form: ")) << ParseError(r);
+  r = good;
+  r["options"]["wc_order"] = 0;
+  EXPECT_TRUE(StartsWith(ParseError(r), "$.options.wc_order: ")) << ParseError(r);
+  r = good;
+  r["options"]["kp_range"] = {{"min", 10}, {"max", 1}};
+  EXPECT_TRUE(StartsWith(ParseError(r), "$.options.kp_range.max: ")) << ParseError(r);
+  r = good;
+  r.erase("perturbation");
+  EXPECT_TRUE(StartsWith(ParseError(r), "$: give \"perturbation\"")) << ParseError(r);
+  r = good;
+  r["plant"]["J12"] = -0.0115;  // J12^2 > J_1 J_2
+  EXPECT_TRUE(StartsWith(ParseError(r), "$.plant.J12: the inertia matrix")) << ParseError(r);
+}
+
+// "Measured" experiments: frd/1 responses of perturbed models, as an instrument would give.
+json ExperimentsFrom(const stewart::DidoPlant& nominal, const stewart::PerturbationSpec& spec,
+                     const std::vector<double>& w) {
+  FrequencyResponseData frd;
+  frd.inputs = {"u1", "u2"};
+  frd.outputs = {"theta1", "theta2"};
+  frd.frequencies_rad_s = w;
+  for (int k = 0; k < spec.count; ++k) {
+    FrdExperiment experiment;
+    experiment.id = "run" + std::to_string(k);
+    const stewart::DidoPlant model = stewart::PerturbedPlant(nominal, spec, k);
+    for (double omega : w) experiment.response.push_back(stewart::AngleResponse(model, omega));
+    frd.experiments.push_back(experiment);
+  }
+  return io::WriteFrd(frd);
+}
+
+TEST(WeightingRequest, ExperimentShapesAreChecked) {
+  json r = PaperRequestJson();
+  const std::vector<double> w = {1.0, 10.0, 100.0};
+  stewart::PerturbationSpec spec;
+  spec.count = 1;
+  r["experiments"] = ExperimentsFrom(stewart::PaperExamplePlant(), spec, w);
+  EXPECT_TRUE(StartsWith(ParseError(r), "$.frequencies_rad_s: must equal")) << ParseError(r);
+  r["frequencies_rad_s"] = w;
+  EXPECT_EQ(ParseError(r), "");
+  json bad = r;
+  bad["experiments"]["experiments"][0]["re"].erase(1);
+  EXPECT_TRUE(StartsWith(ParseError(bad), "$.experiments.experiments[0].re: ")) << ParseError(bad);
+  bad = r;
+  bad["experiments"]["inputs"] = {"u1"};
+  EXPECT_TRUE(StartsWith(ParseError(bad), "$.experiments.experiments[0].re[0][0]: ") ||
+              StartsWith(ParseError(bad), "$.experiments.inputs: "))
+      << ParseError(bad);
+}
+
+TEST(WeightingRun, MeasuredExperimentsGiveTheirOwnWorstCaseError) {
+  json r = PaperRequestJson();
+  r.erase("perturbation");
+  const std::vector<double> w = MakeFrequencyGrid(1.0, 1000.0, 25, GridSpacing::kLog);
+  r.erase("frequencies_rad_s");  // taken from the experiments
+  stewart::PerturbationSpec spec;
+  spec.leg[3] = spec.leg[9] = 0.08;  // Ke, J
+  spec.J12 = 0.1;
+  spec.count = 4;
+  spec.seed = 77;
+  r["experiments"] = ExperimentsFrom(stewart::PaperExamplePlant(), spec, w);
+  const auto result = RunWeighting(r, RunControl());
+  ASSERT_TRUE(result.ok()) << result.status().ToString();
+  const auto e = (*result)["e"].get<std::vector<double>>();
+  ASSERT_EQ(e.size(), w.size());
+  for (size_t i = 0; i < w.size(); ++i) {
+    // Direct: (P0 - P_k) P_k^-1 by Eigen's inverse and SVD.
+    double worst = 0.0;
+    const Eigen::Matrix2cd p0 = stewart::AngleResponse(stewart::PaperExamplePlant(), w[i]);
+    for (int k = 0; k < spec.count; ++k) {
+      const Eigen::Matrix2cd pk = stewart::AngleResponse(
+          stewart::PerturbedPlant(stewart::PaperExamplePlant(), spec, k), w[i]);
+      worst = std::max(worst, SigmaMax((p0 - pk) * pk.inverse()));
+    }
+    EXPECT_NEAR(e[i], worst, 1e-10 * worst);
+  }
+  EXPECT_EQ((*result)["models"]["experiments"], 4);
+  EXPECT_GE((*result)["min_margin"].get<double>(), 0.0);
+}
+
+TEST(WeightingRun, ResultCarriesTheFixedKeysAndCoversEveryErrorSample) {
+  json r = PaperRequestJson();
+  r["perturbation"]["count"] = 30;
+  const auto result = RunWeighting(r, RunControl());
+  ASSERT_TRUE(result.ok()) << result.status().ToString();
+  const json& out = *result;
+  for (const char* key :
+       {"kp", "b_prime", "c1", "c2", "objective", "min_margin", "frequencies_rad_s", "e", "d", "Wc",
+        "Wc_overbound_db", "Wtm", "baseline", "timing_ms", "interpretation"}) {
+    EXPECT_TRUE(out.contains(key)) << key;
+  }
+  EXPECT_EQ(out["schema"], "rdesign/weighting-result/1");
+  EXPECT_EQ(out["Wc"]["num"].size(), 4u);
+  EXPECT_EQ(out["Wc"]["den"].size(), 4u);
+  EXPECT_NEAR(out["c2"].get<double>(), out["kp"].get<double>() * out["c1"].get<double>(),
+              1e-12 * out["c2"].get<double>());
+  const auto e = out["e"].get<std::vector<double>>();
+  const auto d = out["d"].get<std::vector<double>>();
+  for (size_t i = 0; i < e.size(); ++i) EXPECT_GE(d[i], e[i] * (1.0 - 1e-12));
+  double sum = 0.0;
+  for (size_t i = 0; i < e.size(); ++i) sum += (d[i] - e[i]) * (d[i] - e[i]);
+  EXPECT_NEAR(out["objective"].get<double>(), sum, 1e-9 * sum + 1e-18);
+  for (const char* key : {"kp", "b_prime", "c1", "c2", "objective", "min_margin", "d"}) {
+    EXPECT_TRUE(out["baseline"].contains(key)) << key;
+  }
+  EXPECT_EQ(out["Wtm"]["entries"].size(), 2u);
+  EXPECT_EQ(out["interpretation"]["error_form"], "output_inverse_multiplicative");
+}
+
+TEST(WeightingArtifacts, WritesPlotsAndExportsThatReadBack) {
+  json r = PaperRequestJson();
+  r["perturbation"]["count"] = 10;
+  const auto result = RunWeighting(r, RunControl());
+  ASSERT_TRUE(result.ok());
+  const fs::path dir = fs::path(RDESIGN_BINARY_DIR) / "test-output" / "weighting_artifacts";
+  fs::remove_all(dir);
+  const auto files = WriteWeightingArtifacts(r, *result, dir, "paper");
+  ASSERT_TRUE(files.ok()) << files.status().ToString();
+  for (const char* name : {"paper_weights.mat", "paper_weights.m", "paper_weights.py",
+                           "paper_d_e.png", "paper_wc.png"}) {
+    EXPECT_TRUE(fs::exists(dir / name)) << name;
+    EXPECT_GT(fs::file_size(dir / name), 100u) << name;
+  }
+  mat_t* mat = Mat_Open((dir / "paper_weights.mat").string().c_str(), MAT_ACC_RDONLY);
+  ASSERT_NE(mat, nullptr);
+  matvar_t* kp = Mat_VarRead(mat, "kp");
+  ASSERT_NE(kp, nullptr);
+  EXPECT_EQ(static_cast<const double*>(kp->data)[0], (*result)["kp"].get<double>());
+  Mat_VarFree(kp);
+  matvar_t* den = Mat_VarRead(mat, "Wc_den");
+  ASSERT_NE(den, nullptr);
+  EXPECT_EQ(den->dims[1], 4u);
+  Mat_VarFree(den);
+  Mat_Close(mat);
+  std::ifstream py(dir / "paper_weights.py");
+  const std::string text((std::istreambuf_iterator<char>(py)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("Wc = ct.tf("), std::string::npos);
+  EXPECT_NE(text.find("Wtm = ct.tf("), std::string::npos);
+}
+
+TEST(WeightingRegistry, TheKindValidatesWithTheSameParse) {
+  const io::DesignKind* kind = io::FindDesignKind("weighting");
+  ASSERT_NE(kind, nullptr);
+  json r = PaperRequestJson();
+  EXPECT_TRUE(kind->validate(r).ok());
+  r["plant"]["legs"][0]["R"] = -1;
+  EXPECT_EQ(kind->validate(r).field_path(), "$.plant.legs[0].R");
+}
+
+struct CliRun {
+  int exit_code;
+  std::string err;
+};
+
+CliRun RunCli(const std::string& args) {
+  const fs::path dir = fs::path(RDESIGN_BINARY_DIR) / "test-output";
+  fs::create_directories(dir);
+  const fs::path err = dir / "weighting_cli.stderr";
+  const std::string command = std::string(RDESIGN_BINARY_DIR) + "/bin/rdesign " + args + " 2>" +
+                              err.string() + " >/dev/null";
+  const int status = std::system(command.c_str());
+  std::ifstream in(err);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1,
+          std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>())};
+}
+
+TEST(WeightingCli, BadRequestExitsNonZeroWithThePathOnStderr) {
+  const fs::path dir = fs::path(RDESIGN_BINARY_DIR) / "test-output";
+  fs::create_directories(dir);
+  json r = PaperRequestJson();
+  r["plant"]["legs"][0]["R"] = -1;
+  std::ofstream(dir / "weighting_bad.request.json") << r.dump(2);
+  const CliRun run = RunCli("weighting " + (dir / "weighting_bad.request.json").string() +
+                            " --local --output " + (dir / "weighting_bad.result.json").string());
+  EXPECT_EQ(run.exit_code, 2);  // 1 + INVALID_ARGUMENT
+  EXPECT_NE(run.err.find("INVALID_ARGUMENT: $.plant.legs[0].R: must be > 0 (got -1)"),
+            std::string::npos)
+      << run.err;
+  EXPECT_EQ(std::count(run.err.begin(), run.err.end(), '\n'), 1) << run.err;
+}
+
+TEST(WeightingCli, ThePaperExampleRunsAndItsResultCovers) {
+  const fs::path dir = fs::path(RDESIGN_BINARY_DIR) / "test-output";
+  const fs::path out = dir / "weighting_paper.result.json";
+  fs::remove(out);
+  const CliRun run = RunCli(
+      "weighting " + std::string(RDESIGN_SOURCE_DIR) +
+      "/examples/weighting_paper.request.json --local --no-artifacts --output " + out.string());
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const json result = io::ReadJsonFile(out.string()).value();
+  EXPECT_GE(result["min_margin"].get<double>(), 0.0);
+  EXPECT_LT(result["baseline"]["min_margin"].get<double>(), 0.0);
+  EXPECT_LE(result["objective"].get<double>(), result["reference_grid"]["objective"].get<double>());
+}
+
+}  // namespace
+}  // namespace rdesign::weighting
