@@ -48,8 +48,9 @@ double ResolvedRequiredSigma(const DesignProblem& problem) {
              : (1.0 + problem.options.sigma_margin) * problem.uncertainty.sup_abs_dA;
 }
 
-double SeparationValue(Complex a, Complex b, double s, double modulus) {
-  return (std::norm(a - b) - s * s * (std::norm(a) + std::norm(b)) / 2.0) / (modulus * modulus);
+// |a - b|^2 / ((|a|^2 + |b|^2) / 2) - s^2 >= 0: the separation constraint in relative form.
+double SeparationValue(Complex a, Complex b, double s) {
+  return std::norm(a - b) / ((std::norm(a) + std::norm(b)) / 2.0) - s * s;
 }
 
 }  // namespace
@@ -113,8 +114,7 @@ ConstraintCheck CheckConstraints(const DesignProblem& problem, const PoleSet& po
   for (size_t i = 0; i < all.size(); ++i) {
     for (size_t j = i + 1; j < all.size(); ++j) {
       check.separation = std::min(
-          check.separation,
-          SeparationValue(all[i], all[j], problem.options.min_pole_separation, max_pole_modulus));
+          check.separation, SeparationValue(all[i], all[j], problem.options.min_pole_separation));
     }
   }
   return check;
@@ -261,7 +261,8 @@ void PoleDesignNlp::Evaluate(const T* x, T* objective, T* g) const {
   auto separation = [&](const T& re1, const T& im1, const T& re2, const T& im2) {
     const T d2 = (re1 - re2) * (re1 - re2) + (im1 - im2) * (im1 - im2);
     const T n2 = re1 * re1 + im1 * im1 + re2 * re2 + im2 * im2;
-    return (d2 - s * s * n2 / 2.0) / (w_scaled * w_scaled);
+    // Relative form: the small poles matter as much as the large ones.
+    return d2 / (n2 / 2.0) - s * s;
   };
   for (const Rep& rep : reps) {
     if (rep.complex) g[row++] = separation(rep.re, rep.im, rep.re, -rep.im);
@@ -379,11 +380,8 @@ bool PoleDesignTnlp::get_bounds_info(Ipopt::Index n, Ipopt::Number* x_l, Ipopt::
   const PoleLayout& layout = nlp_.layout();
   const double w = nlp_.max_modulus() / layout.scale;
   for (int i = 0; i < n; ++i) {
-    x_l[i] = 1e-9;
+    x_l[i] = 1e-9 * w;
     x_u[i] = w;
-  }
-  for (int p = 0; p < layout.pairs(); ++p) {
-    if (layout.complex_pair[p]) x_l[2 * p + 1] = 0.0;  // imaginary part
   }
   x_l[layout.sigma_index()] = nlp_.sigma_lower() / layout.scale;
   for (int i = 0; i < m; ++i) {
@@ -408,6 +406,12 @@ void PoleDesignTnlp::EvaluateJets(const double* x) {
   cached_g_.assign(nlp_.constraints(), Jet(0.0));
   nlp_.Evaluate(xj.data(), &cached_f_, cached_g_.data());
   cached_x_.assign(x, x + n);
+  bool feasible = std::isfinite(cached_f_.a);
+  for (const Jet& g : cached_g_) feasible = feasible && g.a >= -1e-8;
+  if (feasible && cached_f_.a < best_f_) {
+    best_f_ = cached_f_.a;
+    best_x_ = cached_x_;
+  }
 }
 
 bool PoleDesignTnlp::eval_f(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Number& obj_value) {
@@ -543,6 +547,22 @@ SolveOutcome Solve(const DesignProblem& problem, const internal::PoleDesignNlp& 
     return outcome;
   }
   outcome.poles = nlp.ToPoles(tnlp->solution().data());
+  // Prefer the best feasible point seen when the final one is infeasible or worse (Ipopt can
+  // end at its iteration limit outside the feasible set).
+  if (!tnlp->best_feasible().empty()) {
+    std::vector<double> final_g(nlp.constraints());
+    double final_f = 0.0;
+    nlp.Evaluate(tnlp->solution().data(), &final_f, final_g.data());
+    const bool final_feasible =
+        std::all_of(final_g.begin(), final_g.end(), [](double g) { return g >= -1e-7; });
+    std::vector<double> best_g(nlp.constraints());
+    double best_f = 0.0;
+    nlp.Evaluate(tnlp->best_feasible().data(), &best_f, best_g.data());
+    if (!final_feasible || best_f < final_f) {
+      outcome.poles = nlp.ToPoles(tnlp->best_feasible().data());
+      outcome.ipopt_status += " (best feasible iterate)";
+    }
+  }
   outcome.status = Status::Ok();
   return outcome;
 }

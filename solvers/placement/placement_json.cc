@@ -546,7 +546,8 @@ StatusOr<std::vector<std::filesystem::path>> WritePlacementArtifacts(
   std::vector<std::filesystem::path> files;
   try {
     io::Figure poles_figure;
-    poles_figure.title = "Sliding-mode poles (Re < -sigma line dashed)";
+    poles_figure.title =
+        "Sliding-mode poles; dashed: -sigma (achieved) and -(1+margin) sup|dA_j| (required)";
     io::Panel panel;
     panel.title = "poles of the sliding motion";
     panel.x_label = "Re [1/s]";
@@ -581,6 +582,12 @@ StatusOr<std::vector<std::filesystem::path>> WritePlacementArtifacts(
     }
     panel.series.push_back(interlacing);
     panel.vertical_lines.push_back(-result.at("theorem2").at("sigma").get<double>());
+    if (result.contains("design") && result["design"].contains("required_sigma") &&
+        result["design"]["required_sigma"].get<double>() > 0.0) {
+      // The sigma condition v needs (sup |dA_j| with margin): poles right of it do not cover
+      // the stated uncertainty by Theorem 2.
+      panel.vertical_lines.push_back(-result["design"]["required_sigma"].get<double>());
+    }
     poles_figure.panels.push_back(panel);
     RDESIGN_ASSIGN_OR_RETURN(const auto poles_file,
                              io::RenderFigure(poles_figure, directory, stem + "_poles"));
@@ -599,7 +606,7 @@ StatusOr<std::vector<std::filesystem::path>> WritePlacementArtifacts(
         p.x_label = "t [s]";
         p.y_label = unit;
         io::Series series;
-        series.label = key;
+        series.label = title;  // gnuplot would read "_" in a key as a subscript
         series.x = t;
         series.y = traces.at(key).get<std::vector<double>>();
         p.series.push_back(series);

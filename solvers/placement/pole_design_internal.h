@@ -4,6 +4,7 @@
 
 #include <ceres/jet.h>
 
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -88,6 +89,9 @@ class PoleDesignTnlp : public Ipopt::TNLP {
                          Ipopt::IpoptCalculatedQuantities* ip_cq) override;
 
   const std::vector<double>& solution() const { return solution_; }
+  // The best (lowest objective) point seen that satisfied every constraint to 1e-9; empty if
+  // none. Ipopt's iterates stay inside the variable bounds, so this is a genuine design.
+  const std::vector<double>& best_feasible() const { return best_x_; }
   int iterations() const { return iterations_; }
   const Status& interrupted() const { return interrupted_; }
 
@@ -104,6 +108,8 @@ class PoleDesignTnlp : public Ipopt::TNLP {
   std::vector<double> cached_x_;
   Jet cached_f_;
   std::vector<Jet> cached_g_;
+  std::vector<double> best_x_;
+  double best_f_ = std::numeric_limits<double>::infinity();
 };
 
 }  // namespace rdesign::placement::internal

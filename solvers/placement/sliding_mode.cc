@@ -337,8 +337,50 @@ Complex CharacteristicPolynomial(const arm::ModalData& modal, const SwitchingCoe
   return value;
 }
 
+namespace {
+
+// Diagonal similarity D^-1 M D with powers of two (LAPACK's xGEBAL scaling step, Parlett &
+// Reinsch): the sliding matrix mixes entries from 1 to k ~ 1e5, and unbalanced its computed
+// eigenvalues lose digits. Exact in floating point (powers of two), so the spectrum is unchanged.
+Eigen::MatrixXd Balanced(Eigen::MatrixXd m) {
+  const int n = static_cast<int>(m.rows());
+  constexpr double kRadix = 2.0;
+  bool converged = false;
+  for (int sweep = 0; sweep < 100 && !converged; ++sweep) {
+    converged = true;
+    for (int i = 0; i < n; ++i) {
+      double column = 0.0, row = 0.0;
+      for (int j = 0; j < n; ++j) {
+        if (j == i) continue;
+        column += std::abs(m(j, i));
+        row += std::abs(m(i, j));
+      }
+      if (column == 0.0 || row == 0.0) continue;
+      double g = row / kRadix, f = 1.0;
+      const double total = column + row;
+      while (column < g) {
+        f *= kRadix;
+        column *= kRadix * kRadix;
+      }
+      g = row * kRadix;
+      while (column > g) {
+        f /= kRadix;
+        column /= kRadix * kRadix;
+      }
+      if ((column + row) / f < 0.95 * total) {
+        converged = false;
+        m.row(i) /= f;
+        m.col(i) *= f;
+      }
+    }
+  }
+  return m;
+}
+
+}  // namespace
+
 std::vector<Complex> Eigenvalues(const Eigen::MatrixXd& matrix) {
-  Eigen::EigenSolver<Eigen::MatrixXd> solver(matrix, false);
+  Eigen::EigenSolver<Eigen::MatrixXd> solver(Balanced(matrix), false);
   std::vector<Complex> values;
   if (solver.info() != Eigen::Success) {
     values.assign(matrix.rows(), Complex(std::numeric_limits<double>::quiet_NaN(), 0.0));

@@ -1,0 +1,103 @@
+// Benchmarks of the placement engine for r = 1..10 modes: Theorem 1 (explicit and generic),
+// the Ipopt design, the Monte Carlo verification, and the pole accuracy as r grows (reported
+// as counters: the worst relative error of the state matrix's eigenvalues).
+//
+//   build-placement/bench/placement_benchmark --benchmark_repetitions=5 \
+//       --benchmark_report_aggregates_only=true
+#include <benchmark/benchmark.h>
+
+#include "rdesign/arm/flexible_arm.h"
+#include "rdesign/placement/design.h"
+#include "rdesign/placement/sliding_mode.h"
+#include "rdesign/placement/verification.h"
+
+namespace rdesign::placement {
+namespace {
+
+arm::ArmParameters LabArm() {
+  arm::ArmParameters a;
+  a.EI = 7.875;
+  a.rho_a = 0.405;
+  a.length = 1.0;
+  a.tip_mass = 0.1;
+  a.hub_inertia = 0.01;
+  a.g = 9.81;
+  return a;
+}
+
+DesignProblem Problem(int r) {
+  DesignProblem problem;
+  arm::ArmUncertainty u;
+  u.tip_mass_lo = 0.0999;
+  u.tip_mass_hi = 0.1001;
+  u.EI_lo = u.EI_hi = LabArm().EI;
+  auto range = arm::ComputeModalRange(LabArm(), u, r);
+  problem.nominal = range->nominal;
+  problem.uncertainty = MeasureOf(*range);
+  problem.options.enforce_sigma_condition = false;
+  return problem;
+}
+
+void BM_ExplicitCoefficients(benchmark::State& state) {
+  const DesignProblem problem = Problem(static_cast<int>(state.range(0)));
+  const PoleSet poles = Theorem3Start(problem)->poles;
+  for (auto _ : state) benchmark::DoNotOptimize(ExplicitCoefficients(problem.nominal, poles));
+  const auto c = ExplicitCoefficients(problem.nominal, poles);
+  state.counters["pole_error"] =
+      WorstRelativePoleError(poles.All(), Eigenvalues(SlidingStateMatrix(problem.nominal, *c)));
+}
+BENCHMARK(BM_ExplicitCoefficients)->DenseRange(1, 10);
+
+void BM_GenericCoefficients(benchmark::State& state) {
+  const DesignProblem problem = Problem(static_cast<int>(state.range(0)));
+  const PoleSet poles = Theorem3Start(problem)->poles;
+  for (auto _ : state) benchmark::DoNotOptimize(GenericCoefficients(problem.nominal, poles));
+  const auto c = GenericCoefficients(problem.nominal, poles);
+  state.counters["pole_error"] =
+      WorstRelativePoleError(poles.All(), Eigenvalues(SlidingStateMatrix(problem.nominal, *c)));
+  const auto e = ExplicitCoefficients(problem.nominal, poles);
+  state.counters["vs_explicit"] =
+      (c->AsVector() - e->AsVector()).cwiseAbs().cwiseQuotient(e->AsVector().cwiseAbs()).maxCoeff();
+}
+BENCHMARK(BM_GenericCoefficients)->DenseRange(1, 10);
+
+void BM_IpoptDesign(benchmark::State& state) {
+  const DesignProblem problem = Problem(static_cast<int>(state.range(0)));
+  DesignResult result;
+  for (auto _ : state) {
+    result = DesignPoles(problem, RunControl{});
+    benchmark::DoNotOptimize(result);
+  }
+  if (!result.is_success()) {
+    state.SkipWithError(result.status.ToString().c_str());
+    return;
+  }
+  state.counters["sigma"] = result.sigma;
+  state.counters["start_sigma"] = result.start.sigma;
+  state.counters["iterations"] = result.iterations;
+  state.counters["pole_error"] = WorstRelativePoleError(
+      result.poles.All(), Eigenvalues(SlidingStateMatrix(problem.nominal, result.coefficients)));
+}
+BENCHMARK(BM_IpoptDesign)->DenseRange(1, 10)->Unit(benchmark::kMillisecond);
+
+void BM_MonteCarlo100(benchmark::State& state) {
+  const int r = static_cast<int>(state.range(0));
+  const DesignProblem problem = Problem(r);
+  const PoleSet poles = Theorem3Start(problem)->poles;
+  const auto c = ExplicitCoefficients(problem.nominal, poles);
+  arm::ArmUncertainty u;
+  u.tip_mass_lo = 0.09;
+  u.tip_mass_hi = 0.11;
+  u.EI_lo = u.EI_hi = LabArm().EI;
+  MonteCarloOptions options;
+  options.samples = 100;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(MonteCarloPhysical(LabArm(), u, r, *c, options, RunControl{}));
+  }
+}
+BENCHMARK(BM_MonteCarlo100)->DenseRange(1, 10)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace rdesign::placement
+
+BENCHMARK_MAIN();

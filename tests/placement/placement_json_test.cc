@@ -1,0 +1,200 @@
+#include "rdesign/placement/placement_json.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "rdesign/io/design_registry.h"
+
+namespace rdesign::placement {
+namespace {
+
+using nlohmann::json;
+
+json LabRequest() {
+  return json::parse(R"({
+    "version": 1,
+    "arm": {"EI": 7.875, "rho_a": 0.405, "length": 1.0, "tip_mass": 0.1, "hub_inertia": 0.01,
+            "g": 9.81},
+    "tip_mass_range": [0.099, 0.101],
+    "modes": 2,
+    "verification": {"samples": 50},
+    "simulation": {"enabled": false}
+  })");
+}
+
+json ModalRequest() {
+  return json::parse(R"({
+    "modal": {"A": [100.0], "B": [0.3], "phi_e": [1.5], "length": 1.0, "g": 9.81,
+              "A_range": [[99.9, 100.1]]},
+    "poles": [[-1.5, 1.0], [-1.5, -1.0], [-4.0, 12.0], [-4.0, -12.0], [-40.0, 0.0]],
+    "verification": {"samples": 50}
+  })");
+}
+
+struct BadCase {
+  std::string json_pointer;  // the value to replace
+  json value;
+  std::string expected_path;
+};
+
+TEST(PlacementJson, EveryBadFieldIsNamedByItsJsonPath) {
+  const std::vector<BadCase> cases = {
+      {"/arm/EI", -1.0, "$.arm.EI"},
+      {"/arm/hub_inertia", "heavy", "$.arm.hub_inertia"},
+      {"/tip_mass_range", json::array({0.2, 0.1}), "$.tip_mass_range[1]"},
+      {"/tip_mass_range", json::array({0.2, 0.3}), "$.tip_mass_range"},
+      {"/modes", 0, "$.modes"},
+      {"/modes", 11, "$.modes"},
+      {"/typo", 1, "$.typo"},
+      {"/design/objective", "fastest", "$.design.objective"},
+      {"/design/min_pole_separation", 1.5, "$.design.min_pole_separation"},
+      {"/verification/samples", 0, "$.verification.samples"},
+      {"/simulation/theta_initial", 1.0, "$.simulation.theta_initial"},
+      {"/poles", json::array({json::array({-1.0, 0.0})}), "$.poles"},
+      {"/EI_range", json::array({8.0, 9.0}), "$.EI_range"},
+  };
+  for (const BadCase& c : cases) {
+    json request = LabRequest();
+    request[json::json_pointer(c.json_pointer)] = c.value;
+    const auto parsed = ParsePlacementRequest(request);
+    ASSERT_FALSE(parsed.ok()) << c.json_pointer;
+    EXPECT_EQ(parsed.status().code(), StatusCode::kInvalidArgument) << c.json_pointer;
+    EXPECT_EQ(parsed.status().field_path(), c.expected_path)
+        << c.json_pointer << ": " << parsed.status().ToString();
+  }
+}
+
+TEST(PlacementJson, ModalInputErrorsNameTheModalField) {
+  const std::vector<BadCase> cases = {
+      {"/modal/B/0", 0.0, "$.modal.B[0]"},
+      {"/modal/A_range/0", json::array({100.5, 101.0}), "$.modal.A_range[0]"},
+      {"/poles/1", json::array({-1.5, -2.0}), "$.poles"},  // not conjugate
+      {"/arm", json::object(), "$"},                       // both inputs
+  };
+  for (const BadCase& c : cases) {
+    json request = ModalRequest();
+    request[json::json_pointer(c.json_pointer)] = c.value;
+    const auto parsed = ParsePlacementRequest(request);
+    ASSERT_FALSE(parsed.ok()) << c.json_pointer;
+    EXPECT_EQ(parsed.status().field_path(), c.expected_path)
+        << c.json_pointer << ": " << parsed.status().ToString();
+  }
+  json on_h = ModalRequest();  // A_j0 = h: +-j sqrt(h) is a fixed root
+  on_h["modal"]["A"][0] = 2.0 * 9.81 / M_PI;
+  on_h["modal"].erase("A_range");
+  const auto on_h_status = ParsePlacementRequest(on_h).status();
+  EXPECT_EQ(on_h_status.field_path(), "$.modal.A[0]");
+  EXPECT_NE(on_h_status.message().find("A_j0 = h"), std::string::npos);
+  json two_modes = ModalRequest();
+  two_modes["modal"]["A"] = {100.0, 90.0};
+  two_modes["modal"]["B"] = {0.3, 0.2};
+  two_modes["modal"]["phi_e"] = {1.5, 1.0};
+  two_modes["modal"].erase("A_range");
+  two_modes.erase("poles");
+  EXPECT_EQ(ParsePlacementRequest(two_modes).status().field_path(), "$.modal.A[1]");
+}
+
+TEST(PlacementJson, GivenPolesAreAssignedAndVerified) {
+  auto result = RunPlacementJson(ModalRequest(), RunControl{});
+  ASSERT_TRUE(result.ok()) << result.status().ToString();
+  const json& r = *result;
+  EXPECT_EQ(r["schema"], "rdesign/placement-result/1");
+  EXPECT_EQ(r["poles"].size(), 5u);
+  EXPECT_LT(r["verification"]["max_pole_error"].get<double>(), 1e-9);
+  EXPECT_LT(r["verification"]["coefficient_agreement"].get<double>(), 1e-9);
+  EXPECT_EQ(r["verification"]["monte_carlo"]["samples"], 50);
+  for (const char* name : {"i", "ii", "iii", "iv", "v", "vi", "2.5", "4.4"}) {
+    ASSERT_TRUE(r["theorem2"]["conditions"].contains(name)) << name;
+    EXPECT_TRUE(r["theorem2"]["conditions"][name].contains("value"));
+    EXPECT_TRUE(r["theorem2"]["conditions"][name].contains("verdict"));
+  }
+  EXPECT_TRUE(r["simulation"].contains("skipped"));
+  // p0 - B_1 p_1 = -(sum of poles) (the lambda^{2r+2} coefficient of eq. 3.10).
+  const double p0 = r["coefficients"]["p0"], p1 = r["coefficients"]["p"][0];
+  EXPECT_NEAR(p0 - 0.3 * p1, 1.5 + 1.5 + 4.0 + 4.0 + 40.0, 1e-9);
+}
+
+TEST(PlacementJson, DesignedLabArmIsStableInMonteCarloAndReportsBothPayloadRanges) {
+  auto result = RunPlacementJson(LabRequest(), RunControl{});
+  ASSERT_TRUE(result.ok()) << result.status().ToString();
+  const json& v = (*result)["verification"];
+  EXPECT_EQ(v["monte_carlo"]["stable_fraction"].get<double>(), 1.0);
+  EXPECT_LT(v["monte_carlo"]["worst_abscissa"].get<double>(), 0.0);
+  const double stable_hi = v["stable_payload_range"]["hi"];
+  const double theorem_hi = v["theorem2_payload_range"]["hi"];
+  EXPECT_GE(theorem_hi, 0.101);
+  EXPECT_GE(stable_hi, theorem_hi);  // the theorem is sufficient, never more generous
+  EXPECT_TRUE((*result)["theorem2"]["conditions"]["v"]["holds"].get<bool>());
+}
+
+TEST(PlacementJson, TooWideAPayloadRangeIsInfeasibleNamingConditionV) {
+  json request = LabRequest();
+  request["tip_mass_range"] = {0.05, 0.2};
+  auto result = RunPlacementJson(request, RunControl{});
+  ASSERT_FALSE(result.ok());
+  EXPECT_EQ(result.status().code(), StatusCode::kInfeasible);
+  EXPECT_NE(result.status().message().find("Theorem 2 v"), std::string::npos);
+}
+
+TEST(PlacementJson, CancelledRunStopsWithCancelled) {
+  std::atomic<bool> cancel{true};
+  RunControl control;
+  control.cancel_flag = &cancel;
+  auto result = RunPlacementJson(LabRequest(), control);
+  ASSERT_FALSE(result.ok());
+  EXPECT_EQ(result.status().code(), StatusCode::kCancelled);
+}
+
+std::string ReadAll(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return buffer.str();
+}
+
+TEST(PlacementCli, BadRequestExitsNonZeroWithOneMessageNamingThePath) {
+  const std::string dir = std::string(RDESIGN_BINARY_DIR) + "/test-out/placement_cli";
+  std::system(("mkdir -p " + dir).c_str());
+  json request = LabRequest();
+  request["arm"]["rho_a"] = -0.4;
+  std::ofstream(dir + "/bad.json") << request.dump();
+  const std::string command = std::string(RDESIGN_BINARY_DIR) + "/bin/rdesign placement " + dir +
+                              "/bad.json --local --output " + dir + "/bad.result.json 2> " + dir +
+                              "/bad.stderr";
+  const int status = std::system(command.c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 2);  // INVALID_ARGUMENT
+  const std::string stderr_text = ReadAll(dir + "/bad.stderr");
+  EXPECT_NE(stderr_text.find("$.arm.rho_a"), std::string::npos) << stderr_text;
+  EXPECT_EQ(std::count(stderr_text.begin(), stderr_text.end(), '\n'), 1) << stderr_text;
+}
+
+TEST(PlacementCli, GoodRequestWritesTheResult) {
+  const std::string dir = std::string(RDESIGN_BINARY_DIR) + "/test-out/placement_cli";
+  std::system(("mkdir -p " + dir).c_str());
+  std::ofstream(dir + "/good.json") << LabRequest().dump();
+  const std::string command = std::string(RDESIGN_BINARY_DIR) + "/bin/rdesign placement " + dir +
+                              "/good.json --local --no-artifacts --output " + dir +
+                              "/good.result.json > /dev/null";
+  ASSERT_EQ(std::system(command.c_str()), 0);
+  const json result = json::parse(ReadAll(dir + "/good.result.json"));
+  EXPECT_EQ(result["schema"], "rdesign/placement-result/1");
+  EXPECT_EQ(result["coefficients"]["p"].size(), 2u);
+}
+
+TEST(PlacementRegistry, KindIsRegisteredAndValidatesWithTheSameParser) {
+  const io::DesignKind* kind = io::FindDesignKind("placement");
+  ASSERT_NE(kind, nullptr);
+  json request = LabRequest();
+  request["modes"] = "two";
+  EXPECT_EQ(kind->validate(request).field_path(), "$.modes");
+  EXPECT_TRUE(kind->validate(LabRequest()).ok());
+}
+
+}  // namespace
+}  // namespace rdesign::placement
