@@ -281,7 +281,7 @@ void DesignService::RunJob(const std::shared_ptr<Job>& job) {
   RunControl control;
   control.cancel_flag = &job->cancel;
   control.deadline = job->deadline;
-  auto last_progress = std::make_shared<Clock::time_point>(Clock::time_point::min());
+  auto last_progress = std::make_shared<Clock::time_point>(start - std::chrono::seconds(1));
   control.progress = [this, job, last_progress](double fraction, std::string_view stage) {
     const Clock::time_point now = Clock::now();
     if (fraction < 1.0 && now - *last_progress < std::chrono::milliseconds(100)) return;

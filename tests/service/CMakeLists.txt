@@ -1,0 +1,20 @@
+if(NOT TARGET rdesign_service)
+  return()
+endif()
+# Integration tests of rdesignd and its clients: real processes over loopback UDP and shared
+# memory (the XML profiles select the transport), one DDS domain per test process.
+add_library(rdesign_service_testing STATIC test_kinds.cc process.cc)
+target_include_directories(rdesign_service_testing PUBLIC ${PROJECT_SOURCE_DIR}/tests)
+target_link_libraries(rdesign_service_testing PUBLIC rdesign::designs rdesign::io)
+
+# The real service code with the test-only kinds added (tests/service/test_kinds.h).
+add_executable(rdesignd-test rdesignd_test_main.cc)
+target_link_libraries(rdesignd-test PRIVATE rdesign::service rdesign_service_testing)
+set_target_properties(rdesignd-test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
+
+rdesign_add_test(service_test service_test.cc
+  LIBS rdesign_service_testing rdesign::service_client rdesign::idl_codec
+  LABELS service TIMEOUT 300)
+add_dependencies(service_test rdesignd-test rdesignd rdesign rdesign-load)
+
+rdesign_add_test(idl_codec_test idl_codec_test.cc LIBS rdesign::idl_codec LABELS service)

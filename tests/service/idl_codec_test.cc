@@ -1,0 +1,207 @@
+// The JSON <-> IDL mapping: documented keys land in typed fields, and decoding rebuilds the
+// exact document (number types included), through CDR serialisation too.
+#include <gtest/gtest.h>
+
+#include <fastdds/rtps/common/SerializedPayload.h>
+
+#include "codec/codec.h"
+#include "rdesignPubSubTypes.h"
+
+namespace rdesign::idl_codec {
+namespace {
+
+using nlohmann::json;
+
+json WeightingRequest() {
+  json leg = {{"KT", 0.5},  {"L", 0.002}, {"R", 1.2},  {"Ke", 0.05}, {"Kc", 0.01},
+              {"Ks", 20.0}, {"Kf", 0.3},  {"KV", 40.0}, {"B", 0.002}, {"J", 0.011}};
+  json leg2 = leg;
+  leg2["J"] = 0.012;
+  return {{"plant", {{"type", "stewart_dido"}, {"legs", {leg, leg2}}, {"J12", -0.008}}},
+          {"perturbation",
+           {{"relative", {{"Ke", 0.05}, {"KV", 0.05}, {"Ks", 0.05}, {"Kc", 0.05}, {"Kf", 0.05},
+                          {"J", 0.05}, {"J12", 0.05}}},
+            {"distribution", "uniform"},
+            {"count", 100},
+            {"seed", 1}}},
+          {"frequencies_rad_s",
+           {{"min", 0.1}, {"max", 1000.0}, {"count", 60}, {"spacing", "log"}}}};
+}
+
+template <typename Body>
+json RoundTrip(const json& document, Body* body_out = nullptr, idl::Envelope* envelope_out = nullptr) {
+  Body body;
+  idl::Envelope envelope;
+  Encode(document, body, envelope);
+  auto decoded = Decode(body, envelope);
+  EXPECT_TRUE(decoded.ok()) << decoded.status().ToString();
+  if (body_out) *body_out = body;
+  if (envelope_out) *envelope_out = envelope;
+  return decoded.ok() ? *decoded : json();
+}
+
+TEST(IdlCodec, WeightingRequestTravelsInTypedFieldsAndComesBackExactly) {
+  const json request = WeightingRequest();
+  idl::WeightingRequestBody body;
+  idl::Envelope envelope;
+  const json back = RoundTrip(request, &body, &envelope);
+  EXPECT_EQ(back.dump(), request.dump());
+  // Typed, not carried as a blob: the values sit in their fields.
+  ASSERT_EQ(body.plant().legs().size(), 2u);
+  EXPECT_EQ(body.plant().legs()[0].R(), 1.2);
+  EXPECT_EQ(body.plant().legs()[1].J(), 0.012);
+  EXPECT_EQ(body.plant().J12(), -0.008);
+  EXPECT_EQ(body.perturbation().count(), 100);
+  EXPECT_TRUE(body.frequencies_rad_s().is_grid());
+  EXPECT_EQ(body.frequencies_rad_s().grid().count(), 60);
+  EXPECT_TRUE(envelope.extensions().empty());
+  // Only the optional `experiments` block is absent.
+  ASSERT_EQ(envelope.absent().size(), 1u);
+  EXPECT_EQ(envelope.absent()[0], "/experiments");
+}
+
+TEST(IdlCodec, MissingKeyStaysMissingSoTheRegistryReportsIt) {
+  json request = WeightingRequest();
+  request["plant"].erase("J12");
+  request["plant"]["legs"][1].erase("R");
+  const json back = RoundTrip<idl::WeightingRequestBody>(request);
+  EXPECT_EQ(back, request);
+  EXPECT_FALSE(back["plant"].contains("J12"));
+  EXPECT_FALSE(back["plant"]["legs"][1].contains("R"));
+}
+
+TEST(IdlCodec, ValuesOfTheWrongTypeAndUnknownKeysTravelUnchanged) {
+  json request = WeightingRequest();
+  request["plant"]["legs"][0]["R"] = "one ohm";     // wrong type
+  request["plant"]["legs"][1]["KT"] = 1;            // integer where a float belongs
+  request["plant"]["legs"].push_back(42);           // not an object
+  request["perturbation"]["count"] = 1.5;           // float where an integer belongs
+  request["frequencies_rad_s"] = {1.0, 2, 3.0};      // mixed array
+  request["surprise"] = {{"nested", {nullptr, true}}};  // a key the IDL does not know
+  idl::WeightingRequestBody body;
+  idl::Envelope envelope;
+  const json back = RoundTrip(request, &body, &envelope);
+  EXPECT_EQ(back.dump(), request.dump());  // dump: integer 1 stays "1", 1.5 stays 1.5
+  EXPECT_GE(envelope.extensions().size(), 6u);
+}
+
+TEST(IdlCodec, ExplicitFrequencyArrayIsTyped) {
+  json request = WeightingRequest();
+  request["frequencies_rad_s"] = {0.5, 1.0, 2.0};
+  idl::WeightingRequestBody body;
+  const json back = RoundTrip(request, &body);
+  EXPECT_EQ(back, request);
+  EXPECT_FALSE(body.frequencies_rad_s().is_grid());
+  EXPECT_EQ(body.frequencies_rad_s().values(), (std::vector<double>{0.5, 1.0, 2.0}));
+}
+
+TEST(IdlCodec, FrdExperimentsAreRectangularTypedArrays) {
+  json request = WeightingRequest();
+  request["experiments"] = {
+      {"format", "frd/1"},
+      {"inputs", {"u1", "u2"}},
+      {"outputs", {"theta1", "theta2"}},
+      {"frequencies_rad_s", {1.0, 10.0}},
+      {"experiments",
+       {{{"id", "run1"},
+         {"re", {{{1.0, 2.0}, {3.0, 4.0}}, {{5.0, 6.0}, {7.0, 8.0}}}},
+         {"im", {{{-1.0, -2.0}, {-3.0, -4.0}}, {{-5.0, -6.0}, {-7.0, -8.0}}}}}}}};
+  idl::WeightingRequestBody body;
+  idl::Envelope envelope;
+  const json back = RoundTrip(request, &body, &envelope);
+  EXPECT_EQ(back, request);
+  ASSERT_EQ(body.experiments().experiments().size(), 1u);
+  const idl::Array3& re = body.experiments().experiments()[0].re();
+  EXPECT_EQ(re.n0(), 2u);
+  EXPECT_EQ(re.values()[5], 6.0);  // [1][0][1]
+  EXPECT_TRUE(envelope.extensions().empty());
+}
+
+TEST(IdlCodec, PlacementResultPolesArePairs) {
+  const json result = {{"poles", {{-1.0, 2.0}, {-1.0, -2.0}, {-3.0, 0.0}}},
+                       {"coefficients", {{"k", 1.0}, {"p0", 2.0}, {"pb0", 3.0}, {"p", {0.1}},
+                                         {"pb", {0.2}}}},
+                       {"theorem2", {{"holds", true}}}};
+  idl::PlacementResultBody body;
+  idl::Envelope envelope;
+  const json back = RoundTrip(result, &body, &envelope);
+  EXPECT_EQ(back, result);
+  ASSERT_EQ(body.poles().size(), 3u);
+  EXPECT_EQ(body.poles()[1].im(), -2.0);
+}
+
+TEST(IdlCodec, SurvivesCdrSerialisation) {
+  idl::WeightingRequest sample;
+  sample.header().client_id("c");
+  sample.header().request_id(7);
+  json request = WeightingRequest();
+  request["extra"] = {{"deep", {1, "two", 3.0}}};
+  Encode(request, sample.body(), sample.envelope());
+  idl::WeightingRequestPubSubType type;
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(&sample)());
+  ASSERT_TRUE(type.serialize(&sample, &payload));
+  idl::WeightingRequest received;
+  ASSERT_TRUE(type.deserialize(&payload, &received));
+  EXPECT_EQ(received.header().request_id(), 7u);
+  auto back = Decode(received.body(), received.envelope());
+  ASSERT_TRUE(back.ok());
+  EXPECT_EQ(back->dump(), request.dump());
+}
+
+TEST(IdlCodec, NonObjectDocumentTravelsWhole) {
+  const json document = {1, 2, 3};
+  EXPECT_EQ(RoundTrip<idl::WeightingRequestBody>(document), document);
+  EXPECT_EQ(RoundTrip<NoBody>(json("text")), json("text"));
+}
+
+TEST(IdlCodec, MalformedSamplesAreInvalidArgumentNotCrashes) {
+  idl::WeightingRequestBody body;
+  idl::Envelope envelope;
+  Encode(WeightingRequest(), body, envelope);
+  // An Array3 whose sizes lie.
+  idl::WeightingRequestBody bad_array = body;
+  idl::FrdExperiment experiment;
+  experiment.re().n0(2);
+  experiment.re().n1(2);
+  experiment.re().n2(2);
+  experiment.re().values({1.0});
+  bad_array.experiments().experiments().push_back(experiment);
+  auto decoded = Decode(bad_array, idl::Envelope());
+  ASSERT_FALSE(decoded.ok());
+  EXPECT_EQ(decoded.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(decoded.status().field_path(), "$.experiments.experiments[0].re");
+  // A value tree whose counts run past its end.
+  idl::Envelope bad_tree;
+  idl::Extension extension;
+  extension.pointer("/x");
+  idl::ValueNode node;
+  node.kind(idl::VALUE_ARRAY);
+  node.child_count(5);
+  extension.value({node});
+  bad_tree.extensions().push_back(extension);
+  decoded = Decode(body, bad_tree);
+  ASSERT_FALSE(decoded.ok());
+  EXPECT_EQ(decoded.status().code(), StatusCode::kInvalidArgument);
+  // A pointer that does not parse.
+  idl::Envelope bad_pointer;
+  extension.pointer("no-slash");
+  extension.value(ToTree(json(1)));
+  bad_pointer.extensions().push_back(extension);
+  EXPECT_FALSE(Decode(body, bad_pointer).ok());
+}
+
+TEST(IdlCodec, PointersBecomeJsonPaths) {
+  EXPECT_EQ(PointerToPath("/plant/legs/0/R"), "$.plant.legs[0].R");
+  EXPECT_EQ(PointerToPath(""), "$");
+  EXPECT_EQ(PointerToPath("/a~1b/c~0d"), "$.a/b.c~d");
+}
+
+TEST(IdlCodec, StatusCodesKeepTheirNumbers) {
+  EXPECT_EQ(static_cast<int>(ToIdl(StatusCode::kResourceExhausted)), 5);
+  EXPECT_EQ(static_cast<int>(idl::STATUS_SHUTTING_DOWN),
+            static_cast<int>(StatusCode::kShuttingDown));
+  EXPECT_EQ(FromIdl(idl::STATUS_INVALID_ARGUMENT), StatusCode::kInvalidArgument);
+}
+
+}  // namespace
+}  // namespace rdesign::idl_codec

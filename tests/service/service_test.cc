@@ -1,0 +1,461 @@
+// Integration tests: the real rdesignd / rdesignd-test processes and the real clients (the
+// rdesign and rdesign-load binaries, and the ServiceClient library in this process) over
+// loopback UDP and over shared memory, each selected by its XML participant profile. Every
+// test process uses its own DDS domain (from its pid) and kills every process it starts.
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <future>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "common/service_client.h"
+#include "rdesign/io/design_registry.h"
+#include "rdesign/io/json_cursor.h"
+#include "service/process.h"
+#include "service/test_kinds.h"
+
+namespace rdesign::testing {
+namespace {
+
+using nlohmann::json;
+using namespace std::chrono_literals;
+
+const std::string kBin = std::string(RDESIGN_BINARY_DIR) + "/bin/";
+const std::string kTestDaemon = std::string(RDESIGN_BINARY_DIR) + "/tests/rdesignd-test";
+
+int TestDomain() { return 10 + static_cast<int>(getpid() % 200); }
+
+json WithoutTimings(json value) {
+  if (value.is_object()) {
+    value.erase("timing_ms");
+    for (auto& [key, member] : value.items()) member = WithoutTimings(member);
+  } else if (value.is_array()) {
+    for (auto& element : value) element = WithoutTimings(element);
+  }
+  return value;
+}
+
+class ServiceTest : public ::testing::TestWithParam<std::string> {
+ protected:
+  std::string profile() const { return GetParam(); }
+  std::map<std::string, std::string> Env() const {
+    return {{"RDESIGN_DOMAIN", std::to_string(TestDomain())},
+            {"RDESIGN_DDS_PROFILE", profile()},
+            {"RDESIGN_DDS_PROFILES_FILE",
+             std::string(RDESIGN_SOURCE_DIR) + "/deploy/rdesign-dds-profiles.xml"}};
+  }
+  std::string TempPath(const std::string& name) const {
+    const std::string dir = "/tmp/rdesign-service-test-" + std::to_string(getpid());
+    std::filesystem::create_directories(dir);
+    return dir + "/" + name;
+  }
+  Process StartDaemon(const std::string& binary, const std::string& instance_id,
+                      std::vector<std::string> args = {}) {
+    std::vector<std::string> argv = {binary, "--instance-id", instance_id,
+                                     "--status-period-ms", "200"};
+    argv.insert(argv.end(), args.begin(), args.end());
+    return Process(argv, Env(), TempPath(instance_id + "-" + std::to_string(++daemons_) + ".log"));
+  }
+  std::unique_ptr<client::ServiceClient> Client(const std::string& target = "",
+                                                double failover_timeout_s = 20) {
+    client::ClientOptions options;
+    options.dds.domain = TestDomain();
+    options.dds.profile = profile();
+    options.dds.profiles_file = std::string(RDESIGN_SOURCE_DIR) + "/deploy/rdesign-dds-profiles.xml";
+    options.target_instance = target;
+    options.failover_timeout_s = failover_timeout_s;
+    options.kinds = {"test_sleep"};
+    auto created = client::ServiceClient::Create(options);
+    EXPECT_TRUE(created.ok()) << created.status().ToString();
+    return created.ok() ? std::move(*created) : nullptr;
+  }
+  // The instance's last status (waits until it has been seen).
+  std::optional<idl::ServiceStatus> StatusOf(client::ServiceClient& c, const std::string& id,
+                                             std::function<bool(const idl::ServiceStatus&)> until =
+                                                 nullptr) {
+    const auto end = std::chrono::steady_clock::now() + 10s;
+    while (std::chrono::steady_clock::now() < end) {
+      for (const auto& instance : c.Instances()) {
+        if (instance.status.instance_id() == id && (!until || until(instance.status))) {
+          return instance.status;
+        }
+      }
+      std::this_thread::sleep_for(20ms);
+    }
+    return std::nullopt;
+  }
+  json LoadReport(const RunResult& run) {
+    EXPECT_FALSE(run.out.empty()) << run.err;
+    try {
+      return json::parse(run.out);
+    } catch (const std::exception& error) {
+      ADD_FAILURE() << "rdesign-load printed no JSON: " << run.out << "\n" << run.err;
+      return json::object();
+    }
+  }
+  static inline int daemons_ = 0;
+};
+
+json Sleep(double value, double sleep_ms, std::vector<double> payload = {1.0, 2.5, -4.0}) {
+  return {{"value", value}, {"sleep_ms", sleep_ms}, {"payload", payload}};
+}
+
+TEST_P(ServiceTest, ResultsOverTheServiceEqualTheInProcessResults) {
+  Process daemon = StartDaemon(kTestDaemon, "svc");
+  auto client = Client();
+  ASSERT_TRUE(client->WaitForInstance("test_sleep", 15s));
+  std::vector<double> payload;
+  for (int i = 0; i < 2000; ++i) payload.push_back(std::sin(0.37 * i) * 1e-3 * i);
+  const json request = Sleep(0.1 + 0.2, 1, payload);
+  const client::CallResult reply = client->Call("test_sleep", request);
+  ASSERT_TRUE(reply.status.ok()) << reply.status.ToString();
+  auto local = TestSleepKind().run(request, RunControl());
+  ASSERT_TRUE(local.ok());
+  EXPECT_EQ(WithoutTimings(reply.result).dump(), WithoutTimings(*local).dump());
+  EXPECT_EQ(reply.header.instance_id(), "svc");
+  EXPECT_EQ(reply.attempts, 1);
+}
+
+// The product kinds, through the rdesign CLI and the real rdesignd, against kind.run in this
+// process, for every example request that exists.
+TEST_P(ServiceTest, ProductExamplesOverRdesignEqualTheLocalPath) {
+  std::vector<std::pair<const io::DesignKind*, std::filesystem::path>> cases;
+  const std::filesystem::path examples = std::string(RDESIGN_SOURCE_DIR) + "/examples";
+  for (const auto& kind : io::DesignKinds()) {
+    if (!std::filesystem::exists(examples)) break;
+    for (const auto& entry : std::filesystem::directory_iterator(examples)) {
+      const std::string name = entry.path().filename().string();
+      if (name.rfind(kind.name + "_", 0) == 0 && name.size() > 13 &&
+          name.substr(name.size() - 13) == ".request.json") {
+        cases.emplace_back(&kind, entry.path());
+      }
+    }
+  }
+  if (cases.empty()) GTEST_SKIP() << "no registered kind has an example request yet";
+  Process daemon = StartDaemon(kBin + "rdesignd", "product");
+  for (const auto& [kind, path] : cases) {
+    SCOPED_TRACE(path.string());
+    const std::string out = TempPath(path.stem().string() + ".remote.json");
+    const RunResult run = rdesign::testing::Run({kBin + "rdesign", kind->name, path.string(), "--output", out,
+                               "--no-artifacts", "--no-progress"},
+                              Env(), 240s);
+    auto request = io::ReadJsonFile(path.string());
+    ASSERT_TRUE(request.ok());
+    auto local = kind->run(*request, RunControl());
+    if (!local.ok()) {
+      // A failing example fails the same way remotely (same code, same message).
+      EXPECT_EQ(run.exit_code, 1 + static_cast<int>(local.status().code())) << run.err;
+      EXPECT_NE(run.err.find(local.status().ToString()), std::string::npos) << run.err;
+      continue;
+    }
+    ASSERT_EQ(run.exit_code, 0) << run.err;
+    auto remote = io::ReadJsonFile(out);
+    ASSERT_TRUE(remote.ok());
+    EXPECT_EQ(WithoutTimings(*remote).dump(), WithoutTimings(*local).dump());
+    // A bad request: the same code and message as the local path, the service stays up.
+    json bad = *request;
+    bad["no_such_key_anywhere"] = 1;
+    const std::string bad_path = TempPath("bad.request.json");
+    std::ofstream(bad_path) << bad.dump();
+    const Status local_error = kind->validate(bad);
+    ASSERT_FALSE(local_error.ok());
+    const RunResult bad_run = rdesign::testing::Run({kBin + "rdesign", kind->name, bad_path, "--output",
+                                   TempPath("bad.result.json"), "--no-progress"},
+                                  Env(), 60s);
+    EXPECT_EQ(bad_run.exit_code, 1 + static_cast<int>(local_error.code()));
+    EXPECT_NE(bad_run.err.find(local_error.ToString()), std::string::npos) << bad_run.err;
+    EXPECT_TRUE(daemon.running());
+  }
+}
+
+TEST_P(ServiceTest, EveryBadRequestClassGetsItsCodeAndTheServiceKeepsServing) {
+  Process daemon = StartDaemon(kTestDaemon, "svc", {"--workers", "1"});
+  auto client = Client();
+  ASSERT_TRUE(client->WaitForInstance("test_sleep", 15s));
+  auto expect_served = [&] {
+    const client::CallResult ok = client->Call("test_sleep", Sleep(2, 0));
+    ASSERT_TRUE(ok.status.ok()) << ok.status.ToString();
+    EXPECT_EQ(ok.result["doubled"], 4.0);
+    EXPECT_TRUE(daemon.running());
+  };
+  {  // INVALID_ARGUMENT with the field path, the registry's own message.
+    const json bad = {{"value", "three"}};
+    const client::CallResult reply = client->Call("test_sleep", bad);
+    const Status expected = TestSleepKind().validate(bad);
+    EXPECT_EQ(reply.status.code(), StatusCode::kInvalidArgument);
+    EXPECT_EQ(reply.status.field_path(), "$.value");
+    EXPECT_EQ(reply.status.ToString(), expected.ToString());
+    expect_served();
+  }
+  {  // Unknown key.
+    const client::CallResult reply = client->Call("test_sleep", {{"value", 1.0}, {"bogus", 1}});
+    EXPECT_EQ(reply.status.code(), StatusCode::kInvalidArgument);
+    EXPECT_EQ(reply.status.field_path(), "$.bogus");
+    expect_served();
+  }
+  {  // Not even an object.
+    const client::CallResult reply = client->Call("test_sleep", json::array({1, 2}));
+    EXPECT_EQ(reply.status.code(), StatusCode::kInvalidArgument);
+    EXPECT_EQ(reply.status.field_path(), "$");
+    expect_served();
+  }
+  {  // INFEASIBLE.
+    json request = Sleep(1, 0);
+    request["fail"] = "INFEASIBLE";
+    EXPECT_EQ(client->Call("test_sleep", request).status.code(), StatusCode::kInfeasible);
+    expect_served();
+  }
+  {  // DEADLINE_EXCEEDED: the service enforces the request's deadline.
+    client::CallOptions call;
+    call.deadline_ms = 100;
+    const auto start = std::chrono::steady_clock::now();
+    const client::CallResult reply = client->Call("test_sleep", Sleep(1, 5000), call);
+    EXPECT_EQ(reply.status.code(), StatusCode::kDeadlineExceeded) << reply.status.ToString();
+    EXPECT_LT(std::chrono::steady_clock::now() - start, 3s);
+    expect_served();
+  }
+  {  // CANCELLED: the client's cancel reaches the running request.
+    std::atomic<bool> cancel{false};
+    client::CallOptions call;
+    call.cancel = &cancel;
+    std::thread canceller([&] {
+      std::this_thread::sleep_for(300ms);
+      cancel = true;
+    });
+    const auto start = std::chrono::steady_clock::now();
+    const client::CallResult reply = client->Call("test_sleep", Sleep(1, 10000), call);
+    canceller.join();
+    EXPECT_EQ(reply.status.code(), StatusCode::kCancelled) << reply.status.ToString();
+    EXPECT_LT(std::chrono::steady_clock::now() - start, 5s);
+    expect_served();
+  }
+  {  // INTERNAL: an engine that throws does not take the service down.
+    json request = Sleep(1, 0);
+    request["fail"] = "THROW";
+    const client::CallResult reply = client->Call("test_sleep", request);
+    EXPECT_EQ(reply.status.code(), StatusCode::kInternal);
+    EXPECT_NE(reply.status.message().find("told to throw"), std::string::npos);
+    expect_served();
+  }
+}
+
+TEST_P(ServiceTest, FullQueueAnswersResourceExhausted) {
+  Process daemon = StartDaemon(kTestDaemon, "svc", {"--workers", "1", "--queue", "1"});
+  auto client = Client();
+  ASSERT_TRUE(client->WaitForInstance("test_sleep", 15s));
+  auto running = std::async(std::launch::async, [&] { return client->Call("test_sleep", Sleep(1, 1500)); });
+  ASSERT_TRUE(StatusOf(*client, "svc", [](const auto& s) { return s.in_flight() == 1; }));
+  auto queued = std::async(std::launch::async, [&] { return client->Call("test_sleep", Sleep(2, 0)); });
+  ASSERT_TRUE(StatusOf(*client, "svc", [](const auto& s) { return s.queue_depth() == 1; }));
+  const client::CallResult rejected = client->Call("test_sleep", Sleep(3, 0));
+  EXPECT_EQ(rejected.status.code(), StatusCode::kResourceExhausted) << rejected.status.ToString();
+  EXPECT_TRUE(running.get().status.ok());
+  EXPECT_TRUE(queued.get().status.ok());
+  // Room again: served.
+  EXPECT_TRUE(client->Call("test_sleep", Sleep(4, 0)).status.ok());
+  auto status = StatusOf(*client, "svc", [](const auto& s) { return s.served_ok() == 3; });
+  ASSERT_TRUE(status);
+  EXPECT_EQ(status->rejected_full(), 1u);
+}
+
+TEST_P(ServiceTest, EightClientsTimesHundredRequestsLoseAndDuplicateNothing) {
+  Process daemon = StartDaemon(kTestDaemon, "svc", {"--workers", "2"});
+  const std::string request = TempPath("sleep.request.json");
+  std::ofstream(request) << Sleep(1.25, 0).dump();
+  const RunResult run = rdesign::testing::Run({kBin + "rdesign-load", "--clients", "8", "--requests", "100",
+                             "--request", "test_sleep=" + request, "--verify", "--timeout", "60"},
+                            Env(), 180s);
+  const json report = LoadReport(run);
+  EXPECT_EQ(run.exit_code, 0) << run.out << run.err;
+  EXPECT_EQ(report.value("requests", -1), 800);
+  EXPECT_EQ(report.value("ok", -1), 800);
+  EXPECT_EQ(report.value("lost", -1), 0);
+  EXPECT_EQ(report.value("duplicated", -1), 0);
+  EXPECT_EQ(report.value("uncorrelated", -1), 0);
+  EXPECT_EQ(report.value("mismatched_results", -1), 0);
+  EXPECT_TRUE(report["errors"].empty()) << report["errors"];
+  // The service computed each request once.
+  auto client = Client();
+  auto status = StatusOf(*client, "svc", [](const auto& s) { return s.served_ok() >= 800; });
+  ASSERT_TRUE(status);
+  EXPECT_EQ(status->served_ok(), 800u);
+  EXPECT_EQ(status->received(), 800u);
+}
+
+TEST_P(ServiceTest, SigkillAndRestartMidRunStillAnswersEveryRequestExactlyOnce) {
+  Process daemon = StartDaemon(kTestDaemon, "svc", {"--workers", "2"});
+  const std::string request = TempPath("sleep.request.json");
+  std::ofstream(request) << Sleep(0.5, 30).dump();
+  const std::string report_path = TempPath("kill-report.json");
+  Process load({kBin + "rdesign-load", "--clients", "4", "--requests", "30", "--request",
+                "test_sleep=" + request, "--verify", "--timeout", "90", "--failover-timeout", "60",
+                "--output", report_path},
+               Env(), TempPath("load.log"));
+  // Kill once requests are flowing: the first replies are in the service log.
+  const auto end = std::chrono::steady_clock::now() + 30s;
+  const auto replies = [&] {
+    const std::string log = daemon.Log();
+    std::size_t count = 0;
+    for (std::size_t at = log.find("event=reply"); at != std::string::npos;
+         at = log.find("event=reply", at + 1)) {
+      ++count;
+    }
+    return count;
+  };
+  while (replies() < 20 && std::chrono::steady_clock::now() < end) {
+    std::this_thread::sleep_for(5ms);
+  }
+  ASSERT_TRUE(load.running()) << "the load finished before the kill; the test would prove nothing";
+  daemon.Signal(SIGKILL);
+  ASSERT_TRUE(daemon.Wait(5s));
+  std::this_thread::sleep_for(1s);
+  Process restarted = StartDaemon(kTestDaemon, "svc", {"--workers", "2"});
+  const std::optional<int> exit_code = load.Wait(150s);
+  ASSERT_TRUE(exit_code) << "rdesign-load did not finish";
+  std::ifstream in(report_path);
+  ASSERT_TRUE(in) << load.Log();
+  const json report = json::parse(in);
+  EXPECT_EQ(*exit_code, 0) << report.dump(2);
+  EXPECT_EQ(report["requests"], 120);
+  EXPECT_EQ(report["ok"], 120) << report.dump(2);
+  EXPECT_EQ(report["lost"], 0);
+  EXPECT_EQ(report["duplicated"], 0);
+  EXPECT_EQ(report["mismatched_results"], 0);
+  EXPECT_GE(report["resends"].get<int>(), 1) << "no request was in flight at the kill";
+  EXPECT_TRUE(restarted.running());
+}
+
+TEST_P(ServiceTest, ClientKilledMidRequestLeavesTheServiceHealthy) {
+  Process daemon = StartDaemon(kTestDaemon, "svc", {"--workers", "2"});
+  const std::string request = TempPath("slow.request.json");
+  std::ofstream(request) << Sleep(1, 1500).dump();
+  Process load({kBin + "rdesign-load", "--clients", "1", "--requests", "1", "--request",
+                "test_sleep=" + request},
+               Env(), TempPath("victim.log"));
+  const auto end = std::chrono::steady_clock::now() + 15s;
+  auto client = Client();
+  ASSERT_TRUE(StatusOf(*client, "svc", [](const auto& s) { return s.in_flight() == 1; }));
+  load.Signal(SIGKILL);
+  ASSERT_TRUE(load.Wait(5s));
+  ASSERT_LT(std::chrono::steady_clock::now(), end);
+  // Served at once by the other worker, and again after the orphan finished.
+  const client::CallResult first = client->Call("test_sleep", Sleep(7, 0));
+  EXPECT_TRUE(first.status.ok()) << first.status.ToString();
+  std::this_thread::sleep_for(2s);
+  const client::CallResult second = client->Call("test_sleep", Sleep(8, 0));
+  EXPECT_TRUE(second.status.ok()) << second.status.ToString();
+  EXPECT_TRUE(daemon.running());
+  auto status = StatusOf(*client, "svc",
+                         [](const auto& s) { return s.in_flight() == 0 && s.served_ok() >= 3; });
+  ASSERT_TRUE(status);
+  EXPECT_EQ(status->served_ok(), 3u);  // the orphan's computation finished too
+}
+
+TEST_P(ServiceTest, StopRejectsQueuedAndRunningRequestsWithShuttingDown) {
+  Process daemon = StartDaemon(kTestDaemon, "svc",
+                               {"--workers", "1", "--queue", "4", "--drain-timeout", "0.3"});
+  auto client = Client("", 2);
+  ASSERT_TRUE(client->WaitForInstance("test_sleep", 15s));
+  client::CallOptions no_retry;
+  no_retry.retry_shutting_down = false;
+  auto running = std::async(std::launch::async,
+                            [&] { return client->Call("test_sleep", Sleep(1, 5000), no_retry); });
+  ASSERT_TRUE(StatusOf(*client, "svc", [](const auto& s) { return s.in_flight() == 1; }));
+  auto queued = std::async(std::launch::async,
+                           [&] { return client->Call("test_sleep", Sleep(2, 0), no_retry); });
+  ASSERT_TRUE(StatusOf(*client, "svc", [](const auto& s) { return s.queue_depth() == 1; }));
+  daemon.Signal(SIGTERM);
+  const client::CallResult queued_reply = queued.get();
+  const client::CallResult running_reply = running.get();
+  EXPECT_EQ(queued_reply.status.code(), StatusCode::kShuttingDown) << queued_reply.status.ToString();
+  EXPECT_EQ(running_reply.status.code(), StatusCode::kShuttingDown)
+      << running_reply.status.ToString();
+  const std::optional<int> exit_code = daemon.Wait(10s);
+  ASSERT_TRUE(exit_code);
+  EXPECT_EQ(*exit_code, 0);
+}
+
+TEST_P(ServiceTest, RetriedRequestIdIsAnsweredFromTheCacheWithTheSameResult) {
+  Process daemon = StartDaemon(kTestDaemon, "svc");
+  auto client = Client();
+  ASSERT_TRUE(client->WaitForInstance("test_sleep", 15s));
+  client::CallOptions call;
+  call.request_id = 424242;
+  const client::CallResult first = client->Call("test_sleep", Sleep(3, 5), call);
+  const client::CallResult retry = client->Call("test_sleep", Sleep(3, 5), call);
+  ASSERT_TRUE(first.status.ok());
+  ASSERT_TRUE(retry.status.ok());
+  EXPECT_FALSE(first.header.from_cache());
+  EXPECT_TRUE(retry.header.from_cache());
+  EXPECT_EQ(retry.result.dump(), first.result.dump());  // timing_ms included: not recomputed
+  auto status = StatusOf(*client, "svc", [](const auto& s) { return s.cache_hits() == 1; });
+  ASSERT_TRUE(status);
+  EXPECT_EQ(status->served_ok(), 1u);
+}
+
+TEST_P(ServiceTest, RequestsAddressedToOneInstanceAreComputedOnlyThere) {
+  Process a = StartDaemon(kTestDaemon, "alpha");
+  Process b = StartDaemon(kTestDaemon, "beta");
+  auto to_beta = Client("beta");
+  ASSERT_TRUE(to_beta->WaitForInstance("test_sleep", 15s));
+  for (int i = 0; i < 10; ++i) {
+    const client::CallResult reply = to_beta->Call("test_sleep", Sleep(i, 0));
+    ASSERT_TRUE(reply.status.ok());
+    EXPECT_EQ(reply.header.instance_id(), "beta");
+  }
+  const std::string request = TempPath("sleep.request.json");
+  std::ofstream(request) << Sleep(1, 2).dump();
+  const RunResult run = rdesign::testing::Run({kBin + "rdesign-load", "--clients", "6", "--requests", "10",
+                             "--request", "test_sleep=" + request},
+                            Env(), 120s);
+  const json report = LoadReport(run);
+  EXPECT_EQ(report["ok"], 60);
+  EXPECT_EQ(report["duplicated"], 0);
+  auto alpha = StatusOf(*to_beta, "alpha");
+  auto beta = StatusOf(*to_beta, "beta", [](const auto& s) { return s.served_ok() >= 10; });
+  ASSERT_TRUE(alpha && beta);
+  // Each request computed by exactly one instance.
+  const auto total_served = [&] {
+    auto al = StatusOf(*to_beta, "alpha");
+    auto be = StatusOf(*to_beta, "beta");
+    return al->served_ok() + be->served_ok();
+  };
+  const auto end = std::chrono::steady_clock::now() + 5s;
+  while (total_served() < 70u && std::chrono::steady_clock::now() < end) {
+    std::this_thread::sleep_for(50ms);
+  }
+  EXPECT_EQ(total_served(), 70u);
+  EXPECT_EQ(report["by_instance"].value("alpha", 0) + report["by_instance"].value("beta", 0), 60);
+}
+
+TEST_P(ServiceTest, ProgressOfALongRequestReachesTheClient) {
+  Process daemon = StartDaemon(kTestDaemon, "svc");
+  auto client = Client();
+  ASSERT_TRUE(client->WaitForInstance("test_sleep", 15s));
+  std::mutex mutex;
+  std::vector<double> fractions;
+  client::CallOptions call;
+  call.on_progress = [&](double fraction, const std::string& stage) {
+    std::lock_guard<std::mutex> lock(mutex);
+    EXPECT_EQ(stage, "sleeping");
+    fractions.push_back(fraction);
+  };
+  ASSERT_TRUE(client->Call("test_sleep", Sleep(1, 800), call).status.ok());
+  std::lock_guard<std::mutex> lock(mutex);
+  ASSERT_GE(fractions.size(), 3u);
+  EXPECT_TRUE(std::is_sorted(fractions.begin(), fractions.end()));
+  EXPECT_GT(fractions.back(), 0.5);
+}
+
+INSTANTIATE_TEST_SUITE_P(Transports, ServiceTest,
+                         ::testing::Values("rdesign_udp", "rdesign_shm"),
+                         [](const auto& info) {
+                           return info.param == "rdesign_udp" ? std::string("Udp")
+                                                              : std::string("Shm");
+                         });
+
+}  // namespace
+}  // namespace rdesign::testing
