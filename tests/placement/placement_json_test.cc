@@ -187,6 +187,16 @@ TEST(PlacementCli, GoodRequestWritesTheResult) {
   EXPECT_EQ(result["coefficients"]["p"].size(), 2u);
 }
 
+TEST(PlacementJson, EveryExampleRequestParses) {
+  for (const char* name :
+       {"placement_lab_arm", "placement_lab_arm_wide_payload", "placement_modal_min_gain"}) {
+    const std::string path =
+        std::string(RDESIGN_SOURCE_DIR) + "/examples/" + name + ".request.json";
+    const json request = json::parse(ReadAll(path));
+    EXPECT_TRUE(ParsePlacementRequest(request).ok()) << name;
+  }
+}
+
 TEST(PlacementRegistry, KindIsRegisteredAndValidatesWithTheSameParser) {
   const io::DesignKind* kind = io::FindDesignKind("placement");
   ASSERT_NE(kind, nullptr);
