@@ -52,8 +52,20 @@ Status WeightingRequest::Validate() const {
 WcFit FitWcForBound(const stewart::DidoPlant& plant, const CoverFit& fit,
                     const std::vector<double>& frequencies, const WcFitOptions& options) {
   WcFit wc;
-  if (!(fit.b_prime > 0.0 && fit.c1 > 0.0 && fit.c2 > 0.0)) {
-    wc.summary = "not fitted: f(w) needs b' > 0, c1 > 0, c2 > 0";
+  if (!(fit.b_prime >= 0.0 && fit.c1 > 0.0 && fit.c2 > 0.0)) {
+    wc.summary = "not fitted: the unified weight needs b' >= 0, c1 > 0, c2 > 0 (got b' = " +
+                 std::to_string(fit.b_prime) + ", c1 = " + std::to_string(fit.c1) + ")";
+    return wc;
+  }
+  if (fit.b_prime == 0.0) {
+    // No delta' term: f(w) = 1 exactly, and so is W_c.
+    wc.success = true;
+    wc.summary = "b' = 0: f(w) = 1 and W_c = 1 exactly";
+    wc.wc = TransferFunction(Polynomial::Constant(1.0), Polynomial::Constant(1.0));
+    wc.gain = 1.0;
+    wc.check_frequencies_rad_s = DenseLogGrid(frequencies, options.check_density);
+    wc.f.assign(wc.check_frequencies_rad_s.size(), 1.0);
+    wc.wc_magnitude = wc.f;
     return wc;
   }
   std::vector<double> fit_grid = DenseLogGrid(frequencies, options.fit_density);
@@ -171,8 +183,13 @@ StatusOr<WeightingResult> DesignWeighting(const WeightingRequest& request,
   t0 = Clock::now();
   result.g0 = stewart::SpeedTransferMatrix(request.plant);
   result.wc = FitWcForBound(request.plant, result.ceres, w, options.wc);
-  if (!result.wc.is_success()) return InternalError("the W_c fit failed: " + result.wc.summary);
-  result.wtm = MakeWtm(result.wc.wc, result.ceres.c1, result.ceres.c2, result.g0);
+  const bool wc_possible = result.ceres.c1 > 0.0 && result.ceres.b_prime >= 0.0;
+  if (wc_possible && !result.wc.is_success()) {
+    return InternalError("the W_c fit failed: " + result.wc.summary);
+  }
+  if (result.wc.is_success()) {
+    result.wtm = MakeWtm(result.wc.wc, result.ceres.c1, result.ceres.c2, result.g0);
+  }
   result.baseline_wc = FitWcForBound(request.plant, result.baseline, w, options.wc);
   if (result.baseline_wc.is_success()) {
     result.baseline_wtm =

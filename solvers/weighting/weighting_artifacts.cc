@@ -3,9 +3,11 @@
 // Everything is made from the result JSON, so a remote client can make them from a reply.
 #include <matio.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <iomanip>
+#include <limits>
 #include <sstream>
 
 #include "rdesign/io/plot.h"
@@ -151,6 +153,10 @@ StatusOr<std::vector<fs::path>> WriteWeightingArtifacts(const json& request, con
                                                         const fs::path& directory,
                                                         const std::string& stem) {
   (void)request;  // everything needed is in the result
+  if (result.contains("Wc") && result["Wc"].is_null()) {
+    return Infeasible("no unified weight to export or plot: " +
+                      result.value("Wc_summary", std::string("W_c was not fitted")));
+  }
   RDESIGN_ASSIGN_OR_RETURN(Weights x, ReadWeights(result));
   std::error_code ec;
   fs::create_directories(directory, ec);
@@ -235,7 +241,15 @@ StatusOr<std::vector<fs::path>> WriteWeightingArtifacts(const json& request, con
   mag.x_label = "frequency [rad/s]";
   mag.y_label = "magnitude";
   mag.log_x = true;
-  mag.log_y = true;
+  {
+    // Log scale only where the curves span a decade or more (a flat f reads better linear).
+    double lo = std::numeric_limits<double>::infinity(), hi = 0.0;
+    for (size_t k = 0; k < wc_f.size(); ++k) {
+      lo = std::min({lo, wc_f[k], wc_mag[k]});
+      hi = std::max({hi, wc_f[k], wc_mag[k]});
+    }
+    mag.log_y = lo > 0.0 && hi / lo > 10.0;
+  }
   mag.series.push_back({"f(w)", wc_w, wc_f, "lines", "#000000", 2});
   mag.series.push_back({"|W_c(jw)|", wc_w, wc_mag, "lines", "#1f77b4", 2});
   io::Panel over;

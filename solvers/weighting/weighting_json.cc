@@ -182,14 +182,23 @@ json WeightingResultToJson(const WeightingRequest& request, const WeightingResul
   out["d"] = fit.d;
   out["sigma_max_G0"] = result.problem.sigma_g0;
   out["worst_source"] = result.worst_source;
-  out["Wc"] = WcJson(result.wc);
-  out["Wc_overbound_db"] = {{"max", result.wc.overbound_max_db},
-                            {"mean", result.wc.overbound_mean_db},
-                            {"min", result.wc.overbound_min_db}};
-  out["Wc_check"] = {{"frequencies_rad_s", result.wc.check_frequencies_rad_s},
-                     {"f", result.wc.f},
-                     {"Wc_magnitude", result.wc.wc_magnitude}};
-  out["Wtm"] = TmJson(result.wtm, kWtmDefinition);
+  if (result.wc.is_success()) {
+    out["Wc"] = WcJson(result.wc);
+    out["Wc_overbound_db"] = {{"max", result.wc.overbound_max_db},
+                              {"mean", result.wc.overbound_mean_db},
+                              {"min", result.wc.overbound_min_db}};
+    out["Wc_check"] = {{"frequencies_rad_s", result.wc.check_frequencies_rad_s},
+                       {"f", result.wc.f},
+                       {"Wc_magnitude", result.wc.wc_magnitude}};
+    out["Wtm"] = TmJson(result.wtm, kWtmDefinition);
+  } else {
+    // c1 = 0: the bound is the constant b', (c1 s^2 + c2 s) vanishes and there is no unified
+    // weight to form; said so rather than invented.
+    out["Wc"] = nullptr;
+    out["Wc_overbound_db"] = nullptr;
+    out["Wtm"] = nullptr;
+    out["Wc_summary"] = result.wc.summary;
+  }
   out["G0"] = TmJson(result.g0, "nominal speed response (I + G1 G2)^-1 G1");
   out["solver"] = {{"method", fit.method},
                    {"start_kp", fit.start_kp},

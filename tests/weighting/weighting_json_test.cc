@@ -291,3 +291,25 @@ TEST(WeightingCli, ThePaperExampleRunsAndItsResultCovers) {
 
 }  // namespace
 }  // namespace rdesign::weighting
+
+namespace rdesign::weighting {
+namespace {
+// math-notes A.2 quotes e_i near 0.15-0.31 for uniform +-5 % on all parameters; that is the
+// input-multiplicative reading. The default (output inverse-multiplicative) gives more,
+// because per-leg gain errors are amplified by the nearly singular inertia coupling.
+TEST(WeightingRun, InputMultiplicativeFormReproducesTheMathNotesErrorRange) {
+  json r = PaperRequestJson();
+  r["options"]["error_form"] = "input_multiplicative";
+  r["options"]["reference_grid_count"] = 0;
+  const auto result = RunWeighting(r, RunControl());
+  ASSERT_TRUE(result.ok()) << result.status().ToString();
+  const auto e = (*result)["e"].get<std::vector<double>>();
+  EXPECT_NEAR(*std::min_element(e.begin(), e.end()), 0.15, 0.01);
+  EXPECT_NEAR(*std::max_element(e.begin(), e.end()), 0.31, 0.01);
+  EXPECT_GE((*result)["min_margin"].get<double>(), 0.0);
+  EXPECT_EQ((*result)["interpretation"]["error_form"], "input_multiplicative");
+  // Whatever the fit, a unified weight or an explicit reason is reported, never a crash.
+  EXPECT_TRUE(!(*result)["Wc"].is_null() || (*result).contains("Wc_summary"));
+}
+}  // namespace
+}  // namespace rdesign::weighting
