@@ -1,4 +1,4 @@
-rdesign_add_test(placement_test placement_test.cc LIBS rdesign::placement rdesign::arm)
+rdesign_add_test(placement_test placement_test.cc LIBS rdesign::placement rdesign::arm Threads::Threads)
 rdesign_add_test(placement_json_test placement_json_test.cc
   LIBS rdesign::placement_json rdesign::designs)
 # The CLI tests run the real binary.

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <iostream>
 #include <random>
+#include <thread>
 
 #include "rdesign/arm/flexible_arm.h"
 #include "rdesign/placement/design.h"
@@ -326,6 +327,19 @@ TEST(Simulation, SlidingModeLawSettlesTheTipOnTheTargetWithSpillover) {
   EXPECT_TRUE(sim.settled);
   EXPECT_LT(std::abs(sim.final_tip_angle_error), 1e-3);
   EXPECT_EQ(sim.plant_modes, 4);
+}
+
+TEST(IpoptDesign, ConcurrentDesignsAreSerialisedAndAgree) {
+  // MUMPS in Debian's Ipopt 3.11 is not thread-safe; DesignPoles takes a process-wide lock.
+  const DesignProblem problem = LabProblem(2, 1e-4);
+  DesignResult a, b;
+  std::thread first([&] { a = DesignPoles(problem, RunControl{}); });
+  std::thread second([&] { b = DesignPoles(problem, RunControl{}); });
+  first.join();
+  second.join();
+  ASSERT_TRUE(a.is_success() && b.is_success());
+  EXPECT_EQ(a.sigma, b.sigma);
+  for (size_t i = 0; i < a.poles.All().size(); ++i) EXPECT_EQ(a.poles.All()[i], b.poles.All()[i]);
 }
 
 }  // namespace
