@@ -183,7 +183,9 @@ Eigen::VectorXcd SineDwell(const StateSpace& system, int column, double omega, d
   for (int step = 0; step < settle + measure; ++step) {
     const double t = step * h;
     Eigen::VectorXd u = Eigen::VectorXd::Zero(inputs);
-    u(column) = amplitude * std::sin(omega * t);
+    // The held input is the sine at the middle of the step (a ZOH of the start value would
+    // delay the drive by half a step).
+    u(column) = amplitude * std::sin(omega * (t + 0.5 * h));
     Eigen::VectorXd drive = u;
     if (nl.half_width > 0.0) {
       for (int k = 0; k < inputs; ++k) {

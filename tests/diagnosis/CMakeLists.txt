@@ -10,3 +10,13 @@ set_target_properties(diagnosis_blind_suite PROPERTIES RUNTIME_OUTPUT_DIRECTORY 
 add_test(NAME diagnosis_blind_suite
   COMMAND diagnosis_blind_suite all --cases 72 --seed 1 --dir ${PROJECT_BINARY_DIR}/blind-suite)
 set_tests_properties(diagnosis_blind_suite PROPERTIES TIMEOUT 420 LABELS "diagnosis")
+
+rdesign_add_test(diagnosis_test diagnosis_test.cc
+  LIBS diagnosis_blind_cases rdesign::designs LABELS diagnosis TIMEOUT 300)
+# The CLI test runs the real binary.
+add_dependencies(diagnosis_test rdesign)
+
+if(RDESIGN_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  rdesign_add_benchmark(diagnosis_benchmark diagnosis_benchmark.cc LIBS diagnosis_blind_cases)
+endif()

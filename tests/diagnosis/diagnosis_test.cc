@@ -1,0 +1,298 @@
+#include "rdesign/diagnosis/diagnosis.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <string>
+
+#include "diagnosis/blind_cases.h"
+#include "rdesign/diagnosis/diagnosis_json.h"
+#include "rdesign/io/design_registry.h"
+#include "rdesign/io/json_cursor.h"
+#include "rdesign/rig/rig.h"
+
+namespace rdesign::diagnosis {
+namespace {
+
+using nlohmann::json;
+
+// A small valid SISO request: 20 / (s (0.05 s + 1)), noise-free data equal to the nominal.
+json ValidRequest() {
+  json request;
+  request["nominal"] = {{"type", "transfer_function"}, {"num", {20.0}}, {"den", {0.05, 1.0, 0.0}}};
+  FrequencyResponseData data;
+  data.inputs = {"u"};
+  data.outputs = {"y"};
+  data.frequencies_rad_s = {1, 2, 4, 8, 16, 32};
+  for (int k = 0; k < 2; ++k) {
+    FrdExperiment e;
+    e.id = "run" + std::to_string(k);
+    for (double w : data.frequencies_rad_s) {
+      const std::complex<double> s(0, w);
+      Eigen::MatrixXcd m(1, 1);
+      m(0, 0) = 20.0 / (s * (0.05 * s + 1.0)) * (1.0 + 0.01 * k);
+      e.response.push_back(m);
+    }
+    data.experiments.push_back(e);
+  }
+  request["measured"] = io::WriteFrd(data);
+  return request;
+}
+
+Status ParseStatus(const json& request) { return ReadDiagnoseRequest(request).status(); }
+
+TEST(DiagnoseRequest, AcceptsTheValidRequest) {
+  EXPECT_TRUE(ParseStatus(ValidRequest()).ok()) << ParseStatus(ValidRequest()).ToString();
+}
+
+TEST(DiagnoseRequest, MismatchedSizesNameTheArray) {
+  json request = ValidRequest();
+  request["measured"]["experiments"][1]["re"].erase(5);
+  const Status s = ParseStatus(request);
+  EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(s.field_path(), "$.measured.experiments[1].re");
+}
+
+TEST(DiagnoseRequest, NaNIsRejectedAtItsElement) {
+  json request = ValidRequest();
+  request["measured"]["experiments"][0]["im"][2][0][0] = std::nan("");
+  const Status s = ParseStatus(request);
+  EXPECT_EQ(s.field_path(), "$.measured.experiments[0].im[2][0][0]");
+  EXPECT_NE(s.message().find("finite"), std::string::npos) << s.message();
+}
+
+TEST(DiagnoseRequest, UnknownEffectNameListsTheKnownOnes) {
+  json request = ValidRequest();
+  request["options"] = {{"effects", {"delay", "friction"}}};
+  const Status s = ParseStatus(request);
+  EXPECT_EQ(s.field_path(), "$.options.effects[1]");
+  EXPECT_NE(s.message().find("coulomb_friction"), std::string::npos) << s.message();
+}
+
+TEST(DiagnoseRequest, NonIncreasingFrequenciesNameTheElement) {
+  json request = ValidRequest();
+  request["measured"]["frequencies_rad_s"][3] = 4.0;
+  const Status s = ParseStatus(request);
+  EXPECT_EQ(s.field_path(), "$.measured.frequencies_rad_s[3]");
+}
+
+TEST(DiagnoseRequest, ANominalWithoutTheDataChannelsIsRejected) {
+  json request = ValidRequest();
+  request["measured"]["outputs"] = {"tip"};
+  const Status s = ParseStatus(request);
+  EXPECT_EQ(s.field_path(), "$.measured.outputs[0]");
+  EXPECT_NE(s.message().find("no output \"tip\""), std::string::npos) << s.message();
+}
+
+TEST(DiagnoseRequest, AnOutOfRangeOptionNamesItsPath) {
+  json request = ValidRequest();
+  request["options"] = {{"split", {{"holdout_fraction", 0.9}}}};
+  EXPECT_EQ(ParseStatus(request).field_path(), "$.options.split.holdout_fraction");
+  request["options"] = {{"gap_threshold", 3}};
+  EXPECT_EQ(ParseStatus(request).field_path(), "$.options.gap_threshold");
+}
+
+TEST(DiagnoseRequest, TheRegistryRunsTheSameParse) {
+  json request = ValidRequest();
+  request["options"] = {{"effects", {"dealy"}}};
+  const Status s = io::ValidateDesign("diagnose", request);
+  EXPECT_EQ(s.field_path(), "$.options.effects[0]");
+}
+
+TEST(DiagnoseCli, TheRealBinaryExitsWithTheJsonPath) {
+  json request = ValidRequest();
+  request["measured"]["frequencies_rad_s"][2] = 1.5;
+  const std::string path = std::string(RDESIGN_BINARY_DIR) + "/tests/diagnose_bad.request.json";
+  std::ofstream(path) << request.dump();
+  const std::string command = std::string(RDESIGN_BINARY_DIR) + "/bin/rdesign diagnose " + path +
+                              " --local --output /dev/null 2>&1";
+  FILE* pipe = popen(command.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  std::string output;
+  char buffer[512];
+  while (fgets(buffer, sizeof(buffer), pipe) != nullptr) output += buffer;
+  const int rc = pclose(pipe);
+  EXPECT_EQ(WEXITSTATUS(rc), 2) << output;
+  EXPECT_NE(output.find("$.measured.frequencies_rad_s[2]"), std::string::npos) << output;
+  EXPECT_EQ(std::count(output.begin(), output.end(), '\n'), 1) << output;
+}
+
+TEST(GainPhaseCsv, RowsAndColumnsAndSweepsGiveTheSameData) {
+  const std::string rows =
+      "1,1,2,2,4,4\n0.5,0.52,0.4,0.41,0.2,0.21\n-0.1,-0.12,-0.5,-0.52,-1,-1.1\n";
+  const std::string columns =
+      "omega,gain,phase\n1 0.5 -0.1\n1 0.52 -0.12\n2 0.4 -0.5\n2 0.41 -0.52\n4 0.2 -1\n4 0.21 "
+      "-1.1\n";
+  const std::string sweeps =
+      "1,0.5,-0.1\n2,0.4,-0.5\n4,0.2,-1\n1,0.52,-0.12\n2,0.41,-0.52\n4,0.21,-1.1\n";
+  auto a = ParseGainPhaseCsv(rows, {}, "$.measured.text");
+  auto b = ParseGainPhaseCsv(columns, {}, "$.measured.text");
+  auto c = ParseGainPhaseCsv(sweeps, {}, "$.measured.text");
+  ASSERT_TRUE(a.ok() && b.ok() && c.ok());
+  for (const auto* d : {&*a, &*b, &*c}) {
+    ASSERT_EQ(d->frequencies_rad_s, (std::vector<double>{1, 2, 4}));
+    ASSERT_EQ(d->experiments.size(), 2u);
+    EXPECT_NEAR(std::abs(d->experiments[1].response[1](0, 0)), 0.41, 1e-12);
+    EXPECT_NEAR(std::arg(d->experiments[1].response[1](0, 0)), -0.52, 1e-12);
+  }
+}
+
+TEST(GainPhaseCsv, RejectsNaNDecreasingFrequenciesAndRaggedRows) {
+  auto nan = ParseGainPhaseCsv("1,2,3\n0.5,nan,0.2\n0,0,0\n", {}, "$.measured.file");
+  EXPECT_EQ(nan.status().field_path(), "$.measured.file");
+  EXPECT_NE(nan.status().message().find("line 2, entry 2"), std::string::npos)
+      << nan.status().message();
+  auto decreasing = ParseGainPhaseCsv("1,3,2,4\n1,1,1,1\n0,0,0,0\n", {}, "$.measured.file");
+  EXPECT_NE(decreasing.status().message().find("must increase"), std::string::npos);
+  auto ragged = ParseGainPhaseCsv("1,2,3,4\n1,1,1\n0,0,0,0\n", {}, "$.measured.file");
+  EXPECT_NE(ragged.status().message().find("different lengths"), std::string::npos);
+}
+
+TEST(DescribingFunctions, FrictionMatchesTheTimeDomainSineDwell) {
+  // Inertia with viscous damping, 1 / (s (0.5 s + 1)): the describing function of Coulomb
+  // friction against an independent time-domain simulation with the first harmonic extracted.
+  TransferMatrix tm(1, 1);
+  tm.at(0, 0) = TransferFunction(Polynomial(std::vector<double>{1.0}),
+                                 Polynomial(std::vector<double>{0.5, 1.0, 0.0}));
+  auto ss = rig::Realize(tm);
+  ASSERT_TRUE(ss.ok());
+  rig::RigOptions options;
+  options.steps_per_period = 400;
+  options.settle_periods = 6;
+  for (double w : {0.5, 2.0, 8.0}) {
+    for (double friction : {0.1, 0.25}) {
+      rig::DwellNonlinearity nl;
+      nl.friction = friction;
+      const std::complex<double> dwell = rig::SineDwell(*ss, 0, w, 1.0, nl, options)(0);
+      const std::complex<double> df =
+          FrictionColumnResponse(tm.AtFrequency(w), 0, 1.0, friction)(0);
+      EXPECT_LT(std::abs(dwell - df) / std::abs(df), 0.04) << "w " << w << " F " << friction;
+    }
+  }
+}
+
+TEST(DescribingFunctions, BacklashMatchesTheTimeDomainSineDwell) {
+  TransferMatrix tm(1, 1);
+  tm.at(0, 0) = TransferFunction(Polynomial(std::vector<double>{10.0}),
+                                 Polynomial(std::vector<double>{0.1, 1.0, 0.0}));
+  auto ss = rig::Realize(tm);
+  ASSERT_TRUE(ss.ok());
+  rig::RigOptions options;
+  options.steps_per_period = 800;
+  for (double b : {0.1, 0.3, 0.6}) {
+    rig::DwellNonlinearity nl;
+    nl.half_width = b;
+    const std::complex<double> dwell = rig::SineDwell(*ss, 0, 3.0, 1.0, nl, options)(0);
+    const std::complex<double> df =
+        tm.at(0, 0).AtFrequency(3.0) * BacklashDescribingFunction(1.0, b);
+    EXPECT_LT(std::abs(dwell - df) / std::abs(df), 0.01) << "b " << b;
+  }
+  EXPECT_EQ(BacklashDescribingFunction(1.0, 1.0), std::complex<double>(0.0, 0.0));
+  EXPECT_EQ(BacklashDescribingFunction(1.0, 0.0), std::complex<double>(1.0, 0.0));
+}
+
+TEST(Diagnose, FitsAKnownDelayAndReportsItsUncertainty) {
+  const double delay = 0.004;
+  TransferMatrix tm(1, 1);
+  tm.at(0, 0) = TransferFunction(Polynomial(std::vector<double>{20.0}),
+                                 Polynomial(std::vector<double>{0.05, 1.0, 0.0}));
+  const NominalModel nominal = MakeTransferFunctionNominal(tm, {"y"}, {"u"}, 0.0);
+  rig::RigPlant plant{{"u"}, {"y"}, [tm](double w) { return tm.AtFrequency(w); }, std::nullopt};
+  rig::RigOptions options;
+  options.frequencies_rad_s = MakeFrequencyGrid(1.0, 300.0, 30, GridSpacing::kLog);
+  options.outlier_probability = 0.0;
+  options.noise_relative = 0.002;
+  rig::HiddenEffect effect{"delay", {{"delay_s", delay}}};
+  auto data = rig::RunExperiments(plant, effect, options);
+  ASSERT_TRUE(data.ok());
+  DiagnosisOptions diag;
+  diag.effects = {Effect::kDelay, Effect::kActuatorLag, Effect::kGainError};
+  const DiagnosisResult result = Diagnose(nominal, *data, diag, RunControl{});
+  ASSERT_TRUE(result.is_success()) << result.status.ToString();
+  EXPECT_EQ(result.verdict.effect, "delay");
+  const EffectFit& best = result.ranking.front();
+  ASSERT_EQ(best.parameters.size(), 1u);
+  EXPECT_NEAR(best.parameters[0].value, delay, 1e-4);
+  EXPECT_GT(best.parameters[0].std_error, 0.0);
+  EXPECT_LT(best.parameters[0].std_error, 1e-4);
+  EXPECT_GT(best.shrink_pct, 90.0);
+}
+
+struct EffectCase {
+  blind::Plant plant;
+  std::string effect;
+};
+
+class GeneratedEffect : public ::testing::TestWithParam<EffectCase> {};
+
+TEST_P(GeneratedEffect, IsDiagnosedAsSuch) {
+  const EffectCase c = GetParam();
+  // Seeds apart from the blind suite's.
+  auto generated = blind::GenerateCase(c.plant, c.effect, 424242, "unit");
+  ASSERT_TRUE(generated.ok()) << generated.status().ToString();
+  auto result = RunDiagnoseRequest(generated->request, RunControl{});
+  ASSERT_TRUE(result.ok()) << result.status().ToString();
+  EXPECT_EQ((*result)["verdict"]["effect"], c.effect) << (*result)["verdict"].dump();
+  if (c.effect != "none") EXPECT_GE((*result)["verdict"]["shrink_pct"].get<double>(), 50.0);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    PerEffect, GeneratedEffect,
+    ::testing::Values(EffectCase{blind::Plant::kTransferFunction, "none"},
+                      EffectCase{blind::Plant::kTransferFunction, "delay"},
+                      EffectCase{blind::Plant::kTransferFunction, "actuator_lag"},
+                      EffectCase{blind::Plant::kTransferFunction, "resonance"},
+                      EffectCase{blind::Plant::kTransferFunction, "gain_error"},
+                      EffectCase{blind::Plant::kTransferFunction, "coulomb_friction"},
+                      EffectCase{blind::Plant::kTransferFunction, "backlash"},
+                      EffectCase{blind::Plant::kStewart, "none"},
+                      EffectCase{blind::Plant::kStewart, "cross_coupling"},
+                      EffectCase{blind::Plant::kArm, "none"},
+                      EffectCase{blind::Plant::kArm, "truncated_mode"},
+                      EffectCase{blind::Plant::kArm, "payload_mismatch"}),
+    [](const ::testing::TestParamInfo<EffectCase>& info) {
+      return blind::PlantName(info.param.plant) + "_" + info.param.effect;
+    });
+
+TEST(QuanserFlexLink, TheRealDataGapIsAttributedWithoutClaimsInTheNoise) {
+  const std::string root = RDESIGN_SOURCE_DIR;
+  auto request = io::ReadJsonFile(root + "/examples/diagnose_quanser_flexlink.request.json");
+  ASSERT_TRUE(request.ok());
+  // The example's path is relative to the repository root; here it is made absolute.
+  (*request)["measured"]["file"] =
+      std::string(RDESIGN_SHARED_DIR) + "/data/real/quanser_flexlink_frd_2025-04-11.csv";
+  auto result = RunDiagnoseRequest(*request, RunControl{});
+  ASSERT_TRUE(result.ok()) << result.status().ToString();
+  const json& verdict = (*result)["verdict"];
+  EXPECT_EQ(verdict["effect"], "resonance") << verdict.dump();
+  EXPECT_GE(verdict["shrink_pct"].get<double>(), 50.0);
+  // The flexible-mode band (anti-resonance near 24, resonance near 30-40 rad/s) is in the gap.
+  bool covers_mode = false;
+  for (const auto& band : (*result)["gap"]["channels"][0]["bands"]) {
+    EXPECT_GE(band["points"].get<int>(), 2);
+    if (band["omega_lo_rad_s"].get<double>() <= 26.0 &&
+        band["omega_hi_rad_s"].get<double>() >= 40.0) {
+      covers_mode = true;
+    }
+  }
+  EXPECT_TRUE(covers_mode);
+  // Above ~550 rad/s the data are at their noise floor and no band is claimed there.
+  for (const auto& band : (*result)["gap"]["channels"][0]["bands"]) {
+    EXPECT_LT(band["omega_lo_rad_s"].get<double>(), 550.0);
+  }
+  EXPECT_FALSE((*result)["gap"]["channels"][0]["noise_floor_bands"].empty());
+  const json& fit = (*result)["ranking"][0];
+  EXPECT_EQ(fit["effect"], "resonance");
+  EXPECT_EQ(fit["variant"], "mode_with_antiresonance");
+  for (const auto& p : fit["parameters"]) {
+    if (p["name"] == "antiresonance_frequency") {
+      EXPECT_GT(p["value"].get<double>(), 20.0);
+      EXPECT_LT(p["value"].get<double>(), 30.0);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace rdesign::diagnosis

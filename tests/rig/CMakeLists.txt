@@ -1,0 +1,1 @@
+rdesign_add_test(rig_test rig_test.cc LIBS rdesign::rig rdesign::stewart LABELS rig)
