@@ -226,11 +226,14 @@ DidoPlant PerturbedPlant(const DidoPlant& nominal, const PerturbationSpec& spec,
   SplitMix64 mixer(spec.seed ^ (0xd1b54a32d192ed03ULL * (static_cast<uint64_t>(index) + 1)));
   SplitMix64 rng(mixer.Next());
   DidoPlant model = nominal;
+  std::array<double, kNumLegParameters> first_leg{};
   for (int i = 0; i < 2; ++i) {
     for (int p = 0; p < kNumLegParameters; ++p) {
-      // Every parameter consumes its draw, perturbed or not, so enabling one spread does not
-      // change the draws of the others.
-      const double delta = DrawDelta(rng, spec.leg[p], spec.distribution);
+      // Every parameter consumes its draw, perturbed or not, so enabling one spread (or
+      // common_legs) does not change the draws of the others.
+      double delta = DrawDelta(rng, spec.leg[p], spec.distribution);
+      if (i == 0) first_leg[p] = delta;
+      if (i == 1 && spec.common_legs) delta = first_leg[p];
       LegParameter(model.legs[i], p) *= 1.0 + delta;
     }
   }

@@ -60,7 +60,10 @@ PerturbationSpec ReadPerturbationSpec(const JsonCursor& cursor) {
     cursor.Fail("expected an object {\"relative\", \"distribution\", \"count\", \"seed\"}");
     return spec;
   }
-  cursor.ExpectOnlyKeys({"relative", "distribution", "count", "seed"});
+  cursor.ExpectOnlyKeys({"relative", "distribution", "count", "seed", "legs"});
+  if (auto legs = cursor.OptionalMember("legs")) {
+    spec.common_legs = legs->AsEnum({"independent", "common"}) == "common";
+  }
   const std::string distribution = cursor.Member("distribution").AsEnum({"uniform", "normal"});
   spec.distribution = distribution == "normal" ? Distribution::kNormal : Distribution::kUniform;
   // Uniform deltas must stay above -1 and normal ones (truncated at 3 sigma) too, so every
@@ -107,7 +110,8 @@ nlohmann::json PerturbationSpecToJson(const PerturbationSpec& spec) {
   return {{"relative", relative},
           {"distribution", std::string(DistributionName(spec.distribution))},
           {"count", spec.count},
-          {"seed", spec.seed}};
+          {"seed", spec.seed},
+          {"legs", spec.common_legs ? "common" : "independent"}};
 }
 
 }  // namespace rdesign::stewart

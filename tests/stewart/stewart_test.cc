@@ -155,6 +155,24 @@ TEST(PerturbationSampler, UniformDeltasStayInRangeWithTheRightSpreadPerLeg) {
   EXPECT_NEAR(cross / n, 0.0, 0.0001);
 }
 
+TEST(PerturbationSampler, CommonLegsShareTheirDeltasAndKeepJ12Independent) {
+  const DidoPlant nominal = PaperExamplePlant();
+  PerturbationSpec spec = FivePercentSpec(Distribution::kUniform, 20, 4);
+  spec.common_legs = true;
+  const auto common = SamplePerturbedPlants(nominal, spec);
+  spec.common_legs = false;
+  const auto independent = SamplePerturbedPlants(nominal, spec);
+  for (int k = 0; k < 20; ++k) {
+    EXPECT_DOUBLE_EQ(common[k].legs[1].J / nominal.legs[1].J,
+                     common[k].legs[0].J / nominal.legs[0].J);
+    EXPECT_DOUBLE_EQ(common[k].legs[1].Kc, common[k].legs[0].Kc);
+    // Leg 1 and J12 draw the same numbers either way.
+    EXPECT_EQ(common[k].legs[0].Ke, independent[k].legs[0].Ke);
+    EXPECT_EQ(common[k].J12, independent[k].J12);
+    EXPECT_NE(independent[k].legs[1].Kc, independent[k].legs[0].Kc);
+  }
+}
+
 TEST(PerturbationSampler, NormalDeltasHaveTheGivenStandardDeviationAndAreTruncated) {
   const DidoPlant nominal = PaperExamplePlant();
   const auto models =
@@ -243,6 +261,9 @@ TEST(StewartJson, PerturbationSpecChecksSpreadsCountAndSeed) {
   s = good;
   s["seed"] = 1.5;
   EXPECT_EQ(error(s), "$.perturbation.seed");
+  s = good;
+  s["legs"] = "shared";
+  EXPECT_EQ(error(s), "$.perturbation.legs");
 }
 
 }  // namespace

@@ -312,6 +312,20 @@ TEST(JointFit, ConvergesToTheSameOptimumFromSeveralStarts) {
   }
 }
 
+// Why the default is a multi-start: phi(kp) has a local maximum near kp = 40 on the paper
+// example, and a single descent started below it ends on the low-kp plateau.
+TEST(JointFit, ASingleStartOnTheLowPlateauStaysThereWhichTheDefaultAvoids) {
+  const CoverProblem problem = ProblemOf(PaperRequest());
+  JointFitOptions low;
+  low.kp_start = 5.0;
+  const CoverFit stuck = FitJointCeres(problem, low);
+  const CoverFit best = FitJointCeres(problem, JointFitOptions());
+  ASSERT_TRUE(stuck.is_success() && best.is_success());
+  EXPECT_LT(stuck.kp, 40.0);
+  EXPECT_GT(stuck.objective, 1000.0 * best.objective);
+  EXPECT_GT(best.kp, 1000.0);
+}
+
 TEST(JointFit, PaperExampleCoversWhereThePaperGridViolates) {
   const WeightingResult& r = PaperResult();
   EXPECT_GE(r.ceres.min_margin, 0.0);

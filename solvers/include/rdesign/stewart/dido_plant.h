@@ -90,8 +90,11 @@ struct PerturbationSpec {
   std::array<double, 10> leg{};                        // default 0: not perturbed
   double J12 = 0.0;                                    // default 0: not perturbed
   Distribution distribution = Distribution::kUniform;  // default: uniform
-  int count = 100;                                     // number of models, default 100 (>= 1)
-  uint64_t seed = 1;                                   // default 1
+  // false (default): each leg draws its own deltas; true: both legs get leg 1's deltas (a
+  // symmetric perturbation, one reading of the paper's "5 % random perturbation").
+  bool common_legs = false;
+  int count = 100;    // number of models, default 100 (>= 1)
+  uint64_t seed = 1;  // default 1
 
   // OK or INVALID_ARGUMENT naming the field ("relative.Ke", "count").
   Status Validate() const;

@@ -17,7 +17,9 @@ DidoPlant ReadStewartPlant(const io::JsonCursor& cursor);
 
 // {"relative": {NAME: spread, ...}, "distribution": "uniform"|"normal", "count": n, "seed": s}.
 // NAME is a leg parameter name ("J" = each leg's inertia) or "J12"; absent names are not
-// perturbed. All four keys are required; count in [1, 100000], seed an integer in [0, 2^53].
+// perturbed. These four keys are required; count in [1, 100000], seed an integer in [0, 2^53].
+// Optional "legs": "independent" (default: each leg draws its own deltas) | "common" (both legs
+// get the same deltas).
 PerturbationSpec ReadPerturbationSpec(const io::JsonCursor& cursor);
 
 // Inverse of the readers (used to echo requests and by tests).
