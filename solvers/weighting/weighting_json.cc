@@ -244,8 +244,11 @@ json WeightingResultToJson(const WeightingRequest& request, const WeightingResul
         (request.perturbation->distribution == stewart::Distribution::kUniform
              ? ": delta ~ U(-r, r)"
              : ": delta ~ N(0, r^2) truncated at 3 sigma") +
-        "; X = X0 (1 + delta); leg parameters drawn independently per leg ('J' = each leg's "
-        "inertia); J12 drawn once per model";
+        "; X = X0 (1 + delta); " +
+        (request.perturbation->common_legs
+             ? std::string("both legs get the same deltas (legs: common)")
+             : std::string("leg parameters drawn independently per leg")) +
+        " ('J' = each leg's inertia); J12 drawn once per model";
   }
   interpretation["bound"] =
       "d_i = b' + c1 |-w_i^2 + j kp w_i| sigma_max(G_F0(j w_i)), c2 = kp c1; "
@@ -270,8 +273,16 @@ json WeightingResultToJson(const WeightingRequest& request, const WeightingResul
 
 StatusOr<json> RunWeighting(const json& request, const RunControl& control) {
   RDESIGN_ASSIGN_OR_RETURN(WeightingRequest parsed, ParseWeightingRequest(request));
-  RDESIGN_ASSIGN_OR_RETURN(WeightingResult result, DesignWeighting(parsed, control));
-  return WeightingResultToJson(parsed, result);
+  auto result = DesignWeighting(parsed, control);
+  if (!result.ok()) {
+    // The engine names fields relative to the request root; make them JSON paths.
+    const Status& status = result.status();
+    if (!status.field_path().empty() && status.field_path()[0] != '$') {
+      return Status(status.code(), status.message(), "$." + status.field_path());
+    }
+    return status;
+  }
+  return WeightingResultToJson(parsed, *result);
 }
 
 io::DesignKind WeightingDesignKind() {

@@ -313,3 +313,27 @@ TEST(WeightingRun, InputMultiplicativeFormReproducesTheMathNotesErrorRange) {
 }
 }  // namespace
 }  // namespace rdesign::weighting
+
+namespace rdesign::weighting {
+namespace {
+TEST(WeightingRun, ASingularMeasuredResponseIsNamedByItsExperimentPath) {
+  json r = PaperRequestJson();
+  r.erase("perturbation");
+  r.erase("frequencies_rad_s");
+  stewart::PerturbationSpec spec;
+  spec.count = 2;
+  r["experiments"] = ExperimentsFrom(stewart::PaperExamplePlant(), spec, {1.0, 10.0, 100.0});
+  // Experiment 1 measured nothing on input 2 at 10 rad/s: P_k is singular there.
+  r["experiments"]["experiments"][1]["re"][1][0][1] = 0.0;
+  r["experiments"]["experiments"][1]["re"][1][1][1] = 0.0;
+  r["experiments"]["experiments"][1]["im"][1][0][1] = 0.0;
+  r["experiments"]["experiments"][1]["im"][1][1][1] = 0.0;
+  const auto result = RunWeighting(r, RunControl());
+  ASSERT_FALSE(result.ok());
+  EXPECT_EQ(result.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(result.status().field_path(), "$.experiments.experiments[1]");
+  EXPECT_NE(result.status().message().find("experiment \"run1\""), std::string::npos)
+      << result.status().message();
+}
+}  // namespace
+}  // namespace rdesign::weighting
