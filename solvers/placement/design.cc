@@ -185,12 +185,12 @@ StatusOr<ConstructiveStart> Theorem3Start(const DesignProblem& problem) {
 namespace internal {
 
 PoleDesignNlp::PoleDesignNlp(const DesignProblem& problem, PoleLayout layout, double max_modulus,
-                             double sigma_lower, double gain_normaliser)
+                             double sigma_lower, double objective_scale)
     : problem_(problem),
       layout_(std::move(layout)),
       max_modulus_(max_modulus),
       sigma_lower_(sigma_lower),
-      gain_normaliser_(gain_normaliser),
+      objective_scale_(objective_scale),
       points_(InterlacingPoints(problem.nominal)) {
   int representatives = layout_.pairs() + 1;  // upper complex poles or reals
   for (bool c : layout_.complex_pair) representatives += c ? 0 : 1;
@@ -277,7 +277,7 @@ void PoleDesignNlp::Evaluate(const T* x, T* objective, T* g) const {
   }
   // Objective.
   if (problem_.options.objective == DesignOptions::Objective::kMaxMargin) {
-    *objective = -sigma;
+    *objective = -sigma * objective_scale_;
     return;
   }
   // min_gain: ||coefficients||^2 from the explicit Theorem 1 formulas (physical units).
@@ -324,7 +324,7 @@ void PoleDesignNlp::Evaluate(const T* x, T* objective, T* g) const {
     const T pbj = lji / (std::sqrt(a) * m.B[j] * alpha * gj);
     sum += pj * pj + pbj * pbj;
   }
-  *objective = sum / gain_normaliser_;
+  *objective = sum * objective_scale_;
 }
 
 std::vector<double> PoleDesignNlp::FromPoles(const PoleSet& poles) const {
@@ -621,8 +621,9 @@ DesignResult DesignPoles(const DesignProblem& problem, const RunControl& control
   // Phase A: the largest sigma with i-iii, separation and modulus bound.
   DesignProblem margin_problem = problem;
   margin_problem.options.objective = DesignOptions::Objective::kMaxMargin;
+  // Objective scaled to O(1) at the start (sigma / w_r is ~1e-3 for many modes).
   const internal::PoleDesignNlp margin_nlp(margin_problem, layout, result.max_pole_modulus, 0.0,
-                                           1.0);
+                                           scale / std::max(start->sigma, 1e-12 * scale));
   SolveOutcome a = Solve(margin_problem, margin_nlp, start->poles, control);
   result.iterations = a.iterations;
   result.ipopt_status = a.ipopt_status;
@@ -659,7 +660,7 @@ DesignResult DesignPoles(const DesignProblem& problem, const RunControl& control
     };
     const double normaliser = std::max(norm2(a.poles), 1e-300);
     const internal::PoleDesignNlp gain_nlp(problem, layout, result.max_pole_modulus,
-                                           result.required_sigma, normaliser);
+                                           result.required_sigma, 1.0 / normaliser);
     SolveOutcome b = Solve(problem, gain_nlp, a.poles, control);
     result.iterations += b.iterations;
     result.ipopt_status = b.ipopt_status;

@@ -32,7 +32,7 @@ struct PoleLayout {
 class PoleDesignNlp {
  public:
   PoleDesignNlp(const DesignProblem& problem, PoleLayout layout, double max_modulus,
-                double sigma_lower, double gain_normaliser);
+                double sigma_lower, double objective_scale);
   const PoleLayout& layout() const { return layout_; }
   int constraints() const { return constraints_; }
   double max_modulus() const { return max_modulus_; }
@@ -48,9 +48,9 @@ class PoleDesignNlp {
  private:
   const DesignProblem& problem_;
   PoleLayout layout_;
-  double max_modulus_;  // physical, rad/s
-  double sigma_lower_;  // physical
-  double gain_normaliser_;
+  double max_modulus_;      // physical, rad/s
+  double sigma_lower_;      // physical
+  double objective_scale_;  // multiplies the objective (keeps it O(1))
   std::vector<InterlacingPoint> points_;
   int constraints_ = 0;
 };
