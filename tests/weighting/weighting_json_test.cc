@@ -248,10 +248,11 @@ struct CliRun {
   std::string err;
 };
 
-CliRun RunCli(const std::string& args) {
+CliRun RunCli(const std::string& args, const std::string& name) {
   const fs::path dir = fs::path(RDESIGN_BINARY_DIR) / "test-output";
   fs::create_directories(dir);
-  const fs::path err = dir / "weighting_cli.stderr";
+  // One stderr file per test: ctest runs tests in parallel.
+  const fs::path err = dir / (name + ".stderr");
   const std::string command = std::string(RDESIGN_BINARY_DIR) + "/bin/rdesign " + args + " 2>" +
                               err.string() + " >/dev/null";
   const int status = std::system(command.c_str());
@@ -267,7 +268,8 @@ TEST(WeightingCli, BadRequestExitsNonZeroWithThePathOnStderr) {
   r["plant"]["legs"][0]["R"] = -1;
   std::ofstream(dir / "weighting_bad.request.json") << r.dump(2);
   const CliRun run = RunCli("weighting " + (dir / "weighting_bad.request.json").string() +
-                            " --local --output " + (dir / "weighting_bad.result.json").string());
+                                " --local --output " + (dir / "weighting_bad.result.json").string(),
+                            "weighting_cli_bad");
   EXPECT_EQ(run.exit_code, 2);  // 1 + INVALID_ARGUMENT
   EXPECT_NE(run.err.find("INVALID_ARGUMENT: $.plant.legs[0].R: must be > 0 (got -1)"),
             std::string::npos)
@@ -281,7 +283,8 @@ TEST(WeightingCli, ThePaperExampleRunsAndItsResultCovers) {
   fs::remove(out);
   const CliRun run = RunCli(
       "weighting " + std::string(RDESIGN_SOURCE_DIR) +
-      "/examples/weighting_paper.request.json --local --no-artifacts --output " + out.string());
+          "/examples/weighting_paper.request.json --local --no-artifacts --output " + out.string(),
+      "weighting_cli_paper");
   ASSERT_EQ(run.exit_code, 0) << run.err;
   const json result = io::ReadJsonFile(out.string()).value();
   EXPECT_GE(result["min_margin"].get<double>(), 0.0);
