@@ -1,4 +1,4 @@
-rdesign_add_test(weighting_test weighting_test.cc LIBS rdesign::weighting TIMEOUT 120)
+rdesign_add_test(weighting_test weighting_test.cc LIBS rdesign::weighting Threads::Threads TIMEOUT 120)
 
 rdesign_add_test(weighting_json_test weighting_json_test.cc
   LIBS rdesign::weighting_json rdesign::designs PkgConfig::MATIO TIMEOUT 120)

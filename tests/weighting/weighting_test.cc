@@ -4,8 +4,10 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <random>
+#include <thread>
 
 #include "rdesign/core/frequency.h"
 #include "rdesign/weighting/design.h"
@@ -405,6 +407,43 @@ TEST(Wtm, EqualsWcTimesShapingTimesSwappedG0) {
                                       stewart::SpeedResponse(plant, w);
     EXPECT_LT((r.wtm.AtFrequency(w) - expected).norm(), 1e-9 * expected.norm()) << w;
   }
+}
+
+}  // namespace
+}  // namespace rdesign::weighting
+
+namespace rdesign::weighting {
+namespace {
+
+TEST(DesignWeighting, StopsWithDeadlineExceededOrCancelled) {
+  WeightingRequest r = PaperRequest();
+  RunControl late;
+  late.deadline = RunControl::Clock::now() - std::chrono::seconds(1);
+  const auto a = DesignWeighting(r, late);
+  ASSERT_FALSE(a.ok());
+  EXPECT_EQ(a.status().code(), StatusCode::kDeadlineExceeded);
+  std::atomic<bool> cancel{true};
+  RunControl cancelled;
+  cancelled.cancel_flag = &cancel;
+  const auto b = DesignWeighting(r, cancelled);
+  ASSERT_FALSE(b.ok());
+  EXPECT_EQ(b.status().code(), StatusCode::kCancelled);
+}
+
+// Concurrent requests share nothing mutable: two threads get bit-identical results.
+TEST(DesignWeighting, ConcurrentDesignsAreIdentical) {
+  WeightingRequest r = PaperRequest();
+  r.perturbation->count = 30;
+  r.options.reference_grid_count = 0;
+  WeightingResult first, second;
+  std::thread t1([&] { first = DesignWeighting(r).value(); });
+  std::thread t2([&] { second = DesignWeighting(r).value(); });
+  t1.join();
+  t2.join();
+  EXPECT_EQ(first.ceres.kp, second.ceres.kp);
+  EXPECT_EQ(first.ceres.objective, second.ceres.objective);
+  EXPECT_EQ(first.problem.e, second.problem.e);
+  EXPECT_EQ(first.wc.wc.num().ToVector(), second.wc.wc.num().ToVector());
 }
 
 }  // namespace
