@@ -147,6 +147,40 @@ std::string PythonScript(const Weights& x) {
   return p.str();
 }
 
+// The paper's Fig. 4: d_i and e_i, with the baseline's d_i for comparison, and the margins.
+StatusOr<fs::path> RenderFig4(const json& result, const std::vector<double>& w,
+                              const std::vector<double>& e, const std::vector<double>& d,
+                              const fs::path& directory, const std::string& stem) {
+  // Fig. 4 of the paper: d_i and e_i, with the baseline's d_i for comparison.
+  io::Figure fig;
+  fig.title = "Covering the model error: d_i >= e_i";
+  io::Panel top;
+  top.title = "e_i (worst case over models) and the bounds d_i";
+  top.x_label = "frequency [rad/s]";
+  top.y_label = "magnitude";
+  top.log_x = true;
+  top.series.push_back({"e_i", w, e, "linespoints", "#000000", 1});
+  top.series.push_back({"d_i (Ceres, constrained)", w, d, "lines", "#1f77b4", 2});
+  std::vector<double> margin(w.size());
+  for (size_t i = 0; i < w.size(); ++i) margin[i] = d[i] - e[i];
+  io::Panel bottom;
+  bottom.title = "margin d_i - e_i (must be >= 0)";
+  bottom.x_label = "frequency [rad/s]";
+  bottom.y_label = "d_i - e_i";
+  bottom.log_x = true;
+  bottom.horizontal_lines = {0.0};
+  bottom.series.push_back({"Ceres", w, margin, "lines", "#1f77b4", 2});
+  if (auto bd = Numbers(result, json::json_pointer("/baseline/d"));
+      bd.ok() && bd->size() == w.size()) {
+    top.series.push_back({"d_i (paper eq. 10 grid)", w, *bd, "lines", "#d62728", 2});
+    std::vector<double> bm(w.size());
+    for (size_t i = 0; i < w.size(); ++i) bm[i] = (*bd)[i] - e[i];
+    bottom.series.push_back({"paper eq. 10 grid", w, bm, "lines", "#d62728", 2});
+  }
+  fig.panels = {top, bottom};
+  return io::RenderFigure(fig, directory, stem + "_d_e");
+}
+
 }  // namespace
 
 StatusOr<std::vector<fs::path>> WriteWeightingArtifacts(const json& request, const json& result,
@@ -154,8 +188,15 @@ StatusOr<std::vector<fs::path>> WriteWeightingArtifacts(const json& request, con
                                                         const std::string& stem) {
   (void)request;  // everything needed is in the result
   if (result.contains("Wc") && result["Wc"].is_null()) {
-    return Infeasible("no unified weight to export or plot: " +
-                      result.value("Wc_summary", std::string("W_c was not fitted")));
+    // No unified weight (c1 = 0): nothing to export, but the covering plot still tells.
+    RDESIGN_ASSIGN_OR_RETURN(std::vector<double> w,
+                             Numbers(result, json::json_pointer("/frequencies_rad_s")));
+    RDESIGN_ASSIGN_OR_RETURN(std::vector<double> e, Numbers(result, json::json_pointer("/e")));
+    RDESIGN_ASSIGN_OR_RETURN(std::vector<double> d, Numbers(result, json::json_pointer("/d")));
+    std::error_code ec;
+    fs::create_directories(directory, ec);
+    RDESIGN_ASSIGN_OR_RETURN(fs::path fig4, RenderFig4(result, w, e, d, directory, stem));
+    return std::vector<fs::path>{fig4};
   }
   RDESIGN_ASSIGN_OR_RETURN(Weights x, ReadWeights(result));
   std::error_code ec;
@@ -197,34 +238,7 @@ StatusOr<std::vector<fs::path>> WriteWeightingArtifacts(const json& request, con
   RDESIGN_RETURN_IF_ERROR(WriteText(py_path, PythonScript(x)));
   files.push_back(py_path);
 
-  // Fig. 4 of the paper: d_i and e_i, with the baseline's d_i for comparison.
-  io::Figure fig;
-  fig.title = "Covering the model error: d_i >= e_i";
-  io::Panel top;
-  top.title = "e_i (worst case over models) and the bounds d_i";
-  top.x_label = "frequency [rad/s]";
-  top.y_label = "magnitude";
-  top.log_x = true;
-  top.series.push_back({"e_i", x.w, x.e, "linespoints", "#000000", 1});
-  top.series.push_back({"d_i (Ceres, constrained)", x.w, x.d, "lines", "#1f77b4", 2});
-  std::vector<double> margin(x.w.size());
-  for (size_t i = 0; i < x.w.size(); ++i) margin[i] = x.d[i] - x.e[i];
-  io::Panel bottom;
-  bottom.title = "margin d_i - e_i (must be >= 0)";
-  bottom.x_label = "frequency [rad/s]";
-  bottom.y_label = "d_i - e_i";
-  bottom.log_x = true;
-  bottom.horizontal_lines = {0.0};
-  bottom.series.push_back({"Ceres", x.w, margin, "lines", "#1f77b4", 2});
-  if (auto bd = Numbers(result, json::json_pointer("/baseline/d"));
-      bd.ok() && bd->size() == x.w.size()) {
-    top.series.push_back({"d_i (paper eq. 10 grid)", x.w, *bd, "lines", "#d62728", 2});
-    std::vector<double> bm(x.w.size());
-    for (size_t i = 0; i < x.w.size(); ++i) bm[i] = (*bd)[i] - x.e[i];
-    bottom.series.push_back({"paper eq. 10 grid", x.w, bm, "lines", "#d62728", 2});
-  }
-  fig.panels = {top, bottom};
-  RDESIGN_ASSIGN_OR_RETURN(fs::path fig4, io::RenderFigure(fig, directory, stem + "_d_e"));
+  RDESIGN_ASSIGN_OR_RETURN(fs::path fig4, RenderFig4(result, x.w, x.e, x.d, directory, stem));
   files.push_back(fig4);
 
   // |W_c| against f on the check grid.
