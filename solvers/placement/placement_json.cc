@@ -326,6 +326,21 @@ StatusOr<PlacementRequest> ParsePlacementRequest(const json& document) {
     if (!range.ok()) return AtPath(range.status(), "$.modal");
     request.range = *range;
   }
+  {
+    // Extreme (unphysical) parameters can overflow the modal data; refuse them by name.
+    const arm::ModalData& m = request.range.nominal;
+    bool finite = std::isfinite(m.h) && std::isfinite(m.beta) && request.range.sup_abs_dA >= 0.0 &&
+                  std::isfinite(request.range.sup_abs_dA);
+    for (int j = 0; j < m.modes(); ++j) {
+      finite = finite && std::isfinite(m.A[j]) && m.A[j] > 0.0 && std::isfinite(m.B[j]) &&
+               m.B[j] != 0.0 && std::isfinite(m.phi_e[j]) && (j == 0 || m.A[j] > m.A[j - 1]);
+    }
+    if (!finite) {
+      return InvalidArgument(request.physical ? "$.arm" : "$.modal",
+                             "the modal data are not finite, positive and ascending for these "
+                             "parameters (overflow: values far outside any physical range)");
+    }
+  }
   if (Status s = CheckTheorem1Preconditions(request.range.nominal); !s.ok()) {
     return Status(s.code(), s.message(), request.physical ? "$.arm" : "$." + s.field_path());
   }

@@ -132,6 +132,28 @@ TEST(PlacementJson, DesignedLabArmIsStableInMonteCarloAndReportsBothPayloadRange
   EXPECT_TRUE((*result)["theorem2"]["conditions"]["v"]["holds"].get<bool>());
 }
 
+TEST(PlacementJson, OneModeDesignSatisfiesTheWholeTheoremAndMonteCarloAgrees) {
+  // With r = 1 the sign assumption (2.5) holds (B_1 phi_1e > 0), so Theorem 2 can hold in full;
+  // the independent Monte Carlo over the same payload range must then be stable everywhere.
+  json request = LabRequest();
+  request["modes"] = 1;
+  request["tip_mass_range"] = {0.095, 0.105};
+  auto result = RunPlacementJson(request, RunControl{});
+  ASSERT_TRUE(result.ok()) << result.status().ToString();
+  EXPECT_TRUE((*result)["theorem2"]["holds"].get<bool>()) << (*result)["theorem2"].dump();
+  EXPECT_EQ((*result)["verification"]["monte_carlo"]["stable_fraction"].get<double>(), 1.0);
+}
+
+TEST(PlacementJson, OverflowingArmDataAreRefusedAtTheArm) {
+  json request = LabRequest();
+  request["arm"] = {
+      {"EI", 1e-300}, {"rho_a", 1e300}, {"length", 1e-100}, {"tip_mass", 0}, {"hub_inertia", 0}};
+  request["tip_mass_range"] = {0, 0};
+  const auto parsed = ParsePlacementRequest(request);
+  ASSERT_FALSE(parsed.ok());
+  EXPECT_EQ(parsed.status().field_path(), "$.arm") << parsed.status().ToString();
+}
+
 TEST(PlacementJson, TooWideAPayloadRangeIsInfeasibleNamingConditionV) {
   json request = LabRequest();
   request["tip_mass_range"] = {0.05, 0.2};
