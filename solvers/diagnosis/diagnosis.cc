@@ -215,6 +215,37 @@ VariantFit FitVariant(const EffectModel& model, const Data& data, const FitConte
   return best;
 }
 
+// Runs of more than `min_points` consecutive frequencies with excess above `threshold`.
+std::vector<GapBand> FindBands(const std::vector<double>& excess, const std::vector<double>& rel,
+                               const std::vector<double>& omega, double threshold, int min_points) {
+  std::vector<GapBand> bands;
+  const int n = static_cast<int>(excess.size());
+  for (int i = 0; i < n;) {
+    if (excess[i] <= threshold) {
+      ++i;
+      continue;
+    }
+    int j = i;
+    while (j + 1 < n && excess[j + 1] > threshold) ++j;
+    if (j - i + 1 >= min_points) {
+      GapBand band;
+      band.omega_lo_rad_s = omega[i];
+      band.omega_hi_rad_s = omega[j];
+      band.points = j - i + 1;
+      for (int q = i; q <= j; ++q) {
+        if (excess[q] > band.peak_excess_sigma) {
+          band.peak_excess_sigma = excess[q];
+          band.peak_relative_excess = rel[q];
+          band.omega_peak_rad_s = omega[q];
+        }
+      }
+      bands.push_back(band);
+    }
+    i = j + 1;
+  }
+  return bands;
+}
+
 std::string FormatBand(double lo, double hi) {
   char buffer[96];
   std::snprintf(buffer, sizeof(buffer), "%.3g-%.3g rad/s", lo, hi);
@@ -702,9 +733,12 @@ DiagnosisResult Diagnose(const NominalModel& nominal, const FrequencyResponseDat
     result.measured.push_back(g.medoid);
   }
   const EffectFit* shown = nullptr;
-  if (verdict.effect != "none" && verdict.effect != "unexplained" && !result.ranking.empty() &&
-      result.ranking.front().applicable) {
-    shown = &result.ranking.front();
+  if (verdict.effect != "none" && verdict.effect != "unexplained") {
+    const std::string name =
+        verdict.effect == "ambiguous" ? verdict.contenders.front() : verdict.effect;
+    for (const auto& f : result.ranking) {
+      if (f.applicable && EffectName(f.effect) == name) shown = &f;
+    }
   }
   if (shown != nullptr) {
     for (const auto& g : data.groups) {
@@ -712,6 +746,30 @@ DiagnosisResult Diagnose(const NominalModel& nominal, const FrequencyResponseDat
       for (double w : data.omega)
         curve.push_back(AugmentedResponse(nominal, *shown, w, g.amplitude));
       result.augmented.push_back(curve);
+    }
+    // What the effect leaves: the same gap test against the augmented model.
+    for (auto& channel : result.gap.channels) {
+      const int r = channel.output;
+      const int c = channel.input;
+      std::vector<double> excess(n, 0.0);
+      std::vector<double> rel(n, 0.0);
+      for (int i = 0; i < n; ++i) {
+        const Eigen::MatrixXcd& nom = data.nominal_response[i];
+        const double scale =
+            std::max({std::abs(nom(r, c)), 0.01 * nom.cwiseAbs().maxCoeff(), 1e-300});
+        for (size_t g = 0; g < data.groups.size(); ++g) {
+          const double beyond = ExcessDistance(
+              data.groups[g].medoid[i](r, c), result.augmented[g][i](r, c), data.allowance[i](r, c),
+              data.groups[g].noise[i](r, c), options.min_snr);
+          const double z = beyond / data.groups[g].noise[i](r, c);
+          if (z > excess[i]) {
+            excess[i] = z;
+            rel[i] = beyond / scale;
+          }
+        }
+      }
+      channel.residual_bands =
+          FindBands(excess, rel, data.omega, options.gap_threshold_sigma, options.min_band_points);
     }
   }
   for (const auto& note : nominal.notes) result.interpretation.push_back(note);

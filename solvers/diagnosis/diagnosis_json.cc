@@ -559,6 +559,15 @@ nlohmann::json DiagnosisResultToJson(const DiagnosisResult& result,
                        {"points", b.points}});
     }
     c["bands"] = bands;
+    json residual = json::array();
+    for (const auto& b : ch.residual_bands) {
+      residual.push_back({{"omega_lo_rad_s", b.omega_lo_rad_s},
+                          {"omega_hi_rad_s", b.omega_hi_rad_s},
+                          {"peak_relative_excess", b.peak_relative_excess},
+                          {"peak_excess_sigma", b.peak_excess_sigma},
+                          {"points", b.points}});
+    }
+    c["residual_bands_after_verdict"] = residual;
     double max_rel = 0.0;
     for (double v : ch.relative_error) max_rel = std::max(max_rel, v);
     c["max_relative_error"] = max_rel;

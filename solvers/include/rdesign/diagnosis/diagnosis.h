@@ -84,6 +84,8 @@ struct ChannelGap {
   std::vector<double> noise_relative;  // noise / |H| per frequency
   std::vector<bool> at_noise_floor;    // |H| < min_snr x noise (in every amplitude group)
   std::vector<GapBand> bands;
+  // Bands that remain with the verdict's effect added (empty for none / unexplained).
+  std::vector<GapBand> residual_bands;
 };
 
 struct GapReport {
