@@ -362,8 +362,11 @@ PoleSet PoleDesignNlp::ToPoles(const double* x) const {
 }
 
 PoleDesignTnlp::PoleDesignTnlp(const PoleDesignNlp& nlp, std::vector<double> start,
-                               const RunControl& control)
-    : nlp_(nlp), start_(std::move(start)), control_(control) {}
+                               const RunControl& control, int max_iterations)
+    : nlp_(nlp),
+      start_(std::move(start)),
+      control_(control),
+      max_iterations_(std::max(1, max_iterations)) {}
 
 bool PoleDesignTnlp::get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac_g,
                                   Ipopt::Index& nnz_h_lag, IndexStyleEnum& index_style) {
@@ -462,6 +465,7 @@ bool PoleDesignTnlp::intermediate_callback(Ipopt::AlgorithmMode, Ipopt::Index it
                                            Ipopt::Number, Ipopt::Index, const Ipopt::IpoptData*,
                                            Ipopt::IpoptCalculatedQuantities*) {
   iterations_ = iter;
+  control_.Report(std::min(1.0, static_cast<double>(iter) / max_iterations_), "pole design");
   const Status status = control_.Check("pole design (Ipopt)");
   if (!status.ok()) {
     interrupted_ = status;
@@ -520,8 +524,8 @@ std::string ApplicationStatusName(Ipopt::ApplicationReturnStatus status) {
 SolveOutcome Solve(const DesignProblem& problem, const internal::PoleDesignNlp& nlp,
                    const PoleSet& start, const RunControl& control) {
   SolveOutcome outcome;
-  Ipopt::SmartPtr<internal::PoleDesignTnlp> tnlp =
-      new internal::PoleDesignTnlp(nlp, nlp.FromPoles(start), control);
+  Ipopt::SmartPtr<internal::PoleDesignTnlp> tnlp = new internal::PoleDesignTnlp(
+      nlp, nlp.FromPoles(start), control, problem.options.max_iterations);
   std::lock_guard<std::mutex> lock(IpoptMutex());  // MUMPS is not thread-safe (see above)
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
   app->Options()->SetIntegerValue("print_level", 0);

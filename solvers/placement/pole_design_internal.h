@@ -58,7 +58,8 @@ class PoleDesignNlp {
 // Ipopt adapter: dense Jacobian from Jets, limited-memory Hessian.
 class PoleDesignTnlp : public Ipopt::TNLP {
  public:
-  PoleDesignTnlp(const PoleDesignNlp& nlp, std::vector<double> start, const RunControl& control);
+  PoleDesignTnlp(const PoleDesignNlp& nlp, std::vector<double> start, const RunControl& control,
+                 int max_iterations);
 
   bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac_g,
                     Ipopt::Index& nnz_h_lag, IndexStyleEnum& index_style) override;
@@ -101,6 +102,7 @@ class PoleDesignTnlp : public Ipopt::TNLP {
   const PoleDesignNlp& nlp_;
   std::vector<double> start_;
   const RunControl& control_;
+  int max_iterations_;
   std::vector<double> solution_;
   int iterations_ = 0;
   Status interrupted_;

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <string>
 
@@ -161,6 +162,22 @@ TEST(PlacementJson, TooWideAPayloadRangeIsInfeasibleNamingConditionV) {
   ASSERT_FALSE(result.ok());
   EXPECT_EQ(result.status().code(), StatusCode::kInfeasible);
   EXPECT_NE(result.status().message().find("Theorem 2 v"), std::string::npos);
+}
+
+TEST(PlacementJson, ReportsProgressOfDesignMonteCarloAndSimulation) {
+  json request = LabRequest();
+  request["simulation"] = {{"duration", 0.5}};
+  std::set<std::string> stages;
+  RunControl control;
+  control.progress = [&stages](double fraction, std::string_view stage) {
+    EXPECT_GE(fraction, 0.0);
+    EXPECT_LE(fraction, 1.0);
+    stages.insert(std::string(stage));
+  };
+  ASSERT_TRUE(RunPlacementJson(request, control).ok());
+  EXPECT_TRUE(stages.count("pole design"));
+  EXPECT_TRUE(stages.count("monte_carlo"));
+  EXPECT_TRUE(stages.count("simulation"));
 }
 
 TEST(PlacementJson, CancelledRunStopsWithCancelled) {
