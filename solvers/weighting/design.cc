@@ -49,6 +49,18 @@ Status WeightingRequest::Validate() const {
   return Status::Ok();
 }
 
+std::vector<double> RefineGrid(const std::vector<double>& grid, int factor) {
+  std::vector<double> out;
+  if (grid.empty()) return out;
+  out.reserve((grid.size() - 1) * static_cast<size_t>(factor) + 1);
+  for (size_t i = 0; i + 1 < grid.size(); ++i) {
+    const double ratio = grid[i + 1] / grid[i];
+    for (int k = 0; k < factor; ++k) out.push_back(grid[i] * std::pow(ratio, double(k) / factor));
+  }
+  out.push_back(grid.back());
+  return out;
+}
+
 WcFit FitWcForBound(const stewart::DidoPlant& plant, const CoverFit& fit,
                     const std::vector<double>& frequencies, const WcFitOptions& options) {
   WcFit wc;
@@ -63,17 +75,17 @@ WcFit FitWcForBound(const stewart::DidoPlant& plant, const CoverFit& fit,
     wc.summary = "b' = 0: f(w) = 1 and W_c = 1 exactly";
     wc.wc = TransferFunction(Polynomial::Constant(1.0), Polynomial::Constant(1.0));
     wc.gain = 1.0;
-    wc.check_frequencies_rad_s = DenseLogGrid(frequencies, options.check_density);
+    wc.check_frequencies_rad_s = RefineGrid(frequencies, options.check_density);
     wc.f.assign(wc.check_frequencies_rad_s.size(), 1.0);
     wc.wc_magnitude = wc.f;
     return wc;
   }
-  std::vector<double> fit_grid = DenseLogGrid(frequencies, options.fit_density);
+  std::vector<double> fit_grid = RefineGrid(frequencies, options.fit_density);
   if (fit_grid.size() > static_cast<size_t>(options.max_fit_points)) {
     fit_grid = MakeFrequencyGrid(frequencies.front(), frequencies.back(), options.max_fit_points,
                                  GridSpacing::kLog);
   }
-  const std::vector<double> check_grid = DenseLogGrid(frequencies, options.check_density);
+  const std::vector<double> check_grid = RefineGrid(frequencies, options.check_density);
   return FitWc(fit_grid, WcTargetOnGrid(plant, fit, fit_grid), check_grid,
                WcTargetOnGrid(plant, fit, check_grid), options);
 }

@@ -395,6 +395,18 @@ TEST(WcFit, RecoversAnExactlyRationalTarget) {
   EXPECT_NEAR(wc.poles[0], 2.0, 0.01);
 }
 
+TEST(WcFit, CheckGridIsTenTimesDenserThanALinearDataGridToo) {
+  const std::vector<double> data = MakeFrequencyGrid(1.0, 1000.0, 40, GridSpacing::kLinear);
+  const std::vector<double> check = RefineGrid(data, 10);
+  ASSERT_EQ(check.size(), 39u * 10u + 1u);
+  for (size_t i = 0; i + 1 < data.size(); ++i) {
+    const auto inside = std::count_if(check.begin(), check.end(),
+                                      [&](double w) { return w >= data[i] && w < data[i + 1]; });
+    EXPECT_EQ(inside, 10) << "interval " << i;
+  }
+  EXPECT_EQ(check.back(), data.back());
+}
+
 TEST(Wtm, EqualsWcTimesShapingTimesSwappedG0) {
   const WeightingResult& r = PaperResult();
   const stewart::DidoPlant plant = stewart::PaperExamplePlant();

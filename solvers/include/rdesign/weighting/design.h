@@ -77,10 +77,14 @@ StatusOr<WeightingResult> DesignWeighting(const WeightingRequest& request,
 StatusOr<ErrorEnvelope> ComputeErrorEnvelope(const WeightingRequest& request,
                                              const RunControl& control = RunControl());
 
-// W_c for the bound of `fit`: fitted on the data grid refined options.fit_density times (at
-// most options.max_fit_points log-spaced points), covering and reported on the check grid (the
-// data grid refined options.check_density >= 10 times). Fails (not fitted) unless b', c1,
-// c2 > 0.
+// Each interval of `grid` split into `factor` geometric sub-intervals: exactly `factor` times
+// denser than the data for any spacing (log or linear), data points included.
+std::vector<double> RefineGrid(const std::vector<double>& grid, int factor);
+
+// W_c for the bound of `fit`: fitted on RefineGrid(frequencies, options.fit_density) (or, when
+// that exceeds options.max_fit_points, that many log-spaced points), covering and reported on the
+// check grid (the data grid refined options.check_density >= 10 times). Fails (not fitted) unless
+// b', c1, c2 > 0.
 WcFit FitWcForBound(const stewart::DidoPlant& plant, const CoverFit& fit,
                     const std::vector<double>& frequencies, const WcFitOptions& options);
 
