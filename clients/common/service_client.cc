@@ -7,6 +7,7 @@
 #include <random>
 
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <spdlog/spdlog.h>
 
 #include "codec/codec.h"
 #include "rdesignPubSubTypes.h"
@@ -67,8 +68,11 @@ StatusOr<std::unique_ptr<ServiceClient>> ServiceClient::Create(ClientOptions opt
       self->cancel_writer_ == nullptr) {
     return Unavailable("cannot create the status/progress/cancel endpoints");
   }
+  spdlog::debug("client {}: participant and status/progress/cancel endpoints ready",
+                options.client_id);
   for (const auto& kind : options.kinds) {
     RDESIGN_RETURN_IF_ERROR(self->Endpoint(kind).status());
+    spdlog::debug("client {}: {} endpoints ready", options.client_id, kind);
   }
   return self;
 }
@@ -290,6 +294,8 @@ CallResult ServiceClient::Call(const std::string& kind, const nlohmann::json& re
         changed_.wait_for(lock, std::chrono::milliseconds(50));
         continue;
       }
+      spdlog::debug("client {}: request {} -> instance {}", options_.client_id, out.request_id,
+                    current->status.instance_id());
       dds::PrefixFromString(current->status.participant_guid_prefix(), &prefix);
       // Send only once both directions are matched with this instance (no lost request, and
       // the reply reader is there before the reply is written).
@@ -304,6 +310,8 @@ CallResult ServiceClient::Call(const std::string& kind, const nlohmann::json& re
         current.reset();  // not matched yet: pick again (maybe the same) and wait more
         continue;
       }
+      spdlog::debug("client {}: matched {}, sending request {}", options_.client_id,
+                    current->status.instance_id(), out.request_id);
       send();
     }
     {

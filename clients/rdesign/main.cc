@@ -15,6 +15,7 @@
 #include "rdesign/io/json_cursor.h"
 #ifdef RDESIGN_HAVE_SERVICE
 #include "common/service_client.h"
+#include <spdlog/spdlog.h>
 #endif
 
 namespace {
@@ -131,6 +132,12 @@ int RunKind(const rdesign::io::DesignKind& kind, const Options& options) {
 }  // namespace
 
 int main(int argc, char** argv) {
+#ifdef RDESIGN_HAVE_SERVICE
+  if (const char* level = std::getenv("RDESIGN_LOG_LEVEL"); level != nullptr) {
+    spdlog::set_level(spdlog::level::from_str(level));
+    spdlog::set_pattern("%H:%M:%S.%e %v");
+  }
+#endif
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
   CLI::App app{"rdesign: robust control design (weighting functions, sliding-mode pole "

@@ -48,6 +48,17 @@ template <typename V> void Visit(V& v, idl::TransferFunction& x) {
   v("num", x.num());
   v("den", x.den());
 }
+// shared
+template <typename V> void Visit(V& v, idl::Range& x) {
+  v("min", x.min());
+  v("max", x.max());
+}
+template <typename V> void Visit(V& v, idl::TransferMatrix& x) {
+  v("rows", x.rows());
+  v("cols", x.cols());
+  v("definition", x.definition());
+  v("entries", x.entries());
+}
 // weighting
 template <typename V> void Visit(V& v, idl::StewartLeg& x) {
   v("KT", x.KT());
@@ -74,6 +85,10 @@ template <typename V> void Visit(V& v, idl::RelativeSpread& x) {
   v("Kf", x.Kf());
   v("J", x.J());
   v("J12", x.J12());
+  v("KT", x.KT());
+  v("L", x.L());
+  v("R", x.R());
+  v("B", x.B());
 }
 template <typename V> void Visit(V& v, idl::Perturbation& x) {
   v("relative", x.relative());
@@ -81,15 +96,43 @@ template <typename V> void Visit(V& v, idl::Perturbation& x) {
   v("count", x.count());
   v("seed", x.seed());
 }
+template <typename V> void Visit(V& v, idl::WeightingOptions& x) {
+  v("error_form", x.error_form());
+  v("wc_order", x.wc_order());
+  v("wc_check_density", x.wc_check_density());
+  v("wc_fit_density", x.wc_fit_density());
+  v("kp_range", x.kp_range());
+  v("kp_start", x.kp_start());
+  v("baseline_kp_grid", x.baseline_kp_grid());
+  v("reference_grid_count", x.reference_grid_count());
+  v("max_iterations", x.max_iterations());
+}
 template <typename V> void Visit(V& v, idl::WeightingRequestBody& x) {
+  v("version", x.version());
   v("plant", x.plant());
   v("perturbation", x.perturbation());
   v("experiments", x.experiments());
   v("frequencies_rad_s", x.frequencies_rad_s());
+  v("options", x.options());
 }
 template <typename V> void Visit(V& v, idl::OverboundDb& x) {
   v("max", x.max());
   v("mean", x.mean());
+  v("min", x.min());
+}
+template <typename V> void Visit(V& v, idl::WeightingWc& x) {
+  v("num", x.num());
+  v("den", x.den());
+  v("form", x.form());
+  v("gain", x.gain());
+  v("poles", x.poles());
+  v("zeros", x.zeros());
+  v("summary", x.summary());
+}
+template <typename V> void Visit(V& v, idl::WcCheck& x) {
+  v("Wc_magnitude", x.Wc_magnitude());
+  v("f", x.f());
+  v("frequencies_rad_s", x.frequencies_rad_s());
 }
 template <typename V> void Visit(V& v, idl::WeightingBaseline& x) {
   v("kp", x.kp());
@@ -99,8 +142,37 @@ template <typename V> void Visit(V& v, idl::WeightingBaseline& x) {
   v("objective", x.objective());
   v("min_margin", x.min_margin());
   v("d", x.d());
+  v("Wc", x.Wc());
+  v("Wc_overbound_db", x.Wc_overbound_db());
+  v("Wtm", x.Wtm());
+  v("kp_grid_size", x.kp_grid_size());
+  v("method", x.method());
+  v("summary", x.summary());
 }
+template <typename V> void Visit(V& v, idl::WeightingModels& x) {
+  v("experiments", x.experiments());
+  v("perturbed", x.perturbed());
+}
+template <typename V> void Visit(V& v, idl::WeightingSolver& x) {
+  v("cost_evaluations", x.cost_evaluations());
+  v("iterations", x.iterations());
+  v("method", x.method());
+  v("start_kp", x.start_kp());
+  v("starts", x.starts());
+  v("summary", x.summary());
+}
+template <typename V> void Visit(V& v, idl::WeightingTimings& x) {
+  v("baseline", x.baseline());
+  v("ceres", x.ceres());
+  v("errors", x.errors());
+  v("reference_grid", x.reference_grid());
+  v("total", x.total());
+  v("wc", x.wc());
+}
+// placement
 template <typename V> void Visit(V& v, idl::WeightingResultBody& x) {
+  v("schema", x.schema());
+  v("summary", x.summary());
   v("kp", x.kp());
   v("b_prime", x.b_prime());
   v("c1", x.c1());
@@ -110,11 +182,20 @@ template <typename V> void Visit(V& v, idl::WeightingResultBody& x) {
   v("frequencies_rad_s", x.frequencies_rad_s());
   v("e", x.e());
   v("d", x.d());
+  v("sigma_max_G0", x.sigma_max_G0());
+  v("worst_source", x.worst_source());
   v("Wc", x.Wc());
   v("Wc_overbound_db", x.Wc_overbound_db());
+  v("Wc_check", x.Wc_check());
+  v("Wtm", x.Wtm());
+  v("G0", x.G0());
   v("baseline", x.baseline());
+  v("reference_grid", x.reference_grid());
+  v("models", x.models());
+  v("solver", x.solver());
+  v("timing_ms", x.timing_ms());
+  v("interpretation", x.interpretation());
 }
-// placement
 template <typename V> void Visit(V& v, idl::ArmPhysical& x) {
   v("EI", x.EI());
   v("rho_a", x.rho_a());
@@ -122,20 +203,58 @@ template <typename V> void Visit(V& v, idl::ArmPhysical& x) {
   v("tip_mass", x.tip_mass());
   v("hub_inertia", x.hub_inertia());
   v("g", x.g());
+  v("damping_ratio", x.damping_ratio());
 }
 template <typename V> void Visit(V& v, idl::ModalData& x) {
   v("A", x.A());
   v("B", x.B());
   v("phi_e", x.phi_e());
   v("length", x.length());
+  v("g", x.g());
+  v("A_range", x.A_range());
+  v("B_range", x.B_range());
+  v("phi_e_range", x.phi_e_range());
+}
+template <typename V> void Visit(V& v, idl::PlacementDesignOptions& x) {
+  v("objective", x.objective());
+  v("phase_margin", x.phase_margin());
+  v("sigma_margin", x.sigma_margin());
+  v("required_sigma", x.required_sigma());
+  v("min_pole_separation", x.min_pole_separation());
+  v("max_pole_modulus", x.max_pole_modulus());
+  v("enforce_sigma_condition", x.enforce_sigma_condition());
+  v("tolerance", x.tolerance());
+  v("max_iterations", x.max_iterations());
+}
+template <typename V> void Visit(V& v, idl::PlacementVerificationOptions& x) {
+  v("samples", x.samples());
+  v("seed", x.seed());
+  v("payload_search_max", x.payload_search_max());
+}
+template <typename V> void Visit(V& v, idl::PlacementSimulationOptions& x) {
+  v("enabled", x.enabled());
+  v("duration", x.duration());
+  v("time_step", x.time_step());
+  v("extra_modes", x.extra_modes());
+  v("theta_initial", x.theta_initial());
+  v("theta_target", x.theta_target());
+  v("plant_tip_mass", x.plant_tip_mass());
+  v("reaching_rate", x.reaching_rate());
+  v("boundary_layer_bandwidth", x.boundary_layer_bandwidth());
+  v("output_points", x.output_points());
+  v("settling_band", x.settling_band());
 }
 template <typename V> void Visit(V& v, idl::PlacementRequestBody& x) {
+  v("version", x.version());
   v("arm", x.arm());
   v("modal", x.modal());
   v("tip_mass_range", x.tip_mass_range());
   v("EI_range", x.EI_range());
   v("modes", x.modes());
-  v("objective", x.objective());
+  v("poles", x.poles());
+  v("design", x.design());
+  v("verification", x.verification());
+  v("simulation", x.simulation());
 }
 template <typename V> void Visit(V& v, idl::SwitchingCoefficients& x) {
   v("k", x.k());
@@ -151,21 +270,135 @@ template <typename V> void Visit(V& v, idl::NominalModal& x) {
   v("h", x.h());
   v("beta", x.beta());
   v("length", x.length());
+  v("J", x.J());
+  v("M", x.M());
+  v("beta_l", x.beta_l());
+  v("g", x.g());
+  v("omega_rad_s", x.omega_rad_s());
+}
+template <typename V> void Visit(V& v, idl::ModalRange& x) {
+  v("A", x.A());
+  v("B", x.B());
+  v("phi_e", x.phi_e());
+  v("max_rel_dB", x.max_rel_dB());
+  v("max_rel_d_phiB_over_A", x.max_rel_d_phiB_over_A());
+  v("models_evaluated", x.models_evaluated());
+  v("order_preserved", x.order_preserved());
+  v("sup_abs_dA", x.sup_abs_dA());
+}
+template <typename V> void Visit(V& v, idl::PlacementDesignSummary& x) {
+  v("ipopt_status", x.ipopt_status());
+  v("iterations", x.iterations());
+  v("max_constraint_violation", x.max_constraint_violation());
+  v("max_pole_modulus", x.max_pole_modulus());
+  v("min_pole_separation", x.min_pole_separation());
+  v("objective", x.objective());
+  v("objective_value", x.objective_value());
+  v("phase_margin", x.phase_margin());
+  v("required_sigma", x.required_sigma());
+  v("sigma", x.sigma());
+  v("source", x.source());
+  v("start_objective_value", x.start_objective_value());
+  v("summary", x.summary());
+}
+template <typename V> void Visit(V& v, idl::Theorem2Condition& x) {
+  v("detail", x.detail());
+  v("holds", x.holds());
+  v("statement", x.statement());
+  v("value", x.value());
+  v("verdict", x.verdict());
+}
+template <typename V> void Visit(V& v, idl::Theorem2Check& x) {
+  v("J", x.J());
+  v("conditions", x.conditions());
+  v("eta", x.eta());
+  v("first_failure", x.first_failure());
+  v("holds", x.holds());
+  v("mu", x.mu());
+  v("sigma", x.sigma());
+}
+template <typename V> void Visit(V& v, idl::Theorem3Start& x) {
+  v("eps", x.eps());
+  v("phase_margin", x.phase_margin());
+  v("poles", x.poles());
+  v("sigma", x.sigma());
+  v("t", x.t());
+  v("zeta", x.zeta());
 }
 template <typename V> void Visit(V& v, idl::MonteCarloCheck& x) {
   v("samples", x.samples());
+  v("seed", x.seed());
   v("stable_fraction", x.stable_fraction());
+  v("worst_EI", x.worst_EI());
   v("worst_abscissa", x.worst_abscissa());
+  v("worst_tip_mass", x.worst_tip_mass());
+}
+template <typename V> void Visit(V& v, idl::PayloadRange& x) {
+  v("capped_hi", x.capped_hi());
+  v("capped_lo", x.capped_lo());
+  v("hi", x.hi());
+  v("lo", x.lo());
 }
 template <typename V> void Visit(V& v, idl::PlacementVerification& x) {
+  v("coefficient_agreement", x.coefficient_agreement());
+  v("conservatism_ratio", x.conservatism_ratio());
   v("max_pole_error", x.max_pole_error());
+  v("max_pole_error_generic", x.max_pole_error_generic());
   v("monte_carlo", x.monte_carlo());
+  v("payload_search_max", x.payload_search_max());
+  v("stable_payload_range", x.stable_payload_range());
+  v("theorem2_payload_range", x.theorem2_payload_range());
+}
+template <typename V> void Visit(V& v, idl::SimulationTraces& x) {
+  v("s", x.s());
+  v("t", x.t());
+  v("theta", x.theta());
+  v("tip_deflection", x.tip_deflection());
+  v("torque", x.torque());
+}
+template <typename V> void Visit(V& v, idl::PlacementSimulation& x) {
+  v("skipped", x.skipped());
+  v("boundary_layer", x.boundary_layer());
+  v("control_energy_N2m2s", x.control_energy_N2m2s());
+  v("design_modes", x.design_modes());
+  v("final_tip_angle_error_rad", x.final_tip_angle_error_rad());
+  v("max_abs_s", x.max_abs_s());
+  v("max_abs_torque_Nm", x.max_abs_torque_Nm());
+  v("overshoot_percent", x.overshoot_percent());
+  v("plant_modes", x.plant_modes());
+  v("plant_tip_mass", x.plant_tip_mass());
+  v("residual_tip_vibration_m", x.residual_tip_vibration_m());
+  v("rms_torque_Nm", x.rms_torque_Nm());
+  v("settled", x.settled());
+  v("settling_time_s", x.settling_time_s());
+  v("theta_initial", x.theta_initial());
+  v("theta_target", x.theta_target());
+  v("time_step_s", x.time_step_s());
+  v("traces", x.traces());
+}
+template <typename V> void Visit(V& v, idl::PlacementTimings& x) {
+  v("coefficients", x.coefficients());
+  v("design", x.design());
+  v("simulation", x.simulation());
+  v("theorem2", x.theorem2());
+  v("total", x.total());
+  v("verification", x.verification());
 }
 template <typename V> void Visit(V& v, idl::PlacementResultBody& x) {
+  v("schema", x.schema());
+  v("version", x.version());
   v("poles", x.poles());
   v("coefficients", x.coefficients());
+  v("coefficients_generic", x.coefficients_generic());
   v("modal", x.modal());
+  v("modal_range", x.modal_range());
+  v("design", x.design());
+  v("theorem2", x.theorem2());
+  v("theorem3_start", x.theorem3_start());
   v("verification", x.verification());
+  v("simulation", x.simulation());
+  v("timing_ms", x.timing_ms());
+  v("interpretation", x.interpretation());
 }
 // diagnose
 template <typename V> void Visit(V& v, idl::DiagnoseRequestBody& x) { v("measured", x.measured()); }
@@ -214,6 +447,26 @@ bool EncodeValue(const json& j, const std::string&, std::int64_t& out, EncodeCon
 bool EncodeValue(const json& j, const std::string&, std::string& out, EncodeContext&) {
   if (!j.is_string()) return false;
   out = j.get<std::string>();
+  return true;
+}
+bool EncodeValue(const json& j, const std::string&, bool& out, EncodeContext&) {
+  if (!j.is_boolean()) return false;
+  out = j.get<bool>();
+  return true;
+}
+bool EncodeValue(const json& j, const std::string&, std::vector<std::int64_t>& out,
+                 EncodeContext&) {
+  if (!j.is_array()) return false;
+  for (const auto& element : j) {
+    // Exactly representable and given back with the same JSON number type.
+    if (!element.is_number_integer()) return false;
+    if (element.is_number_unsigned() &&
+        element.get<std::uint64_t>() > static_cast<std::uint64_t>(INT64_MAX)) {
+      return false;
+    }
+  }
+  out.clear();
+  for (const auto& element : j) out.push_back(element.get<std::int64_t>());
   return true;
 }
 bool EncodeValue(const json& j, const std::string&, std::vector<double>& out, EncodeContext&) {
@@ -271,6 +524,10 @@ template <typename S>
 bool EncodeValue(const json& j, const std::string& pointer, std::vector<S>& out,
                  EncodeContext& context);
 bool EncodeValue(const json& j, const std::string& pointer, idl::Frequencies& out,
+                 EncodeContext& context);
+bool EncodeValue(const json& j, const std::string& pointer, idl::StringMap& out,
+                 EncodeContext& context);
+bool EncodeValue(const json& j, const std::string& pointer, idl::Theorem2Conditions& out,
                  EncodeContext& context);
 
 // Walks one JSON object against a field table.
@@ -335,6 +592,31 @@ bool EncodeValue(const json& j, const std::string& pointer, idl::Frequencies& ou
   return EncodeValue(j, pointer, out.values(), context);
 }
 
+// Objects with free keys: one entry per member, in key order.
+template <typename Entry>
+bool EncodeMap(const json& j, const std::string& pointer, std::vector<Entry>& entries,
+               EncodeContext& context) {
+  if (!j.is_object()) return false;
+  for (const auto& [key, value] : j.items()) {
+    Entry entry;
+    entry.key(key);
+    const std::string member_pointer = pointer + "/" + EscapeToken(key);
+    if (!EncodeValue(value, member_pointer, entry.value(), context)) {
+      context.Extend(member_pointer, value);
+    }
+    entries.push_back(std::move(entry));
+  }
+  return true;
+}
+bool EncodeValue(const json& j, const std::string& pointer, idl::StringMap& out,
+                 EncodeContext& context) {
+  return EncodeMap(j, pointer, out.entries(), context);
+}
+bool EncodeValue(const json& j, const std::string& pointer, idl::Theorem2Conditions& out,
+                 EncodeContext& context) {
+  return EncodeMap(j, pointer, out.entries(), context);
+}
+
 // ---- decode: IDL -> JSON ------------------------------------------------------------------
 
 struct DecodeError {
@@ -347,7 +629,13 @@ json DecodeValue(const std::int64_t& x, const std::string&) {
   return x >= 0 ? json(static_cast<std::uint64_t>(x)) : json(x);
 }
 json DecodeValue(const std::string& x, const std::string&) { return x; }
+json DecodeValue(const bool& x, const std::string&) { return x; }
 json DecodeValue(const std::vector<double>& x, const std::string&) { return x; }
+json DecodeValue(const std::vector<std::int64_t>& x, const std::string&) {
+  json out = json::array();
+  for (std::int64_t v : x) out.push_back(v >= 0 ? json(static_cast<std::uint64_t>(v)) : json(v));
+  return out;
+}
 json DecodeValue(const std::vector<std::string>& x, const std::string&) { return x; }
 json DecodeValue(const idl::Complex& x, const std::string&) { return json::array({x.re(), x.im()}); }
 json DecodeValue(const idl::Array3& x, const std::string& pointer) {
@@ -375,6 +663,8 @@ json DecodeValue(const S& x, const std::string& pointer);
 template <typename S>
 json DecodeValue(const std::vector<S>& x, const std::string& pointer);
 json DecodeValue(const idl::Frequencies& x, const std::string& pointer);
+json DecodeValue(const idl::StringMap& x, const std::string& pointer);
+json DecodeValue(const idl::Theorem2Conditions& x, const std::string& pointer);
 
 class ObjectDecoder {
  public:
@@ -405,6 +695,21 @@ json DecodeValue(const std::vector<S>& x, const std::string& pointer) {
 }
 json DecodeValue(const idl::Frequencies& x, const std::string& pointer) {
   return x.is_grid() ? DecodeValue(x.grid(), pointer) : DecodeValue(x.values(), pointer);
+}
+
+template <typename Entry>
+json DecodeMap(const std::vector<Entry>& entries, const std::string& pointer) {
+  json out = json::object();
+  for (const auto& entry : entries) {
+    out[entry.key()] = DecodeValue(entry.value(), pointer + "/" + EscapeToken(entry.key()));
+  }
+  return out;
+}
+json DecodeValue(const idl::StringMap& x, const std::string& pointer) {
+  return DecodeMap(x.entries(), pointer);
+}
+json DecodeValue(const idl::Theorem2Conditions& x, const std::string& pointer) {
+  return DecodeMap(x.entries(), pointer);
 }
 
 }  // namespace

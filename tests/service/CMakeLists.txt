@@ -17,4 +17,4 @@ rdesign_add_test(service_test service_test.cc
   LABELS service TIMEOUT 300)
 add_dependencies(service_test rdesignd-test rdesignd rdesign rdesign-load)
 
-rdesign_add_test(idl_codec_test idl_codec_test.cc LIBS rdesign::idl_codec LABELS service)
+rdesign_add_test(idl_codec_test idl_codec_test.cc LIBS rdesign::idl_codec rdesign::designs LABELS service)

@@ -4,7 +4,11 @@
 
 #include <fastdds/rtps/common/SerializedPayload.h>
 
+#include <filesystem>
+
 #include "codec/codec.h"
+#include "rdesign/io/design_registry.h"
+#include "rdesign/io/json_cursor.h"
 #include "rdesignPubSubTypes.h"
 
 namespace rdesign::idl_codec {
@@ -55,9 +59,11 @@ TEST(IdlCodec, WeightingRequestTravelsInTypedFieldsAndComesBackExactly) {
   EXPECT_TRUE(body.frequencies_rad_s().is_grid());
   EXPECT_EQ(body.frequencies_rad_s().grid().count(), 60);
   EXPECT_TRUE(envelope.extensions().empty());
-  // Only the optional `experiments` block is absent.
-  ASSERT_EQ(envelope.absent().size(), 1u);
-  EXPECT_EQ(envelope.absent()[0], "/experiments");
+  // Only the optional blocks this request leaves out are listed absent.
+  EXPECT_EQ(envelope.absent(),
+            (std::vector<std::string>{"/version", "/perturbation/relative/KT",
+                                      "/perturbation/relative/L", "/perturbation/relative/R",
+                                      "/perturbation/relative/B", "/experiments", "/options"}));
 }
 
 TEST(IdlCodec, MissingKeyStaysMissingSoTheRegistryReportsIt) {
@@ -194,6 +200,57 @@ TEST(IdlCodec, PointersBecomeJsonPaths) {
   EXPECT_EQ(PointerToPath("/plant/legs/0/R"), "$.plant.legs[0].R");
   EXPECT_EQ(PointerToPath(""), "$");
   EXPECT_EQ(PointerToPath("/a~1b/c~0d"), "$.a/b.c~d");
+}
+
+// Every example request of the typed kinds, and its result computed in this process: exact
+// round trip, every result key in a typed field, and in the request only numbers written as
+// integers where the format has floats (kept exactly as written) travel as extensions.
+template <typename RequestBody, typename ResultBody>
+void CheckExample(const io::DesignKind& kind, const std::filesystem::path& path) {
+  SCOPED_TRACE(path.string());
+  auto request = io::ReadJsonFile(path.string());
+  ASSERT_TRUE(request.ok());
+  RequestBody request_body;
+  idl::Envelope request_envelope;
+  Encode(*request, request_body, request_envelope);
+  auto request_back = Decode(request_body, request_envelope);
+  ASSERT_TRUE(request_back.ok());
+  EXPECT_EQ(request_back->dump(), request->dump());
+  for (const auto& extension : request_envelope.extensions()) {
+    ASSERT_EQ(extension.value().size(), 1u) << extension.pointer();
+    EXPECT_TRUE(extension.value()[0].kind() == idl::VALUE_UNSIGNED ||
+                extension.value()[0].kind() == idl::VALUE_INTEGER)
+        << extension.pointer();
+  }
+  auto result = kind.run(*request, RunControl());
+  ASSERT_TRUE(result.ok()) << result.status().ToString();
+  ResultBody result_body;
+  idl::Envelope result_envelope;
+  Encode(*result, result_body, result_envelope);
+  auto result_back = Decode(result_body, result_envelope);
+  ASSERT_TRUE(result_back.ok());
+  EXPECT_EQ(result_back->dump(), result->dump());
+  for (const auto& extension : result_envelope.extensions()) {
+    ADD_FAILURE() << "untyped result key " << extension.pointer();
+  }
+}
+
+TEST(IdlCodec, EveryWeightingAndPlacementExampleAndResultTravelsTypedAndExact) {
+  int checked = 0;
+  for (const auto& entry :
+       std::filesystem::directory_iterator(std::string(RDESIGN_SOURCE_DIR) + "/examples")) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind("weighting_", 0) == 0) {
+      CheckExample<idl::WeightingRequestBody, idl::WeightingResultBody>(
+          *io::FindDesignKind("weighting"), entry.path());
+      ++checked;
+    } else if (name.rfind("placement_", 0) == 0) {
+      CheckExample<idl::PlacementRequestBody, idl::PlacementResultBody>(
+          *io::FindDesignKind("placement"), entry.path());
+      ++checked;
+    }
+  }
+  EXPECT_GE(checked, 2);
 }
 
 TEST(IdlCodec, StatusCodesKeepTheirNumbers) {

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <future>
+#include <set>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -136,6 +137,7 @@ TEST_P(ServiceTest, ProductExamplesOverRdesignEqualTheLocalPath) {
   }
   if (cases.empty()) GTEST_SKIP() << "no registered kind has an example request yet";
   Process daemon = StartDaemon(kBin + "rdesignd", "product");
+  std::set<std::string> bad_checked;
   for (const auto& [kind, path] : cases) {
     SCOPED_TRACE(path.string());
     const std::string out = TempPath(path.stem().string() + ".remote.json");
@@ -155,7 +157,9 @@ TEST_P(ServiceTest, ProductExamplesOverRdesignEqualTheLocalPath) {
     auto remote = io::ReadJsonFile(out);
     ASSERT_TRUE(remote.ok());
     EXPECT_EQ(WithoutTimings(*remote).dump(), WithoutTimings(*local).dump());
-    // A bad request: the same code and message as the local path, the service stays up.
+    // A bad request (once per kind): the same code and message as the local path, and the
+    // service stays up.
+    if (!bad_checked.insert(kind->name).second) continue;
     json bad = *request;
     bad["no_such_key_anywhere"] = 1;
     const std::string bad_path = TempPath("bad.request.json");
