@@ -675,7 +675,14 @@ StatusOr<nlohmann::json> RunDiagnoseRequest(const nlohmann::json& request,
                                             const RunControl& control) {
   RDESIGN_ASSIGN_OR_RETURN(DiagnoseRequest parsed, ReadDiagnoseRequest(request));
   const DiagnosisResult result = Diagnose(parsed.nominal, parsed.measured, parsed.options, control);
-  if (!result.is_success()) return result.status;
+  if (!result.is_success()) {
+    const Status& s = result.status;
+    if (s.code() == StatusCode::kInvalidArgument && !s.field_path().empty() &&
+        s.field_path()[0] != '$') {
+      return Status(s.code(), s.message(), "$." + s.field_path());
+    }
+    return s;
+  }
   return DiagnosisResultToJson(result, parsed);
 }
 

@@ -94,6 +94,14 @@ TEST(DiagnoseRequest, AnOutOfRangeOptionNamesItsPath) {
   EXPECT_EQ(ParseStatus(request).field_path(), "$.options.gap_threshold");
 }
 
+TEST(DiagnoseRequest, ANominalPoleOnAMeasuredFrequencyIsAnErrorNotACrash) {
+  json request = ValidRequest();
+  request["nominal"]["den"] = {1.0, 0.0, 4.0};  // poles at +-2j, and 2 rad/s is measured
+  auto result = RunDiagnoseRequest(request, RunControl{});
+  ASSERT_FALSE(result.ok());
+  EXPECT_EQ(result.status().field_path(), "$.nominal");
+}
+
 TEST(DiagnoseRequest, TheRegistryRunsTheSameParse) {
   json request = ValidRequest();
   request["options"] = {{"effects", {"dealy"}}};
