@@ -66,7 +66,7 @@ std::vector<std::string> SuiteEffects(Plant plant) {
 }
 
 StatusOr<GeneratedCase> GenerateCase(Plant plant, const std::string& effect, uint64_t seed,
-                                     const std::string& id) {
+                                     const std::string& id, bool hard) {
   rig::RigRandom random(seed * 7919 + 17);
   GeneratedCase out;
   out.label.id = id;
@@ -76,8 +76,12 @@ StatusOr<GeneratedCase> GenerateCase(Plant plant, const std::string& effect, uin
   rig::RigOptions options;
   options.seed = seed;
   options.repeats = 3;
-  options.noise_relative = 0.01;
+  options.noise_relative = hard ? 0.02 : 0.01;
   options.outlier_probability = 0.02;
+  // Effect size: the hard tier draws from the lower third of each range.
+  const auto size = [&](double lo, double hi) {
+    return hard ? random.Uniform(lo / 3.0, lo) : random.Uniform(lo, hi);
+  };
   json request;
   request["version"] = 1;
   double amplitude_base = 1.0;
@@ -173,12 +177,12 @@ StatusOr<GeneratedCase> GenerateCase(Plant plant, const std::string& effect, uin
     out.label.truth[key] = value;
   };
   if (effect == "delay") {
-    set("delay_s", random.Uniform(0.3, 1.2) / w_max);
+    set("delay_s", size(0.3, 1.2) / w_max);
   } else if (effect == "actuator_lag") {
-    set("time_constant_s", random.Uniform(1.0, 5.0) / w_max);
+    set("time_constant_s", size(1.0, 5.0) / w_max);
   } else if (effect == "resonance") {
     set("natural_frequency", random.LogUniform(3.0 * w_min, w_max / 3.0));
-    set("damping_ratio", random.Uniform(0.02, 0.1));
+    set("damping_ratio", hard ? random.Uniform(0.1, 0.3) : random.Uniform(0.02, 0.1));
     set("output", static_cast<double>(static_cast<int>(random.Uniform() * truth.outputs.size())));
     if (random.Uniform() < 0.5) {
       set("antiresonance_frequency",
@@ -186,15 +190,16 @@ StatusOr<GeneratedCase> GenerateCase(Plant plant, const std::string& effect, uin
       set("antiresonance_damping_ratio", random.Uniform(0.02, 0.1));
     }
   } else if (effect == "gain_error") {
-    set("gain", random.Uniform() < 0.5 ? random.Uniform(0.6, 0.85) : random.Uniform(1.15, 1.4));
+    const double off = size(0.15, 0.4);
+    set("gain", random.Uniform() < 0.5 ? 1.0 - off : 1.0 + off);
   } else if (effect == "cross_coupling") {
-    auto draw = [&] { return (random.Uniform() < 0.5 ? -1.0 : 1.0) * random.Uniform(0.1, 0.3); };
+    auto draw = [&] { return (random.Uniform() < 0.5 ? -1.0 : 1.0) * size(0.1, 0.3); };
     set("coupling", draw());
     set("coupling_21", draw());
   } else if (effect == "coulomb_friction") {
-    set("friction", random.Uniform(0.15, 0.4) * amplitude_base);
+    set("friction", size(0.15, 0.4) * amplitude_base);
   } else if (effect == "backlash") {
-    set("half_width", random.Uniform(0.15, 0.4) * amplitude_base);
+    set("half_width", size(0.15, 0.4) * amplitude_base);
   }
   RDESIGN_ASSIGN_OR_RETURN(FrequencyResponseData data, rig::RunExperiments(truth, hidden, options));
   request["measured"] = io::WriteFrd(data);
@@ -202,13 +207,13 @@ StatusOr<GeneratedCase> GenerateCase(Plant plant, const std::string& effect, uin
   return out;
 }
 
-StatusOr<GeneratedCase> GenerateSuiteCase(int index, uint64_t seed) {
+StatusOr<GeneratedCase> GenerateSuiteCase(int index, uint64_t seed, bool hard) {
   const Plant plant = static_cast<Plant>(index % 3);
   const auto effects = SuiteEffects(plant);
   const std::string effect = effects[(index / 3) % effects.size()];
   char id[32];
   std::snprintf(id, sizeof(id), "case%03d", index);
-  return GenerateCase(plant, effect, seed * 1000003ull + static_cast<uint64_t>(index), id);
+  return GenerateCase(plant, effect, seed * 1000003ull + static_cast<uint64_t>(index), id, hard);
 }
 
 }  // namespace rdesign::blind

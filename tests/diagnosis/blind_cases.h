@@ -30,10 +30,12 @@ struct GeneratedCase {
   CaseLabel label;
 };
 
+// `hard`: 2 % noise and effects about three times smaller (a stress tier, reported but not a
+// target).
 StatusOr<GeneratedCase> GenerateCase(Plant plant, const std::string& effect, uint64_t seed,
-                                     const std::string& id);
+                                     const std::string& id, bool hard = false);
 
 // Case `index` of a suite of `count`: plants in turn, effects in turn within a plant.
-StatusOr<GeneratedCase> GenerateSuiteCase(int index, uint64_t seed);
+StatusOr<GeneratedCase> GenerateSuiteCase(int index, uint64_t seed, bool hard = false);
 
 }  // namespace rdesign::blind

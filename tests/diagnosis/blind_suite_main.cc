@@ -3,6 +3,8 @@
 //
 //   diagnosis_blind_suite all --cases 72 --seed 1 --dir DIR
 //   diagnosis_blind_suite generate|diagnose|score --dir DIR [...]
+//   --hard: the stress tier (2 % noise, effects from below the suite's ranges);
+//   --report-only: exit 0 even when the targets are missed.
 //
 // Exit code 0 when the targets hold (>= 90 % right, no effect claimed on a none case, held-out
 // shrink >= 50 % on every right effect verdict), 1 when they do not, 2 on errors.
@@ -33,11 +35,11 @@ bool WriteJson(const fs::path& path, const json& value) {
   return static_cast<bool>(out);
 }
 
-int Generate(const fs::path& dir, int cases, uint64_t seed) {
+int Generate(const fs::path& dir, int cases, uint64_t seed, bool hard) {
   fs::create_directories(dir / "cases");
   json labels = json::array();
   for (int k = 0; k < cases; ++k) {
-    auto generated = rdesign::blind::GenerateSuiteCase(k, seed);
+    auto generated = rdesign::blind::GenerateSuiteCase(k, seed, hard);
     if (!generated.ok()) {
       std::cerr << "case " << k << ": " << generated.status().ToString() << "\n";
       return 2;
@@ -217,8 +219,19 @@ int main(int argc, char** argv) {
   fs::path dir = "blind-suite";
   int cases = 72;
   uint64_t seed = 1;
-  for (int k = 2; k + 1 < argc; k += 2) {
+  bool hard = false;
+  bool report_only = false;
+  for (int k = 2; k < argc; ++k) {
     const std::string key = argv[k];
+    if (key == "--hard") {
+      hard = true;
+      continue;
+    }
+    if (key == "--report-only") {
+      report_only = true;
+      continue;
+    }
+    if (k + 1 >= argc) break;
     if (key == "--dir")
       dir = argv[k + 1];
     else if (key == "--cases")
@@ -227,11 +240,14 @@ int main(int argc, char** argv) {
       seed = std::stoull(argv[k + 1]);
   }
   if (phase == "generate" || phase == "all") {
-    if (int rc = Generate(dir, cases, seed); rc != 0) return rc;
+    if (int rc = Generate(dir, cases, seed, hard); rc != 0) return rc;
   }
   if (phase == "diagnose" || phase == "all") {
     if (int rc = DiagnoseAll(dir); rc != 0) return rc;
   }
-  if (phase == "score" || phase == "all") return Score(dir);
+  if (phase == "score" || phase == "all") {
+    const int rc = Score(dir);
+    return report_only && rc == 1 ? 0 : rc;
+  }
   return 0;
 }

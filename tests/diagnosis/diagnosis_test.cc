@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -228,6 +229,40 @@ TEST(Diagnose, FitsAKnownDelayAndReportsItsUncertainty) {
   EXPECT_GT(best.parameters[0].std_error, 0.0);
   EXPECT_LT(best.parameters[0].std_error, 1e-4);
   EXPECT_GT(best.shrink_pct, 90.0);
+}
+
+// A gain 4 % off with 0.5 % noise: outside a 1 % model set it is a gain error, inside a 6 %
+// model set it is no unmodelled effect at all.
+TEST(Diagnose, AGapInsideTheModelSetIsNoEffect) {
+  TransferMatrix tm(1, 1);
+  tm.at(0, 0) = TransferFunction(Polynomial(std::vector<double>{20.0}),
+                                 Polynomial(std::vector<double>{0.05, 1.0, 0.0}));
+  rig::RigPlant plant{{"u"}, {"y"}, [tm](double w) { return tm.AtFrequency(w); }, std::nullopt};
+  rig::RigOptions options;
+  options.frequencies_rad_s = MakeFrequencyGrid(1.0, 300.0, 24, GridSpacing::kLog);
+  options.noise_relative = 0.005;
+  auto data =
+      rig::RunExperiments(plant, rig::HiddenEffect{"gain_error", {{"gain", 1.04}}}, options);
+  ASSERT_TRUE(data.ok());
+  const DiagnosisResult tight =
+      Diagnose(MakeTransferFunctionNominal(tm, {"y"}, {"u"}, 0.01), *data, {}, RunControl{});
+  const DiagnosisResult loose =
+      Diagnose(MakeTransferFunctionNominal(tm, {"y"}, {"u"}, 0.06), *data, {}, RunControl{});
+  ASSERT_TRUE(tight.is_success() && loose.is_success());
+  EXPECT_EQ(tight.verdict.effect, "gain_error");
+  EXPECT_EQ(loose.verdict.effect, "none");
+  EXPECT_TRUE(loose.gap.channels[0].bands.empty());
+}
+
+TEST(Diagnose, ACancelledRunStopsWithCancelled) {
+  auto generated = blind::GenerateCase(blind::Plant::kTransferFunction, "delay", 5, "cancel");
+  ASSERT_TRUE(generated.ok());
+  std::atomic<bool> cancel{true};
+  RunControl control;
+  control.cancel_flag = &cancel;
+  auto result = RunDiagnoseRequest(generated->request, control);
+  ASSERT_FALSE(result.ok());
+  EXPECT_EQ(result.status().code(), StatusCode::kCancelled);
 }
 
 struct EffectCase {
