@@ -4,6 +4,7 @@
 #include <fstream>
 #include <limits>
 #include <sstream>
+#include <system_error>
 
 #include "rdesign/arm/arm_json.h"
 #include "rdesign/diagnosis/plant_nominals.h"
@@ -156,6 +157,26 @@ std::vector<std::string> SplitFields(const std::string& line) {
   return fields;
 }
 
+// Data files must be regular files of bounded size (a request must not make the service read
+// a device, a FIFO or gigabytes).
+constexpr std::uintmax_t kMaxDataFileBytes = 64u << 20;
+bool CheckDataFile(const JsonCursor& file_cursor, const std::string& file) {
+  std::error_code error;
+  const bool regular = std::filesystem::is_regular_file(file, error);
+  if (!regular) {
+    file_cursor.Fail("\"" + file +
+                     "\" is not a readable regular file (relative paths are resolved against the "
+                     "working directory)");
+    return false;
+  }
+  const std::uintmax_t size = std::filesystem::file_size(file, error);
+  if (error || size > kMaxDataFileBytes) {
+    file_cursor.Fail("\"" + file + "\" is larger than 64 MiB");
+    return false;
+  }
+  return true;
+}
+
 std::optional<FrequencyResponseData> ReadMeasuredSource(const JsonCursor& m) {
   if (!m.IsObject()) {
     m.Fail("expected an frd/1 object, {\"file\": PATH} or a CSV source");
@@ -202,6 +223,7 @@ std::optional<FrequencyResponseData> ReadMeasuredSource(const JsonCursor& m) {
     } else {
       if (file.empty()) m.Member("file");  // records the missing key
       if (!m.ok()) return std::nullopt;
+      if (!CheckDataFile(m.Member("file"), file)) return std::nullopt;
       std::ifstream in(file, std::ios::binary);
       if (!in) {
         m.Member("file").Fail("cannot read \"" + file +
@@ -224,6 +246,7 @@ std::optional<FrequencyResponseData> ReadMeasuredSource(const JsonCursor& m) {
   if (!file.empty()) {
     m.ExpectOnlyKeys({"file"});
     if (!m.ok()) return std::nullopt;
+    if (!CheckDataFile(m.Member("file"), file)) return std::nullopt;
     auto doc = io::ReadJsonFile(file);
     if (!doc.ok()) {
       m.Member("file").Fail(doc.status().message());

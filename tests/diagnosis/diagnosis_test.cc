@@ -103,6 +103,16 @@ TEST(DiagnoseRequest, ANominalPoleOnAMeasuredFrequencyIsAnErrorNotACrash) {
   EXPECT_EQ(result.status().field_path(), "$.nominal");
 }
 
+TEST(DiagnoseRequest, DataFilesMustBeRegularFiles) {
+  json request = ValidRequest();
+  request["measured"] = {{"file", "/dev/zero"}};
+  EXPECT_EQ(ParseStatus(request).field_path(), "$.measured.file");
+  request["measured"] = {{"format", "csv"}, {"file", "/no/such/file.csv"}};
+  const Status s = ParseStatus(request);
+  EXPECT_EQ(s.field_path(), "$.measured.file");
+  EXPECT_NE(s.message().find("working directory"), std::string::npos) << s.message();
+}
+
 TEST(DiagnoseRequest, TheRegistryRunsTheSameParse) {
   json request = ValidRequest();
   request["options"] = {{"effects", {"dealy"}}};
