@@ -774,6 +774,19 @@ DiagnosisResult Diagnose(const NominalModel& nominal, const FrequencyResponseDat
   }
   for (const auto& note : nominal.notes) result.interpretation.push_back(note);
   result.interpretation.push_back(
+      "resonance: a lightly damped mode (damping ratios < 0.5) with frequencies within [w_min/2, "
+      "2 w_max] of the data, on the output with the largest gap");
+  if (data.rows * data.cols > 1) {
+    result.interpretation.push_back(
+        "MIMO data are taken as assembled from single-input excitations at the stated amplitude; "
+        "friction at input c acts on the velocity of output c, one common friction level and "
+        "one backlash half-width for every input");
+  }
+  if (result.gap.amplitude_groups < 2) {
+    result.interpretation.push_back(
+        "one excitation amplitude: amplitude dependence (friction, backlash) cannot be assessed");
+  }
+  result.interpretation.push_back(
       "held-out error: RMS over held-out frequencies of max(0, |H - M| - allowance) / noise; "
       "shrink = 100 (1 - after / before)");
   result.summary =
