@@ -169,6 +169,24 @@ TEST(GainPhaseCsv, RejectsNaNDecreasingFrequenciesAndRaggedRows) {
   EXPECT_NE(ragged.status().message().find("different lengths"), std::string::npos);
 }
 
+TEST(DiagnoseRequest, CsvSourcesAtTwoAmplitudesAreMergedIntoTwoGroups) {
+  json request = ValidRequest();
+  const std::string text =
+      "1,2,4,8,16,32\n20,5,1.2,0.3,0.07,0.015\n-1.6,-1.7,-1.8,-1.9,-2.2,-2.5\n";
+  request["measured"] = json::array({{{"format", "csv"}, {"text", text}, {"amplitude", 1.0}},
+                                     {{"format", "csv"}, {"text", text}, {"amplitude", 2.0}}});
+  auto parsed = ReadDiagnoseRequest(request);
+  ASSERT_TRUE(parsed.ok()) << parsed.status().ToString();
+  ASSERT_EQ(parsed->measured.experiments.size(), 2u);
+  EXPECT_EQ(*parsed->measured.experiments[1].amplitude, 2.0);
+  auto result = RunDiagnoseRequest(request, RunControl{});
+  ASSERT_TRUE(result.ok()) << result.status().ToString();
+  EXPECT_EQ((*result)["gap"]["amplitude_groups"], 2);
+
+  request["measured"][1]["text"] = "1,2,4,8,16,64\n20,5,1.2,0.3,0.07,0.015\n0,0,0,0,0,0\n";
+  EXPECT_EQ(ParseStatus(request).field_path(), "$.measured[1]");
+}
+
 TEST(DescribingFunctions, FrictionMatchesTheTimeDomainSineDwell) {
   // Inertia with viscous damping, 1 / (s (0.5 s + 1)): the describing function of Coulomb
   // friction against an independent time-domain simulation with the first harmonic extracted.

@@ -21,6 +21,17 @@ TEST(Realize, StateSpaceReproducesTheTransferMatrix) {
   }
 }
 
+TEST(Realize, AnImproperEntryIsAnError) {
+  TransferMatrix tm(1, 2);
+  tm.at(0, 0) = TransferFunction(Polynomial(std::vector<double>{1.0}),
+                                 Polynomial(std::vector<double>{1.0, 1.0}));
+  tm.at(0, 1) = TransferFunction(Polynomial(std::vector<double>{1.0, 0.0, 0.0}),
+                                 Polynomial(std::vector<double>{1.0, 1.0}));
+  auto ss = Realize(tm);
+  ASSERT_FALSE(ss.ok());
+  EXPECT_EQ(ss.status().field_path(), "(0,1)");
+}
+
 TEST(SineDwell, LinearPlantGivesItsFrequencyResponse) {
   TransferMatrix tm(1, 1);
   tm.at(0, 0) = TransferFunction(Polynomial(std::vector<double>{5.0, 50.0}),
