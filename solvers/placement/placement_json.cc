@@ -449,6 +449,28 @@ StatusOr<json> RunPlacement(const PlacementRequest& request, const RunControl& c
   verification["max_pole_error_generic"] =
       WorstRelativePoleError(wanted, Eigenvalues(SlidingStateMatrix(nominal, generic)));
   verification["coefficient_agreement"] = agreement;
+  {
+    // The paper's secant h = 2g/(pi l) replaces the gravity term (g/l) cos(theta); its local
+    // slope over the workspace theta in [-pi/2, 0] is -(g/l) sin(theta), anywhere in [0, g/l]
+    // (0 at the horizontal). The sliding motion with the local slope in place of h shows how
+    // much the design leans on the secant (Theorem 2 does not consider this error).
+    json slopes = json::array(), abscissas = json::array();
+    double worst = -std::numeric_limits<double>::infinity();
+    const double g_over_l = nominal.g / nominal.length;
+    for (int i = 0; i <= 20; ++i) {
+      arm::ModalData local = nominal;
+      local.h = g_over_l * i / 20.0;
+      const double abscissa = SpectralAbscissa(SlidingStateMatrix(local, coefficients));
+      slopes.push_back(local.h);
+      abscissas.push_back(abscissa);
+      worst = std::max(worst,
+                       std::isnan(abscissa) ? std::numeric_limits<double>::infinity() : abscissa);
+    }
+    verification["gravity_slope_scan"] = json{{"h_local", slopes},
+                                              {"abscissa", abscissas},
+                                              {"worst_abscissa", worst},
+                                              {"stable_for_every_local_slope", worst < 0.0}};
+  }
   MonteCarloResult mc;
   if (request.physical) {
     RDESIGN_ASSIGN_OR_RETURN(mc, MonteCarloPhysical(request.arm, request.uncertainty, r,
@@ -494,7 +516,7 @@ StatusOr<json> RunPlacement(const PlacementRequest& request, const RunControl& c
       return sim.status;
     }
     if (!sim.is_success()) {
-      result["simulation"] = json{{"error", sim.status.ToString()}};
+      result["simulation"] = json{{"error", sim.status.message()}};
     } else {
       result["simulation"] = json{{"settling_time_s", sim.settling_time},
                                   {"settled", sim.settled},

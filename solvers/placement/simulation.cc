@@ -224,9 +224,13 @@ SimulationResult SimulateClosedLoop(const arm::ArmParameters& nominal,
     const Eigen::VectorXd k4 = derivative(x + dt * k3);
     x += dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
     t = step * dt;
-    if (!x.allFinite()) {
-      result.status = InternalError("closed-loop simulation diverged at t = " + std::to_string(t) +
-                                    " s (time step " + std::to_string(dt) + " s)");
+    // The model is meaningless once the arm has swung round several times: call it diverged.
+    if (!x.allFinite() || std::abs(x[0]) > 10.0 * 3.14159265358979323846) {
+      result.status = InternalError(
+          "closed loop diverged at t = " + std::to_string(t) + " s (|theta| > 10 pi; time step " +
+          std::to_string(dt) + " s): unstable with the plant's " + std::to_string(n) +
+          " modes, its payload and the trigonometric gravity, although the design model may be "
+          "stable");
       return result;
     }
     double s = 0.0;

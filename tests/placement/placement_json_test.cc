@@ -155,6 +155,32 @@ TEST(PlacementJson, OverflowingArmDataAreRefusedAtTheArm) {
   EXPECT_EQ(parsed.status().field_path(), "$.arm") << parsed.status().ToString();
 }
 
+TEST(PlacementJson, SecantGravityDesignOfALongArmFailsForTheLocalSlopeAndTheSimulationSaysSo) {
+  // A 3 m arm: sqrt(A_1) is close to sqrt(h), the best sigma is tiny, and the design relies on
+  // the secant slope h = 2g/(pi l). Near the horizontal the true slope of (g/l) cos(theta) is 0:
+  // there the sliding motion is unstable, and the simulation (trigonometric gravity) diverges.
+  json request = LabRequest();
+  request["arm"]["length"] = 3.0;
+  request["arm"]["hub_inertia"] = 0.05;
+  request["tip_mass_range"] = {0.0999, 0.1001};
+  request["design"] = {{"max_pole_modulus", 60}};
+  request["simulation"] = {{"duration", 2}, {"theta_initial", -0.05}, {"extra_modes", 0}};
+  auto result = RunPlacementJson(request, RunControl{});
+  ASSERT_TRUE(result.ok()) << result.status().ToString();
+  const json& scan = (*result)["verification"]["gravity_slope_scan"];
+  EXPECT_LT(scan["abscissa"][std::lround(20 * (2.0 / M_PI))].get<double>(), 0.5);
+  EXPECT_GT(scan["abscissa"][0].get<double>(), 0.0);  // local slope 0: unstable
+  EXPECT_FALSE(scan["stable_for_every_local_slope"].get<bool>());
+  ASSERT_TRUE((*result)["simulation"].contains("error"));
+  EXPECT_NE((*result)["simulation"]["error"].get<std::string>().find("diverged"),
+            std::string::npos);
+  // The lab arm (1 m) does not lean on the secant.
+  auto lab = RunPlacementJson(LabRequest(), RunControl{});
+  ASSERT_TRUE(lab.ok());
+  EXPECT_TRUE(
+      (*lab)["verification"]["gravity_slope_scan"]["stable_for_every_local_slope"].get<bool>());
+}
+
 TEST(PlacementJson, TooWideAPayloadRangeIsInfeasibleNamingConditionV) {
   json request = LabRequest();
   request["tip_mass_range"] = {0.05, 0.2};
