@@ -282,6 +282,19 @@ TEST(Diagnose, AGapInsideTheModelSetIsNoEffect) {
   EXPECT_TRUE(loose.gap.channels[0].bands.empty());
 }
 
+TEST(Diagnose, AGapNoCandidateRemovesIsUnexplained) {
+  // A delay, but only a static gain error is offered as the explanation.
+  auto generated = blind::GenerateCase(blind::Plant::kTransferFunction, "delay", 11, "unexplained");
+  ASSERT_TRUE(generated.ok());
+  json request = generated->request;
+  request["options"] = {{"effects", {"gain_error"}}};
+  auto result = RunDiagnoseRequest(request, RunControl{});
+  ASSERT_TRUE(result.ok()) << result.status().ToString();
+  EXPECT_EQ((*result)["verdict"]["effect"], "unexplained") << (*result)["verdict"].dump();
+  EXPECT_LT((*result)["verdict"]["shrink_pct"].get<double>(), 50.0);
+  EXPECT_FALSE((*result)["gap"]["channels"][0]["bands"].empty());
+}
+
 TEST(Diagnose, ACancelledRunStopsWithCancelled) {
   auto generated = blind::GenerateCase(blind::Plant::kTransferFunction, "delay", 5, "cancel");
   ASSERT_TRUE(generated.ok());
