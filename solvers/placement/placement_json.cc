@@ -285,7 +285,8 @@ StatusOr<PlacementRequest> ParsePlacementRequest(const json& document) {
   if (auto c = root.OptionalMember("design")) ReadDesignOptions(*c, &request.design);
   if (auto c = root.OptionalMember("verification")) {
     if (c->valid() && !c->IsObject()) c->Fail("expected an object");
-    c->ExpectOnlyKeys({"samples", "seed", "payload_search_max"});
+    c->ExpectOnlyKeys({"samples", "seed", "payload_search_max", "gravity_slope_scan"});
+    if (auto s = c->OptionalMember("gravity_slope_scan")) request.gravity_slope_scan = s->AsBool();
     if (auto s = c->OptionalMember("samples")) {
       request.monte_carlo.samples = static_cast<int>(s->AsInteger(1, 1000000));
     }
@@ -449,7 +450,7 @@ StatusOr<json> RunPlacement(const PlacementRequest& request, const RunControl& c
   verification["max_pole_error_generic"] =
       WorstRelativePoleError(wanted, Eigenvalues(SlidingStateMatrix(nominal, generic)));
   verification["coefficient_agreement"] = agreement;
-  {
+  if (request.gravity_slope_scan) {
     // The paper's secant h = 2g/(pi l) replaces the gravity term (g/l) cos(theta); its local
     // slope over the workspace theta in [-pi/2, 0] is -(g/l) sin(theta), anywhere in [0, g/l]
     // (0 at the horizontal). The sliding motion with the local slope in place of h shows how

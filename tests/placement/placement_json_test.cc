@@ -165,6 +165,7 @@ TEST(PlacementJson, SecantGravityDesignOfALongArmFailsForTheLocalSlopeAndTheSimu
   request["tip_mass_range"] = {0.0999, 0.1001};
   request["design"] = {{"max_pole_modulus", 60}};
   request["simulation"] = {{"duration", 2}, {"theta_initial", -0.05}, {"extra_modes", 0}};
+  request["verification"]["gravity_slope_scan"] = true;
   auto result = RunPlacementJson(request, RunControl{});
   ASSERT_TRUE(result.ok()) << result.status().ToString();
   const json& scan = (*result)["verification"]["gravity_slope_scan"];
@@ -175,7 +176,9 @@ TEST(PlacementJson, SecantGravityDesignOfALongArmFailsForTheLocalSlopeAndTheSimu
   EXPECT_NE((*result)["simulation"]["error"].get<std::string>().find("diverged"),
             std::string::npos);
   // The lab arm (1 m) does not lean on the secant.
-  auto lab = RunPlacementJson(LabRequest(), RunControl{});
+  json lab_request = LabRequest();
+  lab_request["verification"]["gravity_slope_scan"] = true;
+  auto lab = RunPlacementJson(lab_request, RunControl{});
   ASSERT_TRUE(lab.ok());
   EXPECT_TRUE(
       (*lab)["verification"]["gravity_slope_scan"]["stable_for_every_local_slope"].get<bool>());

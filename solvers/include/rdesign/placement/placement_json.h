@@ -35,6 +35,9 @@ struct PlacementRequest {
   DesignOptions design;
   MonteCarloOptions monte_carlo;
   double payload_search_max = 0.0;  // resolved (> 0)
+  // verification.gravity_slope_scan: also scan the local gravity slope (default false: the
+  // typed IDL result has no field for it yet).
+  bool gravity_slope_scan = false;
   bool simulate = true;
   SimulationOptions simulation;
   // The modal data and the uncertainty measure, computed while validating.
