@@ -8,6 +8,11 @@
 #   RDESIGN_DS_BACKUP    address:port of the backup discovery server    (e.g. 10.0.0.11:11811)
 #   RDESIGN_DDS_LEASE_S  participant lease duration in seconds (default 10): how long a crashed
 #                        host's endpoints stay matched; announcements go at a third of it
+#   RDESIGN_DS_KIND      SERVER (default) or BACKUP (keeps its discovery database in
+#                        server-<prefix>.json in its working directory and restores it on
+#                        restart). Restart a crashed SERVER only after the lease has passed, so
+#                        that every participant re-sends it all its endpoints (tests/scaleout:
+#                        with BACKUP on Fast DDS 2.9.1, restarted instances were not matched).
 #
 # Profiles in OUT.xml (select with `--profile NAME` / RDESIGN_DDS_PROFILE, or with
 # `fast-discovery-server -x NAME@OUT.xml` for the servers):
@@ -26,7 +31,7 @@ OUT=${1:?usage: render-profiles.sh OUT.xml [ENV_FILE]}
 HERE=$(cd "$(dirname "$0")" && pwd)
 ENV_FILE=${2:-$HERE/../rdesignd.env}
 declare -A from_env=()
-for var in RDESIGN_DS_PRIMARY RDESIGN_DS_BACKUP RDESIGN_DDS_LEASE_S; do
+for var in RDESIGN_DS_PRIMARY RDESIGN_DS_BACKUP RDESIGN_DDS_LEASE_S RDESIGN_DS_KIND; do
   [[ -n "${!var:-}" ]] && from_env[$var]=${!var}
 done
 if [[ -f "$ENV_FILE" ]]; then
@@ -41,6 +46,8 @@ for var in "${!from_env[@]}"; do printf -v "$var" '%s' "${from_env[$var]}"; done
 PRIMARY=${RDESIGN_DS_PRIMARY:?RDESIGN_DS_PRIMARY (address:port) is not set}
 BACKUP=${RDESIGN_DS_BACKUP:?RDESIGN_DS_BACKUP (address:port) is not set}
 LEASE=${RDESIGN_DDS_LEASE_S:-10}
+KIND=${RDESIGN_DS_KIND:-SERVER}
+[[ $KIND == BACKUP || $KIND == SERVER ]] || { echo "render-profiles: RDESIGN_DS_KIND must be BACKUP or SERVER" >&2; exit 2; }
 split() {  # address:port -> "address port"
   local addr=${1%:*} port=${1##*:}
   [[ "$addr" != "$1" && "$port" =~ ^[0-9]+$ ]] || { echo "render-profiles: '$1' is not address:port" >&2; exit 2; }
@@ -82,7 +89,7 @@ server() {  # name prefix address port other-prefix other-address other-port
         <prefix>$2</prefix>
         <builtin>
           <discovery_config>
-            <discoveryProtocol>SERVER</discoveryProtocol>
+            <discoveryProtocol>$KIND</discoveryProtocol>
             <discoveryServersList>
 $(remote "$5" "$6" "$7")
             </discoveryServersList>

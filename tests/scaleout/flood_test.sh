@@ -1,0 +1,48 @@
+#!/usr/bin/env bash
+# A client flooding requests gets RESOURCE_EXHAUSTED while another client is still served.
+# One rdesignd (one worker, queue of 4) on loopback; the flooder (rdesign-load at 400 requests/s
+# with 64 outstanding) and a polite client (closed loop, one request at a time) run together.
+# Checks: the flooder is answered RESOURCE_EXHAUSTED (never lost, never silence), the service
+# stays up, and the polite client is served: with RDESIGN_FLOOD_STRICT=1 all its requests must be
+# OK (needs per-client admission in the service), otherwise at least one.
+# Usage: flood_test.sh BIN_DIR TESTS_BIN_DIR
+set -uo pipefail
+BIN=$1 TBIN=$2
+DAEMON=$TBIN/rdesignd-scale
+LOAD=$BIN/rdesign-load
+for exe in "$DAEMON" "$LOAD"; do [[ -x $exe ]] || { echo "SKIP: $exe not built"; exit 77; }; done
+WORK=$(mktemp -d)
+export RDESIGN_DOMAIN=$((80 + $$ % 60))
+DAEMON_PID=""
+cleanup() { [[ -n $DAEMON_PID ]] && kill -KILL "$DAEMON_PID" 2>/dev/null; rm -rf "$WORK"; }
+trap cleanup EXIT
+FAILURES=0
+ok() { echo "ok: $*"; }
+bad() { echo "FAIL: $*"; FAILURES=$((FAILURES + 1)); }
+"$DAEMON" --instance-id flood --workers 1 --queue-capacity 4 --log-level warn ${RDESIGN_FLOOD_DAEMON_ARGS:-} \
+  >"$WORK/daemon.log" 2>&1 &
+DAEMON_PID=$!
+echo '{"spin_ms": 20, "seed": 5}' >"$WORK/spin.json"
+"$LOAD" --clients 1 --rate 400 --max-outstanding 64 --duration 5 --timeout 60 \
+  --request "test_spin=$WORK/spin.json" --output "$WORK/flood.json" >/dev/null 2>"$WORK/flood.err" &
+FLOOD=$!
+sleep 1.5   # the flood is on
+"$LOAD" --clients 1 --requests 10 --timeout 60 --request "test_spin=$WORK/spin.json" \
+  --output "$WORK/polite.json" >/dev/null 2>"$WORK/polite.err"
+wait "$FLOOD"
+f() { jq -r "$2" "$WORK/$1.json" 2>/dev/null; }
+fs=$(f flood .requests) fre=$(f flood '.errors.RESOURCE_EXHAUSTED // 0') fok=$(f flood .ok) flost=$(f flood .lost)
+ps=$(f polite .requests) pok=$(f polite .ok) pre=$(f polite '.errors.RESOURCE_EXHAUSTED // 0') plost=$(f polite .lost)
+echo "flood: flooder requests=$fs ok=$fok resource_exhausted=$fre lost=$flost"
+echo "flood: polite requests=$ps ok=$pok resource_exhausted=$pre lost=$plost"
+((fre > 0)) && ok "the flooder got RESOURCE_EXHAUSTED ($fre of $fs)" || bad "the flooder never got RESOURCE_EXHAUSTED"
+[[ $flost == 0 && $plost == 0 ]] && ok "no request lost (every refusal is a reply)" || bad "lost: flooder $flost, polite $plost"
+kill -0 "$DAEMON_PID" 2>/dev/null && ok "rdesignd alive after the flood" || bad "rdesignd died"
+if [[ ${RDESIGN_FLOOD_STRICT:-0} == 1 ]]; then
+  [[ $pok == "$ps" ]] && ok "the polite client was fully served ($pok/$ps)" || bad "polite client: $pok/$ps OK"
+else
+  ((pok > 0)) && ok "the polite client was served ($pok/$ps OK, $pre RESOURCE_EXHAUSTED)" || bad "polite client starved: $pok/$ps"
+  [[ $pok == "$ps" ]] || echo "NOT MET: the polite client was not fully served ($pok/$ps): rdesignd has one FIFO queue, no per-client admission (notes/requests-from-issue6.md #7)"
+fi
+((FAILURES == 0)) || { cat "$WORK/flood.err" "$WORK/polite.err"; tail "$WORK/daemon.log"; echo "flood_test: $FAILURES failure(s)"; exit 1; }
+echo "flood_test: all checks passed"

@@ -1,0 +1,181 @@
+#!/usr/bin/env bash
+# Several rdesignd instances on several hosts, for real: network namespaces joined by a private
+# bridge (tests/netns/netns.sh), multicast off, discovery only through a primary and a backup
+# Fast DDS discovery server (deploy/multi-host/ profiles), two service hosts with one worker
+# each, and a client host running rdesign-load:
+#   A. requests are shared across both instances (both serve some; none lost or duplicated);
+#   B. throughput with CPU-bound requests, one instance against two (the ratio is reported; it
+#      is asserted > RDESIGN_SCALEOUT_MIN_RATIO when that is set, e.g. 1.5 on an idle machine);
+#   C. one service host killed (SIGKILL of everything on it) mid-run: every request answered
+#      exactly once (ok = sent, lost = 0, duplicated = 0), some after a failover;
+#   D. both discovery servers killed mid-run and the primary restarted: the running load loses
+#      nothing, and afterwards a new client finds both instances through the restarted server.
+# Figures go to stdout as "scaleout: key=value" lines and to $RDESIGN_SCALEOUT_REPORT (JSON)
+# when set. Usage: scaleout_test.sh BIN_DIR TESTS_BIN_DIR SOURCE_DIR   (exit 77 = SKIP)
+set -uo pipefail
+BIN=$1
+TBIN=$2
+SRC=$3
+HERE=$(cd "$(dirname "$0")" && pwd)
+source "$HERE/../netns/netns.sh"
+netns_require
+DAEMON=$TBIN/rdesignd-scale
+LOAD=$BIN/rdesign-load
+for exe in "$DAEMON" "$LOAD"; do
+  [[ -x $exe ]] || { echo "SKIP: $exe not built"; exit 77; }
+done
+command -v fast-discovery-server >/dev/null || { echo "SKIP: fast-discovery-server missing"; exit 77; }
+
+WORK=$(mktemp -d)
+NETNS_MULTICAST=0 netns_make_hosts ds1 ds2 svc1 svc2 cli
+trap 'netns_cleanup; [[ -n "${KEEP_WORK:-}" ]] || rm -rf "$WORK"' EXIT
+XML=$WORK/discovery.xml
+RDESIGN_DS_PRIMARY=$(netns_addr ds1):11811 RDESIGN_DS_BACKUP=$(netns_addr ds2):11811 \
+  RDESIGN_DDS_LEASE_S=3 bash "$SRC/deploy/multi-host/render-profiles.sh" "$XML" /dev/null >/dev/null
+export FASTRTPS_DEFAULT_PROFILES_FILE=$XML
+export RDESIGN_DDS_PROFILE=rdesign_ds_client
+export RDESIGN_DOMAIN=0
+FAILURES=0
+ok() { echo "ok: $*"; }
+bad() { echo "FAIL: $*"; FAILURES=$((FAILURES + 1)); }
+report() { echo "scaleout: $1=$2"; REPORT+=("\"$1\": $2"); }
+REPORT=()
+
+start_server() {  # host profile; the BACKUP server's database file lives in WORK/<host>/
+  mkdir -p "$WORK/$1"
+  (cd "$WORK/$1" && exec ip netns exec "$(netns_name "$1")" fast-discovery-server -x "$2@$XML") \
+    >>"$WORK/$1.log" 2>&1 &
+}
+start_service() {  # host
+  netns_exec "$1" "$DAEMON" --instance-id "$1" --workers 1 --queue-capacity 256 \
+    --status-period-ms 250 --log-level info >>"$WORK/$1.log" 2>&1 &
+}
+stop_service() {  # host: SIGTERM, wait until it has exited
+  local pids
+  pids=$(ip netns pids "$(netns_name "$1")" 2>/dev/null)
+  [[ -n $pids ]] && kill -TERM $pids 2>/dev/null
+  for _ in $(seq 50); do
+    [[ -z $(ip netns pids "$(netns_name "$1")" 2>/dev/null) ]] && return 0
+    sleep 0.2
+  done
+  netns_kill_host "$1"
+}
+load() {  # name args... : rdesign-load on the client host, report in $WORK/name.json
+  local name=$1
+  shift
+  netns_exec cli timeout 200 "$LOAD" --output "$WORK/$name.json" --failover-timeout 20 --timeout 30 "$@" \
+    >"$WORK/$name.out" 2>"$WORK/$name.err"
+}
+field() { jq -r "$2" "$WORK/$1.json" 2>/dev/null; }
+exactly_once() {  # name expected-count description
+  local sent okc lost dup
+  sent=$(field "$1" .requests) okc=$(field "$1" .ok) lost=$(field "$1" .lost) dup=$(field "$1" .duplicated)
+  if [[ $sent == "$2" && $okc == "$2" && $lost == 0 && $dup == 0 ]]; then
+    ok "$3: $okc/$2 answered OK, lost 0, duplicated 0"
+  else
+    bad "$3: sent=$sent ok=$okc lost=$lost duplicated=$dup (wanted $2 each, 0 lost/dup)"
+    cat "$WORK/$1.err" "$WORK/$1.json" 2>/dev/null | tail -30
+  fi
+}
+
+echo '{"spin_ms": 20, "seed": 1}' >"$WORK/spin20.json"
+echo '{"spin_ms": 100, "seed": 2}' >"$WORK/spin100.json"
+echo '{"spin_ms": 60, "seed": 3}' >"$WORK/spin60.json"
+
+start_server ds1 rdesign_ds_primary
+start_server ds2 rdesign_ds_backup
+sleep 0.5
+start_service svc1
+start_service svc2
+sleep 2
+
+# A. Sharing.
+load share --clients 4 --requests 10 --request "test_spin=$WORK/spin20.json" --verify
+exactly_once share 40 "A. shared load"
+s1=$(field share '.by_instance.svc1 // 0') s2=$(field share '.by_instance.svc2 // 0')
+if ((s1 > 0 && s2 > 0)); then ok "A. both instances served (svc1=$s1 svc2=$s2)"; else
+  bad "A. not shared: svc1=$s1 svc2=$s2"; fi
+report instances 2
+report hosts 5
+report shared_svc1 "$s1"
+report shared_svc2 "$s2"
+
+# B. Throughput: one instance, then two (closed loop, enough clients to keep every worker busy).
+stop_service svc2
+sleep 3   # the client side must take svc2 for gone (status lease) before the measurement
+load one --clients 4 --requests 8 --request "test_spin=$WORK/spin100.json"
+exactly_once one 32 "B. one instance"
+start_service svc2
+sleep 3
+load two --clients 4 --requests 8 --request "test_spin=$WORK/spin100.json"
+exactly_once two 32 "B. two instances"
+t1=$(field one .throughput_rps) t2=$(field two .throughput_rps)
+ratio=$(jq -n "$t2 / $t1 * 1000 | round / 1000")
+report throughput_one_rps "$t1"
+report throughput_two_rps "$t2"
+report scaling_ratio "$ratio"
+echo "B. two one-worker instances / one: $t2 / $t1 rps = $ratio"
+if [[ -n ${RDESIGN_SCALEOUT_MIN_RATIO:-} ]]; then
+  if jq -e -n "$ratio > $RDESIGN_SCALEOUT_MIN_RATIO" >/dev/null; then ok "B. ratio $ratio > $RDESIGN_SCALEOUT_MIN_RATIO"
+  else bad "B. ratio $ratio <= $RDESIGN_SCALEOUT_MIN_RATIO"; fi
+fi
+
+# C. A service host dies mid-run.
+replies_before=$(grep -c "event=reply" "$WORK/svc1.log")
+load kill --clients 4 --requests 15 --request "test_spin=$WORK/spin60.json" &
+LOAD_PID=$!
+# Kill svc1 once it has answered a few requests of this run (not at a fixed time: the client's
+# start-up time varies with the machine's load).
+for _ in $(seq 300); do
+  (( $(grep -c "event=reply" "$WORK/svc1.log") >= replies_before + 4 )) && break
+  sleep 0.05
+done
+netns_kill_host svc1
+wait "$LOAD_PID"
+exactly_once kill 60 "C. svc1 killed mid-run"
+k1=$(field kill '.by_instance.svc1 // 0') k2=$(field kill '.by_instance.svc2 // 0')
+resends=$(field kill .resends)
+if ((k1 > 0 && k2 > 0)); then ok "C. svc1 answered $k1 before it died, svc2 the other $k2 (resends $resends)"; else
+  bad "C. svc1=$k1 svc2=$k2"; fi
+report kill_requests 60
+report kill_answered_svc1 "$k1"
+report kill_answered_svc2 "$k2"
+report kill_resends "$resends"
+report kill_lost "$(field kill .lost)"
+start_service svc1
+sleep 3
+
+# D. Both discovery servers die mid-run; the primary comes back.
+load dsfault --clients 2 --duration 10 --rate 10 --request "test_spin=$WORK/spin20.json" &
+LOAD_PID=$!
+sleep 2
+netns_kill_host ds1
+netns_kill_host ds2
+# Down for longer than the 3 s lease: every participant then drops the server and, when it is
+# back, re-sends it all its endpoints (docs/deploy.md).
+sleep 5
+start_server ds1 rdesign_ds_primary
+wait "$LOAD_PID"
+dsent=$(field dsfault .requests)
+exactly_once dsfault "$dsent" "D. discovery servers killed and the primary restarted mid-run"
+sleep 3
+load afterds --clients 2 --requests 10 --request "test_spin=$WORK/spin20.json"
+exactly_once afterds 20 "D. a new client after the restart"
+a1=$(field afterds '.by_instance.svc1 // 0') a2=$(field afterds '.by_instance.svc2 // 0')
+if ((a1 > 0 && a2 > 0)); then ok "D. the new client found both instances (svc1=$a1 svc2=$a2)"; else
+  bad "D. after the restart svc1=$a1 svc2=$a2"; fi
+report dsfault_requests "$dsent"
+report dsfault_lost "$(field dsfault .lost)"
+
+total=$((40 + 32 + 32 + 60 + dsent + 20))
+report requests_served "$total"
+report faults_injected 3
+if [[ -n ${RDESIGN_SCALEOUT_REPORT:-} ]]; then
+  (IFS=,; echo "{${REPORT[*]}}") | jq . >"$RDESIGN_SCALEOUT_REPORT"
+fi
+if ((FAILURES > 0)); then
+  for f in "$WORK"/svc*.log; do echo "== $f"; tail -20 "$f"; done
+  echo "scaleout_test: $FAILURES failure(s)"
+  exit 1
+fi
+echo "scaleout_test: all checks passed"
