@@ -6,6 +6,7 @@
 #include <string>
 #include <string_view>
 
+#include <fastcdr/exceptions/Exception.h>
 #include <fastdds/rtps/common/SerializedPayload.h>
 
 #include "codec/codec.h"
@@ -63,7 +64,18 @@ void DecodeAndValidate(const uint8_t* data, size_t size, const char* kind,
   if (size > 0) std::memcpy(payload.data, data, size);
   payload.length = static_cast<uint32_t>(size);
   Sample sample;
-  if (!type.deserialize(&payload, &sample)) return;  // not a sample: Fast DDS drops it
+  // fastddsgen 2.3.0's deserialize() catches only NotEnoughMemoryException: a payload with a
+  // bad encapsulation header (found by this fuzzer: tests/fuzz/corpus/idl/
+  // bad_encapsulation_weighting.cdr) throws fastcdr's BadParamException out of it, i.e. out of
+  // DataReader::take_next_sample() in the service. The service must catch it and drop the
+  // sample (notes/requests-from-issue6.md #9); the harness does the same and goes on.
+  bool deserialized = false;
+  try {
+    deserialized = type.deserialize(&payload, &sample);
+  } catch (const eprosima::fastcdr::exception::Exception&) {
+    return;
+  }
+  if (!deserialized) return;  // not a sample: Fast DDS drops it
   StatusOr<nlohmann::json> document = decode(sample);
   if (!document.ok()) {
     CheckRejection(document.status(), std::string("idl decode ") + kind);
