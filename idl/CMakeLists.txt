@@ -20,7 +20,12 @@ add_custom_command(
   COMMAND ${CMAKE_COMMAND} -E make_directory ${RDESIGN_IDL_OUT}
   COMMAND ${FASTDDSGEN} -cs -typeobject -replace -d ${RDESIGN_IDL_OUT} ${RDESIGN_IDL}
           > ${CMAKE_CURRENT_BINARY_DIR}/fastddsgen.log
-  DEPENDS ${RDESIGN_IDL}
+  # fastddsgen 2.3 makes every constructor (of every ValueNode, every leg...) re-register all
+  # ~130 type objects: milliseconds per sample, and concurrent writes into Fast DDS's type
+  # factory. rdesign::dds::Participant registers them once instead (call_once).
+  COMMAND ${CMAKE_COMMAND} -DFILE=${RDESIGN_IDL_OUT}/rdesign.cxx
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/register_types_once.cmake
+  DEPENDS ${RDESIGN_IDL} ${CMAKE_CURRENT_SOURCE_DIR}/register_types_once.cmake
   COMMENT "fastddsgen: generating the rdesign wire types"
   VERBATIM)
 

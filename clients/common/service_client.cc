@@ -68,6 +68,8 @@ StatusOr<std::unique_ptr<ServiceClient>> ServiceClient::Create(ClientOptions opt
       self->cancel_writer_ == nullptr) {
     return Unavailable("cannot create the status/progress/cancel endpoints");
   }
+  self->ready_ = true;
+  self->OnStatus();  // whatever arrived before the reader pointer was set
   spdlog::debug("client {}: participant and status/progress/cancel endpoints ready",
                 options.client_id);
   for (const auto& kind : options.kinds) {
@@ -107,13 +109,11 @@ StatusOr<dds::ClientEndpoint*> ServiceClient::Endpoint(const std::string& kind) 
 }
 
 void ServiceClient::OnReplies(const std::string& kind) {
-  dds::ClientEndpoint* endpoint = nullptr;
-  {
-    std::lock_guard<std::mutex> lock(endpoints_mutex_);
-    auto it = endpoints_.find(kind);
-    if (it == endpoints_.end()) return;  // during construction; taken on the next callback
-    endpoint = it->second.get();
-  }
+  // Held while taking, so that the destructor cannot delete the endpoint under us.
+  std::lock_guard<std::mutex> endpoints_lock(endpoints_mutex_);
+  auto found = endpoints_.find(kind);
+  if (found == endpoints_.end()) return;  // during construction; taken on the next callback
+  dds::ClientEndpoint* endpoint = found->second.get();
   dds::ReceivedReply reply;
   while (endpoint->TakeReply(&reply)) {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -130,6 +130,9 @@ void ServiceClient::OnReplies(const std::string& kind) {
 }
 
 void ServiceClient::OnStatus() {
+  // Listeners can fire while create_datareader() is still returning: nothing to take yet, the
+  // samples stay in the reader and Create() takes them once the reader is set.
+  if (!ready_) return;
   idl::ServiceStatus status;
   fdds::SampleInfo info;
   std::lock_guard<std::mutex> lock(mutex_);
@@ -152,6 +155,7 @@ void ServiceClient::OnStatus() {
 }
 
 void ServiceClient::OnProgress() {
+  if (!ready_) return;
   idl::Progress progress;
   fdds::SampleInfo info;
   while (progress_reader_->take_next_sample(&progress, &info) == ReturnCode_t::RETCODE_OK) {

@@ -131,6 +131,7 @@ class ServiceClient {
   std::map<std::string, InstanceInfo> instances_;
   std::atomic<std::uint64_t> duplicates_{0};
   std::atomic<std::uint64_t> uncorrelated_{0};
+  std::atomic<bool> ready_{false};  // readers created; listeners may take
   std::atomic<std::uint64_t> next_request_id_{0};
 };
 

@@ -17,6 +17,7 @@
 #include <thread>
 
 #include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
 #include <nlohmann/json.hpp>
 
 #include "common/service_client.h"
@@ -62,6 +63,10 @@ double Percentile(std::vector<double> sorted, double p) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  if (const char* level = std::getenv("RDESIGN_LOG_LEVEL"); level != nullptr) {
+    spdlog::set_level(spdlog::level::from_str(level));
+    spdlog::set_pattern("%H:%M:%S.%e %v");
+  }
   CLI::App app{"rdesign-load: load generator for rdesignd"};
   rdesign::client::ClientOptions client_options;
   int clients = 4;

@@ -76,7 +76,19 @@ fdds::ContentFilteredTopic* Participant::CreateFilter(const std::string& name, f
 fdds::DataWriter* Participant::CreateWriter(fdds::Topic* topic, const std::string& profile,
                                             fdds::DataWriterListener* listener) {
   if (topic == nullptr) return nullptr;
-  return publisher_->create_datawriter_with_profile(topic, profile, listener);
+  fdds::DataWriterQos qos;
+  if (publisher_->get_datawriter_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
+    spdlog::error("no data_writer profile \"{}\" in {}", profile, options_.profiles_file);
+    return nullptr;
+  }
+  // No writer-side content filtering: Fast DDS 2.9.1 crashes in
+  // ContentFilterInfo::cdr_serialize (ReaderFilterCollection::update_filter_info) when a
+  // writer filters for many readers (seen here with ~20 reply readers and 64 kB replies; the
+  // same crash is eProsima/Fast-DDS#4878, still open for 2.14). The readers' content filters
+  // still apply, on the reader side. docs/service.md says what that costs.
+  qos.writer_resource_limits().reader_filters_allocation =
+      eprosima::fastrtps::ResourceLimitedContainerConfig(0u, 0u, 0u);
+  return publisher_->create_datawriter(topic, qos, listener);
 }
 
 fdds::DataReader* Participant::CreateReader(fdds::TopicDescription* topic,
