@@ -23,8 +23,10 @@ int main(int argc, char** argv) {
     const std::vector<char> bytes((std::istreambuf_iterator<char>(in)),
                                   std::istreambuf_iterator<char>());
     const auto* data = reinterpret_cast<const uint8_t*>(bytes.data());
-    if (target == "json") rdesign::fuzz::FuzzJsonRequest(data, bytes.size());
-    else rdesign::fuzz::FuzzIdlRequest(data, bytes.size());
+    if (target == "json")
+      rdesign::fuzz::FuzzJsonRequest(data, bytes.size());
+    else
+      rdesign::fuzz::FuzzIdlRequest(data, bytes.size());
     ++count;
   };
   for (int i = 2; i < argc; ++i) {

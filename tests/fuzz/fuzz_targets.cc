@@ -1,13 +1,13 @@
 #include "fuzz_targets.h"
 
+#include <fastcdr/exceptions/Exception.h>
+#include <fastdds/rtps/common/SerializedPayload.h>
+
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <string>
 #include <string_view>
-
-#include <fastcdr/exceptions/Exception.h>
-#include <fastdds/rtps/common/SerializedPayload.h>
 
 #include "codec/codec.h"
 #include "rdesign/io/design_registry.h"
@@ -42,8 +42,9 @@ void CheckRoundTrip(const nlohmann::json& document, const char* body_name) {
   idl::Envelope envelope;
   idl_codec::Encode(document, body, envelope);
   StatusOr<nlohmann::json> decoded = idl_codec::Decode(body, envelope);
-  if (!decoded.ok()) Broken(std::string("codec ") + body_name + " refused its own encoding: " +
-                            decoded.status().ToString());
+  if (!decoded.ok())
+    Broken(std::string("codec ") + body_name +
+           " refused its own encoding: " + decoded.status().ToString());
   if (*decoded != document) {
     Broken(std::string("codec ") + body_name + " round trip changed the document: " +
            document.dump().substr(0, 400) + " -> " + decoded->dump().substr(0, 400));

@@ -2,12 +2,12 @@
 //   OUT_DIR/json/<file>     the request text as it is
 //   OUT_DIR/idl/<file>.cdr  selector byte + the CDR sample the rdesign client would send
 // The kind comes from the file name (examples/<kind>_*.request.json).
+#include <fastdds/rtps/common/SerializedPayload.h>
+
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <sstream>
-
-#include <fastdds/rtps/common/SerializedPayload.h>
 
 #include "codec/codec.h"
 #include "rdesign/io/json_cursor.h"

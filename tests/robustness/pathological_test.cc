@@ -2,13 +2,13 @@
 // clear error (a known code, a message, and a JSON path for INVALID_ARGUMENT) or with a result
 // that is correct by an independent check (for weighting: the fitted bound d covers the
 // worst-case error e at every frequency, and every number is finite).
+#include <gtest/gtest.h>
+
 #include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <functional>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "rdesign/io/design_registry.h"
 #include "rdesign/io/json_cursor.h"
@@ -120,8 +120,8 @@ TEST(PathologicalWeighting, ElectricalAndMechanicalPolesAlmostCoincide) {
   // L/R = J/B (to 1e-9) puts the armature pole on the mechanical one.
   json request = Weighting();
   ForEachLeg(request, [](json& leg) {
-    leg["L"] = leg["R"].get<double>() * leg["J"].get<double>() / leg["B"].get<double>() *
-               (1 + 1e-9);
+    leg["L"] =
+        leg["R"].get<double>() * leg["J"].get<double>() / leg["B"].get<double>() * (1 + 1e-9);
   });
   ExpectAnswered("weighting", request, kDeadlineS, ExpectWeightingCovers);
 }

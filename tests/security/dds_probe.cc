@@ -10,20 +10,15 @@
 // Exit codes: 0 success; 3 no match / expected text not received in time; 4 the writer or reader
 // could not be created (permissions refused it); 5 the participant could not be created (bad
 // certificate, tampered or unsigned governance/permissions); 2 usage.
+#include <fastcdr/Cdr.h>
+#include <fastcdr/FastBuffer.h>
+#include <fastrtps/config.h>
+
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <csignal>
 #include <cstring>
-#include <iostream>
-#include <mutex>
-#include <sstream>
-#include <string>
-#include <thread>
-#include <vector>
-
-#include <fastcdr/Cdr.h>
-#include <fastcdr/FastBuffer.h>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
@@ -34,7 +29,12 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/TopicDataType.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
-#include <fastrtps/config.h>
+#include <iostream>
+#include <mutex>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
 
 namespace fdds = eprosima::fastdds::dds;
 namespace rtps = eprosima::fastrtps::rtps;
@@ -58,9 +58,8 @@ class TextType : public fdds::TopicDataType {
     eprosima::fastcdr::FastBuffer buffer(reinterpret_cast<char*>(payload->data), payload->max_size);
     eprosima::fastcdr::Cdr cdr(buffer, eprosima::fastcdr::Cdr::DEFAULT_ENDIAN,
                                eprosima::fastcdr::Cdr::DDS_CDR);
-    payload->encapsulation = cdr.endianness() == eprosima::fastcdr::Cdr::BIG_ENDIANNESS
-                                 ? CDR_BE
-                                 : CDR_LE;
+    payload->encapsulation =
+        cdr.endianness() == eprosima::fastcdr::Cdr::BIG_ENDIANNESS ? CDR_BE : CDR_LE;
     try {
       cdr.serialize_encapsulation();
       cdr << text->value;
@@ -154,16 +153,26 @@ bool ParseArgs(int argc, char** argv, Args* args) {
     const std::string flag = argv[i];
     if (i + 1 >= argc) return false;
     const std::string value = argv[++i];
-    if (flag == "--xml") args->xml_files.push_back(value);
-    else if (flag == "--profile") args->profile = value;
-    else if (flag == "--domain") args->domain = std::stoi(value);
-    else if (flag == "--topic") args->topic = value;
-    else if (flag == "--text") args->text = value;
-    else if (flag == "--expect") args->expect = value;
-    else if (flag == "--count") args->count = std::stoi(value);
-    else if (flag == "--wait-match-s") args->wait_match_s = std::stod(value);
-    else if (flag == "--timeout-s") args->timeout_s = std::stod(value);
-    else return false;
+    if (flag == "--xml")
+      args->xml_files.push_back(value);
+    else if (flag == "--profile")
+      args->profile = value;
+    else if (flag == "--domain")
+      args->domain = std::stoi(value);
+    else if (flag == "--topic")
+      args->topic = value;
+    else if (flag == "--text")
+      args->text = value;
+    else if (flag == "--expect")
+      args->expect = value;
+    else if (flag == "--count")
+      args->count = std::stoi(value);
+    else if (flag == "--wait-match-s")
+      args->wait_match_s = std::stod(value);
+    else if (flag == "--timeout-s")
+      args->timeout_s = std::stod(value);
+    else
+      return false;
   }
   return true;
 }
@@ -190,7 +199,8 @@ int main(int argc, char** argv) {
   // Not data_on_readers: it would take precedence over the reader's on_data_available.
   const fdds::StatusMask mask = fdds::StatusMask::all() >> fdds::StatusMask::data_on_readers();
   if (args.profile.empty()) {
-    participant = factory->create_participant(domain, fdds::PARTICIPANT_QOS_DEFAULT, &listener, mask);
+    participant =
+        factory->create_participant(domain, fdds::PARTICIPANT_QOS_DEFAULT, &listener, mask);
   } else {
     participant = factory->create_participant_with_profile(domain, args.profile, &listener, mask);
   }
@@ -201,8 +211,8 @@ int main(int argc, char** argv) {
   }
   fdds::TypeSupport type(new TextType());
   type.register_type(participant);
-  fdds::Topic* topic = participant->create_topic(args.topic, type.get_type_name(),
-                                                fdds::TOPIC_QOS_DEFAULT);
+  fdds::Topic* topic =
+      participant->create_topic(args.topic, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
   if (topic == nullptr) {
     std::cout << "dds_probe: topic " << args.topic << " not created" << std::endl;
     factory->delete_participant(participant);
