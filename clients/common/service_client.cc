@@ -141,9 +141,12 @@ void ServiceClient::OnStatus() {
       InstanceInfo& instance = instances_[status.instance_id()];
       instance.status = status;
       instance.last_seen = Clock::now();
-      instance.alive = info.instance_state == fdds::ALIVE_INSTANCE_STATE;
-    } else {
-      // Disposed or no writer left: find it by its key's handle.
+      // A sample is proof of life; a lost writer shows as a status older than the lease.
+      // (instance_state is not used: a restarted instance with the same id writes the same
+      // key while the dead incarnation's NOT_ALIVE_NO_WRITERS may still arrive.)
+      instance.alive = true;
+    } else if (info.instance_state == fdds::NOT_ALIVE_DISPOSED_INSTANCE_STATE) {
+      // Disposed by a clean stop: find it by its key's handle.
       for (auto& [id, instance] : instances_) {
         idl::ServiceStatus key;
         key.instance_id(id);
