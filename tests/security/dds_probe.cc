@@ -6,6 +6,8 @@
 //
 //   dds_probe pub --xml F --profile P --topic T --text S [--count N] [--wait-match-s W]
 //   dds_probe sub --xml F --profile P --topic T --expect S [--timeout-s W]
+//   (--type-name N registers the type under another name; --raw-hex HEX sends HEX as the whole
+//   serialized payload: a malformed sample for the robustness test)
 //
 // Exit codes: 0 success; 3 no match / expected text not received in time; 4 the writer or reader
 // could not be created (permissions refused it); 5 the participant could not be created (bad
@@ -46,15 +48,25 @@ struct Text {
   std::string value;
 };
 
+// When set (--raw-hex), every sample is these bytes as they are, encapsulation included: the
+// robustness test uses it to send a malformed sample under another type's name.
+std::vector<unsigned char> g_raw_payload;
+
 class TextType : public fdds::TopicDataType {
  public:
-  TextType() {
-    setName("rdesign_probe::Text");
+  explicit TextType(const std::string& name) {
+    setName(name.c_str());
     m_typeSize = 64 * 1024 + 8;  // the largest text the probe sends, plus encapsulation
     m_isGetKeyDefined = false;
   }
   bool serialize(void* data, rtps::SerializedPayload_t* payload) override {
     const auto* text = static_cast<Text*>(data);
+    if (!g_raw_payload.empty()) {
+      if (g_raw_payload.size() > payload->max_size) return false;
+      std::memcpy(payload->data, g_raw_payload.data(), g_raw_payload.size());
+      payload->length = static_cast<uint32_t>(g_raw_payload.size());
+      return true;
+    }
     eprosima::fastcdr::FastBuffer buffer(reinterpret_cast<char*>(payload->data), payload->max_size);
     eprosima::fastcdr::Cdr cdr(buffer, eprosima::fastcdr::Cdr::DEFAULT_ENDIAN,
                                eprosima::fastcdr::Cdr::DDS_CDR);
@@ -84,6 +96,10 @@ class TextType : public fdds::TopicDataType {
   }
   std::function<uint32_t()> getSerializedSizeProvider(void* data) override {
     const auto* text = static_cast<Text*>(data);
+    if (!g_raw_payload.empty()) {
+      const auto size = static_cast<uint32_t>(g_raw_payload.size());
+      return [size]() { return size; };
+    }
     return [text]() { return static_cast<uint32_t>(4 + 4 + text->value.size() + 1 + 3); };
   }
   void* createData() override { return new Text(); }
@@ -138,6 +154,8 @@ struct Args {
   std::string profile;
   int domain = -1;
   std::string topic = "rdesign_probe/text";
+  std::string type_name = "rdesign_probe::Text";
+  std::string raw_hex;
   std::string text = "hello";
   std::string expect;
   int count = 5;
@@ -161,6 +179,10 @@ bool ParseArgs(int argc, char** argv, Args* args) {
       args->domain = std::stoi(value);
     else if (flag == "--topic")
       args->topic = value;
+    else if (flag == "--type-name")
+      args->type_name = value;
+    else if (flag == "--raw-hex")
+      args->raw_hex = value;
     else if (flag == "--text")
       args->text = value;
     else if (flag == "--expect")
@@ -183,7 +205,8 @@ int main(int argc, char** argv) {
   Args args;
   if (!ParseArgs(argc, argv, &args)) {
     std::cerr << "usage: dds_probe pub|sub [--xml F]... [--profile P] [--domain N] [--topic T] "
-                 "[--text S] [--expect S] [--count N] [--wait-match-s W] [--timeout-s W]\n";
+                 "[--text S] [--expect S] [--count N] [--wait-match-s W] [--timeout-s W] [--type-name N] "
+                 "[--raw-hex HEX]\n";
     return 2;
   }
   auto* factory = fdds::DomainParticipantFactory::get_instance();
@@ -209,7 +232,11 @@ int main(int argc, char** argv) {
               << "\": bad identity, or governance/permissions not valid)" << std::endl;
     return 5;
   }
-  fdds::TypeSupport type(new TextType());
+  for (size_t i = 0; i + 1 < args.raw_hex.size(); i += 2) {
+    g_raw_payload.push_back(
+        static_cast<unsigned char>(std::stoi(args.raw_hex.substr(i, 2), nullptr, 16)));
+  }
+  fdds::TypeSupport type(new TextType(args.type_name));
   type.register_type(participant);
   fdds::Topic* topic =
       participant->create_topic(args.topic, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
