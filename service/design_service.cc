@@ -1,11 +1,10 @@
 #include "design_service.h"
 
+#include <spdlog/spdlog.h>
 #include <unistd.h>
 
 #include <algorithm>
-
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
-#include <spdlog/spdlog.h>
 
 #include "codec/codec.h"
 #include "rdesignPubSubTypes.h"
@@ -58,8 +57,8 @@ std::string DesignService::Key(const idl::RequestHeader& header) {
 
 Status DesignService::Start() {
   RDESIGN_RETURN_IF_ERROR(options_.Validate());
-  RDESIGN_ASSIGN_OR_RETURN(participant_,
-                           dds::Participant::Create(options_.dds, "rdesignd " + options_.instance_id));
+  RDESIGN_ASSIGN_OR_RETURN(
+      participant_, dds::Participant::Create(options_.dds, "rdesignd " + options_.instance_id));
   auto wake = [this] {
     {
       std::lock_guard<std::mutex> lock(intake_mutex_);
@@ -72,21 +71,21 @@ Status DesignService::Start() {
                                                                     options_.instance_id, wake));
     endpoints_.push_back(std::move(endpoint));
   }
-  fdds::Topic* status_topic =
-      participant_->GetTopic(dds::kStatusTopic, fdds::TypeSupport(new idl::ServiceStatusPubSubType()));
+  fdds::Topic* status_topic = participant_->GetTopic(
+      dds::kStatusTopic, fdds::TypeSupport(new idl::ServiceStatusPubSubType()));
   fdds::Topic* progress_topic =
       participant_->GetTopic(dds::kProgressTopic, fdds::TypeSupport(new idl::ProgressPubSubType()));
   fdds::Topic* cancel_topic =
       participant_->GetTopic(dds::kCancelTopic, fdds::TypeSupport(new idl::CancelPubSubType()));
   status_writer_ = participant_->CreateWriter(status_topic, "rdesign_status_writer", nullptr);
   progress_writer_ = participant_->CreateWriter(progress_topic, "rdesign_progress_writer", nullptr);
-  cancel_filter_ = participant_->CreateFilter(
-      std::string(dds::kCancelTopic) + "/for/" + options_.instance_id, cancel_topic,
-      "target_instance = %0 OR target_instance = %1",
-      {dds::SqlString(options_.instance_id), dds::SqlString("")});
+  cancel_filter_ =
+      participant_->CreateFilter(std::string(dds::kCancelTopic) + "/for/" + options_.instance_id,
+                                 cancel_topic, "target_instance = %0 OR target_instance = %1",
+                                 {dds::SqlString(options_.instance_id), dds::SqlString("")});
   cancel_listener_.on_data = wake;
-  cancel_reader_ = participant_->CreateReader(cancel_filter_, "rdesign_cancel_reader",
-                                              &cancel_listener_);
+  cancel_reader_ =
+      participant_->CreateReader(cancel_filter_, "rdesign_cancel_reader", &cancel_listener_);
   if (status_writer_ == nullptr || progress_writer_ == nullptr || cancel_reader_ == nullptr) {
     return Unavailable("cannot create the status/progress/cancel endpoints");
   }
@@ -164,9 +163,8 @@ void DesignService::Admit(std::size_t kind, dds::ReceivedRequest request) {
       mutex_.unlock();
       const Status status(idl_codec::FromIdl(cached.header.status()), cached.header.message(),
                           cached.header.field_path());
-      Reply(kind, header, request.identity, status,
-            cached.result ? &*cached.result : nullptr, cached.header.timings().queue_ms(),
-            cached.header.timings().run_ms(), received, true);
+      Reply(kind, header, request.identity, status, cached.result ? &*cached.result : nullptr,
+            cached.header.timings().queue_ms(), cached.header.timings().run_ms(), received, true);
       mutex_.lock();
       return;
     }
@@ -240,9 +238,9 @@ void DesignService::Admit(std::size_t kind, dds::ReceivedRequest request) {
       spdlog::warn("event=rejected reason=queue_full kind={} client={} request={} depth={}",
                    kinds_[kind].name, header.client_id(), header.request_id(),
                    options_.queue_capacity);
-      reject(Status(StatusCode::kResourceExhausted,
-                    "queue full (" + std::to_string(options_.queue_capacity) +
-                        " requests waiting); retry later"),
+      reject(Status(StatusCode::kResourceExhausted, "queue full (" +
+                                                        std::to_string(options_.queue_capacity) +
+                                                        " requests waiting); retry later"),
              false);
       mutex_.lock();
       return;
@@ -311,9 +309,9 @@ void DesignService::RunJob(const std::shared_ptr<Job>& job) {
   const double run_ms = MsBetween(start, Clock::now());
   Status status = result.status();
   if (job->shutdown && !status.ok()) {
-    status = Status(StatusCode::kShuttingDown,
-                    "rdesignd " + options_.instance_id + " stopped before finishing (" +
-                        status.message() + ")");
+    status = Status(StatusCode::kShuttingDown, "rdesignd " + options_.instance_id +
+                                                   " stopped before finishing (" +
+                                                   status.message() + ")");
   }
   if (status.ok()) {
     ++served_ok_;
@@ -346,8 +344,8 @@ void DesignService::Reply(std::size_t kind, const idl::RequestHeader& request,
   const auto& prefix = identity.writer_guid().guidPrefix;
   // The lost-reply race: wait until this writer has matched a reader of the requester.
   if (!endpoint.reply_matches().HasPrefix(prefix) &&
-      !endpoint.reply_matches().WaitForPrefix(
-          prefix, std::chrono::milliseconds(static_cast<long>(options_.reply_match_timeout_s * 1e3)))) {
+      !endpoint.reply_matches().WaitForPrefix(prefix, std::chrono::milliseconds(static_cast<long>(
+                                                          options_.reply_match_timeout_s * 1e3)))) {
     spdlog::warn("event=reply_unmatched kind={} client={} request={} (writing anyway)",
                  kinds_[kind].name, request.client_id(), request.request_id());
   }
@@ -469,10 +467,11 @@ void DesignService::Stop() {
     key.instance_id(options_.instance_id);
     status_writer_->dispose(&key, fdds::HANDLE_NIL);
     status_writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(1, 0));
-    spdlog::info("event=stopped instance={} received={} ok={} errors={} rejected_full={} "
-                 "cache_hits={}",
-                 options_.instance_id, received_.load(), served_ok_.load(), served_error_.load(),
-                 rejected_full_.load(), cache_hits_.load());
+    spdlog::info(
+        "event=stopped instance={} received={} ok={} errors={} rejected_full={} "
+        "cache_hits={}",
+        options_.instance_id, received_.load(), served_ok_.load(), served_error_.load(),
+        rejected_full_.load(), cache_hits_.load());
     endpoints_.clear();
     if (cancel_reader_ != nullptr) participant_->DeleteReader(cancel_reader_);
     if (cancel_filter_ != nullptr) participant_->get()->delete_contentfilteredtopic(cancel_filter_);

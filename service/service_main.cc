@@ -1,14 +1,15 @@
 // rdesignd's main: flags, logging, signals. Runs until SIGINT/SIGTERM, then stops cleanly
 // (docs/service.md). Logs are key=value lines on stderr.
-#include <csignal>
-#include <iostream>
+#include "service_main.h"
 
-#include <CLI/CLI.hpp>
 #include <spdlog/sinks/stdout_sinks.h>
 #include <spdlog/spdlog.h>
 
+#include <CLI/CLI.hpp>
+#include <csignal>
+#include <iostream>
+
 #include "design_service.h"
-#include "service_main.h"
 
 namespace rdesign::service {
 
@@ -25,7 +26,8 @@ int ServiceMain(int argc, char** argv, std::vector<io::DesignKind> kinds) {
                  "XML profiles (env RDESIGN_DDS_PROFILES_FILE)");
   app.add_option("--instance-id", options.instance_id, "default: <hostname>-<pid>");
   app.add_option("--workers", options.workers, "worker threads")->capture_default_str();
-  app.add_option("--queue,--queue-capacity", options.queue_capacity, "queued requests before RESOURCE_EXHAUSTED")
+  app.add_option("--queue,--queue-capacity", options.queue_capacity,
+                 "queued requests before RESOURCE_EXHAUSTED")
       ->capture_default_str();
   app.add_option("--cache", options.cache_capacity, "replies remembered for retries")
       ->capture_default_str();

@@ -1,13 +1,12 @@
 #include "common/service_client.h"
 
+#include <spdlog/spdlog.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <functional>
 #include <random>
-
-#include <fastdds/dds/subscriber/SampleInfo.hpp>
-#include <spdlog/spdlog.h>
 
 #include "codec/codec.h"
 #include "rdesignPubSubTypes.h"
@@ -100,9 +99,9 @@ std::uint64_t ServiceClient::NewRequestId() { return next_request_id_++; }
 StatusOr<dds::ClientEndpoint*> ServiceClient::Endpoint(const std::string& kind) {
   std::lock_guard<std::mutex> lock(endpoints_mutex_);
   if (auto it = endpoints_.find(kind); it != endpoints_.end()) return it->second.get();
-  RDESIGN_ASSIGN_OR_RETURN(
-      auto endpoint, dds::MakeClientEndpoint(*participant_, kind, options_.client_id,
-                                             [this, kind] { OnReplies(kind); }));
+  RDESIGN_ASSIGN_OR_RETURN(auto endpoint,
+                           dds::MakeClientEndpoint(*participant_, kind, options_.client_id,
+                                                   [this, kind] { OnReplies(kind); }));
   dds::ClientEndpoint* raw = endpoint.get();
   endpoints_[kind] = std::move(endpoint);
   return raw;
@@ -177,7 +176,8 @@ std::vector<InstanceInfo> ServiceClient::Instances() const {
   std::lock_guard<std::mutex> lock(mutex_);
   std::vector<InstanceInfo> out;
   for (const auto& [id, instance] : instances_) {
-    if (instance.alive && Clock::now() - instance.last_seen < Seconds(options_.instance_timeout_s)) {
+    if (instance.alive &&
+        Clock::now() - instance.last_seen < Seconds(options_.instance_timeout_s)) {
       out.push_back(instance);
     }
   }
@@ -207,8 +207,8 @@ std::optional<InstanceInfo> ServiceClient::Pick(const std::string& kind,
     if (!options_.target_instance.empty() && id != options_.target_instance) continue;
     if (avoid.count(id + "/" + s.participant_guid_prefix()) != 0) continue;
     if (std::find(s.kinds().begin(), s.kinds().end(), kind) == s.kinds().end()) continue;
-    const double score =
-        (s.queue_depth() + s.in_flight()) / static_cast<double>(std::max<std::uint32_t>(1, s.workers()));
+    const double score = (s.queue_depth() + s.in_flight()) /
+                         static_cast<double>(std::max<std::uint32_t>(1, s.workers()));
     // Equal loads: spread clients by a hash, so that many clients starting together do not all
     // pick the same instance from the same stale status.
     const std::size_t tie = std::hash<std::string>()(options_.client_id + "/" + id);
@@ -292,9 +292,9 @@ CallResult ServiceClient::Call(const std::string& kind, const nlohmann::json& re
               "no live rdesignd instance serves \"" + kind + "\" on domain " +
               std::to_string(options_.dds.domain) + " (profile " + options_.dds.profile +
               ") after " + std::to_string(static_cast<int>(options_.failover_timeout_s)) + " s" +
-              (out.attempts > 0 ? " (the request was sent " + std::to_string(out.attempts) +
-                                      " times)"
-                                : ""));
+              (out.attempts > 0
+                   ? " (the request was sent " + std::to_string(out.attempts) + " times)"
+                   : ""));
           break;
         }
         std::unique_lock<std::mutex> lock(mutex_);
@@ -307,9 +307,8 @@ CallResult ServiceClient::Call(const std::string& kind, const nlohmann::json& re
       // Send only once both directions are matched with this instance (no lost request, and
       // the reply reader is there before the reply is written).
       const Clock::time_point match_end = Clock::now() + std::chrono::seconds(5);
-      while (Clock::now() < match_end &&
-             !(endpoint->request_matches().HasPrefix(prefix) &&
-               endpoint->reply_matches().HasPrefix(prefix))) {
+      while (Clock::now() < match_end && !(endpoint->request_matches().HasPrefix(prefix) &&
+                                           endpoint->reply_matches().HasPrefix(prefix))) {
         endpoint->request_matches().WaitForPrefix(prefix, std::chrono::milliseconds(20));
       }
       if (!endpoint->request_matches().HasPrefix(prefix) ||
@@ -340,7 +339,8 @@ CallResult ServiceClient::Call(const std::string& kind, const nlohmann::json& re
           continue;
         }
         out.header = pending.reply.header;
-        out.status = Status(code, pending.reply.header.message(), pending.reply.header.field_path());
+        out.status =
+            Status(code, pending.reply.header.message(), pending.reply.header.field_path());
         if (code == StatusCode::kOk) {
           if (pending.reply.result.ok()) {
             out.result = std::move(*pending.reply.result);

@@ -13,12 +13,11 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "dds/dds_options.h"
 #include "dds/endpoints.h"
@@ -61,11 +60,11 @@ struct CallOptions {
 };
 
 struct CallResult {
-  Status status;               // the service's status, or UNAVAILABLE/DEADLINE_EXCEEDED locally
-  nlohmann::json result;       // the result JSON when status is OK
-  idl::ReplyHeader header;     // the reply's header (when a reply came)
+  Status status;            // the service's status, or UNAVAILABLE/DEADLINE_EXCEEDED locally
+  nlohmann::json result;    // the result JSON when status is OK
+  idl::ReplyHeader header;  // the reply's header (when a reply came)
   std::uint64_t request_id = 0;
-  int attempts = 0;            // sends of this request id
+  int attempts = 0;                    // sends of this request id
   std::vector<std::string> instances;  // instances it was sent to, in order
 };
 

@@ -5,6 +5,9 @@
 //
 //   rdesign-load --clients 4 --requests 100 --request weighting=examples/w.request.json
 //   rdesign-load --clients 16 --duration 30 --rate 50 --request placement=p.json@3 ...
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -13,12 +16,9 @@
 #include <iostream>
 #include <map>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <thread>
-
-#include <CLI/CLI.hpp>
-#include <spdlog/spdlog.h>
-#include <nlohmann/json.hpp>
 
 #include "common/service_client.h"
 #include "rdesign/io/json_cursor.h"
@@ -137,7 +137,8 @@ int main(int argc, char** argv) {
   std::vector<std::string> kinds;
   for (const auto& entry : mix) {
     weights.push_back(entry.weight);
-    if (std::find(kinds.begin(), kinds.end(), entry.kind) == kinds.end()) kinds.push_back(entry.kind);
+    if (std::find(kinds.begin(), kinds.end(), entry.kind) == kinds.end())
+      kinds.push_back(entry.kind);
   }
 
   // Clients: one participant each, all discovered before the clock starts.
@@ -153,9 +154,9 @@ int main(int argc, char** argv) {
     services.push_back(std::move(*service));
   }
   for (auto& service : services) {
-    if (!service->WaitForInstance(kinds.front(), std::chrono::duration_cast<Clock::duration>(
-                                                     std::chrono::duration<double>(
-                                                         client_options.failover_timeout_s)))) {
+    if (!service->WaitForInstance(
+            kinds.front(), std::chrono::duration_cast<Clock::duration>(
+                               std::chrono::duration<double>(client_options.failover_timeout_s)))) {
       std::cerr << "rdesign-load: UNAVAILABLE: no rdesignd instance serving " << kinds.front()
                 << " on domain " << client_options.dds.domain << "\n";
       return 8;
@@ -168,10 +169,10 @@ int main(int argc, char** argv) {
   std::map<std::string, long> by_instance;
   long sent = 0, ok = 0, lost = 0, mismatched = 0, resends = 0;
   const Clock::time_point start = Clock::now();
-  const Clock::time_point end =
-      duration_s > 0 ? start + std::chrono::duration_cast<Clock::duration>(
-                                   std::chrono::duration<double>(duration_s))
-                     : Clock::time_point::max();
+  const Clock::time_point end = duration_s > 0
+                                    ? start + std::chrono::duration_cast<Clock::duration>(
+                                                  std::chrono::duration<double>(duration_s))
+                                    : Clock::time_point::max();
 
   auto one = [&](rdesign::client::ServiceClient& service, std::mt19937& random,
                  Clock::time_point scheduled) {
@@ -181,7 +182,8 @@ int main(int argc, char** argv) {
     call.timeout_s = timeout_s;
     call.deadline_ms = deadline_ms;
     rdesign::client::CallResult reply = service.Call(mix[index].kind, mix[index].request, call);
-    const double latency = std::chrono::duration<double, std::milli>(Clock::now() - scheduled).count();
+    const double latency =
+        std::chrono::duration<double, std::milli>(Clock::now() - scheduled).count();
     std::lock_guard<std::mutex> lock(mutex);
     ++sent;
     resends += std::max(0, reply.attempts - 1);
@@ -214,8 +216,8 @@ int main(int argc, char** argv) {
     if (rate <= 0) {
       threads.emplace_back([&, c] {
         std::mt19937 random(1000 + c);
-        for (long i = 0; (requests_per_client == 0 || i < requests_per_client) && Clock::now() < end;
-             ++i) {
+        for (long i = 0;
+             (requests_per_client == 0 || i < requests_per_client) && Clock::now() < end; ++i) {
           one(*services[c], random, Clock::now());
         }
       });
@@ -273,7 +275,8 @@ int main(int argc, char** argv) {
   if (verify) report["mismatched_results"] = mismatched;
   report["duration_s"] = elapsed;
   report["throughput_rps"] = elapsed > 0 ? static_cast<double>(samples.size()) / elapsed : 0.0;
-  report["latency_ms"] = {{"p50", Percentile(latencies, 50)}, {"p90", Percentile(latencies, 90)},
+  report["latency_ms"] = {{"p50", Percentile(latencies, 50)},
+                          {"p90", Percentile(latencies, 90)},
                           {"p99", Percentile(latencies, 99)},
                           {"max", latencies.empty() ? 0.0 : latencies.back()},
                           {"mean", mean}};

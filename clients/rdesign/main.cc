@@ -2,20 +2,20 @@
 // runs a design in-process; the same request goes to the service without --local.
 #include <unistd.h>
 
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <csignal>
 #include <cstdio>
 #include <iostream>
 #include <mutex>
 
-#include <CLI/CLI.hpp>
-
 #include "common/cli_common.h"
 #include "rdesign/io/design_registry.h"
 #include "rdesign/io/json_cursor.h"
 #ifdef RDESIGN_HAVE_SERVICE
-#include "common/service_client.h"
 #include <spdlog/spdlog.h>
+
+#include "common/service_client.h"
 #endif
 
 namespace {
@@ -41,8 +41,7 @@ struct Options {
 #ifdef RDESIGN_HAVE_SERVICE
 // The request to the service; the same result JSON as the local path, or the service's error.
 rdesign::StatusOr<nlohmann::json> RunRemote(const rdesign::io::DesignKind& kind,
-                                            const nlohmann::json& request,
-                                            const Options& options) {
+                                            const nlohmann::json& request, const Options& options) {
   rdesign::client::ClientOptions client = options.client;
   client.kinds = {kind.name};
   auto service = rdesign::client::ServiceClient::Create(client);
@@ -73,10 +72,9 @@ rdesign::StatusOr<nlohmann::json> RunRemote(const rdesign::io::DesignKind& kind,
     call.on_progress = nullptr;
   }
   if (!reply.status.ok()) return reply.status;
-  std::cerr << "rdesign: " << kind.name << " answered by " << reply.header.instance_id()
-            << " in " << reply.header.timings().total_ms() << " ms (run "
-            << reply.header.timings().run_ms() << " ms"
-            << (reply.attempts > 1 ? ", " + std::to_string(reply.attempts) + " sends" : "")
+  std::cerr << "rdesign: " << kind.name << " answered by " << reply.header.instance_id() << " in "
+            << reply.header.timings().total_ms() << " ms (run " << reply.header.timings().run_ms()
+            << " ms" << (reply.attempts > 1 ? ", " + std::to_string(reply.attempts) + " sends" : "")
             << ")\n";
   return std::move(reply.result);
 }
@@ -106,19 +104,19 @@ int RunKind(const rdesign::io::DesignKind& kind, const Options& options) {
     rdesign::cli::PrintError("rdesign", result.status());
     return rdesign::cli::ExitCodeFor(result.status());
   }
-  const std::filesystem::path output =
-      options.output_path.empty() ? std::filesystem::path(kind.name + "-result.json")
-                                  : std::filesystem::path(options.output_path);
+  const std::filesystem::path output = options.output_path.empty()
+                                           ? std::filesystem::path(kind.name + "-result.json")
+                                           : std::filesystem::path(options.output_path);
   if (Status s = rdesign::cli::WriteJsonFile(output, *result); !s.ok()) {
     rdesign::cli::PrintError("rdesign", s);
     return rdesign::cli::ExitCodeFor(s);
   }
   std::cout << "wrote " << output.string() << "\n";
   if (!options.no_artifacts && kind.write_artifacts) {
-    const std::filesystem::path dir = options.artifacts_dir.empty()
-                                          ? (output.has_parent_path() ? output.parent_path()
-                                                                      : std::filesystem::path("."))
-                                          : std::filesystem::path(options.artifacts_dir);
+    const std::filesystem::path dir =
+        options.artifacts_dir.empty()
+            ? (output.has_parent_path() ? output.parent_path() : std::filesystem::path("."))
+            : std::filesystem::path(options.artifacts_dir);
     auto files = kind.write_artifacts(*request, *result, dir, output.stem().string());
     if (!files.ok()) {
       // The result is already safe on disk; a missing plotting tool must not hide it.
@@ -140,8 +138,9 @@ int main(int argc, char** argv) {
 #endif
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
-  CLI::App app{"rdesign: robust control design (weighting functions, sliding-mode pole "
-               "placement, sim-to-real diagnosis)"};
+  CLI::App app{
+      "rdesign: robust control design (weighting functions, sliding-mode pole "
+      "placement, sim-to-real diagnosis)"};
   app.require_subcommand(1);
   Options options;
   int exit_code = 0;

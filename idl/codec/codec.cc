@@ -25,42 +25,49 @@ std::string EscapeToken(const std::string& key) {
 
 // ---- field tables ------------------------------------------------------------------------
 
-template <typename V> void Visit(V& v, idl::FrequencyGridSpec& x) {
+template <typename V>
+void Visit(V& v, idl::FrequencyGridSpec& x) {
   v("min", x.min());
   v("max", x.max());
   v("count", x.count());
   v("spacing", x.spacing());
 }
-template <typename V> void Visit(V& v, idl::FrdExperiment& x) {
+template <typename V>
+void Visit(V& v, idl::FrdExperiment& x) {
   v("id", x.id());
   v("amplitude", x.amplitude());
   v("re", x.re());
   v("im", x.im());
 }
-template <typename V> void Visit(V& v, idl::Frd& x) {
+template <typename V>
+void Visit(V& v, idl::Frd& x) {
   v("format", x.format());
   v("inputs", x.inputs());
   v("outputs", x.outputs());
   v("frequencies_rad_s", x.frequencies_rad_s());
   v("experiments", x.experiments());
 }
-template <typename V> void Visit(V& v, idl::TransferFunction& x) {
+template <typename V>
+void Visit(V& v, idl::TransferFunction& x) {
   v("num", x.num());
   v("den", x.den());
 }
 // shared
-template <typename V> void Visit(V& v, idl::Range& x) {
+template <typename V>
+void Visit(V& v, idl::Range& x) {
   v("min", x.min());
   v("max", x.max());
 }
-template <typename V> void Visit(V& v, idl::TransferMatrix& x) {
+template <typename V>
+void Visit(V& v, idl::TransferMatrix& x) {
   v("rows", x.rows());
   v("cols", x.cols());
   v("definition", x.definition());
   v("entries", x.entries());
 }
 // weighting
-template <typename V> void Visit(V& v, idl::StewartLeg& x) {
+template <typename V>
+void Visit(V& v, idl::StewartLeg& x) {
   v("KT", x.KT());
   v("L", x.L());
   v("R", x.R());
@@ -72,12 +79,14 @@ template <typename V> void Visit(V& v, idl::StewartLeg& x) {
   v("B", x.B());
   v("J", x.J());
 }
-template <typename V> void Visit(V& v, idl::StewartDidoPlant& x) {
+template <typename V>
+void Visit(V& v, idl::StewartDidoPlant& x) {
   v("type", x.type());
   v("legs", x.legs());
   v("J12", x.J12());
 }
-template <typename V> void Visit(V& v, idl::RelativeSpread& x) {
+template <typename V>
+void Visit(V& v, idl::RelativeSpread& x) {
   v("Ke", x.Ke());
   v("KV", x.KV());
   v("Ks", x.Ks());
@@ -90,13 +99,15 @@ template <typename V> void Visit(V& v, idl::RelativeSpread& x) {
   v("R", x.R());
   v("B", x.B());
 }
-template <typename V> void Visit(V& v, idl::Perturbation& x) {
+template <typename V>
+void Visit(V& v, idl::Perturbation& x) {
   v("relative", x.relative());
   v("distribution", x.distribution());
   v("count", x.count());
   v("seed", x.seed());
 }
-template <typename V> void Visit(V& v, idl::WeightingOptions& x) {
+template <typename V>
+void Visit(V& v, idl::WeightingOptions& x) {
   v("error_form", x.error_form());
   v("wc_order", x.wc_order());
   v("wc_check_density", x.wc_check_density());
@@ -107,7 +118,8 @@ template <typename V> void Visit(V& v, idl::WeightingOptions& x) {
   v("reference_grid_count", x.reference_grid_count());
   v("max_iterations", x.max_iterations());
 }
-template <typename V> void Visit(V& v, idl::WeightingRequestBody& x) {
+template <typename V>
+void Visit(V& v, idl::WeightingRequestBody& x) {
   v("version", x.version());
   v("plant", x.plant());
   v("perturbation", x.perturbation());
@@ -115,12 +127,14 @@ template <typename V> void Visit(V& v, idl::WeightingRequestBody& x) {
   v("frequencies_rad_s", x.frequencies_rad_s());
   v("options", x.options());
 }
-template <typename V> void Visit(V& v, idl::OverboundDb& x) {
+template <typename V>
+void Visit(V& v, idl::OverboundDb& x) {
   v("max", x.max());
   v("mean", x.mean());
   v("min", x.min());
 }
-template <typename V> void Visit(V& v, idl::WeightingWc& x) {
+template <typename V>
+void Visit(V& v, idl::WeightingWc& x) {
   v("num", x.num());
   v("den", x.den());
   v("form", x.form());
@@ -129,12 +143,14 @@ template <typename V> void Visit(V& v, idl::WeightingWc& x) {
   v("zeros", x.zeros());
   v("summary", x.summary());
 }
-template <typename V> void Visit(V& v, idl::WcCheck& x) {
+template <typename V>
+void Visit(V& v, idl::WcCheck& x) {
   v("Wc_magnitude", x.Wc_magnitude());
   v("f", x.f());
   v("frequencies_rad_s", x.frequencies_rad_s());
 }
-template <typename V> void Visit(V& v, idl::WeightingBaseline& x) {
+template <typename V>
+void Visit(V& v, idl::WeightingBaseline& x) {
   v("kp", x.kp());
   v("b_prime", x.b_prime());
   v("c1", x.c1());
@@ -149,11 +165,13 @@ template <typename V> void Visit(V& v, idl::WeightingBaseline& x) {
   v("method", x.method());
   v("summary", x.summary());
 }
-template <typename V> void Visit(V& v, idl::WeightingModels& x) {
+template <typename V>
+void Visit(V& v, idl::WeightingModels& x) {
   v("experiments", x.experiments());
   v("perturbed", x.perturbed());
 }
-template <typename V> void Visit(V& v, idl::WeightingSolver& x) {
+template <typename V>
+void Visit(V& v, idl::WeightingSolver& x) {
   v("cost_evaluations", x.cost_evaluations());
   v("iterations", x.iterations());
   v("method", x.method());
@@ -161,7 +179,8 @@ template <typename V> void Visit(V& v, idl::WeightingSolver& x) {
   v("starts", x.starts());
   v("summary", x.summary());
 }
-template <typename V> void Visit(V& v, idl::WeightingTimings& x) {
+template <typename V>
+void Visit(V& v, idl::WeightingTimings& x) {
   v("baseline", x.baseline());
   v("ceres", x.ceres());
   v("errors", x.errors());
@@ -170,7 +189,8 @@ template <typename V> void Visit(V& v, idl::WeightingTimings& x) {
   v("wc", x.wc());
 }
 // placement
-template <typename V> void Visit(V& v, idl::WeightingResultBody& x) {
+template <typename V>
+void Visit(V& v, idl::WeightingResultBody& x) {
   v("schema", x.schema());
   v("summary", x.summary());
   v("kp", x.kp());
@@ -196,7 +216,8 @@ template <typename V> void Visit(V& v, idl::WeightingResultBody& x) {
   v("timing_ms", x.timing_ms());
   v("interpretation", x.interpretation());
 }
-template <typename V> void Visit(V& v, idl::ArmPhysical& x) {
+template <typename V>
+void Visit(V& v, idl::ArmPhysical& x) {
   v("EI", x.EI());
   v("rho_a", x.rho_a());
   v("length", x.length());
@@ -205,7 +226,8 @@ template <typename V> void Visit(V& v, idl::ArmPhysical& x) {
   v("g", x.g());
   v("damping_ratio", x.damping_ratio());
 }
-template <typename V> void Visit(V& v, idl::ModalData& x) {
+template <typename V>
+void Visit(V& v, idl::ModalData& x) {
   v("A", x.A());
   v("B", x.B());
   v("phi_e", x.phi_e());
@@ -215,7 +237,8 @@ template <typename V> void Visit(V& v, idl::ModalData& x) {
   v("B_range", x.B_range());
   v("phi_e_range", x.phi_e_range());
 }
-template <typename V> void Visit(V& v, idl::PlacementDesignOptions& x) {
+template <typename V>
+void Visit(V& v, idl::PlacementDesignOptions& x) {
   v("objective", x.objective());
   v("phase_margin", x.phase_margin());
   v("sigma_margin", x.sigma_margin());
@@ -226,12 +249,14 @@ template <typename V> void Visit(V& v, idl::PlacementDesignOptions& x) {
   v("tolerance", x.tolerance());
   v("max_iterations", x.max_iterations());
 }
-template <typename V> void Visit(V& v, idl::PlacementVerificationOptions& x) {
+template <typename V>
+void Visit(V& v, idl::PlacementVerificationOptions& x) {
   v("samples", x.samples());
   v("seed", x.seed());
   v("payload_search_max", x.payload_search_max());
 }
-template <typename V> void Visit(V& v, idl::PlacementSimulationOptions& x) {
+template <typename V>
+void Visit(V& v, idl::PlacementSimulationOptions& x) {
   v("enabled", x.enabled());
   v("duration", x.duration());
   v("time_step", x.time_step());
@@ -244,7 +269,8 @@ template <typename V> void Visit(V& v, idl::PlacementSimulationOptions& x) {
   v("output_points", x.output_points());
   v("settling_band", x.settling_band());
 }
-template <typename V> void Visit(V& v, idl::PlacementRequestBody& x) {
+template <typename V>
+void Visit(V& v, idl::PlacementRequestBody& x) {
   v("version", x.version());
   v("arm", x.arm());
   v("modal", x.modal());
@@ -256,14 +282,16 @@ template <typename V> void Visit(V& v, idl::PlacementRequestBody& x) {
   v("verification", x.verification());
   v("simulation", x.simulation());
 }
-template <typename V> void Visit(V& v, idl::SwitchingCoefficients& x) {
+template <typename V>
+void Visit(V& v, idl::SwitchingCoefficients& x) {
   v("k", x.k());
   v("p0", x.p0());
   v("pb0", x.pb0());
   v("p", x.p());
   v("pb", x.pb());
 }
-template <typename V> void Visit(V& v, idl::NominalModal& x) {
+template <typename V>
+void Visit(V& v, idl::NominalModal& x) {
   v("A", x.A());
   v("B", x.B());
   v("phi_e", x.phi_e());
@@ -276,7 +304,8 @@ template <typename V> void Visit(V& v, idl::NominalModal& x) {
   v("g", x.g());
   v("omega_rad_s", x.omega_rad_s());
 }
-template <typename V> void Visit(V& v, idl::ModalRange& x) {
+template <typename V>
+void Visit(V& v, idl::ModalRange& x) {
   v("A", x.A());
   v("B", x.B());
   v("phi_e", x.phi_e());
@@ -286,7 +315,8 @@ template <typename V> void Visit(V& v, idl::ModalRange& x) {
   v("order_preserved", x.order_preserved());
   v("sup_abs_dA", x.sup_abs_dA());
 }
-template <typename V> void Visit(V& v, idl::PlacementDesignSummary& x) {
+template <typename V>
+void Visit(V& v, idl::PlacementDesignSummary& x) {
   v("ipopt_status", x.ipopt_status());
   v("iterations", x.iterations());
   v("max_constraint_violation", x.max_constraint_violation());
@@ -301,14 +331,16 @@ template <typename V> void Visit(V& v, idl::PlacementDesignSummary& x) {
   v("start_objective_value", x.start_objective_value());
   v("summary", x.summary());
 }
-template <typename V> void Visit(V& v, idl::Theorem2Condition& x) {
+template <typename V>
+void Visit(V& v, idl::Theorem2Condition& x) {
   v("detail", x.detail());
   v("holds", x.holds());
   v("statement", x.statement());
   v("value", x.value());
   v("verdict", x.verdict());
 }
-template <typename V> void Visit(V& v, idl::Theorem2Check& x) {
+template <typename V>
+void Visit(V& v, idl::Theorem2Check& x) {
   v("J", x.J());
   v("conditions", x.conditions());
   v("eta", x.eta());
@@ -317,7 +349,8 @@ template <typename V> void Visit(V& v, idl::Theorem2Check& x) {
   v("mu", x.mu());
   v("sigma", x.sigma());
 }
-template <typename V> void Visit(V& v, idl::Theorem3Start& x) {
+template <typename V>
+void Visit(V& v, idl::Theorem3Start& x) {
   v("eps", x.eps());
   v("phase_margin", x.phase_margin());
   v("poles", x.poles());
@@ -325,7 +358,8 @@ template <typename V> void Visit(V& v, idl::Theorem3Start& x) {
   v("t", x.t());
   v("zeta", x.zeta());
 }
-template <typename V> void Visit(V& v, idl::MonteCarloCheck& x) {
+template <typename V>
+void Visit(V& v, idl::MonteCarloCheck& x) {
   v("samples", x.samples());
   v("seed", x.seed());
   v("stable_fraction", x.stable_fraction());
@@ -333,13 +367,15 @@ template <typename V> void Visit(V& v, idl::MonteCarloCheck& x) {
   v("worst_abscissa", x.worst_abscissa());
   v("worst_tip_mass", x.worst_tip_mass());
 }
-template <typename V> void Visit(V& v, idl::PayloadRange& x) {
+template <typename V>
+void Visit(V& v, idl::PayloadRange& x) {
   v("capped_hi", x.capped_hi());
   v("capped_lo", x.capped_lo());
   v("hi", x.hi());
   v("lo", x.lo());
 }
-template <typename V> void Visit(V& v, idl::PlacementVerification& x) {
+template <typename V>
+void Visit(V& v, idl::PlacementVerification& x) {
   v("coefficient_agreement", x.coefficient_agreement());
   v("conservatism_ratio", x.conservatism_ratio());
   v("max_pole_error", x.max_pole_error());
@@ -349,14 +385,16 @@ template <typename V> void Visit(V& v, idl::PlacementVerification& x) {
   v("stable_payload_range", x.stable_payload_range());
   v("theorem2_payload_range", x.theorem2_payload_range());
 }
-template <typename V> void Visit(V& v, idl::SimulationTraces& x) {
+template <typename V>
+void Visit(V& v, idl::SimulationTraces& x) {
   v("s", x.s());
   v("t", x.t());
   v("theta", x.theta());
   v("tip_deflection", x.tip_deflection());
   v("torque", x.torque());
 }
-template <typename V> void Visit(V& v, idl::PlacementSimulation& x) {
+template <typename V>
+void Visit(V& v, idl::PlacementSimulation& x) {
   v("skipped", x.skipped());
   v("boundary_layer", x.boundary_layer());
   v("control_energy_N2m2s", x.control_energy_N2m2s());
@@ -376,7 +414,8 @@ template <typename V> void Visit(V& v, idl::PlacementSimulation& x) {
   v("time_step_s", x.time_step_s());
   v("traces", x.traces());
 }
-template <typename V> void Visit(V& v, idl::PlacementTimings& x) {
+template <typename V>
+void Visit(V& v, idl::PlacementTimings& x) {
   v("coefficients", x.coefficients());
   v("design", x.design());
   v("simulation", x.simulation());
@@ -384,7 +423,8 @@ template <typename V> void Visit(V& v, idl::PlacementTimings& x) {
   v("total", x.total());
   v("verification", x.verification());
 }
-template <typename V> void Visit(V& v, idl::PlacementResultBody& x) {
+template <typename V>
+void Visit(V& v, idl::PlacementResultBody& x) {
   v("schema", x.schema());
   v("version", x.version());
   v("poles", x.poles());
@@ -401,13 +441,19 @@ template <typename V> void Visit(V& v, idl::PlacementResultBody& x) {
   v("interpretation", x.interpretation());
 }
 // diagnose
-template <typename V> void Visit(V& v, idl::DiagnoseRequestBody& x) { v("measured", x.measured()); }
-template <typename V> void Visit(V&, NoBody&) {}
+template <typename V>
+void Visit(V& v, idl::DiagnoseRequestBody& x) {
+  v("measured", x.measured());
+}
+template <typename V>
+void Visit(V&, NoBody&) {}
 
 // Structs that have a field table.
-template <typename T, typename = void> struct HasTable : std::false_type {};
+template <typename T, typename = void>
+struct HasTable : std::false_type {};
 struct Probe {
-  template <typename F> void operator()(const char*, F&) {}
+  template <typename F>
+  void operator()(const char*, F&) {}
 };
 template <typename T>
 struct HasTable<T, std::void_t<decltype(Visit(std::declval<Probe&>(), std::declval<T&>()))>>
@@ -477,8 +523,7 @@ bool EncodeValue(const json& j, const std::string&, std::vector<double>& out, En
   out = j.get<std::vector<double>>();
   return true;
 }
-bool EncodeValue(const json& j, const std::string&, std::vector<std::string>& out,
-                 EncodeContext&) {
+bool EncodeValue(const json& j, const std::string&, std::vector<std::string>& out, EncodeContext&) {
   if (!j.is_array()) return false;
   for (const auto& element : j) {
     if (!element.is_string()) return false;
@@ -536,7 +581,8 @@ class ObjectEncoder {
   ObjectEncoder(const json& object, std::string pointer, EncodeContext& context)
       : object_(object), pointer_(std::move(pointer)), context_(context) {}
 
-  template <typename F> void operator()(const char* key, F& field) {
+  template <typename F>
+  void operator()(const char* key, F& field) {
     known_.push_back(key);
     const std::string pointer = pointer_ + "/" + EscapeToken(key);
     const auto it = object_.find(key);
@@ -637,7 +683,9 @@ json DecodeValue(const std::vector<std::int64_t>& x, const std::string&) {
   return out;
 }
 json DecodeValue(const std::vector<std::string>& x, const std::string&) { return x; }
-json DecodeValue(const idl::Complex& x, const std::string&) { return json::array({x.re(), x.im()}); }
+json DecodeValue(const idl::Complex& x, const std::string&) {
+  return json::array({x.re(), x.im()});
+}
 json DecodeValue(const idl::Array3& x, const std::string& pointer) {
   const std::size_t n0 = x.n0(), n1 = x.n1(), n2 = x.n2();
   if (n0 * n1 * n2 != x.values().size()) {
@@ -669,7 +717,8 @@ json DecodeValue(const idl::Theorem2Conditions& x, const std::string& pointer);
 class ObjectDecoder {
  public:
   explicit ObjectDecoder(std::string pointer) : pointer_(std::move(pointer)) {}
-  template <typename F> void operator()(const char* key, F& field) {
+  template <typename F>
+  void operator()(const char* key, F& field) {
     object_[key] = DecodeValue(field, pointer_ + "/" + EscapeToken(key));
   }
   json Take() { return std::move(object_); }
@@ -731,8 +780,8 @@ std::string PointerToPath(const std::string& pointer) {
         unescaped += token[k];
       }
     }
-    const bool index = !unescaped.empty() &&
-                       unescaped.find_first_not_of("0123456789") == std::string::npos;
+    const bool index =
+        !unescaped.empty() && unescaped.find_first_not_of("0123456789") == std::string::npos;
     path += index ? "[" + unescaped + "]" : "." + unescaped;
     i = end;
   }
@@ -787,8 +836,8 @@ StatusOr<nlohmann::json> Decode(const Body& body, const idl::Envelope& envelope)
   }
 }
 
-#define RDESIGN_CODEC_INSTANTIATE(Body)                                                  \
-  template void Encode<Body>(const nlohmann::json&, Body&, idl::Envelope&);             \
+#define RDESIGN_CODEC_INSTANTIATE(Body)                                     \
+  template void Encode<Body>(const nlohmann::json&, Body&, idl::Envelope&); \
   template StatusOr<nlohmann::json> Decode<Body>(const Body&, const idl::Envelope&);
 RDESIGN_CODEC_INSTANTIATE(idl::WeightingRequestBody)
 RDESIGN_CODEC_INSTANTIATE(idl::WeightingResultBody)

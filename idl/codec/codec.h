@@ -8,10 +8,9 @@
 // client read, and the client writes the very result the service computed.
 #pragma once
 
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "rdesign.h"
 #include "rdesign/core/status.h"

@@ -1,8 +1,9 @@
 #include "dds/endpoints.h"
 
-#include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/rtps/common/WriteParams.h>
 #include <spdlog/spdlog.h>
+
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
 
 #include "codec/codec.h"
 #include "rdesignPubSubTypes.h"
@@ -75,11 +76,13 @@ struct GenericWire {
   using RequestType = idl::GenericRequestPubSubType;
   using Reply = idl::GenericReply;
   using ReplyType = idl::GenericReplyPubSubType;
-  template <typename Sample> static void Put(const nlohmann::json& j, Sample& r) {
+  template <typename Sample>
+  static void Put(const nlohmann::json& j, Sample& r) {
     idl_codec::NoBody none;
     idl_codec::Encode(j, none, r.envelope());
   }
-  template <typename Sample> static StatusOr<nlohmann::json> Get(const Sample& r) {
+  template <typename Sample>
+  static StatusOr<nlohmann::json> Get(const Sample& r) {
     return idl_codec::Decode(idl_codec::NoBody{}, r.envelope());
   }
 };
@@ -105,10 +108,10 @@ class TypedServerEndpoint final : public ServerEndpoint {
     }
     // Only requests addressed to this instance, or to any: several instances never compute
     // the same addressed request (issue 6).
-    filter_ = participant_.CreateFilter(
-        RequestTopicName(kind) + "/for/" + instance_id, request_topic,
-        "header.target_instance = %0 OR header.target_instance = %1",
-        {SqlString(instance_id), SqlString("")});
+    filter_ =
+        participant_.CreateFilter(RequestTopicName(kind) + "/for/" + instance_id, request_topic,
+                                  "header.target_instance = %0 OR header.target_instance = %1",
+                                  {SqlString(instance_id), SqlString("")});
     if (filter_ == nullptr) return Unavailable("cannot create the " + kind + " request filter");
     request_listener_.on_data = std::move(on_request);
     reader_ = participant_.CreateReader(filter_, "rdesign_request_reader", &request_listener_);
@@ -178,8 +181,8 @@ class TypedClientEndpoint final : public ClientEndpoint {
                                         "header.client_id = %0", {SqlString(client_id)});
     if (filter_ == nullptr) return Unavailable("cannot create the " + kind + " reply filter");
     reply_listener_.on_data = std::move(on_reply);
-    writer_ = participant_.CreateWriter(request_topic, "rdesign_request_writer",
-                                        &request_listener_);
+    writer_ =
+        participant_.CreateWriter(request_topic, "rdesign_request_writer", &request_listener_);
     reader_ = participant_.CreateReader(filter_, "rdesign_reply_reader", &reply_listener_);
     if (reader_ == nullptr || writer_ == nullptr) {
       return Unavailable("cannot create the " + kind + " request writer / reply reader");

@@ -6,12 +6,12 @@
 // the client's request id in their header. Above this layer requests and results are JSON.
 #pragma once
 
+#include <fastdds/rtps/common/SampleIdentity.h>
+
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
-
-#include <fastdds/rtps/common/SampleIdentity.h>
-#include <nlohmann/json.hpp>
 
 #include "dds/match_tracker.h"
 #include "dds/participant.h"

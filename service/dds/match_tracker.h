@@ -4,16 +4,16 @@
 // Fast DDS 2.9 does not implement get_matched_subscriptions(), hence the listener.
 #pragma once
 
-#include <chrono>
-#include <condition_variable>
-#include <mutex>
-#include <functional>
-#include <set>
-
-#include <fastdds/dds/publisher/DataWriterListener.hpp>
-#include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/rtps/common/Guid.h>
 #include <fastdds/rtps/common/InstanceHandle.h>
+
+#include <chrono>
+#include <condition_variable>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <functional>
+#include <mutex>
+#include <set>
 
 namespace rdesign::dds {
 
@@ -65,8 +65,9 @@ class MatchTracker {
 // Writer listener that feeds a MatchTracker.
 class WriterMatchListener : public eprosima::fastdds::dds::DataWriterListener {
  public:
-  void on_publication_matched(eprosima::fastdds::dds::DataWriter*,
-                              const eprosima::fastdds::dds::PublicationMatchedStatus& info) override {
+  void on_publication_matched(
+      eprosima::fastdds::dds::DataWriter*,
+      const eprosima::fastdds::dds::PublicationMatchedStatus& info) override {
     tracker.Update(info.last_subscription_handle, info.current_count_change);
   }
   MatchTracker tracker;
@@ -75,8 +76,9 @@ class WriterMatchListener : public eprosima::fastdds::dds::DataWriterListener {
 // Reader listener that feeds a MatchTracker; `on_data` (optional) is called on new data.
 class ReaderMatchListener : public eprosima::fastdds::dds::DataReaderListener {
  public:
-  void on_subscription_matched(eprosima::fastdds::dds::DataReader*,
-                               const eprosima::fastdds::dds::SubscriptionMatchedStatus& info) override {
+  void on_subscription_matched(
+      eprosima::fastdds::dds::DataReader*,
+      const eprosima::fastdds::dds::SubscriptionMatchedStatus& info) override {
     tracker.Update(info.last_publication_handle, info.current_count_change);
   }
   void on_data_available(eprosima::fastdds::dds::DataReader*) override {

@@ -1,9 +1,9 @@
 #include "dds/participant.h"
 
-#include <cstdio>
-
-#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <spdlog/spdlog.h>
+
+#include <cstdio>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 
 #include "rdesignTypeObject.h"
 
@@ -30,12 +30,11 @@ StatusOr<std::unique_ptr<Participant>> Participant::Create(const DdsOptions& opt
     }
   }
   std::unique_ptr<Participant> self(new Participant(options));
-  self->participant_ =
-      factory->create_participant_with_profile(options.domain, options.profile);
+  self->participant_ = factory->create_participant_with_profile(options.domain, options.profile);
   if (self->participant_ == nullptr) {
     return Unavailable("cannot create a DDS participant with profile \"" + options.profile +
-                       "\" on domain " + std::to_string(options.domain) + " (profiles: " +
-                       options.profiles_file + ")");
+                       "\" on domain " + std::to_string(options.domain) +
+                       " (profiles: " + options.profiles_file + ")");
   }
   self->publisher_ = self->participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   self->subscriber_ = self->participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);

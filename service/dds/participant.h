@@ -3,12 +3,6 @@
 // writers/readers made from the XML endpoint profiles. The destructor deletes them in order.
 #pragma once
 
-#include <map>
-#include <memory>
-#include <mutex>
-#include <string>
-#include <vector>
-
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
@@ -17,6 +11,11 @@
 #include <fastdds/dds/topic/ContentFilteredTopic.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
 
 #include "dds/dds_options.h"
 #include "rdesign/core/status.h"
@@ -38,11 +37,11 @@ class Participant {
                                           eprosima::fastdds::dds::TypeSupport type);
   // A DDS-SQL filter on `topic`; nullptr (logged) if Fast DDS rejects the expression.
   eprosima::fastdds::dds::ContentFilteredTopic* CreateFilter(
-      const std::string& name, eprosima::fastdds::dds::Topic* topic,
-      const std::string& expression, const std::vector<std::string>& parameters);
-  eprosima::fastdds::dds::DataWriter* CreateWriter(eprosima::fastdds::dds::Topic* topic,
-                                                   const std::string& profile,
-                                                   eprosima::fastdds::dds::DataWriterListener* listener);
+      const std::string& name, eprosima::fastdds::dds::Topic* topic, const std::string& expression,
+      const std::vector<std::string>& parameters);
+  eprosima::fastdds::dds::DataWriter* CreateWriter(
+      eprosima::fastdds::dds::Topic* topic, const std::string& profile,
+      eprosima::fastdds::dds::DataWriterListener* listener);
   eprosima::fastdds::dds::DataReader* CreateReader(
       eprosima::fastdds::dds::TopicDescription* topic, const std::string& profile,
       eprosima::fastdds::dds::DataReaderListener* listener);

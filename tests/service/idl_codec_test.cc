@@ -1,8 +1,7 @@
 // The JSON <-> IDL mapping: documented keys land in typed fields, and decoding rebuilds the
 // exact document (number types included), through CDR serialisation too.
-#include <gtest/gtest.h>
-
 #include <fastdds/rtps/common/SerializedPayload.h>
+#include <gtest/gtest.h>
 
 #include <filesystem>
 
@@ -17,23 +16,30 @@ namespace {
 using nlohmann::json;
 
 json WeightingRequest() {
-  json leg = {{"KT", 0.5},  {"L", 0.002}, {"R", 1.2},  {"Ke", 0.05}, {"Kc", 0.01},
+  json leg = {{"KT", 0.5},  {"L", 0.002}, {"R", 1.2},   {"Ke", 0.05}, {"Kc", 0.01},
               {"Ks", 20.0}, {"Kf", 0.3},  {"KV", 40.0}, {"B", 0.002}, {"J", 0.011}};
   json leg2 = leg;
   leg2["J"] = 0.012;
-  return {{"plant", {{"type", "stewart_dido"}, {"legs", {leg, leg2}}, {"J12", -0.008}}},
-          {"perturbation",
-           {{"relative", {{"Ke", 0.05}, {"KV", 0.05}, {"Ks", 0.05}, {"Kc", 0.05}, {"Kf", 0.05},
-                          {"J", 0.05}, {"J12", 0.05}}},
-            {"distribution", "uniform"},
-            {"count", 100},
-            {"seed", 1}}},
-          {"frequencies_rad_s",
-           {{"min", 0.1}, {"max", 1000.0}, {"count", 60}, {"spacing", "log"}}}};
+  return {
+      {"plant", {{"type", "stewart_dido"}, {"legs", {leg, leg2}}, {"J12", -0.008}}},
+      {"perturbation",
+       {{"relative",
+         {{"Ke", 0.05},
+          {"KV", 0.05},
+          {"Ks", 0.05},
+          {"Kc", 0.05},
+          {"Kf", 0.05},
+          {"J", 0.05},
+          {"J12", 0.05}}},
+        {"distribution", "uniform"},
+        {"count", 100},
+        {"seed", 1}}},
+      {"frequencies_rad_s", {{"min", 0.1}, {"max", 1000.0}, {"count", 60}, {"spacing", "log"}}}};
 }
 
 template <typename Body>
-json RoundTrip(const json& document, Body* body_out = nullptr, idl::Envelope* envelope_out = nullptr) {
+json RoundTrip(const json& document, Body* body_out = nullptr,
+               idl::Envelope* envelope_out = nullptr) {
   Body body;
   idl::Envelope envelope;
   Encode(document, body, envelope);
@@ -78,11 +84,11 @@ TEST(IdlCodec, MissingKeyStaysMissingSoTheRegistryReportsIt) {
 
 TEST(IdlCodec, ValuesOfTheWrongTypeAndUnknownKeysTravelUnchanged) {
   json request = WeightingRequest();
-  request["plant"]["legs"][0]["R"] = "one ohm";     // wrong type
-  request["plant"]["legs"][1]["KT"] = 1;            // integer where a float belongs
-  request["plant"]["legs"].push_back(42);           // not an object
-  request["perturbation"]["count"] = 1.5;           // float where an integer belongs
-  request["frequencies_rad_s"] = {1.0, 2, 3.0};      // mixed array
+  request["plant"]["legs"][0]["R"] = "one ohm";         // wrong type
+  request["plant"]["legs"][1]["KT"] = 1;                // integer where a float belongs
+  request["plant"]["legs"].push_back(42);               // not an object
+  request["perturbation"]["count"] = 1.5;               // float where an integer belongs
+  request["frequencies_rad_s"] = {1.0, 2, 3.0};         // mixed array
   request["surprise"] = {{"nested", {nullptr, true}}};  // a key the IDL does not know
   idl::WeightingRequestBody body;
   idl::Envelope envelope;
@@ -124,10 +130,10 @@ TEST(IdlCodec, FrdExperimentsAreRectangularTypedArrays) {
 }
 
 TEST(IdlCodec, PlacementResultPolesArePairs) {
-  const json result = {{"poles", {{-1.0, 2.0}, {-1.0, -2.0}, {-3.0, 0.0}}},
-                       {"coefficients", {{"k", 1.0}, {"p0", 2.0}, {"pb0", 3.0}, {"p", {0.1}},
-                                         {"pb", {0.2}}}},
-                       {"theorem2", {{"holds", true}}}};
+  const json result = {
+      {"poles", {{-1.0, 2.0}, {-1.0, -2.0}, {-3.0, 0.0}}},
+      {"coefficients", {{"k", 1.0}, {"p0", 2.0}, {"pb0", 3.0}, {"p", {0.1}}, {"pb", {0.2}}}},
+      {"theorem2", {{"holds", true}}}};
   idl::PlacementResultBody body;
   idl::Envelope envelope;
   const json back = RoundTrip(result, &body, &envelope);

@@ -22,7 +22,8 @@ pid_t Spawn(const std::vector<std::string>& argv, const std::map<std::string, st
   setpgid(0, 0);
   for (const auto& [key, value] : env) setenv(key.c_str(), value.c_str(), 1);
   const int out = open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  const int err = err_path == out_path ? out : open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  const int err =
+      err_path == out_path ? out : open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   dup2(out, 1);
   dup2(err, 2);
   std::vector<char*> args;
@@ -100,8 +101,8 @@ std::string Process::Log() const { return ReadFile(log_path_); }
 RunResult Run(const std::vector<std::string>& argv, const std::map<std::string, std::string>& env,
               std::chrono::seconds timeout) {
   static int counter = 0;
-  const std::string base = "/tmp/rdesign-test-" + std::to_string(getpid()) + "-" +
-                           std::to_string(counter++);
+  const std::string base =
+      "/tmp/rdesign-test-" + std::to_string(getpid()) + "-" + std::to_string(counter++);
   const pid_t pid = Spawn(argv, env, base + ".out", base + ".err");
   RunResult result;
   const auto end = std::chrono::steady_clock::now() + timeout;

@@ -2,6 +2,7 @@
 // rdesign and rdesign-load binaries, and the ServiceClient library in this process) over
 // loopback UDP and over shared memory, each selected by its XML participant profile. Every
 // test process uses its own DDS domain (from its pid) and kills every process it starts.
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -9,8 +10,6 @@
 #include <future>
 #include <set>
 #include <thread>
-
-#include <gtest/gtest.h>
 
 #include "common/service_client.h"
 #include "rdesign/io/design_registry.h"
@@ -55,8 +54,8 @@ class ServiceTest : public ::testing::TestWithParam<std::string> {
   }
   Process StartDaemon(const std::string& binary, const std::string& instance_id,
                       std::vector<std::string> args = {}) {
-    std::vector<std::string> argv = {binary, "--instance-id", instance_id,
-                                     "--status-period-ms", "200"};
+    std::vector<std::string> argv = {binary, "--instance-id", instance_id, "--status-period-ms",
+                                     "200"};
     argv.insert(argv.end(), args.begin(), args.end());
     return Process(argv, Env(), TempPath(instance_id + "-" + std::to_string(++daemons_) + ".log"));
   }
@@ -65,7 +64,8 @@ class ServiceTest : public ::testing::TestWithParam<std::string> {
     client::ClientOptions options;
     options.dds.domain = TestDomain();
     options.dds.profile = profile();
-    options.dds.profiles_file = std::string(RDESIGN_SOURCE_DIR) + "/deploy/rdesign-dds-profiles.xml";
+    options.dds.profiles_file =
+        std::string(RDESIGN_SOURCE_DIR) + "/deploy/rdesign-dds-profiles.xml";
     options.target_instance = target;
     options.failover_timeout_s = failover_timeout_s;
     options.kinds = {"test_sleep"};
@@ -74,9 +74,9 @@ class ServiceTest : public ::testing::TestWithParam<std::string> {
     return created.ok() ? std::move(*created) : nullptr;
   }
   // The instance's last status (waits until it has been seen).
-  std::optional<idl::ServiceStatus> StatusOf(client::ServiceClient& c, const std::string& id,
-                                             std::function<bool(const idl::ServiceStatus&)> until =
-                                                 nullptr) {
+  std::optional<idl::ServiceStatus> StatusOf(
+      client::ServiceClient& c, const std::string& id,
+      std::function<bool(const idl::ServiceStatus&)> until = nullptr) {
     const auto end = std::chrono::steady_clock::now() + 10s;
     while (std::chrono::steady_clock::now() < end) {
       for (const auto& instance : c.Instances()) {
@@ -141,7 +141,8 @@ TEST_P(ServiceTest, ProductExamplesOverRdesignEqualTheLocalPath) {
   for (const auto& [kind, path] : cases) {
     SCOPED_TRACE(path.string());
     const std::string out = TempPath(path.stem().string() + ".remote.json");
-    const RunResult run = rdesign::testing::Run({kBin + "rdesign", kind->name, path.string(), "--output", out,
+    const RunResult run =
+        rdesign::testing::Run({kBin + "rdesign", kind->name, path.string(), "--output", out,
                                "--no-artifacts", "--no-progress"},
                               Env(), 240s);
     auto request = io::ReadJsonFile(path.string());
@@ -166,9 +167,10 @@ TEST_P(ServiceTest, ProductExamplesOverRdesignEqualTheLocalPath) {
     std::ofstream(bad_path) << bad.dump();
     const Status local_error = kind->validate(bad);
     ASSERT_FALSE(local_error.ok());
-    const RunResult bad_run = rdesign::testing::Run({kBin + "rdesign", kind->name, bad_path, "--output",
-                                   TempPath("bad.result.json"), "--no-progress"},
-                                  Env(), 60s);
+    const RunResult bad_run =
+        rdesign::testing::Run({kBin + "rdesign", kind->name, bad_path, "--output",
+                               TempPath("bad.result.json"), "--no-progress"},
+                              Env(), 60s);
     EXPECT_EQ(bad_run.exit_code, 1 + static_cast<int>(local_error.code()));
     EXPECT_NE(bad_run.err.find(local_error.ToString()), std::string::npos) << bad_run.err;
     EXPECT_TRUE(daemon.running());
@@ -250,9 +252,11 @@ TEST_P(ServiceTest, FullQueueAnswersResourceExhausted) {
   Process daemon = StartDaemon(kTestDaemon, "svc", {"--workers", "1", "--queue", "1"});
   auto client = Client();
   ASSERT_TRUE(client->WaitForInstance("test_sleep", 15s));
-  auto running = std::async(std::launch::async, [&] { return client->Call("test_sleep", Sleep(1, 1500)); });
+  auto running =
+      std::async(std::launch::async, [&] { return client->Call("test_sleep", Sleep(1, 1500)); });
   ASSERT_TRUE(StatusOf(*client, "svc", [](const auto& s) { return s.in_flight() == 1; }));
-  auto queued = std::async(std::launch::async, [&] { return client->Call("test_sleep", Sleep(2, 0)); });
+  auto queued =
+      std::async(std::launch::async, [&] { return client->Call("test_sleep", Sleep(2, 0)); });
   ASSERT_TRUE(StatusOf(*client, "svc", [](const auto& s) { return s.queue_depth() == 1; }));
   const client::CallResult rejected = client->Call("test_sleep", Sleep(3, 0));
   EXPECT_EQ(rejected.status.code(), StatusCode::kResourceExhausted) << rejected.status.ToString();
@@ -269,7 +273,8 @@ TEST_P(ServiceTest, EightClientsTimesHundredRequestsLoseAndDuplicateNothing) {
   Process daemon = StartDaemon(kTestDaemon, "svc", {"--workers", "2"});
   const std::string request = TempPath("sleep.request.json");
   std::ofstream(request) << Sleep(1.25, 0).dump();
-  const RunResult run = rdesign::testing::Run({kBin + "rdesign-load", "--clients", "8", "--requests", "100",
+  const RunResult run =
+      rdesign::testing::Run({kBin + "rdesign-load", "--clients", "8", "--requests", "100",
                              "--request", "test_sleep=" + request, "--verify", "--timeout", "60"},
                             Env(), 180s);
   const json report = LoadReport(run);
@@ -359,8 +364,8 @@ TEST_P(ServiceTest, ClientKilledMidRequestLeavesTheServiceHealthy) {
 }
 
 TEST_P(ServiceTest, StopRejectsQueuedAndRunningRequestsWithShuttingDown) {
-  Process daemon = StartDaemon(kTestDaemon, "svc",
-                               {"--workers", "1", "--queue", "4", "--drain-timeout", "0.3"});
+  Process daemon =
+      StartDaemon(kTestDaemon, "svc", {"--workers", "1", "--queue", "4", "--drain-timeout", "0.3"});
   auto client = Client("", 2);
   ASSERT_TRUE(client->WaitForInstance("test_sleep", 15s));
   client::CallOptions no_retry;
@@ -374,7 +379,8 @@ TEST_P(ServiceTest, StopRejectsQueuedAndRunningRequestsWithShuttingDown) {
   daemon.Signal(SIGTERM);
   const client::CallResult queued_reply = queued.get();
   const client::CallResult running_reply = running.get();
-  EXPECT_EQ(queued_reply.status.code(), StatusCode::kShuttingDown) << queued_reply.status.ToString();
+  EXPECT_EQ(queued_reply.status.code(), StatusCode::kShuttingDown)
+      << queued_reply.status.ToString();
   EXPECT_EQ(running_reply.status.code(), StatusCode::kShuttingDown)
       << running_reply.status.ToString();
   const std::optional<int> exit_code = daemon.Wait(10s);
@@ -412,7 +418,8 @@ TEST_P(ServiceTest, RequestsAddressedToOneInstanceAreComputedOnlyThere) {
   }
   const std::string request = TempPath("sleep.request.json");
   std::ofstream(request) << Sleep(1, 2).dump();
-  const RunResult run = rdesign::testing::Run({kBin + "rdesign-load", "--clients", "6", "--requests", "10",
+  const RunResult run =
+      rdesign::testing::Run({kBin + "rdesign-load", "--clients", "6", "--requests", "10",
                              "--request", "test_sleep=" + request},
                             Env(), 120s);
   const json report = LoadReport(run);
@@ -454,8 +461,7 @@ TEST_P(ServiceTest, ProgressOfALongRequestReachesTheClient) {
   EXPECT_GT(fractions.back(), 0.5);
 }
 
-INSTANTIATE_TEST_SUITE_P(Transports, ServiceTest,
-                         ::testing::Values("rdesign_udp", "rdesign_shm"),
+INSTANTIATE_TEST_SUITE_P(Transports, ServiceTest, ::testing::Values("rdesign_udp", "rdesign_shm"),
                          [](const auto& info) {
                            return info.param == "rdesign_udp" ? std::string("Udp")
                                                               : std::string("Shm");

@@ -53,8 +53,9 @@ io::DesignKind TestSleepKind() {
     const auto end = start + std::chrono::microseconds(static_cast<long>(parsed.sleep_ms * 1e3));
     while (std::chrono::steady_clock::now() < end) {
       RDESIGN_RETURN_IF_ERROR(control.Check("test_sleep"));
-      const double done = std::chrono::duration<double, std::milli>(
-                              std::chrono::steady_clock::now() - start).count();
+      const double done =
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+              .count();
       control.Report(done / parsed.sleep_ms, "sleeping");
       std::this_thread::sleep_for(std::chrono::milliseconds(2));
     }
@@ -67,8 +68,8 @@ io::DesignKind TestSleepKind() {
     result["doubled"] = 2 * parsed.value;
     result["sum"] = sum;
     result["payload"] = parsed.payload;
-    result["timing_ms"] = std::chrono::duration<double, std::milli>(
-                              std::chrono::steady_clock::now() - start).count();
+    result["timing_ms"] =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     return result;
   };
   kind.write_artifacts = nullptr;
