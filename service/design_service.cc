@@ -79,10 +79,9 @@ Status DesignService::Start() {
       participant_->GetTopic(dds::kCancelTopic, fdds::TypeSupport(new idl::CancelPubSubType()));
   status_writer_ = participant_->CreateWriter(status_topic, "rdesign_status_writer", nullptr);
   progress_writer_ = participant_->CreateWriter(progress_topic, "rdesign_progress_writer", nullptr);
-  cancel_filter_ =
-      participant_->CreateFilter(std::string(dds::kCancelTopic) + "/for/" + options_.instance_id,
-                                 cancel_topic, "target_instance = %0 OR target_instance = %1",
-                                 {dds::SqlString(options_.instance_id), dds::SqlString("")});
+  cancel_filter_ = participant_->CreateFilter(
+      std::string(dds::kCancelTopic) + "/for/" + options_.instance_id, cancel_topic,
+      "target_instance", {dds::SqlString(options_.instance_id), dds::SqlString("")});
   cancel_listener_.on_data = wake;
   cancel_reader_ =
       participant_->CreateReader(cancel_filter_, "rdesign_cancel_reader", &cancel_listener_);

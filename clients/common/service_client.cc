@@ -56,8 +56,8 @@ StatusOr<std::unique_ptr<ServiceClient>> ServiceClient::Create(ClientOptions opt
   self->status_reader_ = self->participant_->CreateReader(status_topic, "rdesign_status_reader",
                                                           &self->status_listener_);
   self->progress_filter_ = self->participant_->CreateFilter(
-      std::string(dds::kProgressTopic) + "/for/" + options.client_id, progress_topic,
-      "client_id = %0", {dds::SqlString(options.client_id)});
+      std::string(dds::kProgressTopic) + "/for/" + options.client_id, progress_topic, "client_id",
+      {dds::SqlString(options.client_id)});
   self->progress_listener_.on_data = [raw] { raw->OnProgress(); };
   self->progress_reader_ = self->participant_->CreateReader(
       self->progress_filter_, "rdesign_progress_reader", &self->progress_listener_);

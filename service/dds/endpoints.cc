@@ -110,8 +110,7 @@ class TypedServerEndpoint final : public ServerEndpoint {
     // the same addressed request (issue 6).
     filter_ =
         participant_.CreateFilter(RequestTopicName(kind) + "/for/" + instance_id, request_topic,
-                                  "header.target_instance = %0 OR header.target_instance = %1",
-                                  {SqlString(instance_id), SqlString("")});
+                                  "target_instance", {SqlString(instance_id), SqlString("")});
     if (filter_ == nullptr) return Unavailable("cannot create the " + kind + " request filter");
     request_listener_.on_data = std::move(on_request);
     reader_ = participant_.CreateReader(filter_, "rdesign_request_reader", &request_listener_);
@@ -176,9 +175,9 @@ class TypedClientEndpoint final : public ClientEndpoint {
     if (request_topic == nullptr || reply_topic == nullptr) {
       return Unavailable("cannot create the " + kind + " topics");
     }
-    // Replies for this client only (evaluated writer-side where Fast DDS can).
+    // Replies for this client only (evaluated on this reader, dds/field_filter.h).
     filter_ = participant_.CreateFilter(ReplyTopicName(kind) + "/for/" + client_id, reply_topic,
-                                        "header.client_id = %0", {SqlString(client_id)});
+                                        "client_id", {SqlString(client_id)});
     if (filter_ == nullptr) return Unavailable("cannot create the " + kind + " reply filter");
     reply_listener_.on_data = std::move(on_reply);
     writer_ =

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 
+#include "dds/field_filter.h"
 #include "rdesignTypeObject.h"
 
 namespace rdesign::dds {
@@ -36,6 +37,10 @@ StatusOr<std::unique_ptr<Participant>> Participant::Create(const DdsOptions& opt
                        "\" on domain " + std::to_string(options.domain) +
                        " (profiles: " + options.profiles_file + ")");
   }
+  if (self->participant_->register_content_filter_factory(
+          kFieldFilterClass, FieldFilterFactory()) != ReturnCode_t::RETCODE_OK) {
+    return Unavailable("cannot register the rdesign content filter");
+  }
   self->publisher_ = self->participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   self->subscriber_ = self->participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
   if (self->publisher_ == nullptr || self->subscriber_ == nullptr) {
@@ -66,8 +71,8 @@ fdds::ContentFilteredTopic* Participant::CreateFilter(const std::string& name, f
                                                       const std::string& expression,
                                                       const std::vector<std::string>& parameters) {
   std::lock_guard<std::mutex> lock(mutex_);
-  fdds::ContentFilteredTopic* filtered =
-      participant_->create_contentfilteredtopic(name, topic, expression, parameters);
+  fdds::ContentFilteredTopic* filtered = participant_->create_contentfilteredtopic(
+      name, topic, expression, parameters, kFieldFilterClass);
   if (filtered == nullptr) spdlog::error("content filter rejected: {} on {}", expression, name);
   return filtered;
 }

@@ -35,7 +35,9 @@ class Participant {
   // The topic `topic_name` of type `type` (registered under its own name on first use).
   eprosima::fastdds::dds::Topic* GetTopic(const std::string& topic_name,
                                           eprosima::fastdds::dds::TypeSupport type);
-  // A DDS-SQL filter on `topic`; nullptr (logged) if Fast DDS rejects the expression.
+  // A content filter on `topic` (class RDESIGN_FIELDS, dds/field_filter.h: expression
+  // "client_id" or "target_instance", parameters the accepted values); nullptr (logged) if
+  // Fast DDS rejects it.
   eprosima::fastdds::dds::ContentFilteredTopic* CreateFilter(
       const std::string& name, eprosima::fastdds::dds::Topic* topic, const std::string& expression,
       const std::vector<std::string>& parameters);
