@@ -40,8 +40,10 @@ for request in examples/*.request.json; do
   echo "== $kind: $request"
   if $BIN/rdesign "$kind" "$request" --output "$OUT/$name.result.json" \
       --failover-timeout 30 --no-progress; then
-    # The result's one-line summary (results are written with two-space indentation).
-    grep -m1 '^  "summary"' "$OUT/$name.result.json" | sed 's/^  "summary": /   summary: /' || true
+    # The result's one-line summary: the top-level one, else the first nested one (placement's
+    # design summary). Results are written with two-space indentation.
+    { grep -m1 '^  "summary"' "$OUT/$name.result.json" || grep -m1 '"summary"' "$OUT/$name.result.json"; } |
+      sed 's/^ *"summary": /   summary: /' || true
   else
     failed=1
   fi
