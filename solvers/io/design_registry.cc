@@ -23,20 +23,24 @@ const DesignKind* FindDesignKind(std::string_view name) {
   return nullptr;
 }
 
-Status ValidateDesign(std::string_view kind_name, const nlohmann::json& request) {
+namespace {
+StatusOr<const DesignKind*> RequireDesignKind(std::string_view kind_name) {
   const DesignKind* kind = FindDesignKind(kind_name);
   if (kind == nullptr) {
     return InvalidArgument("$", "unknown request kind \"" + std::string(kind_name) + "\"");
   }
+  return kind;
+}
+}  // namespace
+
+Status ValidateDesign(std::string_view kind_name, const nlohmann::json& request) {
+  RDESIGN_ASSIGN_OR_RETURN(const DesignKind* kind, RequireDesignKind(kind_name));
   return kind->validate(request);
 }
 
 StatusOr<nlohmann::json> RunDesign(std::string_view kind_name, const nlohmann::json& request,
                                    const RunControl& control) {
-  const DesignKind* kind = FindDesignKind(kind_name);
-  if (kind == nullptr) {
-    return InvalidArgument("$", "unknown request kind \"" + std::string(kind_name) + "\"");
-  }
+  RDESIGN_ASSIGN_OR_RETURN(const DesignKind* kind, RequireDesignKind(kind_name));
   return kind->run(request, control);
 }
 
