@@ -23,6 +23,18 @@ std::string EscapeToken(const std::string& key) {
   return out;
 }
 
+// A JSON pointer array index: digits only, no leading zero, fits in size_t.
+bool ParseIndex(const std::string& token, std::size_t* index) {
+  if (token.empty() || token.size() > 18 || (token.size() > 1 && token[0] == '0')) return false;
+  std::size_t value = 0;
+  for (char c : token) {
+    if (c < '0' || c > '9') return false;
+    value = value * 10 + static_cast<std::size_t>(c - '0');
+  }
+  *index = value;
+  return true;
+}
+
 // ---- field tables ------------------------------------------------------------------------
 
 template <typename V>
@@ -664,35 +676,86 @@ bool EncodeValue(const json& j, const std::string& pointer, idl::Theorem2Conditi
 }
 
 // ---- decode: IDL -> JSON ------------------------------------------------------------------
+// A received sample is hostile until proven otherwise: every size in it is checked against the
+// data actually present before anything is allocated, and the JSON built from one sample is
+// bounded by DecodeLimits::max_nodes.
 
 struct DecodeError {
   std::string pointer;
   std::string message;
 };
 
-json DecodeValue(const double& x, const std::string&) { return x; }
-json DecodeValue(const std::int64_t& x, const std::string&) {
+struct DecodeState {
+  std::size_t max_nodes;
+  std::size_t nodes = 0;
+  // Accounts for `count` more JSON values; refuses the sample past the budget.
+  void Charge(std::size_t count, const std::string& pointer) {
+    if (count > max_nodes - nodes) {
+      throw DecodeError{pointer, "sample decodes to more than " + std::to_string(max_nodes) +
+                                     " JSON values (DecodeLimits::max_nodes)"};
+    }
+    nodes += count;
+  }
+};
+
+json DecodeValue(const double& x, const std::string& pointer, DecodeState& state) {
+  state.Charge(1, pointer);
+  return x;
+}
+json DecodeValue(const std::int64_t& x, const std::string& pointer, DecodeState& state) {
+  state.Charge(1, pointer);
   return x >= 0 ? json(static_cast<std::uint64_t>(x)) : json(x);
 }
-json DecodeValue(const std::string& x, const std::string&) { return x; }
-json DecodeValue(const bool& x, const std::string&) { return x; }
-json DecodeValue(const std::vector<double>& x, const std::string&) { return x; }
-json DecodeValue(const std::vector<std::int64_t>& x, const std::string&) {
+json DecodeValue(const std::string& x, const std::string& pointer, DecodeState& state) {
+  state.Charge(1, pointer);
+  return x;
+}
+json DecodeValue(const bool& x, const std::string& pointer, DecodeState& state) {
+  state.Charge(1, pointer);
+  return x;
+}
+json DecodeValue(const std::vector<double>& x, const std::string& pointer, DecodeState& state) {
+  state.Charge(1 + x.size(), pointer);
+  return x;
+}
+json DecodeValue(const std::vector<std::int64_t>& x, const std::string& pointer,
+                 DecodeState& state) {
+  state.Charge(1 + x.size(), pointer);
   json out = json::array();
   for (std::int64_t v : x) out.push_back(v >= 0 ? json(static_cast<std::uint64_t>(v)) : json(v));
   return out;
 }
-json DecodeValue(const std::vector<std::string>& x, const std::string&) { return x; }
-json DecodeValue(const idl::Complex& x, const std::string&) {
+json DecodeValue(const std::vector<std::string>& x, const std::string& pointer,
+                 DecodeState& state) {
+  state.Charge(1 + x.size(), pointer);
+  return x;
+}
+json DecodeValue(const idl::Complex& x, const std::string& pointer, DecodeState& state) {
+  state.Charge(3, pointer);
   return json::array({x.re(), x.im()});
 }
-json DecodeValue(const idl::Array3& x, const std::string& pointer) {
+// The sizes must describe exactly the values present: each size at least 1 and at most the
+// value count (all 0 for no values), their product (computed without overflow) equal to the
+// count. A sample can then never make the decoder build more than 3 x count values.
+json DecodeValue(const idl::Array3& x, const std::string& pointer, DecodeState& state) {
   const std::size_t n0 = x.n0(), n1 = x.n1(), n2 = x.n2();
-  if (n0 * n1 * n2 != x.values().size()) {
-    throw DecodeError{pointer, "Array3 sizes " + std::to_string(n0) + "x" + std::to_string(n1) +
-                                   "x" + std::to_string(n2) + " do not match its " +
-                                   std::to_string(x.values().size()) + " values"};
+  const std::size_t count = x.values().size();
+  const auto refuse = [&](const std::string& why) {
+    return DecodeError{pointer, "Array3 sizes " + std::to_string(n0) + "x" + std::to_string(n1) +
+                                    "x" + std::to_string(n2) + " do not match its " +
+                                    std::to_string(count) + " values (" + why + ")"};
+  };
+  if (count == 0) {
+    if (n0 != 0 || n1 != 0 || n2 != 0) throw refuse("no values, so every size must be 0");
+    state.Charge(1, pointer);
+    return json::array();
   }
+  if (n0 == 0 || n1 == 0 || n2 == 0) throw refuse("a size is 0");
+  if (n0 > count || n1 > count || n2 > count) throw refuse("a size exceeds the value count");
+  if (n0 * n1 > count || n0 * n1 * n2 != count) {  // n0, n1 <= count < 2^32: no overflow
+    throw refuse("the product of the sizes is not the value count");
+  }
+  state.Charge(1 + n0 + n0 * n1 + count, pointer);
   json out = json::array();
   std::size_t k = 0;
   for (std::size_t a = 0; a < n0; ++a) {
@@ -707,58 +770,92 @@ json DecodeValue(const idl::Array3& x, const std::string& pointer) {
   return out;
 }
 template <typename S, std::enable_if_t<HasTable<S>::value, int> = 0>
-json DecodeValue(const S& x, const std::string& pointer);
+json DecodeValue(const S& x, const std::string& pointer, DecodeState& state);
 template <typename S>
-json DecodeValue(const std::vector<S>& x, const std::string& pointer);
-json DecodeValue(const idl::Frequencies& x, const std::string& pointer);
-json DecodeValue(const idl::StringMap& x, const std::string& pointer);
-json DecodeValue(const idl::Theorem2Conditions& x, const std::string& pointer);
+json DecodeValue(const std::vector<S>& x, const std::string& pointer, DecodeState& state);
+json DecodeValue(const idl::Frequencies& x, const std::string& pointer, DecodeState& state);
+json DecodeValue(const idl::StringMap& x, const std::string& pointer, DecodeState& state);
+json DecodeValue(const idl::Theorem2Conditions& x, const std::string& pointer, DecodeState& state);
 
 class ObjectDecoder {
  public:
-  explicit ObjectDecoder(std::string pointer) : pointer_(std::move(pointer)) {}
+  ObjectDecoder(std::string pointer, DecodeState& state)
+      : pointer_(std::move(pointer)), state_(state) {}
   template <typename F>
   void operator()(const char* key, F& field) {
-    object_[key] = DecodeValue(field, pointer_ + "/" + EscapeToken(key));
+    object_[key] = DecodeValue(field, pointer_ + "/" + EscapeToken(key), state_);
   }
   json Take() { return std::move(object_); }
 
  private:
   std::string pointer_;
+  DecodeState& state_;
   json object_ = json::object();
 };
 
 template <typename S, std::enable_if_t<HasTable<S>::value, int>>
-json DecodeValue(const S& x, const std::string& pointer) {
-  ObjectDecoder decoder(pointer);
+json DecodeValue(const S& x, const std::string& pointer, DecodeState& state) {
+  state.Charge(1, pointer);
+  ObjectDecoder decoder(pointer, state);
   Visit(decoder, const_cast<S&>(x));  // the table is shared with the encoder; read only here
   return decoder.Take();
 }
 template <typename S>
-json DecodeValue(const std::vector<S>& x, const std::string& pointer) {
+json DecodeValue(const std::vector<S>& x, const std::string& pointer, DecodeState& state) {
+  state.Charge(1, pointer);
   json out = json::array();
   for (std::size_t i = 0; i < x.size(); ++i) {
-    out.push_back(DecodeValue(x[i], pointer + "/" + std::to_string(i)));
+    out.push_back(DecodeValue(x[i], pointer + "/" + std::to_string(i), state));
   }
   return out;
 }
-json DecodeValue(const idl::Frequencies& x, const std::string& pointer) {
-  return x.is_grid() ? DecodeValue(x.grid(), pointer) : DecodeValue(x.values(), pointer);
+json DecodeValue(const idl::Frequencies& x, const std::string& pointer, DecodeState& state) {
+  return x.is_grid() ? DecodeValue(x.grid(), pointer, state)
+                     : DecodeValue(x.values(), pointer, state);
 }
 
 template <typename Entry>
-json DecodeMap(const std::vector<Entry>& entries, const std::string& pointer) {
+json DecodeMap(const std::vector<Entry>& entries, const std::string& pointer, DecodeState& state) {
+  state.Charge(1, pointer);
   json out = json::object();
   for (const auto& entry : entries) {
-    out[entry.key()] = DecodeValue(entry.value(), pointer + "/" + EscapeToken(entry.key()));
+    out[entry.key()] = DecodeValue(entry.value(), pointer + "/" + EscapeToken(entry.key()), state);
   }
   return out;
 }
-json DecodeValue(const idl::StringMap& x, const std::string& pointer) {
-  return DecodeMap(x.entries(), pointer);
+json DecodeValue(const idl::StringMap& x, const std::string& pointer, DecodeState& state) {
+  return DecodeMap(x.entries(), pointer, state);
 }
-json DecodeValue(const idl::Theorem2Conditions& x, const std::string& pointer) {
-  return DecodeMap(x.entries(), pointer);
+json DecodeValue(const idl::Theorem2Conditions& x, const std::string& pointer, DecodeState& state) {
+  return DecodeMap(x.entries(), pointer, state);
+}
+
+// The value at `pointer` in `document`, never creating anything: json_pointer's operator[]
+// would resize an array to any index a sample names ("/legs/4000000000/R"). Throws
+// DecodeError for a pointer that leads nowhere.
+json& ExistingValue(json& document, const json::json_pointer& pointer,
+                    const std::string& pointer_text) {
+  std::vector<std::string> tokens;
+  for (json::json_pointer rest = pointer; !rest.empty(); rest.pop_back()) {
+    tokens.push_back(rest.back());
+  }
+  json* at = &document;
+  for (auto it = tokens.rbegin(); it != tokens.rend(); ++it) {
+    if (at->is_object()) {
+      const auto member = at->find(*it);
+      if (member == at->end()) throw DecodeError{pointer_text, "pointer into a missing member"};
+      at = &*member;
+    } else if (at->is_array()) {
+      std::size_t index = 0;
+      if (!ParseIndex(*it, &index) || index >= at->size()) {
+        throw DecodeError{pointer_text, "pointer past the end of an array"};
+      }
+      at = &(*at)[index];
+    } else {
+      throw DecodeError{pointer_text, "pointer into a scalar"};
+    }
+  }
+  return *at;
 }
 
 }  // namespace
@@ -795,37 +892,40 @@ void Encode(const nlohmann::json& document, Body& body, idl::Envelope& envelope)
 }
 
 template <typename Body>
-StatusOr<nlohmann::json> Decode(const Body& body, const idl::Envelope& envelope) {
+StatusOr<nlohmann::json> Decode(const Body& body, const idl::Envelope& envelope,
+                                const DecodeLimits& limits) {
   try {
-    json document = DecodeValue(body, "");
+    DecodeState state{limits.max_nodes};
+    json document = DecodeValue(body, "", state);
     for (const auto& pointer : envelope.absent()) {
       const json::json_pointer p(pointer);
       if (p.empty()) continue;
-      const std::string last = p.back();
-      json& parent = document.at(p.parent_pointer());
+      json& parent = ExistingValue(document, p.parent_pointer(), pointer);
       if (!parent.is_object()) {
         return InvalidArgument(PointerToPath(pointer), "absent-field pointer into a non-object");
       }
-      parent.erase(last);
+      parent.erase(p.back());
     }
     for (const auto& extension : envelope.extensions()) {
+      // FromTree builds one JSON value per node (and checks the counts against the nodes).
+      state.Charge(extension.value().size(), extension.pointer());
       RDESIGN_ASSIGN_OR_RETURN(json value, FromTree(extension.value()));
       if (extension.pointer().empty()) {
         document = std::move(value);
-      } else {
-        const json::json_pointer p(extension.pointer());
-        json& parent = document[p.parent_pointer()];
-        if (parent.is_array()) {
-          const std::size_t index = std::stoul(p.back());
-          if (index >= parent.size()) {
-            return InvalidArgument(PointerToPath(extension.pointer()), "index past the array");
-          }
-          parent[index] = std::move(value);
-        } else if (parent.is_object() || parent.is_null()) {
-          parent[p.back()] = std::move(value);
-        } else {
-          return InvalidArgument(PointerToPath(extension.pointer()), "extension under a scalar");
+        continue;
+      }
+      const json::json_pointer p(extension.pointer());
+      json& parent = ExistingValue(document, p.parent_pointer(), extension.pointer());
+      if (parent.is_array()) {
+        std::size_t index = 0;
+        if (!ParseIndex(p.back(), &index) || index >= parent.size()) {
+          return InvalidArgument(PointerToPath(extension.pointer()), "index past the array");
         }
+        parent[index] = std::move(value);
+      } else if (parent.is_object() || parent.is_null()) {
+        parent[p.back()] = std::move(value);
+      } else {
+        return InvalidArgument(PointerToPath(extension.pointer()), "extension under a scalar");
       }
     }
     return document;
@@ -836,9 +936,16 @@ StatusOr<nlohmann::json> Decode(const Body& body, const idl::Envelope& envelope)
   }
 }
 
-#define RDESIGN_CODEC_INSTANTIATE(Body)                                     \
-  template void Encode<Body>(const nlohmann::json&, Body&, idl::Envelope&); \
-  template StatusOr<nlohmann::json> Decode<Body>(const Body&, const idl::Envelope&);
+template <typename Body>
+StatusOr<nlohmann::json> Decode(const Body& body, const idl::Envelope& envelope) {
+  return Decode(body, envelope, DecodeLimits());
+}
+
+#define RDESIGN_CODEC_INSTANTIATE(Body)                                              \
+  template void Encode<Body>(const nlohmann::json&, Body&, idl::Envelope&);          \
+  template StatusOr<nlohmann::json> Decode<Body>(const Body&, const idl::Envelope&); \
+  template StatusOr<nlohmann::json> Decode<Body>(const Body&, const idl::Envelope&,  \
+                                                 const DecodeLimits&);
 RDESIGN_CODEC_INSTANTIATE(idl::WeightingRequestBody)
 RDESIGN_CODEC_INSTANTIATE(idl::WeightingResultBody)
 RDESIGN_CODEC_INSTANTIATE(idl::PlacementRequestBody)

@@ -8,6 +8,7 @@
 // client read, and the client writes the very result the service computed.
 #pragma once
 
+#include <cstddef>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -28,11 +29,25 @@ struct NoBody {};
 template <typename Body>
 void Encode(const nlohmann::json& document, Body& body, idl::Envelope& envelope);
 
+// Bounds on what one received sample may decode to.
+struct DecodeLimits {
+  // JSON values (objects, arrays, scalars, array elements) one document may have, typed
+  // fields and value trees together. Default 4194304 (2^22): the largest example result has
+  // well under 10^5; the typical wire cost of a value is 8 bytes, so this admits any sample a
+  // default Fast DDS payload pool would carry while keeping a hostile one to a few hundred MB.
+  std::size_t max_nodes = std::size_t{1} << 22;
+};
+
 // INVALID_ARGUMENT (at the JSON path of the field) for a sample that is not well formed, e.g.
-// an Array3 whose sizes do not multiply to its length or an extension pointer that does not
-// parse; never throws.
+// an Array3 whose sizes do not describe exactly its values (a 0 size with values, a size
+// larger than the value count, a product that is not the count), an extension or absent-field
+// pointer that does not parse or leads nowhere, or more than `limits.max_nodes` JSON values.
+// Every size is checked against the data present before anything is built; never throws.
 template <typename Body>
 StatusOr<nlohmann::json> Decode(const Body& body, const idl::Envelope& envelope);
+template <typename Body>
+StatusOr<nlohmann::json> Decode(const Body& body, const idl::Envelope& envelope,
+                                const DecodeLimits& limits);
 
 // "$.plant.legs[0].R" for the pointer "/plant/legs/0/R".
 std::string PointerToPath(const std::string& pointer);

@@ -2,16 +2,62 @@
 // exact document (number types included), through CDR serialisation too.
 #include <fastdds/rtps/common/SerializedPayload.h>
 #include <gtest/gtest.h>
+#include <malloc.h>
 
+#include <atomic>
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <new>
 
 #include "codec/codec.h"
 #include "rdesign/io/design_registry.h"
 #include "rdesign/io/json_cursor.h"
 #include "rdesignPubSubTypes.h"
 
+// Heap accounting for "no huge allocation": every operator new of this binary is counted;
+// while a cap is armed, an allocation that would take the live bytes past it throws
+// bad_alloc instead of taking the machine's memory.
+namespace {
+std::atomic<std::size_t> g_live_bytes{0};
+std::atomic<std::size_t> g_peak_bytes{0};
+std::atomic<std::size_t> g_cap_bytes{SIZE_MAX};
+}  // namespace
+
+void* operator new(std::size_t size) {
+  if (size > g_cap_bytes.load() || g_live_bytes.load() > g_cap_bytes.load() - size) {
+    throw std::bad_alloc();
+  }
+  void* p = std::malloc(size == 0 ? 1 : size);
+  if (p == nullptr) throw std::bad_alloc();
+  const std::size_t live = g_live_bytes += malloc_usable_size(p);
+  std::size_t peak = g_peak_bytes.load();
+  while (live > peak && !g_peak_bytes.compare_exchange_weak(peak, live)) {
+  }
+  return p;
+}
+void operator delete(void* p) noexcept {
+  if (p == nullptr) return;
+  g_live_bytes -= malloc_usable_size(p);
+  std::free(p);
+}
+void operator delete(void* p, std::size_t) noexcept { operator delete(p); }
+
 namespace rdesign::idl_codec {
 namespace {
+
+// Runs `decode` with at most `cap` new heap bytes; returns the peak of new bytes it held.
+template <typename F>
+std::size_t PeakHeapBytes(std::size_t cap, F&& decode) {
+  const std::size_t before = g_live_bytes.load();
+  g_peak_bytes = before;
+  g_cap_bytes = before + cap;
+  decode();
+  g_cap_bytes = SIZE_MAX;
+  return g_peak_bytes.load() - before;
+}
 
 using nlohmann::json;
 
@@ -257,6 +303,129 @@ TEST(IdlCodec, EveryWeightingAndPlacementExampleAndResultTravelsTypedAndExact) {
     }
   }
   EXPECT_GE(checked, 2);
+}
+
+// notes/requests-from-issue6.md #10: sizes in a received sample are checked against the
+// values present before anything is built.
+TEST(IdlCodec, Array3WhoseSizesDoNotDescribeItsValuesIsRefusedWithoutAllocating) {
+  struct Case {
+    std::uint32_t n0, n1, n2;
+    std::size_t values;
+  };
+  const Case cases[] = {
+      {4000000000u, 4000000000u, 0u, 0},  // product 0 == no values, but 1.6e19 planes/rows
+      {65536u, 65536u, 0u, 0},            // a zero size, huge others
+      {2147483648u, 2147483648u, 4u, 0},  // product 2^64 wraps to 0
+      {1000000u, 0u, 1u, 3},              // a zero size with values
+      {3000000u, 1u, 1u, 3},              // a size above the value count
+      {2u, 2u, 2u, 3},                    // product != count
+      {0u, 0u, 0u, 1},                    // a value without sizes
+  };
+  for (const Case& c : cases) {
+    idl::DiagnoseRequestBody body;
+    idl::FrdExperiment experiment;
+    experiment.re().n0(c.n0);
+    experiment.re().n1(c.n1);
+    experiment.re().n2(c.n2);
+    experiment.re().values(std::vector<double>(c.values, 1.0));
+    body.measured().experiments().push_back(experiment);
+    StatusOr<json> decoded = Status::Ok();
+    const std::size_t peak = PeakHeapBytes(64u << 20, [&] { decoded = Decode(body, {}); });
+    SCOPED_TRACE(std::to_string(c.n0) + "x" + std::to_string(c.n1) + "x" + std::to_string(c.n2));
+    ASSERT_FALSE(decoded.ok());
+    EXPECT_EQ(decoded.status().code(), StatusCode::kInvalidArgument);
+    EXPECT_EQ(decoded.status().field_path(), "$.measured.experiments[0].re");
+    EXPECT_NE(decoded.status().message().find("Array3 sizes"), std::string::npos)
+        << decoded.status().ToString();
+    EXPECT_LT(peak, 1u << 20);
+  }
+  // The consistent shape next to them still decodes.
+  idl::DiagnoseRequestBody good;
+  idl::FrdExperiment experiment;
+  experiment.re().n0(1);
+  experiment.re().n1(2);
+  experiment.re().n2(3);
+  experiment.re().values({1.0, 2.0, 3.0, 4.0, 5.0, 6.0});
+  good.measured().experiments().push_back(experiment);
+  auto decoded = Decode(good, {});
+  ASSERT_TRUE(decoded.ok()) << decoded.status().ToString();
+  EXPECT_EQ((*decoded)["measured"]["experiments"][0]["re"],
+            json::parse("[[[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]]]"));
+}
+
+// The fuzzer's 7 KB sample (tests/fuzz/corpus/idl/oom_array3_diagnose.cdr, selector byte 2 =
+// DiagnoseRequest) once made the decoder allocate > 2 GiB.
+TEST(IdlCodec, FuzzerArray3SampleIsRefusedWithItsFieldPath) {
+  std::ifstream in(
+      std::string(RDESIGN_SOURCE_DIR) + "/tests/fuzz/corpus/idl/oom_array3_diagnose.cdr",
+      std::ios::binary);
+  ASSERT_TRUE(in) << "corpus file missing";
+  const std::vector<char> bytes((std::istreambuf_iterator<char>(in)),
+                                std::istreambuf_iterator<char>());
+  ASSERT_GT(bytes.size(), 1u);
+  ASSERT_EQ(bytes[0] % 4, 2);
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<uint32_t>(bytes.size() - 1));
+  std::memcpy(payload.data, bytes.data() + 1, bytes.size() - 1);
+  payload.length = static_cast<uint32_t>(bytes.size() - 1);
+  idl::DiagnoseRequestPubSubType type;
+  idl::DiagnoseRequest sample;
+  ASSERT_TRUE(type.deserialize(&payload, &sample));
+  StatusOr<json> decoded = Status::Ok();
+  const std::size_t peak =
+      PeakHeapBytes(64u << 20, [&] { decoded = Decode(sample.body(), sample.envelope()); });
+  ASSERT_FALSE(decoded.ok());
+  EXPECT_EQ(decoded.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(decoded.status().field_path().rfind("$.measured.experiments[", 0), 0u)
+      << decoded.status().ToString();
+  EXPECT_LT(peak, 1u << 20);
+}
+
+TEST(IdlCodec, ExtensionPointerPastATypedArrayIsRefusedWithoutGrowingIt) {
+  idl::WeightingRequestBody body;
+  idl::Envelope envelope;
+  Encode(WeightingRequest(), body, envelope);
+  idl::Extension extension;
+  extension.pointer("/plant/legs/4000000000/R");  // json_pointer's [] would resize legs
+  extension.value(ToTree(json(1)));
+  envelope.extensions().push_back(extension);
+  StatusOr<json> decoded = Status::Ok();
+  const std::size_t peak = PeakHeapBytes(64u << 20, [&] { decoded = Decode(body, envelope); });
+  ASSERT_FALSE(decoded.ok());
+  EXPECT_EQ(decoded.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(decoded.status().field_path(), "$.plant.legs[4000000000].R");
+  EXPECT_LT(peak, 1u << 20);
+  // Same for an absent-field pointer.
+  idl::Envelope absent;
+  absent.absent().push_back("/plant/legs/4000000000/R");
+  decoded = Decode(body, absent);
+  ASSERT_FALSE(decoded.ok());
+  EXPECT_EQ(decoded.status().field_path(), "$.plant.legs[4000000000].R");
+}
+
+TEST(IdlCodec, DocumentLargerThanTheNodeBudgetIsRefused) {
+  idl::WeightingRequestBody body;
+  idl::Envelope envelope;
+  Encode(WeightingRequest(), body, envelope);
+  ASSERT_TRUE(Decode(body, envelope).ok());
+  DecodeLimits limits;
+  limits.max_nodes = 20;  // the request has about 60 values
+  auto decoded = Decode(body, envelope, limits);
+  ASSERT_FALSE(decoded.ok());
+  EXPECT_EQ(decoded.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(decoded.status().message().find("max_nodes"), std::string::npos);
+  EXPECT_EQ(decoded.status().field_path().rfind("$", 0), 0u);
+  // Value trees count too: a 100-element extension with a budget of 50.
+  idl::Envelope tree;
+  idl::Extension extension;
+  extension.pointer("");
+  extension.value(ToTree(json(std::vector<int>(100, 1))));
+  tree.extensions().push_back(extension);
+  limits.max_nodes = 50;
+  decoded = Decode(NoBody{}, tree, limits);
+  ASSERT_FALSE(decoded.ok());
+  EXPECT_EQ(decoded.status().code(), StatusCode::kInvalidArgument);
+  limits.max_nodes = 200;
+  EXPECT_TRUE(Decode(NoBody{}, tree, limits).ok());
 }
 
 TEST(IdlCodec, StatusCodesKeepTheirNumbers) {
