@@ -3,6 +3,7 @@
 #include <fastdds/rtps/common/WriteParams.h>
 #include <spdlog/spdlog.h>
 
+#include <exception>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 
 #include "codec/codec.h"
@@ -14,6 +15,30 @@ namespace {
 namespace fdds = eprosima::fastdds::dds;
 using eprosima::fastrtps::rtps::SampleIdentity;
 using eprosima::fastrtps::rtps::WriteParams;
+
+// Takes the next sample from `reader`. fastddsgen 2.3.0's deserialize() lets fastcdr
+// exceptions (e.g. BadParamException for a bad encapsulation header) escape through
+// take_next_sample() onto our thread (notes/requests-from-issue6.md #9): such a sample is
+// logged and skipped, a bounded number of times per call in case Fast DDS leaves it in the
+// history.
+template <typename Sample>
+bool TakeNextValid(fdds::DataReader* reader, Sample* sample, fdds::SampleInfo* info) {
+  constexpr int kMaxMalformedPerCall = 16;
+  for (int malformed = 0; malformed < kMaxMalformedPerCall;) {
+    ReturnCode_t code = ReturnCode_t::RETCODE_ERROR;
+    try {
+      code = reader->take_next_sample(sample, info);
+    } catch (const std::exception& error) {
+      ++malformed;
+      spdlog::warn("event=malformed_sample topic={} action=dropped error=\"{}\"",
+                   reader->get_topicdescription()->get_name(), error.what());
+      continue;
+    }
+    if (code != ReturnCode_t::RETCODE_OK) return false;
+    if (info->valid_data) return true;
+  }
+  return false;
+}
 
 // Per-kind wire types and where the JSON body goes in them.
 struct WeightingWire {
@@ -124,14 +149,11 @@ class TypedServerEndpoint final : public ServerEndpoint {
   bool TakeRequest(ReceivedRequest* out) override {
     typename Wire::Request sample;
     fdds::SampleInfo info;
-    while (reader_->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
-      if (!info.valid_data) continue;
-      out->header = sample.header();
-      out->identity = info.sample_identity;
-      out->document = Wire::Get(sample);
-      return true;
-    }
-    return false;
+    if (!TakeNextValid(reader_, &sample, &info)) return false;
+    out->header = sample.header();
+    out->identity = info.sample_identity;
+    out->document = Wire::Get(sample);
+    return true;
   }
 
   bool WriteReply(const idl::ReplyHeader& header, const nlohmann::json* result,
@@ -204,18 +226,15 @@ class TypedClientEndpoint final : public ClientEndpoint {
   bool TakeReply(ReceivedReply* out) override {
     typename Wire::Reply sample;
     fdds::SampleInfo info;
-    while (reader_->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
-      if (!info.valid_data) continue;
-      out->header = sample.header();
-      out->related = info.related_sample_identity;
-      if (sample.header().status() == idl::STATUS_OK) {
-        out->result = Wire::Get(sample);
-      } else {
-        out->result = Status(StatusCode::kInternal, "error reply");
-      }
-      return true;
+    if (!TakeNextValid(reader_, &sample, &info)) return false;
+    out->header = sample.header();
+    out->related = info.related_sample_identity;
+    if (sample.header().status() == idl::STATUS_OK) {
+      out->result = Wire::Get(sample);
+    } else {
+      out->result = Status(StatusCode::kInternal, "error reply");
     }
-    return false;
+    return true;
   }
 
   const MatchTracker& request_matches() const override { return request_listener_.tracker; }

@@ -4,6 +4,7 @@
 
 #include <cstdio>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <sstream>
 
 #include "dds/field_filter.h"
 #include "rdesignTypeObject.h"
@@ -31,7 +32,8 @@ StatusOr<std::unique_ptr<Participant>> Participant::Create(const DdsOptions& opt
     }
   }
   std::unique_ptr<Participant> self(new Participant(options));
-  self->participant_ = factory->create_participant_with_profile(options.domain, options.profile);
+  self->participant_ = factory->create_participant_with_profile(
+      options.domain, options.profile, &self->event_logger_, fdds::StatusMask::none());
   if (self->participant_ == nullptr) {
     return Unavailable("cannot create a DDS participant with profile \"" + options.profile +
                        "\" on domain " + std::to_string(options.domain) +
@@ -51,6 +53,25 @@ StatusOr<std::unique_ptr<Participant>> Participant::Create(const DdsOptions& opt
   return self;
 }
 
+#if HAVE_SECURITY
+void ParticipantEventLogger::onParticipantAuthentication(
+    fdds::DomainParticipant* participant,
+    eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) {
+  std::ostringstream guid;
+  guid << info.guid;
+  const std::string local =
+      participant != nullptr ? PrefixToString(participant->guid().guidPrefix) : std::string("?");
+  if (info.status ==
+      eprosima::fastrtps::rtps::ParticipantAuthenticationInfo::UNAUTHORIZED_PARTICIPANT) {
+    spdlog::warn("event=participant_auth refused participant guid={} local_guid_prefix={}",
+                 guid.str(), local);
+  } else {
+    spdlog::info("event=participant_auth authorized participant guid={} local_guid_prefix={}",
+                 guid.str(), local);
+  }
+}
+#endif
+
 Participant::~Participant() {
   if (participant_ == nullptr) return;
   participant_->delete_contained_entities();
@@ -63,7 +84,14 @@ fdds::Topic* Participant::GetTopic(const std::string& topic_name, fdds::TypeSupp
   type.register_type(participant_);
   fdds::Topic* topic =
       participant_->create_topic(topic_name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
-  if (topic != nullptr) topics_[topic_name] = topic;
+  if (topic != nullptr) {
+    topics_[topic_name] = topic;
+  } else {
+    spdlog::warn(
+        "event=endpoint_refused entity=topic topic={} type={} reason=\"Fast DDS refused "
+        "(permissions or type)\"",
+        topic_name, type.get_type_name());
+  }
   return topic;
 }
 
@@ -92,14 +120,30 @@ fdds::DataWriter* Participant::CreateWriter(fdds::Topic* topic, const std::strin
   // still apply, on the reader side. docs/service.md says what that costs.
   qos.writer_resource_limits().reader_filters_allocation =
       eprosima::fastrtps::ResourceLimitedContainerConfig(0u, 0u, 0u);
-  return publisher_->create_datawriter(topic, qos, listener);
+  fdds::DataWriter* writer = publisher_->create_datawriter(topic, qos, listener);
+  if (writer == nullptr) {
+    // With DDS Security this is what a permissions document that does not grant the topic
+    // looks like; the caller decides what to do without the writer.
+    spdlog::warn(
+        "event=endpoint_refused entity=data_writer topic={} profile={} reason=\"Fast DDS "
+        "refused (publish permission or QoS)\"",
+        topic->get_name(), profile);
+  }
+  return writer;
 }
 
 fdds::DataReader* Participant::CreateReader(fdds::TopicDescription* topic,
                                             const std::string& profile,
                                             fdds::DataReaderListener* listener) {
   if (topic == nullptr) return nullptr;
-  return subscriber_->create_datareader_with_profile(topic, profile, listener);
+  fdds::DataReader* reader = subscriber_->create_datareader_with_profile(topic, profile, listener);
+  if (reader == nullptr) {
+    spdlog::warn(
+        "event=endpoint_refused entity=data_reader topic={} profile={} reason=\"Fast DDS "
+        "refused (subscribe permission, profile or QoS)\"",
+        topic->get_name(), profile);
+  }
+  return reader;
 }
 
 void Participant::DeleteWriter(fdds::DataWriter* writer) {

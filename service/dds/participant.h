@@ -4,6 +4,7 @@
 #pragma once
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
@@ -21,6 +22,22 @@
 #include "rdesign/core/status.h"
 
 namespace rdesign::dds {
+
+// Participant-level events worth a log line. With DDS Security (Debian's Fast DDS has
+// HAVE_SECURITY 1) every remote participant's authentication ends here:
+//   warning  "event=participant_auth refused participant guid=<GUID>"
+//   info     "event=participant_auth authorized participant guid=<GUID>"
+// (tests/security/secure_service_test.sh greps rdesignd's log for the first). Attached with an
+// empty status mask, so it never takes data callbacks away from the readers' listeners.
+class ParticipantEventLogger final : public eprosima::fastdds::dds::DomainParticipantListener {
+ public:
+#if HAVE_SECURITY
+  // Fast DDS 2.9's name (later versions call it on_participant_authentication).
+  void onParticipantAuthentication(
+      eprosima::fastdds::dds::DomainParticipant* participant,
+      eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) override;
+#endif
+};
 
 class Participant {
  public:
@@ -59,6 +76,7 @@ class Participant {
   explicit Participant(DdsOptions options) : options_(std::move(options)) {}
 
   DdsOptions options_;
+  ParticipantEventLogger event_logger_;  // outlives participant_ (deleted in ~Participant)
   std::mutex mutex_;
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;

@@ -7,8 +7,8 @@
 #      of the request ("test_spin", in the topic names and the request header), while an
 #      unsecured control run shows it;
 #   2. a client with a certificate from another CA gets nothing (no instance found), and the
-#      service logs the refused participant (when rdesignd logs authentication events:
-#      RDESIGN_SECURITY_STRICT=1 makes a missing log line a failure);
+#      service logs "refused participant" with its GUID (and "authorized participant" for the
+#      secured client);
 #   3. a client whose permissions do not cover the request topic is refused (no request sent);
 #   4. the service started with a permissions file changed after signing does not start.
 # Usage: secure_service_test.sh BIN_DIR TESTS_BIN_DIR SOURCE_DIR   (exit 77 = SKIP)
@@ -111,12 +111,18 @@ if [[ $rc -ne 0 ]] && ! jq -e '.ok > 0' "$WORK/rogue.json" >/dev/null 2>&1; then
 else
   bad "rogue client was answered"
 fi
-if grep -q -i "refused participant" "$WORK/secure.svc.log"; then
-  ok "the service logged the refused participant: $(grep -i -m1 "refused participant" "$WORK/secure.svc.log" | cut -c1-160)"
-elif [[ ${RDESIGN_SECURITY_STRICT:-0} == 1 ]]; then
-  bad "the service did not log the refused participant"
+# rdesignd logs each authentication outcome (service/dds/participant.h, ParticipantEventLogger):
+# a warning with "refused participant" and the rogue's GUID (the log is flushed per line).
+refused=$(grep -a -m1 "refused participant" "$WORK/secure.svc.log")
+if [[ $refused =~ guid=[0-9a-f.|]+ ]]; then
+  ok "the service logged the refused participant: $(cut -c1-200 <<<"$refused")"
 else
-  echo "NOT MET: rdesignd does not log refused participants yet (notes/requests-from-issue6.md #2); the DDS layer refused it (see the probe test)"
+  bad "the service did not log the refused participant with its GUID: '${refused}'"
+fi
+if grep -a -q "authorized participant" "$WORK/secure.svc.log"; then
+  ok "the service logged the authorized client: $(grep -a -m1 "authorized participant" "$WORK/secure.svc.log" | cut -c1-200)"
+else
+  bad "the service did not log the authorized secured client"
 fi
 
 # 3. Permissions that do not cover the request topic.
