@@ -254,10 +254,15 @@ CallResult ServiceClient::Call(const std::string& kind, const nlohmann::json& re
     pending_[out.request_id].on_progress = call.on_progress;
   }
   const Clock::time_point start = Clock::now();
-  const auto timed_out = [&] {
-    return call.timeout_s > 0 && Clock::now() - start > Seconds(call.timeout_s);
-  };
+  // Every wait below ends by `give_up` (the call's timeout), so Call always returns in time.
+  const Clock::time_point give_up =
+      call.timeout_s > 0 ? start + Seconds(call.timeout_s) : Clock::time_point::max();
+  const auto timed_out = [&] { return Clock::now() >= give_up; };
   std::set<std::string> avoid;  // "instance/prefix" that answered SHUTTING_DOWN
+  // "instance/prefix" alive on the status topic whose endpoints did not match in time: left
+  // out for a while so that another live instance gets the request.
+  std::map<std::string, Clock::time_point> unmatched;
+  std::string last_unmatched;  // for the error message
   std::optional<InstanceInfo> current;
   eprosima::fastrtps::rtps::GuidPrefix_t prefix;
   Clock::time_point sent_at, lost_since = start;
@@ -278,23 +283,50 @@ CallResult ServiceClient::Call(const std::string& kind, const nlohmann::json& re
     sent_at = Clock::now();
   };
 
+  const auto unavailable = [&](const std::string& after) {
+    std::string message = "no live rdesignd instance serves \"" + kind + "\" on domain " +
+                          std::to_string(options_.dds.domain) + " (profile " +
+                          options_.dds.profile + ") " + after;
+    if (!last_unmatched.empty()) {
+      message += "; instance " + last_unmatched +
+                 " is alive but its request/reply endpoints never matched this client";
+    }
+    if (out.attempts > 0) {
+      message += " (the request was sent " + std::to_string(out.attempts) + " times)";
+    }
+    return Unavailable(message);
+  };
+
   while (true) {
+    if (timed_out()) {
+      // Sent and not answered: the deadline; never sent: nothing reachable.
+      out.status = out.attempts > 0 && current
+                       ? DeadlineExceeded("no reply within " + std::to_string(call.timeout_s) +
+                                          " s (the request was sent " +
+                                          std::to_string(out.attempts) + " times)")
+                       : unavailable("within the call's timeout of " +
+                                     std::to_string(call.timeout_s) + " s");
+      break;
+    }
     if (call.cancel != nullptr && call.cancel->load() && !cancel_sent && current) {
       SendCancel(current->status.instance_id(), out.request_id);
       cancel_sent = true;
     }
     if (!current) {
-      current = Pick(kind, avoid);
+      std::set<std::string> skip = avoid;
+      for (auto it = unmatched.begin(); it != unmatched.end();) {
+        if (it->second <= Clock::now()) {
+          it = unmatched.erase(it);
+        } else {
+          skip.insert((it++)->first);
+        }
+      }
+      current = Pick(kind, skip);
       if (!current) {
-        if (Clock::now() - lost_since > Seconds(options_.failover_timeout_s) || timed_out() ||
+        if (Clock::now() - lost_since > Seconds(options_.failover_timeout_s) ||
             (call.cancel != nullptr && call.cancel->load())) {
-          out.status = Unavailable(
-              "no live rdesignd instance serves \"" + kind + "\" on domain " +
-              std::to_string(options_.dds.domain) + " (profile " + options_.dds.profile +
-              ") after " + std::to_string(static_cast<int>(options_.failover_timeout_s)) + " s" +
-              (out.attempts > 0
-                   ? " (the request was sent " + std::to_string(out.attempts) + " times)"
-                   : ""));
+          out.status = unavailable(
+              "after " + std::to_string(static_cast<int>(options_.failover_timeout_s)) + " s");
           break;
         }
         std::unique_lock<std::mutex> lock(mutex_);
@@ -306,14 +338,28 @@ CallResult ServiceClient::Call(const std::string& kind, const nlohmann::json& re
       dds::PrefixFromString(current->status.participant_guid_prefix(), &prefix);
       // Send only once both directions are matched with this instance (no lost request, and
       // the reply reader is there before the reply is written).
-      const Clock::time_point match_end = Clock::now() + std::chrono::seconds(5);
+      const Clock::time_point failover_end = lost_since + Seconds(options_.failover_timeout_s);
+      const Clock::time_point match_end =
+          std::min({Clock::now() + std::chrono::seconds(5), give_up, failover_end});
       while (Clock::now() < match_end && !(endpoint->request_matches().HasPrefix(prefix) &&
                                            endpoint->reply_matches().HasPrefix(prefix))) {
         endpoint->request_matches().WaitForPrefix(prefix, std::chrono::milliseconds(20));
       }
       if (!endpoint->request_matches().HasPrefix(prefix) ||
           !endpoint->reply_matches().HasPrefix(prefix)) {
-        current.reset();  // not matched yet: pick again (maybe the same) and wait more
+        // Alive but not matched (e.g. partial discovery): another live instance first; this
+        // one again after a pause. The timeout and the failover timeout bound the retries.
+        spdlog::debug("client {}: instance {} alive but not matched; request {} tries another",
+                      options_.client_id, current->status.instance_id(), out.request_id);
+        last_unmatched = current->status.instance_id();
+        unmatched[current->status.instance_id() + "/" + current->status.participant_guid_prefix()] =
+            Clock::now() + std::chrono::seconds(2);
+        current.reset();
+        if (Clock::now() >= failover_end) {
+          out.status = unavailable(
+              "after " + std::to_string(static_cast<int>(options_.failover_timeout_s)) + " s");
+          break;
+        }
         continue;
       }
       spdlog::debug("client {}: matched {}, sending request {}", options_.client_id,
@@ -358,10 +404,6 @@ CallResult ServiceClient::Call(const std::string& kind, const nlohmann::json& re
       continue;
     }
     if (Clock::now() - sent_at > Seconds(options_.resend_interval_s)) send();
-    if (timed_out()) {
-      out.status = DeadlineExceeded("no reply within " + std::to_string(call.timeout_s) + " s");
-      break;
-    }
     if (cancel_sent && Clock::now() - sent_at > std::chrono::seconds(30)) {
       out.status = Cancelled("cancelled (the service did not confirm)");
       break;
