@@ -30,6 +30,9 @@ std::string HostName() {
 Status ServiceOptions::Validate() const {
   if (workers < 1 || workers > 256) return InvalidArgument("--workers", "must be in [1, 256]");
   if (queue_capacity < 0) return InvalidArgument("--queue", "must be >= 0");
+  if (max_queued_per_client < 0) {
+    return InvalidArgument("--max-queued-per-client", "must be >= 0 (0: max(1, queue / 4))");
+  }
   if (cache_capacity < 0) return InvalidArgument("--cache", "must be >= 0");
   if (status_period_ms < 10 || status_period_ms > 1500) {
     return InvalidArgument("--status-period-ms",
@@ -88,6 +91,7 @@ Status DesignService::Start() {
   if (status_writer_ == nullptr || progress_writer_ == nullptr || cancel_reader_ == nullptr) {
     return Unavailable("cannot create the status/progress/cancel endpoints");
   }
+  admission_ = ClientAdmission(options_.queue_capacity, options_.EffectiveMaxQueuedPerClient());
   started_ = Clock::now();
   accepting_ = true;
   for (int i = 0; i < options_.workers; ++i) workers_.emplace_back([this] { WorkerLoop(); });
@@ -97,10 +101,10 @@ Status DesignService::Start() {
   std::vector<std::string> names;
   for (const auto& kind : kinds_) names.push_back(kind.name);
   spdlog::info(
-      "event=started instance={} domain={} profile={} workers={} queue={} kinds={} echo={} "
-      "guid_prefix={}",
+      "event=started instance={} domain={} profile={} workers={} queue={} "
+      "max_queued_per_client={} kinds={} echo={} guid_prefix={}",
       options_.instance_id, options_.dds.domain, options_.dds.profile, options_.workers,
-      options_.queue_capacity, fmt::join(names, ","), options_.echo,
+      options_.queue_capacity, admission_.max_per_client(), fmt::join(names, ","), options_.echo,
       participant_->GuidPrefixString());
   return Status::Ok();
 }
@@ -228,26 +232,43 @@ void DesignService::Admit(std::size_t kind, dds::ReceivedRequest request) {
   if (deadline_ms > 0) {
     job->deadline = received + std::chrono::microseconds(static_cast<long long>(deadline_ms * 1e3));
   }
+  ClientAdmission::Decision decision;
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (static_cast<int>(queue_.size()) >= options_.queue_capacity) {
-      ++rejected_full_;
-      ++served_error_;
-      mutex_.unlock();
-      spdlog::warn("event=rejected reason=queue_full kind={} client={} request={} depth={}",
-                   kinds_[kind].name, header.client_id(), header.request_id(),
-                   options_.queue_capacity);
-      reject(Status(StatusCode::kResourceExhausted, "queue full (" +
-                                                        std::to_string(options_.queue_capacity) +
-                                                        " requests waiting); retry later"),
-             false);
-      mutex_.lock();
-      return;
+    // A retry that arrived while this one was validated is still the same request.
+    if (in_flight_.count(key) != 0) return;
+    decision = admission_.TryAdmit(header.client_id(), queue_.size());
+    if (decision == ClientAdmission::Decision::kAdmitted) {
+      job->counted = true;
+      queue_.push_back(job);
+      in_flight_[key] = job;
     }
-    queue_.push_back(job);
-    in_flight_[key] = job;
   }
-  queue_changed_.notify_one();
+  if (decision == ClientAdmission::Decision::kAdmitted) {
+    queue_changed_.notify_one();
+    return;
+  }
+  // Refusals are not remembered: a retry later may be admitted.
+  ++rejected_full_;
+  ++served_error_;
+  if (decision == ClientAdmission::Decision::kClientLimit) {
+    ++rejected_client_;
+    const int limit = admission_.max_per_client();
+    spdlog::warn("event=rejected reason=client_limit kind={} client={} request={} limit={}",
+                 kinds_[kind].name, header.client_id(), header.request_id(), limit);
+    reject(Status(StatusCode::kResourceExhausted,
+                  "client " + header.client_id() + " has " + std::to_string(limit) +
+                      " requests in flight (--max-queued-per-client " + std::to_string(limit) +
+                      "); retry after one is answered"),
+           false);
+    return;
+  }
+  spdlog::warn("event=rejected reason=queue_full kind={} client={} request={} depth={}",
+               kinds_[kind].name, header.client_id(), header.request_id(), options_.queue_capacity);
+  reject(Status(StatusCode::kResourceExhausted, "queue full (" +
+                                                    std::to_string(options_.queue_capacity) +
+                                                    " requests waiting); retry later"),
+         false);
 }
 
 void DesignService::WorkerLoop() {
@@ -264,7 +285,7 @@ void DesignService::WorkerLoop() {
     RunJob(job);
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      in_flight_.erase(Key(job->header));
+      Finished(*job);
       --running_;
     }
     queue_changed_.notify_all();
@@ -322,6 +343,11 @@ void DesignService::RunJob(const std::shared_ptr<Job>& job) {
     ++served_error_;
   }
   const nlohmann::json* body = status.ok() ? &*result : nullptr;
+  {
+    // Still in in_flight_ (a retry gets nothing extra) until the worker loop forgets it.
+    std::lock_guard<std::mutex> lock(mutex_);
+    ReleaseAdmission(*job);
+  }
   Reply(job->kind, job->header, job->identity, status, body, queue_ms, run_ms, job->received,
         false);
   if (status.code() != StatusCode::kShuttingDown) {
@@ -366,6 +392,17 @@ void DesignService::Reply(std::size_t kind, const idl::RequestHeader& request,
       kinds_[kind].name, request.client_id(), request.request_id(), request.attempt(),
       StatusCodeName(status.code()), status.field_path(), queue_ms, run_ms,
       header.timings().total_ms(), from_cache, written);
+}
+
+void DesignService::ReleaseAdmission(Job& job) {
+  if (!job.counted) return;
+  job.counted = false;
+  admission_.Release(job.header.client_id());
+}
+
+void DesignService::Finished(Job& job) {
+  ReleaseAdmission(job);
+  in_flight_.erase(Key(job.header));
 }
 
 void DesignService::Remember(const std::string& key, const idl::ReplyHeader& header,
@@ -431,12 +468,16 @@ void DesignService::Stop() {
       queued.swap(queue_);
     }
     for (const auto& job : queued) {
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        ReleaseAdmission(*job);
+      }
       Reply(job->kind, job->header, job->identity,
             Status(StatusCode::kShuttingDown,
                    "rdesignd " + options_.instance_id + " is stopping; not started"),
             nullptr, 0, 0, job->received, false);
       std::lock_guard<std::mutex> lock(mutex_);
-      in_flight_.erase(Key(job->header));
+      Finished(*job);
     }
     // Running: finish within the drain timeout, then cancel.
     const Clock::time_point drain_end =
@@ -468,9 +509,9 @@ void DesignService::Stop() {
     status_writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(1, 0));
     spdlog::info(
         "event=stopped instance={} received={} ok={} errors={} rejected_full={} "
-        "cache_hits={}",
+        "rejected_client_limit={} cache_hits={}",
         options_.instance_id, received_.load(), served_ok_.load(), served_error_.load(),
-        rejected_full_.load(), cache_hits_.load());
+        rejected_full_.load(), rejected_client_.load(), cache_hits_.load());
     endpoints_.clear();
     if (cancel_reader_ != nullptr) participant_->DeleteReader(cancel_reader_);
     if (cancel_filter_ != nullptr) participant_->get()->delete_contentfilteredtopic(cancel_filter_);

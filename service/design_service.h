@@ -11,6 +11,7 @@
 // finish for `drain_timeout_s`, then cancels them (their reply: SHUTTING_DOWN). Never silence.
 #pragma once
 
+#include <algorithm>
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
@@ -43,6 +44,10 @@ struct ServiceOptions {
   int workers = 2;
   // Admitted but not started requests; one more is answered RESOURCE_EXHAUSTED. Default 64.
   int queue_capacity = 64;
+  // Requests of one client id that may be queued or running at once; one more is answered
+  // RESOURCE_EXHAUSTED without taking a queue slot, so that one flooding client cannot starve
+  // the others. Default 0 = automatic: max(1, queue_capacity / 4).
+  int max_queued_per_client = 0;
   // Replies remembered by (client id, request id) for retries. Default 4096.
   int cache_capacity = 4096;
   // Deadline applied when a request sets none (<= 0: none). Default 0.
@@ -58,6 +63,51 @@ struct ServiceOptions {
   bool echo = false;
 
   Status Validate() const;
+  // max_queued_per_client with the automatic default resolved.
+  int EffectiveMaxQueuedPerClient() const {
+    return max_queued_per_client > 0 ? max_queued_per_client : std::max(1, queue_capacity / 4);
+  }
+};
+
+// The admission rule, separate from the DDS plumbing so that it can be tested on its own: a
+// request is refused when its client already has `max_per_client` requests queued or running
+// (checked first: a refused flooder takes no queue slot), else when `queue_capacity` requests
+// wait already. Retries of a request id already queued or running never reach it (the
+// service answers them with nothing), so they are not counted twice. Not thread-safe: the
+// service calls it under its queue mutex.
+class ClientAdmission {
+ public:
+  enum class Decision { kAdmitted, kClientLimit, kQueueFull };
+  ClientAdmission(int queue_capacity, int max_per_client)
+      : queue_capacity_(queue_capacity), max_per_client_(max_per_client) {}
+
+  // `queued`: requests admitted and not started (of every client). Counts the request when
+  // admitted; the caller must Release() it once it has been answered.
+  Decision TryAdmit(const std::string& client_id, std::size_t queued) {
+    auto it = in_flight_.find(client_id);
+    const int held = it == in_flight_.end() ? 0 : it->second;
+    if (held >= max_per_client_) return Decision::kClientLimit;
+    if (static_cast<long long>(queued) >= queue_capacity_) return Decision::kQueueFull;
+    ++in_flight_[client_id];
+    return Decision::kAdmitted;
+  }
+  void Release(const std::string& client_id) {
+    auto it = in_flight_.find(client_id);
+    if (it == in_flight_.end()) return;
+    if (--it->second <= 0) in_flight_.erase(it);  // no entry per idle client: bounded memory
+  }
+  // Requests of `client_id` queued or running.
+  int InFlight(const std::string& client_id) const {
+    auto it = in_flight_.find(client_id);
+    return it == in_flight_.end() ? 0 : it->second;
+  }
+  int max_per_client() const { return max_per_client_; }
+  std::size_t clients() const { return in_flight_.size(); }
+
+ private:
+  int queue_capacity_;
+  int max_per_client_;
+  std::unordered_map<std::string, int> in_flight_;  // client id -> queued or running
 };
 
 class DesignService {
@@ -84,6 +134,7 @@ class DesignService {
     std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::time_point::max();
     std::atomic<bool> cancel{false};
     std::atomic<bool> shutdown{false};  // cancelled by Stop(), not by the client
+    bool counted = false;               // in admission_ (with mutex_)
   };
   struct Cached {
     idl::ReplyHeader header;
@@ -101,6 +152,11 @@ class DesignService {
              const eprosima::fastrtps::rtps::SampleIdentity& identity, const Status& status,
              const nlohmann::json* result, double queue_ms, double run_ms,
              std::chrono::steady_clock::time_point received, bool from_cache);
+  // Gives the job's slot of its client back (with mutex_), before its reply is written: the
+  // client may send its next request as soon as it has the reply.
+  void ReleaseAdmission(Job& job);
+  // Forgets a queued or running job once answered (in_flight_ and its client's count).
+  void Finished(Job& job);
   void Remember(const std::string& key, const idl::ReplyHeader& header,
                 const nlohmann::json* result);
   void PublishStatus();
@@ -125,7 +181,8 @@ class DesignService {
   std::condition_variable queue_changed_;
   std::deque<std::shared_ptr<Job>> queue_;
   std::unordered_map<std::string, std::shared_ptr<Job>> in_flight_;  // queued or running
-  std::list<std::string> cache_order_;                               // most recent first
+  ClientAdmission admission_{0, 1};     // with mutex_; set up by Start()
+  std::list<std::string> cache_order_;  // most recent first
   std::unordered_map<std::string, std::pair<Cached, std::list<std::string>::iterator>> cache_;
   std::map<std::size_t, nlohmann::json> echo_results_;
 
@@ -134,7 +191,7 @@ class DesignService {
   std::atomic<bool> stopping_threads_{false};
   std::atomic<int> running_{0};
   std::atomic<std::uint64_t> received_{0}, served_ok_{0}, served_error_{0}, rejected_full_{0},
-      cache_hits_{0};
+      rejected_client_{0}, cache_hits_{0};
   std::chrono::steady_clock::time_point started_;
   std::thread intake_thread_;
   std::thread status_thread_;

@@ -29,6 +29,10 @@ int ServiceMain(int argc, char** argv, std::vector<io::DesignKind> kinds) {
   app.add_option("--queue,--queue-capacity", options.queue_capacity,
                  "queued requests before RESOURCE_EXHAUSTED")
       ->capture_default_str();
+  app.add_option("--max-queued-per-client", options.max_queued_per_client,
+                 "requests of one client queued or running before RESOURCE_EXHAUSTED "
+                 "(0: max(1, queue / 4))")
+      ->capture_default_str();
   app.add_option("--cache", options.cache_capacity, "replies remembered for retries")
       ->capture_default_str();
   app.add_option("--default-deadline-ms", options.default_deadline_ms,

@@ -4,7 +4,8 @@
 # with 64 outstanding) and a polite client (closed loop, one request at a time) run together.
 # Checks: the flooder is answered RESOURCE_EXHAUSTED (never lost, never silence), the service
 # stays up, the polite client gets a reply to every request; with RDESIGN_FLOOD_STRICT=1 all of
-# them must be OK (needs per-client admission in the service; reported as NOT MET otherwise).
+# them must be OK (per-client admission, rdesignd --max-queued-per-client; strict by default,
+# RDESIGN_FLOOD_STRICT=0 only reports it).
 # Usage: flood_test.sh BIN_DIR TESTS_BIN_DIR
 set -uo pipefail
 BIN=$1 TBIN=$2
@@ -45,7 +46,7 @@ kill -0 "$DAEMON_PID" 2>/dev/null && ok "rdesignd alive after the flood" || bad 
   || bad "polite client: $pok OK + $pre RESOURCE_EXHAUSTED != $ps"
 if [[ $pok == "$ps" ]]; then
   ok "the polite client was fully served during the flood ($pok/$ps)"
-elif [[ ${RDESIGN_FLOOD_STRICT:-0} == 1 ]]; then
+elif [[ ${RDESIGN_FLOOD_STRICT:-1} == 1 ]]; then
   bad "the polite client was not fully served during the flood ($pok/$ps OK)"
 else
   echo "NOT MET: the polite client was served $pok/$ps during the flood: rdesignd has one FIFO queue, no per-client admission (notes/requests-from-issue6.md #7); RDESIGN_FLOOD_STRICT=1 makes this a failure"

@@ -12,8 +12,10 @@
 #include <thread>
 
 #include "common/service_client.h"
+#include "design_service.h"
 #include "rdesign/io/design_registry.h"
 #include "rdesign/io/json_cursor.h"
+#include "rdesignPubSubTypes.h"
 #include "service/process.h"
 #include "service/test_kinds.h"
 
@@ -248,8 +250,152 @@ TEST_P(ServiceTest, EveryBadRequestClassGetsItsCodeAndTheServiceKeepsServing) {
   }
 }
 
+// The admission rule alone (service::ClientAdmission), deterministic: queue of 4, 1 per client.
+TEST(ClientAdmission, FloodingClientIsRefusedWhileAnotherClientIsAdmitted) {
+  using Decision = service::ClientAdmission::Decision;
+  service::ClientAdmission admission(4, 1);
+  std::size_t queued = 0;
+  ASSERT_EQ(admission.TryAdmit("flooder", queued), Decision::kAdmitted);
+  ++queued;
+  for (int i = 0; i < 100; ++i) {
+    ASSERT_EQ(admission.TryAdmit("flooder", queued), Decision::kClientLimit) << i;
+  }
+  // The refusals took no slot: the polite client still gets in, every time one is answered.
+  EXPECT_EQ(admission.InFlight("flooder"), 1);
+  for (int i = 0; i < 10; ++i) {
+    ASSERT_EQ(admission.TryAdmit("polite", queued), Decision::kAdmitted) << i;
+    EXPECT_EQ(admission.TryAdmit("flooder", queued + 1), Decision::kClientLimit);
+    admission.Release("polite");
+  }
+  EXPECT_EQ(admission.InFlight("polite"), 0);
+  EXPECT_EQ(admission.clients(), 1u);  // idle clients leave no entry behind
+  // The flooder gets in again once its request has been answered.
+  admission.Release("flooder");
+  --queued;
+  EXPECT_EQ(admission.TryAdmit("flooder", queued), Decision::kAdmitted);
+}
+
+TEST(ClientAdmission, GlobalCapacityStillHoldsAcrossClients) {
+  using Decision = service::ClientAdmission::Decision;
+  service::ClientAdmission admission(2, 8);
+  EXPECT_EQ(admission.TryAdmit("a", 0), Decision::kAdmitted);
+  EXPECT_EQ(admission.TryAdmit("b", 1), Decision::kAdmitted);
+  EXPECT_EQ(admission.TryAdmit("c", 2), Decision::kQueueFull);
+  EXPECT_EQ(admission.InFlight("c"), 0);  // a refusal is not counted
+  // A client at its limit is told so even when the queue is also full (its own fault).
+  service::ClientAdmission tight(1, 1);
+  EXPECT_EQ(tight.TryAdmit("a", 0), Decision::kAdmitted);
+  EXPECT_EQ(tight.TryAdmit("a", 1), Decision::kClientLimit);
+  EXPECT_EQ(tight.TryAdmit("b", 1), Decision::kQueueFull);
+}
+
+TEST(ServiceOptions, MaxQueuedPerClientDefaultsToAQuarterOfTheQueueAndAtLeastOne) {
+  service::ServiceOptions options;
+  EXPECT_EQ(options.EffectiveMaxQueuedPerClient(), 16);  // queue 64
+  options.queue_capacity = 3;
+  EXPECT_EQ(options.EffectiveMaxQueuedPerClient(), 1);
+  options.max_queued_per_client = 5;
+  EXPECT_EQ(options.EffectiveMaxQueuedPerClient(), 5);
+}
+
+TEST_P(ServiceTest, FloodingClientGetsResourceExhaustedWhileAnotherClientIsServed) {
+  Process daemon = StartDaemon(kTestDaemon, "svc",
+                               {"--workers", "1", "--queue", "4", "--max-queued-per-client", "1"});
+  auto flooder = Client();
+  auto polite = Client();
+  ASSERT_TRUE(flooder->WaitForInstance("test_sleep", 15s));
+  ASSERT_TRUE(polite->WaitForInstance("test_sleep", 15s));
+  // The flooder keeps 8 requests outstanding (each 100 ms of work) while the polite client
+  // sends 5 requests one after another.
+  std::atomic<bool> flooding{true};
+  std::atomic<int> flood_ok{0}, flood_exhausted{0}, flood_other{0};
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 8; ++t) {
+    threads.emplace_back([&] {
+      while (flooding) {
+        const client::CallResult r = flooder->Call("test_sleep", Sleep(1, 100));
+        if (r.status.ok()) {
+          ++flood_ok;
+        } else if (r.status.code() == StatusCode::kResourceExhausted) {
+          ++flood_exhausted;
+          EXPECT_NE(r.status.message().find("client " + flooder->client_id() +
+                                            " has 1 requests in flight"),
+                    std::string::npos)
+              << r.status.ToString();
+        } else {
+          ++flood_other;
+        }
+      }
+    });
+  }
+  // The flood is on: the flooder holds the worker.
+  ASSERT_TRUE(StatusOf(*polite, "svc", [](const auto& s) { return s.rejected_full() > 10; }));
+  int polite_ok = 0;
+  for (int i = 0; i < 5; ++i) {
+    const client::CallResult r = polite->Call("test_sleep", Sleep(2, 10));
+    EXPECT_TRUE(r.status.ok()) << i << ": " << r.status.ToString();
+    polite_ok += r.status.ok();
+  }
+  flooding = false;
+  for (auto& thread : threads) thread.join();
+  EXPECT_EQ(polite_ok, 5);
+  EXPECT_GT(flood_exhausted.load(), 0);
+  EXPECT_GT(flood_ok.load(), 0);
+  EXPECT_EQ(flood_other.load(), 0);
+}
+
+// A live instance (on the status topic) whose request reader never matches: the call's
+// timeout bounds the wait, and a real instance next to it gets the request.
+TEST_P(ServiceTest, InstanceThatNeverMatchesDoesNotHangTheCall) {
+  dds::DdsOptions dds;
+  dds.domain = TestDomain();
+  dds.profile = profile();
+  dds.profiles_file = std::string(RDESIGN_SOURCE_DIR) + "/deploy/rdesign-dds-profiles.xml";
+  auto phantom = dds::Participant::Create(dds, "phantom");
+  ASSERT_TRUE(phantom.ok()) << phantom.status().ToString();
+  auto* topic = (*phantom)->GetTopic(
+      dds::kStatusTopic, eprosima::fastdds::dds::TypeSupport(new idl::ServiceStatusPubSubType()));
+  auto* writer = (*phantom)->CreateWriter(topic, "rdesign_status_writer", nullptr);
+  ASSERT_NE(writer, nullptr);
+  std::atomic<bool> announcing{true};
+  std::thread announcer([&] {
+    idl::ServiceStatus status;
+    status.instance_id("phantom");
+    status.host("nowhere");
+    status.participant_guid_prefix((*phantom)->GuidPrefixString());  // no request reader there
+    status.kinds({"test_sleep"});
+    status.accepting(true);
+    status.workers(1);
+    status.queue_capacity(4);
+    while (announcing) {
+      writer->write(&status);
+      std::this_thread::sleep_for(100ms);
+    }
+  });
+  auto client = Client("", /*failover_timeout_s=*/60);
+  ASSERT_TRUE(StatusOf(*client, "phantom"));
+  client::CallOptions call;
+  call.timeout_s = 2;
+  const client::CallResult unmatched = client->Call("test_sleep", Sleep(1, 0), call);
+  EXPECT_EQ(unmatched.status.code(), StatusCode::kUnavailable) << unmatched.status.ToString();
+  EXPECT_NE(unmatched.status.message().find("phantom is alive but"), std::string::npos)
+      << unmatched.status.ToString();
+  EXPECT_EQ(unmatched.attempts, 0);
+  // With a real instance too, the request goes there (whichever is picked first).
+  Process daemon = StartDaemon(kTestDaemon, "svc");
+  ASSERT_TRUE(StatusOf(*client, "svc"));
+  call.timeout_s = 30;
+  const client::CallResult served = client->Call("test_sleep", Sleep(1, 0), call);
+  EXPECT_TRUE(served.status.ok()) << served.status.ToString();
+  EXPECT_EQ(served.header.instance_id(), "svc");
+  announcing = false;
+  announcer.join();
+  (*phantom)->DeleteWriter(writer);
+}
+
 TEST_P(ServiceTest, FullQueueAnswersResourceExhausted) {
-  Process daemon = StartDaemon(kTestDaemon, "svc", {"--workers", "1", "--queue", "1"});
+  Process daemon = StartDaemon(kTestDaemon, "svc",
+                               {"--workers", "1", "--queue", "1", "--max-queued-per-client", "8"});
   auto client = Client();
   ASSERT_TRUE(client->WaitForInstance("test_sleep", 15s));
   auto running =
@@ -364,8 +510,9 @@ TEST_P(ServiceTest, ClientKilledMidRequestLeavesTheServiceHealthy) {
 }
 
 TEST_P(ServiceTest, StopRejectsQueuedAndRunningRequestsWithShuttingDown) {
-  Process daemon =
-      StartDaemon(kTestDaemon, "svc", {"--workers", "1", "--queue", "4", "--drain-timeout", "0.3"});
+  Process daemon = StartDaemon(
+      kTestDaemon, "svc",
+      {"--workers", "1", "--queue", "4", "--drain-timeout", "0.3", "--max-queued-per-client", "2"});
   auto client = Client("", 2);
   ASSERT_TRUE(client->WaitForInstance("test_sleep", 15s));
   client::CallOptions no_retry;
