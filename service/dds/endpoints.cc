@@ -41,11 +41,13 @@ bool TakeNextValid(fdds::DataReader* reader, Sample* sample, fdds::SampleInfo* i
 }
 
 // Per-kind wire types and where the JSON body goes in them.
-struct WeightingWire {
-  using Request = idl::WeightingRequest;
-  using RequestType = idl::WeightingRequestPubSubType;
-  using Reply = idl::WeightingReply;
-  using ReplyType = idl::WeightingReplyPubSubType;
+// A kind whose request carries a typed `body` and whose reply a typed `result`.
+template <typename RequestT, typename RequestTypeT, typename ReplyT, typename ReplyTypeT>
+struct TypedBodyWire {
+  using Request = RequestT;
+  using RequestType = RequestTypeT;
+  using Reply = ReplyT;
+  using ReplyType = ReplyTypeT;
   static void Put(const nlohmann::json& j, Request& r) {
     idl_codec::Encode(j, r.body(), r.envelope());
   }
@@ -59,24 +61,10 @@ struct WeightingWire {
     return idl_codec::Decode(r.result(), r.envelope());
   }
 };
-struct PlacementWire {
-  using Request = idl::PlacementRequest;
-  using RequestType = idl::PlacementRequestPubSubType;
-  using Reply = idl::PlacementReply;
-  using ReplyType = idl::PlacementReplyPubSubType;
-  static void Put(const nlohmann::json& j, Request& r) {
-    idl_codec::Encode(j, r.body(), r.envelope());
-  }
-  static StatusOr<nlohmann::json> Get(const Request& r) {
-    return idl_codec::Decode(r.body(), r.envelope());
-  }
-  static void Put(const nlohmann::json& j, Reply& r) {
-    idl_codec::Encode(j, r.result(), r.envelope());
-  }
-  static StatusOr<nlohmann::json> Get(const Reply& r) {
-    return idl_codec::Decode(r.result(), r.envelope());
-  }
-};
+using WeightingWire = TypedBodyWire<idl::WeightingRequest, idl::WeightingRequestPubSubType,
+                                    idl::WeightingReply, idl::WeightingReplyPubSubType>;
+using PlacementWire = TypedBodyWire<idl::PlacementRequest, idl::PlacementRequestPubSubType,
+                                    idl::PlacementReply, idl::PlacementReplyPubSubType>;
 struct DiagnoseWire {
   using Request = idl::DiagnoseRequest;
   using RequestType = idl::DiagnoseRequestPubSubType;
