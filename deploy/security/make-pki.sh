@@ -231,8 +231,18 @@ secure_profile() {  # identity [ca governance permissions]
      initial peers: Fast DDS 2.9 has no security on the discovery server). -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
+    <!-- UDP only: a secured set-up spans hosts, and shared memory would bypass the wire that
+         the crypto plugin protects (and that the tests capture). -->
+    <transport_descriptors>
+      <transport_descriptor>
+        <transport_id>rdesign_secure_udp</transport_id>
+        <type>UDPv4</type>
+      </transport_descriptor>
+    </transport_descriptors>
     <participant profile_name="rdesign_secure_$id">
       <rtps>
+        <userTransports><transport_id>rdesign_secure_udp</transport_id></userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
         <propertiesPolicy>
           <properties>
             <property><name>dds.sec.auth.plugin</name><value>builtin.PKI-DH</value></property>

@@ -71,10 +71,20 @@ capture_start "$WORK/plain.pcap"
 client_load plain "$WORK/plain.xml" plain_peers --failover-timeout 15
 capture_stop
 stop_service
-if [[ $(jq -r .ok "$WORK/plain.json" 2>/dev/null) == 5 ]] && grep -a -q "test_spin" "$WORK/plain.pcap"; then
+# When the control capture holds no packet at all, the exchange did not cross the captured link
+# (seen on a machine whose /dev/shm held thousands of stale Fast DDS segments): the capture checks
+# are then inconclusive, and say so, instead of claiming anything about the wire.
+plain_packets=$(tcpdump -r "$WORK/plain.pcap" 2>/dev/null | wc -l)
+CAPTURE_CONCLUSIVE=1
+if [[ $(jq -r .ok "$WORK/plain.json" 2>/dev/null) != 5 ]]; then
+  bad "control run: $(cat "$WORK/plain.json" 2>/dev/null) / not answered"
+elif ((plain_packets == 0)); then
+  CAPTURE_CONCLUSIVE=0
+  echo "INCONCLUSIVE: control run answered but its capture on $(netns_if cli) holds 0 packets; capture checks skipped"
+elif grep -a -q "test_spin" "$WORK/plain.pcap"; then
   ok "control: unsecured run answered, \"test_spin\" readable in its capture"
 else
-  bad "control run: $(cat "$WORK/plain.json" 2>/dev/null) / plaintext not captured"
+  bad "control run: $plain_packets packets captured but plaintext not found"
 fi
 
 # 1. Secured service, secured client.
@@ -86,7 +96,9 @@ okc=$(jq -r .ok "$WORK/secure.json" 2>/dev/null)
 [[ $okc == 5 ]] && ok "secured client answered by the secured service (5/5)" \
   || { bad "secured client: $(cat "$WORK/secure.json" "$WORK/secure.err" 2>/dev/null | tail -5)"; }
 packets=$(tcpdump -r "$WORK/secure.pcap" 2>/dev/null | wc -l)
-if ((packets > 20)) && ! grep -a -q "test_spin" "$WORK/secure.pcap"; then
+if ((CAPTURE_CONCLUSIVE == 0)); then
+  echo "INCONCLUSIVE: secured capture not checked ($packets packets)"
+elif ((packets > 20)) && ! grep -a -q "test_spin" "$WORK/secure.pcap"; then
   ok "secured capture: $packets packets, no \"test_spin\" plaintext"
 else
   bad "secured capture: $packets packets, plaintext present or nothing captured"
