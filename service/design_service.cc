@@ -33,7 +33,7 @@ Status ServiceOptions::Validate() const {
   if (max_queued_per_client < 0) {
     return InvalidArgument("--max-queued-per-client", "must be >= 0 (0: max(1, queue / 4))");
   }
-  if (cache_capacity < 0) return InvalidArgument("--cache", "must be >= 0");
+  RDESIGN_RETURN_IF_ERROR(cache.Validate());
   if (status_period_ms < 10 || status_period_ms > 1500) {
     return InvalidArgument("--status-period-ms",
                            "must be in [10, 1500] (the status liveliness lease is 2 s)");
@@ -60,6 +60,8 @@ std::string DesignService::Key(const idl::RequestHeader& header) {
 
 Status DesignService::Start() {
   RDESIGN_RETURN_IF_ERROR(options_.Validate());
+  // Before the participant: a state dir that cannot be used stops the start at once.
+  RDESIGN_ASSIGN_OR_RETURN(cache_, ResultCache::Open(options_.cache));
   RDESIGN_ASSIGN_OR_RETURN(
       participant_, dds::Participant::Create(options_.dds, "rdesignd " + options_.instance_id));
   auto wake = [this] {
@@ -102,10 +104,13 @@ Status DesignService::Start() {
   for (const auto& kind : kinds_) names.push_back(kind.name);
   spdlog::info(
       "event=started instance={} domain={} profile={} workers={} queue={} "
-      "max_queued_per_client={} kinds={} echo={} guid_prefix={}",
+      "max_queued_per_client={} kinds={} echo={} guid_prefix={} cache={} cache_ttl_s={} "
+      "state_dir={} journal_sync={} replayed={}",
       options_.instance_id, options_.dds.domain, options_.dds.profile, options_.workers,
       options_.queue_capacity, admission_.max_per_client(), fmt::join(names, ","), options_.echo,
-      participant_->GuidPrefixString());
+      participant_->GuidPrefixString(), options_.cache.capacity, options_.cache.ttl_s,
+      options_.cache.state_dir.empty() ? "none" : options_.cache.state_dir,
+      options_.cache.sync == JournalSync::kEveryRecord ? "record" : "none", cache_->replay().kept);
   return Status::Ok();
 }
 
@@ -153,40 +158,34 @@ void DesignService::Admit(std::size_t kind, dds::ReceivedRequest request) {
     return;
   }
   const std::string key = Key(header);
+  std::optional<RememberedReply> cached;
   {
+    // With mutex_ held, in_flight_ first: a job is remembered (write-ahead) before its reply
+    // and forgotten by in_flight_ after it, so a retry sees one or the other, never neither.
     std::lock_guard<std::mutex> lock(mutex_);
-    if (auto it = cache_.find(key); it != cache_.end()) {
-      // A retry of an answered request: the same reply again, not a second computation.
-      Cached cached = it->second.first;
-      cache_order_.splice(cache_order_.begin(), cache_order_, it->second.second);
-      ++cache_hits_;
-      spdlog::info("event=replay kind={} client={} request={} attempt={} status={}",
-                   kinds_[kind].name, header.client_id(), header.request_id(), header.attempt(),
-                   static_cast<int>(cached.header.status()));
-      mutex_.unlock();
-      const Status status(idl_codec::FromIdl(cached.header.status()), cached.header.message(),
-                          cached.header.field_path());
-      Reply(kind, header, request.identity, status, cached.result ? &*cached.result : nullptr,
-            cached.header.timings().queue_ms(), cached.header.timings().run_ms(), received, true);
-      mutex_.lock();
-      return;
-    }
     if (in_flight_.count(key) != 0) {
       // A retry of a request still queued or running: its one reply is on the way.
       spdlog::info("event=retry_in_flight kind={} client={} request={} attempt={}",
                    kinds_[kind].name, header.client_id(), header.request_id(), header.attempt());
       return;
     }
+    cached = cache_->Find(key);
+  }
+  if (cached) {
+    // A retry of an answered request (by this instance, or by the one before it when the
+    // journal is on): the same reply again, not a second computation.
+    ++cache_hits_;
+    spdlog::info("event=replay kind={} client={} request={} attempt={} status={}",
+                 kinds_[kind].name, header.client_id(), header.request_id(), header.attempt(),
+                 StatusCodeName(cached->status.code()));
+    Reply(kind, header, request.identity, cached->status,
+          cached->result ? &*cached->result : nullptr, cached->queue_ms, cached->run_ms, received,
+          true);
+    return;
   }
   auto reject = [&](const Status& status, bool remember) {
+    if (remember) Remember(key, status, 0, 0, nullptr);
     Reply(kind, header, request.identity, status, nullptr, 0, 0, received, false);
-    if (remember) {
-      idl::ReplyHeader cached;
-      cached.status(idl_codec::ToIdl(status.code()));
-      cached.message(status.message());
-      cached.field_path(status.field_path());
-      Remember(key, cached, nullptr);
-    }
   };
   if (!request.document.ok()) {
     ++served_error_;
@@ -348,17 +347,12 @@ void DesignService::RunJob(const std::shared_ptr<Job>& job) {
     std::lock_guard<std::mutex> lock(mutex_);
     ReleaseAdmission(*job);
   }
+  // Write-ahead: remembered (journaled) before the reply, so that a reply a client may have
+  // seen is never computed again, even across a crash. SHUTTING_DOWN is not remembered
+  // (IsRememberedStatus): the next instance computes the retry.
+  Remember(Key(job->header), status, queue_ms, run_ms, body);
   Reply(job->kind, job->header, job->identity, status, body, queue_ms, run_ms, job->received,
         false);
-  if (status.code() != StatusCode::kShuttingDown) {
-    idl::ReplyHeader cached;
-    cached.status(idl_codec::ToIdl(status.code()));
-    cached.message(status.message());
-    cached.field_path(status.field_path());
-    cached.timings().queue_ms(queue_ms);
-    cached.timings().run_ms(run_ms);
-    Remember(Key(job->header), cached, body);
-  }
 }
 
 void DesignService::Reply(std::size_t kind, const idl::RequestHeader& request,
@@ -405,20 +399,11 @@ void DesignService::Finished(Job& job) {
   in_flight_.erase(Key(job.header));
 }
 
-void DesignService::Remember(const std::string& key, const idl::ReplyHeader& header,
-                             const nlohmann::json* result) {
-  if (options_.cache_capacity == 0) return;
-  std::lock_guard<std::mutex> lock(mutex_);
-  Cached cached{header, result ? std::optional<nlohmann::json>(*result) : std::nullopt};
-  if (auto it = cache_.find(key); it != cache_.end()) {
-    cache_order_.erase(it->second.second);
-    cache_.erase(it);
-  }
-  cache_order_.push_front(key);
-  cache_.emplace(key, std::make_pair(std::move(cached), cache_order_.begin()));
-  while (static_cast<int>(cache_.size()) > options_.cache_capacity) {
-    cache_.erase(cache_order_.back());
-    cache_order_.pop_back();
+void DesignService::Remember(const std::string& key, const Status& status, double queue_ms,
+                             double run_ms, const nlohmann::json* result) {
+  if (Status written = cache_->Remember(key, status, queue_ms, run_ms, result); !written.ok()) {
+    // The reply still goes out and stays remembered in memory; only a restart would forget it.
+    spdlog::error("event=journal_error key={} {}", key, written.ToString());
   }
 }
 

@@ -31,6 +31,7 @@
 #include "dds/endpoints.h"
 #include "dds/participant.h"
 #include "rdesign/io/design_registry.h"
+#include "result_cache.h"
 
 namespace rdesign::service {
 
@@ -48,8 +49,10 @@ struct ServiceOptions {
   // RESOURCE_EXHAUSTED without taking a queue slot, so that one flooding client cannot starve
   // the others. Default 0 = automatic: max(1, queue_capacity / 4).
   int max_queued_per_client = 0;
-  // Replies remembered by (client id, request id) for retries. Default 4096.
-  int cache_capacity = 4096;
+  // Replies remembered by (client id, request id) for retries: capacity (--cache), TTL,
+  // and the optional journal that keeps them across a restart (--state-dir; default none:
+  // in memory only). service/result_cache.h.
+  ResultCacheOptions cache;
   // Deadline applied when a request sets none (<= 0: none). Default 0.
   double default_deadline_ms = 0;
   // Period of ServiceStatus samples (each asserts liveliness; lease 2 s in the profiles).
@@ -136,10 +139,6 @@ class DesignService {
     std::atomic<bool> shutdown{false};  // cancelled by Stop(), not by the client
     bool counted = false;               // in admission_ (with mutex_)
   };
-  struct Cached {
-    idl::ReplyHeader header;
-    std::optional<nlohmann::json> result;
-  };
 
   void IntakeLoop();
   void WorkerLoop();
@@ -157,7 +156,9 @@ class DesignService {
   void ReleaseAdmission(Job& job);
   // Forgets a queued or running job once answered (in_flight_ and its client's count).
   void Finished(Job& job);
-  void Remember(const std::string& key, const idl::ReplyHeader& header,
+  // Remembers a reply for retries (cache_ decides which statuses; see IsRememberedStatus);
+  // a journal error is logged, the reply is still sent.
+  void Remember(const std::string& key, const Status& status, double queue_ms, double run_ms,
                 const nlohmann::json* result);
   void PublishStatus();
   static std::string Key(const idl::RequestHeader& header);
@@ -177,13 +178,12 @@ class DesignService {
   bool intake_pending_ = false;
   std::condition_variable status_wakeup_;  // with intake_mutex_
 
-  std::mutex mutex_;  // queue_, in_flight_, cache_, echo_results_
+  std::unique_ptr<ResultCache> cache_;  // own mutex; Admit looks up with mutex_ held
+  std::mutex mutex_;                    // queue_, in_flight_, echo_results_
   std::condition_variable queue_changed_;
   std::deque<std::shared_ptr<Job>> queue_;
   std::unordered_map<std::string, std::shared_ptr<Job>> in_flight_;  // queued or running
   ClientAdmission admission_{0, 1};     // with mutex_; set up by Start()
-  std::list<std::string> cache_order_;  // most recent first
-  std::unordered_map<std::string, std::pair<Cached, std::list<std::string>::iterator>> cache_;
   std::map<std::size_t, nlohmann::json> echo_results_;
 
   std::atomic<bool> accepting_{false};

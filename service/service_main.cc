@@ -33,7 +33,23 @@ int ServiceMain(int argc, char** argv, std::vector<io::DesignKind> kinds) {
                  "requests of one client queued or running before RESOURCE_EXHAUSTED "
                  "(0: max(1, queue / 4))")
       ->capture_default_str();
-  app.add_option("--cache", options.cache_capacity, "replies remembered for retries")
+  app.add_option("--cache", options.cache.capacity, "replies remembered for retries (LRU)")
+      ->capture_default_str();
+  app.add_option("--cache-ttl-s", options.cache.ttl_s,
+                 "seconds a remembered reply is served and kept (0: forever)")
+      ->capture_default_str();
+  app.add_option("--state-dir", options.cache.state_dir,
+                 "directory of the result journal: retries are answered from it after a "
+                 "restart (default none: in memory only)")
+      ->envname("RDESIGN_STATE_DIR");
+  std::string journal_sync = "record";
+  app.add_option("--journal-sync", journal_sync,
+                 "record: fdatasync every journal record before its reply (survives power "
+                 "loss); none: write only (survives the process dying)")
+      ->check(CLI::IsMember({"record", "none"}))
+      ->capture_default_str();
+  app.add_option("--journal-compact-ratio", options.cache.compact_ratio,
+                 "rewrite the journal when it holds this many times the live entries")
       ->capture_default_str();
   app.add_option("--default-deadline-ms", options.default_deadline_ms,
                  "deadline for requests that set none (0: none)");
@@ -47,6 +63,7 @@ int ServiceMain(int argc, char** argv, std::vector<io::DesignKind> kinds) {
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error")
       ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
+  options.cache.sync = journal_sync == "none" ? JournalSync::kNone : JournalSync::kEveryRecord;
 
   auto logger = spdlog::stderr_logger_mt("rdesignd");
   logger->set_pattern("%Y-%m-%dT%H:%M:%S.%e level=%l %v");

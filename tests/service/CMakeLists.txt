@@ -18,3 +18,6 @@ rdesign_add_test(service_test service_test.cc
 add_dependencies(service_test rdesignd-test rdesignd rdesign rdesign-load)
 
 rdesign_add_test(idl_codec_test idl_codec_test.cc LIBS rdesign::idl_codec rdesign::designs LABELS service)
+
+# The result journal of rdesignd (service/result_cache.h), without DDS.
+rdesign_add_test(result_cache_test result_cache_test.cc LIBS rdesign::result_cache LABELS service)

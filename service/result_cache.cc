@@ -1,0 +1,437 @@
+#include "result_cache.h"
+
+#include <fcntl.h>
+#include <spdlog/spdlog.h>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <array>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+
+namespace rdesign::service {
+namespace {
+
+namespace fs = std::filesystem;
+using SystemClock = std::chrono::system_clock;
+
+constexpr char kJournalName[] = "results.journal";
+constexpr char kCompactName[] = "results.journal.compact";
+constexpr char kLockName[] = "lock";
+constexpr std::uint32_t kRecordMagic = 0x314A4452;  // "RDJ1" little-endian
+constexpr std::size_t kHeaderBytes = 12;
+
+std::string Errno() { return std::strerror(errno); }
+
+Status StateDirError(const std::string& dir, const std::string& what) {
+  return InvalidArgument("--state-dir", dir + ": " + what);
+}
+
+void PutU32(std::uint32_t value, char* out) {
+  for (int i = 0; i < 4; ++i) out[i] = static_cast<char>((value >> (8 * i)) & 0xFF);
+}
+
+std::uint32_t GetU32(const unsigned char* in) {
+  return static_cast<std::uint32_t>(in[0]) | static_cast<std::uint32_t>(in[1]) << 8 |
+         static_cast<std::uint32_t>(in[2]) << 16 | static_cast<std::uint32_t>(in[3]) << 24;
+}
+
+// Writes all of `data` at `offset` (retrying short writes and EINTR).
+bool WriteAll(int fd, const char* data, std::size_t size, off_t offset) {
+  while (size > 0) {
+    const ssize_t n = pwrite(fd, data, size, offset);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return false;
+    data += n;
+    size -= static_cast<std::size_t>(n);
+    offset += n;
+  }
+  return true;
+}
+
+// Reads up to `size` bytes at `offset`; the count read (short only at the end of the file).
+std::size_t ReadAll(int fd, char* data, std::size_t size, off_t offset) {
+  std::size_t done = 0;
+  while (done < size) {
+    const ssize_t n = pread(fd, data + done, size - done, offset + static_cast<off_t>(done));
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) break;
+    done += static_cast<std::size_t>(n);
+  }
+  return done;
+}
+
+bool SyncDirectory(const std::string& dir) {
+  const int fd = open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) return false;
+  const bool ok = fsync(fd) == 0;
+  close(fd);
+  return ok;
+}
+
+std::int64_t ToUnixMs(SystemClock::time_point t) {
+  return std::chrono::duration_cast<std::chrono::milliseconds>(t.time_since_epoch()).count();
+}
+
+// The payload of a record back to its key and reply; nullopt if it is not one of ours.
+std::optional<std::pair<std::string, RememberedReply>> DecodePayload(const std::string& payload) {
+  nlohmann::json doc;
+  try {
+    doc = nlohmann::json::from_cbor(payload);
+  } catch (const std::exception&) {
+    return std::nullopt;
+  }
+  if (!doc.is_object()) return std::nullopt;
+  auto field = [&](const char* name) -> const nlohmann::json* {
+    auto it = doc.find(name);
+    return it == doc.end() ? nullptr : &*it;
+  };
+  const nlohmann::json *k = field("k"), *t = field("t"), *s = field("s"), *m = field("m"),
+                       *f = field("f"), *q = field("q"), *x = field("x"), *r = field("r");
+  if (k == nullptr || !k->is_string() || t == nullptr || !t->is_number_integer() || s == nullptr ||
+      !s->is_number_integer() || m == nullptr || !m->is_string() || f == nullptr ||
+      !f->is_string() || q == nullptr || !q->is_number() || x == nullptr || !x->is_number()) {
+    return std::nullopt;
+  }
+  const std::int64_t code = s->get<std::int64_t>();
+  if (code < 0 || code > static_cast<std::int64_t>(StatusCode::kShuttingDown)) return std::nullopt;
+  RememberedReply reply;
+  reply.status =
+      Status(static_cast<StatusCode>(code), m->get<std::string>(), f->get<std::string>());
+  reply.queue_ms = q->get<double>();
+  reply.run_ms = x->get<double>();
+  reply.remembered_at = SystemClock::time_point(std::chrono::milliseconds(t->get<std::int64_t>()));
+  if (reply.status.ok() != (r != nullptr)) return std::nullopt;
+  if (r != nullptr) reply.result = *r;
+  return std::make_pair(k->get<std::string>(), std::move(reply));
+}
+
+}  // namespace
+
+namespace internal {
+
+std::uint32_t Crc32c(const void* data, std::size_t size) {
+  static const std::array<std::uint32_t, 256> table = [] {
+    std::array<std::uint32_t, 256> t{};
+    for (std::uint32_t i = 0; i < 256; ++i) {
+      std::uint32_t c = i;
+      for (int bit = 0; bit < 8; ++bit) c = (c & 1) ? 0x82F63B78u ^ (c >> 1) : c >> 1;
+      t[i] = c;
+    }
+    return t;
+  }();
+  std::uint32_t crc = 0xFFFFFFFFu;
+  const auto* bytes = static_cast<const unsigned char*>(data);
+  for (std::size_t i = 0; i < size; ++i) crc = table[(crc ^ bytes[i]) & 0xFF] ^ (crc >> 8);
+  return crc ^ 0xFFFFFFFFu;
+}
+
+std::string EncodeRecord(const std::string& key, const RememberedReply& reply) {
+  nlohmann::json doc = {{"k", key},
+                        {"t", ToUnixMs(reply.remembered_at)},
+                        {"s", static_cast<int>(reply.status.code())},
+                        {"m", reply.status.message()},
+                        {"f", reply.status.field_path()},
+                        {"q", reply.queue_ms},
+                        {"x", reply.run_ms}};
+  if (reply.result) doc["r"] = *reply.result;
+  const std::vector<std::uint8_t> payload = nlohmann::json::to_cbor(doc);
+  std::string record(kHeaderBytes + payload.size(), '\0');
+  PutU32(kRecordMagic, &record[0]);
+  PutU32(static_cast<std::uint32_t>(payload.size()), &record[4]);
+  PutU32(Crc32c(payload.data(), payload.size()), &record[8]);
+  std::memcpy(&record[kHeaderBytes], payload.data(), payload.size());
+  return record;
+}
+
+}  // namespace internal
+
+bool IsRememberedStatus(StatusCode code) {
+  return code != StatusCode::kShuttingDown && code != StatusCode::kResourceExhausted;
+}
+
+Status ResultCacheOptions::Validate() const {
+  if (capacity < 0) return InvalidArgument("--cache", "must be >= 0");
+  if (!(ttl_s >= 0) || !std::isfinite(ttl_s)) {
+    return InvalidArgument("--cache-ttl-s", "must be a finite number >= 0 (0: never expire)");
+  }
+  if (!(compact_ratio >= 1.5) || !std::isfinite(compact_ratio)) {
+    return InvalidArgument("--journal-compact-ratio", "must be >= 1.5");
+  }
+  if (compact_min_records < 1) return InvalidArgument("--journal-compact-min", "must be >= 1");
+  if (max_record_bytes < 64) return InvalidArgument("max_record_bytes", "must be >= 64");
+  return Status::Ok();
+}
+
+ResultCache::ResultCache(ResultCacheOptions options, WallClock clock)
+    : options_(std::move(options)),
+      clock_(clock ? std::move(clock) : WallClock([] { return SystemClock::now(); })) {}
+
+ResultCache::~ResultCache() {
+  if (journal_fd_ >= 0) close(journal_fd_);
+  if (lock_fd_ >= 0) close(lock_fd_);  // releases the flock
+}
+
+StatusOr<std::unique_ptr<ResultCache>> ResultCache::Open(ResultCacheOptions options,
+                                                         WallClock clock) {
+  RDESIGN_RETURN_IF_ERROR(options.Validate());
+  std::unique_ptr<ResultCache> cache(new ResultCache(std::move(options), std::move(clock)));
+  if (!cache->options_.state_dir.empty() && cache->options_.capacity > 0) {
+    RDESIGN_RETURN_IF_ERROR(cache->OpenJournal());
+  }
+  return cache;
+}
+
+std::string ResultCache::journal_path() const {
+  return options_.state_dir.empty() ? std::string()
+                                    : (fs::path(options_.state_dir) / kJournalName).string();
+}
+
+Status ResultCache::OpenJournal() {
+  const std::string& dir = options_.state_dir;
+  std::error_code error;
+  fs::create_directories(dir, error);
+  if (error) return StateDirError(dir, "cannot create it: " + error.message());
+  if (!fs::is_directory(dir, error)) return StateDirError(dir, "not a directory");
+  const std::string lock_path = (fs::path(dir) / kLockName).string();
+  lock_fd_ = open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (lock_fd_ < 0) return StateDirError(dir, "not writable (" + lock_path + ": " + Errno() + ")");
+  if (flock(lock_fd_, LOCK_EX | LOCK_NB) != 0) {
+    char owner[32] = {0};
+    ReadAll(lock_fd_, owner, sizeof owner - 1, 0);
+    return StateDirError(dir, std::string("in use by another rdesignd (pid ") +
+                                  std::string(owner, strcspn(owner, "\n")) +
+                                  "); every instance needs its own state directory");
+  }
+  const std::string pid = std::to_string(getpid()) + "\n";
+  if (ftruncate(lock_fd_, 0) != 0 || !WriteAll(lock_fd_, pid.data(), pid.size(), 0)) {
+    return StateDirError(dir, "not writable (" + lock_path + ": " + Errno() + ")");
+  }
+  const std::string path = journal_path();
+  journal_fd_ = open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0640);
+  if (journal_fd_ < 0) return StateDirError(dir, "cannot open " + path + ": " + Errno());
+  // A compaction that died before its rename leaves its temporary file: the journal is intact.
+  fs::remove(fs::path(dir) / kCompactName, error);
+  RDESIGN_RETURN_IF_ERROR(Replay());
+  return CompactIfNeeded();
+}
+
+Status ResultCache::Replay() {
+  const auto start = std::chrono::steady_clock::now();
+  const SystemClock::time_point now = clock_();
+  const off_t end = lseek(journal_fd_, 0, SEEK_END);
+  if (end < 0) return StateDirError(options_.state_dir, "cannot read the journal: " + Errno());
+  off_t offset = 0;
+  std::string payload;
+  while (offset < end) {
+    unsigned char header[kHeaderBytes];
+    const std::size_t got =
+        ReadAll(journal_fd_, reinterpret_cast<char*>(header), kHeaderBytes, offset);
+    std::string reason;
+    if (got < kHeaderBytes) {
+      reason = "torn record header";
+    } else if (GetU32(header) != kRecordMagic) {
+      reason = "bad record magic";
+    } else if (GetU32(header + 4) > options_.max_record_bytes) {
+      reason = "record length " + std::to_string(GetU32(header + 4)) + " above the limit";
+    } else {
+      const std::uint32_t length = GetU32(header + 4);
+      payload.resize(length);
+      if (ReadAll(journal_fd_, payload.data(), length, offset + kHeaderBytes) < length) {
+        reason = "torn record (" + std::to_string(length) + " bytes announced)";
+      } else if (internal::Crc32c(payload.data(), length) != GetU32(header + 8)) {
+        reason = "checksum mismatch";
+      } else if (auto decoded = DecodePayload(payload); !decoded) {
+        reason = "undecodable record";
+      } else {
+        ++replay_.records;
+        if (Expired(decoded->second, now)) {
+          ++replay_.expired;
+          // An older record of the same key is superseded even though this one expired.
+          if (auto it = entries_.find(decoded->first); it != entries_.end()) Erase(it);
+        } else {
+          Insert(decoded->first, std::move(decoded->second));
+        }
+        offset += static_cast<off_t>(kHeaderBytes + length);
+        continue;
+      }
+    }
+    replay_.bad_offset = static_cast<std::uint64_t>(offset);
+    replay_.bad_reason = reason;
+    replay_.dropped_bytes = static_cast<std::uint64_t>(end - offset);
+    break;
+  }
+  if (!replay_.bad_reason.empty()) {
+    // Cut the bad tail off: new records must not follow bytes that replay cannot pass.
+    spdlog::warn(
+        "event=journal_torn path={} offset={} reason=\"{}\" dropped_bytes={} kept_records={}",
+        journal_path(), replay_.bad_offset, replay_.bad_reason, replay_.dropped_bytes,
+        replay_.records);
+    if (ftruncate(journal_fd_, offset) != 0 || fsync(journal_fd_) != 0) {
+      return StateDirError(options_.state_dir, "cannot truncate the torn journal: " + Errno());
+    }
+  }
+  journal_size_ = static_cast<std::uint64_t>(offset);
+  journal_records_ = replay_.records;
+  replay_.kept = entries_.size();
+  spdlog::info(
+      "event=journal_replayed path={} records={} kept={} expired={} dropped_bytes={} ms={:.1f}",
+      journal_path(), replay_.records, replay_.kept, replay_.expired, replay_.dropped_bytes,
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+  return Status::Ok();
+}
+
+bool ResultCache::Expired(const RememberedReply& reply, SystemClock::time_point now) const {
+  if (options_.ttl_s <= 0) return false;
+  return now - reply.remembered_at > std::chrono::duration_cast<SystemClock::duration>(
+                                         std::chrono::duration<double>(options_.ttl_s));
+}
+
+void ResultCache::Insert(const std::string& key, RememberedReply reply) {
+  if (auto it = entries_.find(key); it != entries_.end()) Erase(it);
+  lru_.push_front(key);
+  by_age_.push_back(key);
+  entries_.emplace(key, Entry{std::move(reply), lru_.begin(), std::prev(by_age_.end())});
+  while (static_cast<int>(entries_.size()) > options_.capacity) {
+    Erase(entries_.find(lru_.back()));
+  }
+}
+
+void ResultCache::Erase(std::unordered_map<std::string, Entry>::iterator it) {
+  lru_.erase(it->second.lru);
+  by_age_.erase(it->second.age);
+  entries_.erase(it);
+}
+
+void ResultCache::DropExpired(SystemClock::time_point now) {
+  while (!by_age_.empty()) {
+    auto it = entries_.find(by_age_.front());
+    if (!Expired(it->second.reply, now)) return;
+    Erase(it);
+  }
+}
+
+std::optional<RememberedReply> ResultCache::Find(const std::string& key) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto it = entries_.find(key);
+  if (it == entries_.end()) return std::nullopt;
+  if (Expired(it->second.reply, clock_())) {
+    Erase(it);
+    return std::nullopt;
+  }
+  lru_.splice(lru_.begin(), lru_, it->second.lru);
+  return it->second.reply;
+}
+
+Status ResultCache::Remember(const std::string& key, const Status& status, double queue_ms,
+                             double run_ms, const nlohmann::json* result) {
+  if (options_.capacity == 0 || !IsRememberedStatus(status.code())) return Status::Ok();
+  RememberedReply reply;
+  reply.status = status;
+  reply.queue_ms = queue_ms;
+  reply.run_ms = run_ms;
+  if (status.ok() && result != nullptr) reply.result = *result;
+  if (status.ok() && result == nullptr) reply.result = nlohmann::json();  // OK always has one
+  std::lock_guard<std::mutex> lock(mutex_);
+  reply.remembered_at = clock_();
+  DropExpired(reply.remembered_at);
+  Status written;
+  if (journal_fd_ >= 0) written = Append(key, reply);
+  Insert(key, std::move(reply));
+  if (written.ok()) written = CompactIfNeeded();
+  return written;
+}
+
+Status ResultCache::Append(const std::string& key, const RememberedReply& reply) {
+  const std::string record = internal::EncodeRecord(key, reply);
+  if (record.size() - kHeaderBytes > options_.max_record_bytes) {
+    return Status(StatusCode::kResourceExhausted, "reply of " + key + " too large to journal (" +
+                                                      std::to_string(record.size()) + " bytes)");
+  }
+  if (!WriteAll(journal_fd_, record.data(), record.size(), static_cast<off_t>(journal_size_))) {
+    const std::string error = Errno();
+    // Leave no partial record behind: every later append would be unreachable on replay.
+    if (ftruncate(journal_fd_, static_cast<off_t>(journal_size_)) != 0) {
+      spdlog::error("event=journal_truncate_failed path={} error=\"{}\"", journal_path(), Errno());
+    }
+    return Status(StatusCode::kUnavailable, "journal write failed: " + error);
+  }
+  if (options_.sync == JournalSync::kEveryRecord && fdatasync(journal_fd_) != 0) {
+    return Status(StatusCode::kUnavailable, "journal fdatasync failed: " + Errno());
+  }
+  journal_size_ += record.size();
+  ++journal_records_;
+  return Status::Ok();
+}
+
+Status ResultCache::CompactIfNeeded() {
+  if (journal_fd_ < 0) return Status::Ok();
+  if (journal_records_ < static_cast<std::uint64_t>(options_.compact_min_records)) {
+    return Status::Ok();
+  }
+  if (static_cast<double>(journal_records_) <=
+      options_.compact_ratio * static_cast<double>(entries_.size())) {
+    return Status::Ok();
+  }
+  return Compact();
+}
+
+Status ResultCache::Compact() {
+  const auto start = std::chrono::steady_clock::now();
+  DropExpired(clock_());
+  const std::string path = journal_path();
+  const std::string temporary = (fs::path(options_.state_dir) / kCompactName).string();
+  const int fd = open(temporary.c_str(), O_RDWR | O_CREAT | O_TRUNC | O_CLOEXEC, 0640);
+  if (fd < 0)
+    return Status(StatusCode::kUnavailable, "cannot create " + temporary + ": " + Errno());
+  std::uint64_t size = 0;
+  bool ok = true;
+  // Oldest first, as they were appended: replay rebuilds the same ages.
+  for (const std::string& key : by_age_) {
+    const std::string record = internal::EncodeRecord(key, entries_.at(key).reply);
+    if (!WriteAll(fd, record.data(), record.size(), static_cast<off_t>(size))) {
+      ok = false;
+      break;
+    }
+    size += record.size();
+  }
+  if (!ok || fdatasync(fd) != 0 || rename(temporary.c_str(), path.c_str()) != 0) {
+    const std::string error = Errno();
+    close(fd);
+    unlink(temporary.c_str());
+    return Status(StatusCode::kUnavailable, "journal compaction failed: " + error);
+  }
+  SyncDirectory(options_.state_dir);
+  const std::uint64_t before = journal_records_;
+  close(journal_fd_);
+  journal_fd_ = fd;
+  journal_size_ = size;
+  journal_records_ = entries_.size();
+  ++compactions_;
+  spdlog::info(
+      "event=journal_compacted path={} records_before={} records_after={} bytes={} "
+      "ms={:.1f}",
+      path, before, journal_records_, size,
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+  return Status::Ok();
+}
+
+std::size_t ResultCache::size() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return entries_.size();
+}
+
+std::uint64_t ResultCache::journal_records() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return journal_records_;
+}
+
+std::uint64_t ResultCache::compactions() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return compactions_;
+}
+
+}  // namespace rdesign::service
