@@ -62,6 +62,11 @@ int ServiceMain(int argc, char** argv, std::vector<io::DesignKind> kinds) {
                "transport floor for benchmarks: answer with the first result of each kind");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error")
       ->capture_default_str();
+  std::string data_dir;
+  app.add_option("--data-dir", data_dir,
+                 "directory whose files requests may name as data ({\"file\": PATH}, read only "
+                 "if it resolves inside it); default: none, such requests are refused")
+      ->check(CLI::ExistingDirectory);
   CLI11_PARSE(app, argc, argv);
   options.cache.sync = journal_sync == "none" ? JournalSync::kNone : JournalSync::kEveryRecord;
 
@@ -81,6 +86,13 @@ int ServiceMain(int argc, char** argv, std::vector<io::DesignKind> kinds) {
   if (kinds.empty()) {
     spdlog::warn("event=no_kinds the registry has no request kinds yet");
   }
+  // A request must not make this host read its files (docs/security.md): the one validation
+  // of each kind reads data files under this policy.
+  const DataFileAccess data_files =
+      data_dir.empty() ? DataFileAccess::Refuse() : DataFileAccess::InsideDirectory(data_dir);
+  for (auto& kind : kinds) kind = io::WithDataFileAccess(std::move(kind), data_files);
+  spdlog::info("event=data_files {}",
+               data_dir.empty() ? std::string("refused") : "inside=" + data_dir);
   DesignService service(options, kinds);
   if (Status status = service.Start(); !status.ok()) {
     spdlog::error("event=start_failed {}", status.ToString());

@@ -82,6 +82,7 @@ rdesign::StatusOr<nlohmann::json> RunRemote(const rdesign::io::DesignKind& kind,
 
 int RunKind(const rdesign::io::DesignKind& kind, const Options& options) {
   using rdesign::Status;
+  using rdesign::StatusOr;
   auto request = rdesign::io::ReadJsonFile(options.request_path);
   if (!request.ok()) {
     rdesign::cli::PrintError("rdesign", request.status());
@@ -91,10 +92,22 @@ int RunKind(const rdesign::io::DesignKind& kind, const Options& options) {
   if (options.local) {
     rdesign::RunControl control;
     control.cancel_flag = &g_cancel;
+    control.data_files = rdesign::DataFileAccess::AnyPath();  // what this user can read
     result = kind.run(*request, control);
   } else {
 #ifdef RDESIGN_HAVE_SERVICE
-    result = RunRemote(kind, *request, options);
+    // The service reads no file a request names (docs/security.md): the data files are read
+    // here, by the reader --local uses, and travel inside the request.
+    StatusOr<nlohmann::json> to_send = *request;
+    if (kind.embed_data_files) {
+      to_send = kind.embed_data_files(*request, rdesign::DataFileAccess::AnyPath());
+      if (!to_send.ok()) {
+        // A request can be wrong before its files are read: report the error --local reports.
+        const Status first = kind.validate(*request);
+        if (!first.ok()) to_send = first;
+      }
+    }
+    result = to_send.ok() ? RunRemote(kind, *to_send, options) : to_send.status();
 #else
     result = rdesign::Status(rdesign::StatusCode::kUnavailable,
                              "this build has no service transport; run with --local");

@@ -1,7 +1,12 @@
 #include "rdesign/diagnosis/diagnosis_json.h"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cmath>
-#include <fstream>
+#include <cstdlib>
 #include <limits>
 #include <sstream>
 #include <system_error>
@@ -157,27 +162,135 @@ std::vector<std::string> SplitFields(const std::string& line) {
   return fields;
 }
 
-// Data files must be regular files of bounded size (a request must not make the service read
+// Data files must be regular files of bounded size (a request must not make the process read
 // a device, a FIFO or gigabytes).
 constexpr std::uintmax_t kMaxDataFileBytes = 64u << 20;
-bool CheckDataFile(const JsonCursor& file_cursor, const std::string& file) {
-  std::error_code error;
-  const bool regular = std::filesystem::is_regular_file(file, error);
-  if (!regular) {
-    file_cursor.Fail("\"" + file +
-                     "\" is not a readable regular file (relative paths are resolved against the "
-                     "working directory)");
-    return false;
-  }
-  const std::uintmax_t size = std::filesystem::file_size(file, error);
-  if (error || size > kMaxDataFileBytes) {
-    file_cursor.Fail("\"" + file + "\" is larger than 64 MiB");
-    return false;
-  }
-  return true;
+
+bool InsideDirectory(const std::string& path, const std::string& directory) {
+  if (directory == "/") return true;
+  return path.size() > directory.size() && path.compare(0, directory.size(), directory) == 0 &&
+         path[directory.size()] == '/';
 }
 
-std::optional<FrequencyResponseData> ReadMeasuredSource(const JsonCursor& m) {
+std::optional<std::string> RealPath(const std::string& path) {
+  char* resolved = ::realpath(path.c_str(), nullptr);
+  if (resolved == nullptr) return std::nullopt;
+  std::string out(resolved);
+  std::free(resolved);
+  return out;
+}
+
+// The bytes of the data file `file` (named at `file_cursor`), read as `access` allows; nullopt
+// with the cursor's error otherwise. The one reader of data files: `run`, `validate` and the
+// client's embedding all come here.
+std::optional<std::string> ReadDataFile(const JsonCursor& file_cursor, const std::string& file,
+                                        const DataFileAccess& access) {
+  std::string path = file;
+  bool inside_only = false;
+  std::string directory;
+  switch (access.mode) {
+    case DataFileAccess::Mode::kAnyPath:
+      break;
+    case DataFileAccess::Mode::kRefuse:
+      file_cursor.Fail(
+          "this service reads no data files: embed the data in the request (the rdesign client "
+          "does so; {\"file\": NAME, \"content\": BYTES}), or start rdesignd with --data-dir");
+      return std::nullopt;
+    case DataFileAccess::Mode::kInsideDirectory: {
+      auto real_directory = RealPath(access.directory);
+      if (!real_directory) {
+        file_cursor.FailWithCode(StatusCode::kInternal,
+                                 "the service's data directory cannot be resolved");
+        return std::nullopt;
+      }
+      directory = *real_directory;
+      if (!file.empty() && file[0] != '/') path = directory + "/" + file;
+      // Not found and outside the directory read alike: no probing of the host's files.
+      auto real = RealPath(path);
+      if (!real || !InsideDirectory(*real, directory)) {
+        file_cursor.Fail("\"" + file +
+                         "\" is not a readable regular file inside the service's data directory "
+                         "(relative paths are resolved against it)");
+        return std::nullopt;
+      }
+      path = *real;
+      inside_only = true;
+      break;
+    }
+  }
+  const std::string not_regular =
+      "\"" + file +
+      (inside_only ? "\" is not a readable regular file inside the service's data directory "
+                     "(relative paths are resolved against it)"
+                   : "\" is not a readable regular file (relative paths are resolved against the "
+                     "working directory)");
+  // O_NONBLOCK: opening a FIFO does not wait for a writer (fstat then refuses it). Inside the
+  // data directory the resolved path has no symbolic link left, and none may appear since.
+  const int fd =
+      ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | (inside_only ? O_NOFOLLOW : 0));
+  if (fd < 0) {
+    file_cursor.Fail(not_regular);
+    return std::nullopt;
+  }
+  struct FdCloser {
+    int fd;
+    ~FdCloser() { ::close(fd); }
+  } closer{fd};
+  struct stat info {};
+  if (::fstat(fd, &info) != 0 || !S_ISREG(info.st_mode)) {
+    file_cursor.Fail(not_regular);
+    return std::nullopt;
+  }
+  if (static_cast<std::uintmax_t>(info.st_size) > kMaxDataFileBytes) {
+    file_cursor.Fail("\"" + file + "\" is larger than 64 MiB");
+    return std::nullopt;
+  }
+  if (inside_only) {
+    // What was opened, not what the name meant a moment ago (a directory renamed meanwhile).
+    auto opened = RealPath("/proc/self/fd/" + std::to_string(fd));
+    if (opened && !InsideDirectory(*opened, directory)) {
+      file_cursor.Fail(not_regular);
+      return std::nullopt;
+    }
+  }
+  std::string bytes;
+  bytes.reserve(static_cast<size_t>(info.st_size));
+  char buffer[1 << 16];
+  while (true) {
+    const ssize_t n = ::read(fd, buffer, sizeof buffer);
+    if (n == 0) break;
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      file_cursor.Fail("cannot read \"" + file + "\"");
+      return std::nullopt;
+    }
+    bytes.append(buffer, static_cast<size_t>(n));
+    if (bytes.size() > kMaxDataFileBytes) {
+      file_cursor.Fail("\"" + file + "\" is larger than 64 MiB");
+      return std::nullopt;
+    }
+  }
+  return bytes;
+}
+
+// The data of a source that names a file: its embedded `content` if the client sent it (then
+// no file is touched), else the file read as `access` allows.
+std::optional<std::string> SourceBytes(const JsonCursor& m, const std::string& file,
+                                       const DataFileAccess& access) {
+  if (auto content = m.OptionalMember("content")) {
+    std::string bytes = content->AsString();
+    if (!m.ok()) return std::nullopt;
+    if (bytes.size() > kMaxDataFileBytes) {
+      content->Fail("is larger than 64 MiB");
+      return std::nullopt;
+    }
+    return bytes;
+  }
+  return ReadDataFile(m.Member("file"), file, access);
+}
+
+std::optional<FrequencyResponseData> ReadMeasuredSource(const JsonCursor& m,
+                                                        const DataFileAccess& access) {
   if (!m.IsObject()) {
     m.Fail("expected an frd/1 object, {\"file\": PATH} or a CSV source");
     return std::nullopt;
@@ -186,13 +299,17 @@ std::optional<FrequencyResponseData> ReadMeasuredSource(const JsonCursor& m) {
       m.Has("format") && m.Member("format").IsString() && m.Member("format").AsString() == "csv";
   std::string file;
   if (m.Has("file")) file = m.Member("file").AsString();
+  if (m.Has("content") && !m.Has("file")) {
+    m.Member("content").Fail("holds the bytes of `file`: give the file's name too");
+    return std::nullopt;
+  }
   const bool csv =
       is_csv_format ||
       (!file.empty() && file.size() > 4 &&
        (file.substr(file.size() - 4) == ".csv" || file.substr(file.size() - 4) == ".CSV"));
   if (!m.ok()) return std::nullopt;
   if (csv) {
-    m.ExpectOnlyKeys({"format", "file", "text", "layout", "frequency_unit", "gain_unit",
+    m.ExpectOnlyKeys({"format", "file", "content", "text", "layout", "frequency_unit", "gain_unit",
                       "phase_unit", "input", "output", "amplitude"});
     CsvLayout layout;
     if (auto l = m.OptionalMember("layout")) {
@@ -223,16 +340,9 @@ std::optional<FrequencyResponseData> ReadMeasuredSource(const JsonCursor& m) {
     } else {
       if (file.empty()) m.Member("file");  // records the missing key
       if (!m.ok()) return std::nullopt;
-      if (!CheckDataFile(m.Member("file"), file)) return std::nullopt;
-      std::ifstream in(file, std::ios::binary);
-      if (!in) {
-        m.Member("file").Fail("cannot read \"" + file +
-                              "\" (relative paths are resolved against the working directory)");
-        return std::nullopt;
-      }
-      std::stringstream buffer;
-      buffer << in.rdbuf();
-      text = buffer.str();
+      auto bytes = SourceBytes(m, file, access);
+      if (!bytes) return std::nullopt;
+      text = std::move(*bytes);
       where = m.ChildPath("file");
     }
     if (!m.ok()) return std::nullopt;
@@ -244,10 +354,11 @@ std::optional<FrequencyResponseData> ReadMeasuredSource(const JsonCursor& m) {
     return *data;
   }
   if (!file.empty()) {
-    m.ExpectOnlyKeys({"file"});
+    m.ExpectOnlyKeys({"file", "content"});
     if (!m.ok()) return std::nullopt;
-    if (!CheckDataFile(m.Member("file"), file)) return std::nullopt;
-    auto doc = io::ReadJsonFile(file);
+    auto bytes = SourceBytes(m, file, access);
+    if (!bytes) return std::nullopt;
+    auto doc = io::ParseJsonText(*bytes, file);
     if (!doc.ok()) {
       m.Member("file").Fail(doc.status().message());
       return std::nullopt;
@@ -266,14 +377,15 @@ std::optional<FrequencyResponseData> ReadMeasuredSource(const JsonCursor& m) {
   return data;
 }
 
-std::optional<FrequencyResponseData> ReadMeasured(const JsonCursor& root) {
+std::optional<FrequencyResponseData> ReadMeasured(const JsonCursor& root,
+                                                  const DataFileAccess& access) {
   const JsonCursor m = root.Member("measured");
   if (!m.valid()) return std::nullopt;
-  if (!m.IsArray()) return ReadMeasuredSource(m);
+  if (!m.IsArray()) return ReadMeasuredSource(m, access);
   const size_t count = m.ExpectArraySize(1, 64);
   std::optional<FrequencyResponseData> merged;
   for (size_t k = 0; k < count && root.ok(); ++k) {
-    auto part = ReadMeasuredSource(m.Element(k));
+    auto part = ReadMeasuredSource(m.Element(k), access);
     if (!part) return std::nullopt;
     if (!merged) {
       merged = std::move(part);
@@ -522,7 +634,8 @@ StatusOr<FrequencyResponseData> ParseGainPhaseCsv(std::string_view text, const C
   return data;
 }
 
-StatusOr<DiagnoseRequest> ReadDiagnoseRequest(const nlohmann::json& request) {
+StatusOr<DiagnoseRequest> ReadDiagnoseRequest(const nlohmann::json& request,
+                                              const DataFileAccess& access) {
   const JsonCursor root = JsonCursor::Root(request);
   if (!request.is_object()) return InvalidArgument("$", "the request must be a JSON object");
   root.ExpectOnlyKeys({"version", "nominal", "uncertainty", "measured", "options"});
@@ -530,7 +643,7 @@ StatusOr<DiagnoseRequest> ReadDiagnoseRequest(const nlohmann::json& request) {
   RDESIGN_RETURN_IF_ERROR(root.status());
   auto nominal = ReadNominal(root);
   RDESIGN_RETURN_IF_ERROR(root.status());
-  auto measured = ReadMeasured(root);
+  auto measured = ReadMeasured(root, access);
   RDESIGN_RETURN_IF_ERROR(root.status());
   DiagnosisOptions options = ReadOptions(root);
   RDESIGN_RETURN_IF_ERROR(root.status());
@@ -552,8 +665,41 @@ StatusOr<DiagnoseRequest> ReadDiagnoseRequest(const nlohmann::json& request) {
   return out;
 }
 
-Status ValidateDiagnoseRequest(const nlohmann::json& request) {
-  return ReadDiagnoseRequest(request).status();
+Status ValidateDiagnoseRequest(const nlohmann::json& request, const DataFileAccess& access) {
+  return ReadDiagnoseRequest(request, access).status();
+}
+
+StatusOr<nlohmann::json> EmbedDataFiles(const nlohmann::json& request,
+                                        const DataFileAccess& access) {
+  nlohmann::json out = request;
+  if (!request.is_object() || !request.contains("measured")) return out;
+  const JsonCursor root = JsonCursor::Root(request);
+  const JsonCursor measured = root.Member("measured");
+  auto embed = [&](const JsonCursor& source, nlohmann::json& target) {
+    // Anything that is not a well-formed file reference is left to the validation.
+    if (!source.IsObject() || !source.Has("file") || source.Has("content")) return;
+    const JsonCursor file = source.Member("file");
+    if (!file.IsString()) return;
+    auto bytes = ReadDataFile(file, file.AsString(), access);
+    if (!bytes) return;
+    try {
+      (void)nlohmann::json(*bytes).dump();  // JSON strings carry UTF-8 only
+    } catch (const nlohmann::json::exception&) {
+      file.Fail("\"" + file.AsString() +
+                "\" is not UTF-8 text and cannot be embedded in a request");
+      return;
+    }
+    target["content"] = std::move(*bytes);
+  };
+  if (measured.IsArray()) {
+    for (size_t k = 0; k < measured.Size() && root.ok(); ++k) {
+      embed(measured.Element(k), out["measured"][k]);
+    }
+  } else {
+    embed(measured, out["measured"]);
+  }
+  RDESIGN_RETURN_IF_ERROR(root.status());
+  return out;
 }
 
 nlohmann::json DiagnosisResultToJson(const DiagnosisResult& result,
@@ -696,7 +842,8 @@ nlohmann::json DiagnosisResultToJson(const DiagnosisResult& result,
 
 StatusOr<nlohmann::json> RunDiagnoseRequest(const nlohmann::json& request,
                                             const RunControl& control) {
-  RDESIGN_ASSIGN_OR_RETURN(DiagnoseRequest parsed, ReadDiagnoseRequest(request));
+  RDESIGN_ASSIGN_OR_RETURN(DiagnoseRequest parsed,
+                           ReadDiagnoseRequest(request, control.data_files));
   const DiagnosisResult result = Diagnose(parsed.nominal, parsed.measured, parsed.options, control);
   if (!result.is_success()) {
     const Status& s = result.status;
@@ -801,7 +948,9 @@ io::DesignKind DiagnoseDesignKind() {
   kind.name = "diagnose";
   kind.summary =
       "sim-to-real gap diagnosis: where measured data leave the model, which effect explains it";
-  kind.validate = ValidateDiagnoseRequest;
+  kind.validate = [](const nlohmann::json& request) { return ValidateDiagnoseRequest(request); };
+  kind.validate_with_access = ValidateDiagnoseRequest;
+  kind.embed_data_files = EmbedDataFiles;
   kind.run = RunDiagnoseRequest;
   kind.write_artifacts = WriteDiagnosisArtifacts;
   return kind;

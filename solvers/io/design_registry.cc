@@ -38,6 +38,32 @@ Status ValidateDesign(std::string_view kind_name, const nlohmann::json& request)
   return kind->validate(request);
 }
 
+Status ValidateDesign(const DesignKind& kind, const nlohmann::json& request,
+                      const DataFileAccess& access) {
+  if (kind.validate_with_access) return kind.validate_with_access(request, access);
+  return kind.validate(request);
+}
+
+DesignKind WithDataFileAccess(DesignKind kind, DataFileAccess access) {
+  if (kind.validate_with_access) {
+    kind.validate = [validate = kind.validate_with_access, access](const nlohmann::json& request) {
+      return validate(request, access);
+    };
+    kind.validate_with_access = [validate = kind.validate_with_access, access](
+                                    const nlohmann::json& request, const DataFileAccess&) {
+      return validate(request, access);
+    };
+  }
+  if (kind.run) {
+    kind.run = [run = kind.run, access](const nlohmann::json& request, const RunControl& control) {
+      RunControl with_access = control;
+      with_access.data_files = access;
+      return run(request, with_access);
+    };
+  }
+  return kind;
+}
+
 StatusOr<nlohmann::json> RunDesign(std::string_view kind_name, const nlohmann::json& request,
                                    const RunControl& control) {
   RDESIGN_ASSIGN_OR_RETURN(const DesignKind* kind, RequireDesignKind(kind_name));

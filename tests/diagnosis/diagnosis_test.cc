@@ -1,10 +1,12 @@
 #include "rdesign/diagnosis/diagnosis.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <string>
 
@@ -378,6 +380,138 @@ TEST(QuanserFlexLink, TheRealDataGapIsAttributedWithoutClaimsInTheNoise) {
       EXPECT_LT(p["value"].get<double>(), 30.0);
     }
   }
+}
+
+// Who may make the engine read which data file (docs/security.md): the caller's DataFileAccess.
+class DataFileAccessTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    root_ = std::filesystem::temp_directory_path() /
+            ("rdesign-diagnosis-data-" + std::to_string(getpid()));
+    std::filesystem::remove_all(root_);
+    std::filesystem::create_directories(root_ / "data");
+    std::filesystem::create_directories(root_ / "outside");
+    const std::string frd = ValidRequest()["measured"].dump();
+    std::ofstream(root_ / "data" / "sweep.frd.json") << frd;
+    std::ofstream(root_ / "outside" / "secret.frd.json") << frd;
+    std::filesystem::create_symlink(root_ / "outside" / "secret.frd.json",
+                                    root_ / "data" / "link.frd.json");
+    std::ofstream(root_ / "data" / "sweep.csv") << kCsv;
+  }
+  void TearDown() override { std::filesystem::remove_all(root_); }
+  static json WithFile(const std::string& file) {
+    json request = ValidRequest();
+    request["measured"] = {{"file", file}};
+    return request;
+  }
+  static StatusOr<json> Run(const json& request, const DataFileAccess& access) {
+    RunControl control;
+    control.data_files = access;
+    return RunDiagnoseRequest(request, control);
+  }
+  std::string Data() const { return (root_ / "data").string(); }
+  static constexpr const char* kCsv =
+      "1,2,4,8,16,32\n20,5,1.2,0.3,0.07,0.015\n-1.6,-1.7,-1.8,-1.9,-2.2,-2.5\n";
+  std::filesystem::path root_;
+};
+
+TEST_F(DataFileAccessTest, ARefusingCallerAnswersInvalidArgumentAtTheFileField) {
+  const Status s = ReadDiagnoseRequest(WithFile("/etc/passwd"), DataFileAccess::Refuse()).status();
+  EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(s.field_path(), "$.measured.file");
+  EXPECT_NE(s.message().find("--data-dir"), std::string::npos) << s.message();
+  json request = ValidRequest();
+  request["measured"] = json::array({request["measured"], {{"file", "/etc/passwd"}}});
+  const Status in_array = ReadDiagnoseRequest(request, DataFileAccess::Refuse()).status();
+  EXPECT_EQ(in_array.code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(in_array.field_path(), "$.measured[1].file");
+}
+
+TEST_F(DataFileAccessTest, AFileInsideTheDataDirectoryGivesTheInlineResult) {
+  auto inline_result = RunDiagnoseRequest(ValidRequest(), RunControl{});
+  ASSERT_TRUE(inline_result.ok()) << inline_result.status().ToString();
+  for (const std::string& name : {std::string("sweep.frd.json"), Data() + "/sweep.frd.json",
+                                  std::string("./sub/../sweep.frd.json")}) {
+    SCOPED_TRACE(name);
+    std::filesystem::create_directories(root_ / "data" / "sub");
+    auto result = Run(WithFile(name), DataFileAccess::InsideDirectory(Data()));
+    ASSERT_TRUE(result.ok()) << result.status().ToString();
+    EXPECT_EQ((*result)["measured_source"], name);
+    json a = *result, b = *inline_result;
+    a.erase("measured_source");
+    b.erase("measured_source");
+    EXPECT_EQ(a.dump(), b.dump());
+  }
+}
+
+TEST_F(DataFileAccessTest, EscapesFromTheDataDirectoryAreRefusedLikeMissingFiles) {
+  const std::string suffix =
+      "\" is not a readable regular file inside the service's data directory (relative paths "
+      "are resolved against it)";
+  const std::string escapes[] = {"../outside/secret.frd.json",
+                                 "link.frd.json",
+                                 (root_ / "outside" / "secret.frd.json").string(),
+                                 "/etc/passwd",
+                                 "missing.frd.json",
+                                 ".."};
+  for (const std::string& name : escapes) {
+    SCOPED_TRACE(name);
+    const Status s =
+        ReadDiagnoseRequest(WithFile(name), DataFileAccess::InsideDirectory(Data())).status();
+    EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
+    EXPECT_EQ(s.field_path(), "$.measured.file");
+    // The same words whether the file exists outside or nowhere: no probing of the host.
+    EXPECT_EQ(s.message(), "\"" + name + suffix);
+  }
+  // The same files are read by a caller that allows any path (the CLI).
+  EXPECT_TRUE(ReadDiagnoseRequest(WithFile(Data() + "/link.frd.json")).ok());
+}
+
+TEST_F(DataFileAccessTest, EmbeddedDataGiveTheFileResultWithoutReadingAFile) {
+  json csv_request = ValidRequest();
+  csv_request["measured"] = {{"format", "csv"}, {"file", Data() + "/sweep.csv"}};
+  for (const json& request : {WithFile(Data() + "/sweep.frd.json"), csv_request}) {
+    auto from_file = Run(request, DataFileAccess::AnyPath());
+    ASSERT_TRUE(from_file.ok()) << from_file.status().ToString();
+    auto embedded = EmbedDataFiles(request);
+    ASSERT_TRUE(embedded.ok()) << embedded.status().ToString();
+    ASSERT_TRUE((*embedded)["measured"].contains("content"));
+    auto from_content = Run(*embedded, DataFileAccess::Refuse());
+    ASSERT_TRUE(from_content.ok()) << from_content.status().ToString();
+    EXPECT_EQ(from_content->dump(), from_file->dump());
+  }
+  // Content without the file's name is an error at `content`.
+  json nameless = ValidRequest();
+  nameless["measured"] = {{"format", "csv"}, {"content", kCsv}};
+  EXPECT_EQ(ParseStatus(nameless).field_path(), "$.measured.content");
+}
+
+TEST_F(DataFileAccessTest, EmbeddingFailsAsTheLocalRunFails) {
+  json request = ValidRequest();
+  request["measured"] = json::array({{{"format", "csv"}, {"file", Data() + "/sweep.csv"}},
+                                     {{"format", "csv"}, {"file", Data() + "/missing.csv"}}});
+  const Status local = ReadDiagnoseRequest(request).status();
+  const Status embed = EmbedDataFiles(request).status();
+  EXPECT_EQ(local.field_path(), "$.measured[1].file");
+  EXPECT_EQ(embed.ToString(), local.ToString());
+}
+
+TEST_F(DataFileAccessTest, TheServicePolicyWinsOverWhatTheCallerPasses) {
+  const json request = WithFile(Data() + "/sweep.frd.json");
+  const io::DesignKind open = DiagnoseDesignKind();
+  ASSERT_TRUE(open.validate(request).ok());
+  const io::DesignKind refusing = io::WithDataFileAccess(open, DataFileAccess::Refuse());
+  EXPECT_EQ(refusing.validate(request).field_path(), "$.measured.file");
+  EXPECT_EQ(io::ValidateDesign(refusing, request, DataFileAccess::AnyPath()).field_path(),
+            "$.measured.file");
+  RunControl any_path;
+  auto run = refusing.run(request, any_path);
+  ASSERT_FALSE(run.ok());
+  EXPECT_EQ(run.status().field_path(), "$.measured.file");
+  const io::DesignKind inside =
+      io::WithDataFileAccess(open, DataFileAccess::InsideDirectory(Data()));
+  EXPECT_TRUE(inside.validate(WithFile("sweep.frd.json")).ok());
+  EXPECT_EQ(inside.validate(WithFile("link.frd.json")).field_path(), "$.measured.file");
 }
 
 }  // namespace

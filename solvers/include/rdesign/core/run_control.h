@@ -8,11 +8,38 @@
 #include <atomic>
 #include <chrono>
 #include <functional>
+#include <string>
 #include <string_view>
+#include <utility>
 
 #include "rdesign/core/status.h"
 
 namespace rdesign {
+
+// Which files a request's data references (`{"file": PATH}`, diagnose's measured data) may make
+// the engine read. The caller decides, never the request: the CLI's --local path reads what its
+// user can read; a service refuses file references unless it was given a data directory.
+struct DataFileAccess {
+  enum class Mode {
+    // Any path, relative ones against the working directory (the CLI, in-process callers).
+    kAnyPath,
+    // None: the request must carry its data (a service without a data directory).
+    kRefuse,
+    // Only paths that resolve (realpath, after symlinks) inside `directory`; relative paths are
+    // taken relative to it.
+    kInsideDirectory,
+  };
+  // Default kAnyPath: in-process callers keep reading files as before; a service sets its own.
+  Mode mode = Mode::kAnyPath;
+  // The data directory of kInsideDirectory; unused otherwise.
+  std::string directory;
+
+  static DataFileAccess AnyPath() { return {}; }
+  static DataFileAccess Refuse() { return {Mode::kRefuse, {}}; }
+  static DataFileAccess InsideDirectory(std::string dir) {
+    return {Mode::kInsideDirectory, std::move(dir)};
+  }
+};
 
 struct RunControl {
   using Clock = std::chrono::steady_clock;
@@ -23,6 +50,8 @@ struct RunControl {
   Clock::time_point deadline = Clock::time_point::max();
   // Called with a fraction in [0, 1] of the current stage and the stage's name; may be empty.
   std::function<void(double fraction, std::string_view stage)> progress;
+  // Which data files the request may make the engine read (see DataFileAccess).
+  DataFileAccess data_files;
 
   // OK, or CANCELLED / DEADLINE_EXCEEDED naming `where`.
   Status Check(std::string_view where) const {

@@ -4,8 +4,10 @@
 // Request (docs/diagnosis.md, docs/schemas/diagnose-request.schema.json):
 //   {"version": 1?, "nominal": NOMINAL, "uncertainty": UNCERTAINTY?, "measured": MEASURED,
 //    "options": {...}?}
-// Relative `file` paths in `measured` are resolved against the current working directory
-// (scripts/run-examples.sh runs from the repository root).
+// `{"file": PATH}` data in `measured` are read as the caller's DataFileAccess allows (the CLI:
+// any path, relative ones against the working directory, as scripts/run-examples.sh relies on;
+// rdesignd: none, or only inside its --data-dir). A source that also carries `"content"` (the
+// file's bytes, embedded by the client) is read from the request and no file is touched.
 #pragma once
 
 #include <filesystem>
@@ -30,7 +32,8 @@ struct DiagnoseRequest {
 };
 
 // Everything is checked here; errors carry the JSON path ("$.measured.frequencies_rad_s[3]").
-StatusOr<DiagnoseRequest> ReadDiagnoseRequest(const nlohmann::json& request);
+StatusOr<DiagnoseRequest> ReadDiagnoseRequest(const nlohmann::json& request,
+                                              const DataFileAccess& access = {});
 
 // The CSV layout of frequency, gain and phase (three rows, or rows of three columns; an
 // optional header line). Repeated frequencies are repeated measurements: either adjacent
@@ -52,7 +55,13 @@ nlohmann::json DiagnosisResultToJson(const DiagnosisResult& result, const Diagno
 // Validate, diagnose, encode: the registry's `run`.
 StatusOr<nlohmann::json> RunDiagnoseRequest(const nlohmann::json& request,
                                             const RunControl& control);
-Status ValidateDiagnoseRequest(const nlohmann::json& request);
+Status ValidateDiagnoseRequest(const nlohmann::json& request, const DataFileAccess& access = {});
+
+// The request with `"content"` added to every measured source that names a `file`, read under
+// `access` by the same reader as ReadDiagnoseRequest (errors at the same paths). A remote client
+// sends this, so the service computes the same result without reading a file.
+StatusOr<nlohmann::json> EmbedDataFiles(const nlohmann::json& request,
+                                        const DataFileAccess& access = {});
 
 // Bode plot (magnitude and phase: measured per amplitude, nominal, augmented) per channel and
 // a channel-by-frequency gap map, from the result JSON.

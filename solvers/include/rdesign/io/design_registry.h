@@ -6,11 +6,10 @@
 
 #include <filesystem>
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "rdesign/core/run_control.h"
 #include "rdesign/core/status.h"
@@ -25,8 +24,19 @@ struct DesignKind {
   // Validates the request only (the same parse that `run` starts with), cheap enough for the
   // service to reject a bad request before it takes a queue slot, and for the fuzzer.
   std::function<Status(const nlohmann::json& request)> validate;
-  // Validates the request (errors carry its JSON path) and runs the engine.
+  // Validates the request (errors carry its JSON path) and runs the engine. Data files the
+  // request names are read under `RunControl::data_files`.
   std::function<StatusOr<nlohmann::json>(const nlohmann::json& request, const RunControl&)> run;
+  // Optional, for kinds whose requests may name data files: `validate` with those files read
+  // under the caller's policy (a service's), as `run` reads them. Empty: `validate` is used.
+  std::function<Status(const nlohmann::json& request, const DataFileAccess& access)>
+      validate_with_access;
+  // Optional: the request with the bytes of every data file it names embedded (read under
+  // `access` by the reader `run` uses, errors at the same JSON paths), so that a remote client
+  // sends the data and the service reads no file. Empty: the kind names no files.
+  std::function<StatusOr<nlohmann::json>(const nlohmann::json& request,
+                                         const DataFileAccess& access)>
+      embed_data_files;
   // Writes plots and exports for a finished result into `directory`, file names starting with
   // `stem`; returns the files written.
   std::function<StatusOr<std::vector<std::filesystem::path>>(
@@ -40,8 +50,15 @@ const std::vector<DesignKind>& DesignKinds();
 // nullptr for an unknown name.
 const DesignKind* FindDesignKind(std::string_view name);
 
-// Validates `request` as `kind_name` without running it.
+// Validates `request` as `kind_name` without running it (data files: DataFileAccess::AnyPath).
 Status ValidateDesign(std::string_view kind_name, const nlohmann::json& request);
+// Validates `request` as `kind` with its data files read under `access` (the service's path).
+Status ValidateDesign(const DesignKind& kind, const nlohmann::json& request,
+                      const DataFileAccess& access);
+
+// `kind` with its `validate` and `run` reading data files under `access`, whatever their caller
+// passes: how a service imposes its policy (rdesignd's --data-dir) on the one validation.
+DesignKind WithDataFileAccess(DesignKind kind, DataFileAccess access);
 
 // Runs `request` as `kind_name`: INVALID_ARGUMENT at "$" for an unknown kind.
 StatusOr<nlohmann::json> RunDesign(std::string_view kind_name, const nlohmann::json& request,
