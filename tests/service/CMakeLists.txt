@@ -21,3 +21,8 @@ rdesign_add_test(idl_codec_test idl_codec_test.cc LIBS rdesign::idl_codec rdesig
 
 # The result journal of rdesignd (service/result_cache.h), without DDS.
 rdesign_add_test(result_cache_test result_cache_test.cc LIBS rdesign::result_cache LABELS service)
+
+# rdesignd --state-dir SIGKILLed and restarted: retries answered from the journal.
+rdesign_add_test(restart_journal_test restart_journal_test.cc
+  LIBS rdesign_service_testing rdesign::service_client LABELS service TIMEOUT 120)
+add_dependencies(restart_journal_test rdesignd-test)
