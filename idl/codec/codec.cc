@@ -117,6 +117,7 @@ void Visit(V& v, idl::Perturbation& x) {
   v("distribution", x.distribution());
   v("count", x.count());
   v("seed", x.seed());
+  v("legs", x.legs());
 }
 template <typename V>
 void Visit(V& v, idl::WeightingOptions& x) {
@@ -266,6 +267,7 @@ void Visit(V& v, idl::PlacementVerificationOptions& x) {
   v("samples", x.samples());
   v("seed", x.seed());
   v("payload_search_max", x.payload_search_max());
+  v("gravity_slope_scan", x.gravity_slope_scan());
 }
 template <typename V>
 void Visit(V& v, idl::PlacementSimulationOptions& x) {
@@ -387,6 +389,13 @@ void Visit(V& v, idl::PayloadRange& x) {
   v("lo", x.lo());
 }
 template <typename V>
+void Visit(V& v, idl::GravitySlopeScan& x) {
+  v("h_local", x.h_local());
+  v("abscissa", x.abscissa());
+  v("worst_abscissa", x.worst_abscissa());
+  v("stable_for_every_local_slope", x.stable_for_every_local_slope());
+}
+template <typename V>
 void Visit(V& v, idl::PlacementVerification& x) {
   v("coefficient_agreement", x.coefficient_agreement());
   v("conservatism_ratio", x.conservatism_ratio());
@@ -396,6 +405,7 @@ void Visit(V& v, idl::PlacementVerification& x) {
   v("payload_search_max", x.payload_search_max());
   v("stable_payload_range", x.stable_payload_range());
   v("theorem2_payload_range", x.theorem2_payload_range());
+  v("gravity_slope_scan", x.gravity_slope_scan());
 }
 template <typename V>
 void Visit(V& v, idl::SimulationTraces& x) {
@@ -408,6 +418,7 @@ void Visit(V& v, idl::SimulationTraces& x) {
 template <typename V>
 void Visit(V& v, idl::PlacementSimulation& x) {
   v("skipped", x.skipped());
+  v("error", x.error());
   v("boundary_layer", x.boundary_layer());
   v("control_energy_N2m2s", x.control_energy_N2m2s());
   v("design_modes", x.design_modes());
@@ -452,10 +463,193 @@ void Visit(V& v, idl::PlacementResultBody& x) {
   v("timing_ms", x.timing_ms());
   v("interpretation", x.interpretation());
 }
-// diagnose
+// diagnose. DiagnoseNominal, DiagnoseUncertainty, MeasuredSource and DiagnoseMeasured are
+// oneOf's: their encoders and decoders below pick the variant, no table.
+template <typename V>
+void Visit(V& v, idl::TransferFunctionNominal& x) {
+  v("type", x.type());
+  v("num", x.num());
+  v("den", x.den());
+  v("matrix", x.matrix());
+  v("inputs", x.inputs());
+  v("outputs", x.outputs());
+}
+template <typename V>
+void Visit(V& v, idl::FlexibleArmNominal& x) {
+  v("type", x.type());
+  v("arm", x.arm());
+  v("modes", x.modes());
+}
+template <typename V>
+void Visit(V& v, idl::RelativeUncertainty& x) {
+  v("relative", x.relative());
+}
+template <typename V>
+void Visit(V& v, idl::ArmUncertaintyRange& x) {
+  v("tip_mass", x.tip_mass());
+  v("EI", x.EI());
+  v("grid_points", x.grid_points());
+}
+template <typename V>
+void Visit(V& v, idl::DataSource& x) {
+  v("format", x.format());
+  v("file", x.file());
+  v("content", x.content());
+  v("text", x.text());
+  v("layout", x.layout());
+  v("frequency_unit", x.frequency_unit());
+  v("gain_unit", x.gain_unit());
+  v("phase_unit", x.phase_unit());
+  v("input", x.input());
+  v("output", x.output());
+  v("amplitude", x.amplitude());
+}
+template <typename V>
+void Visit(V& v, idl::DiagnoseSplit& x) {
+  v("method", x.method());
+  v("holdout_fraction", x.holdout_fraction());
+  v("seed", x.seed());
+}
+template <typename V>
+void Visit(V& v, idl::DiagnoseOptions& x) {
+  v("effects", x.effects());
+  v("split", x.split());
+  v("gap_threshold_sigma", x.gap_threshold_sigma());
+  v("min_band_points", x.min_band_points());
+  v("assumed_noise_relative", x.assumed_noise_relative());
+  v("noise_floor_fraction", x.noise_floor_fraction());
+  v("huber_scale_sigma", x.huber_scale_sigma());
+  v("min_shrink_pct", x.min_shrink_pct());
+  v("ambiguity_delta_bic", x.ambiguity_delta_bic());
+  v("max_iterations", x.max_iterations());
+  v("min_snr", x.min_snr());
+}
 template <typename V>
 void Visit(V& v, idl::DiagnoseRequestBody& x) {
+  v("version", x.version());
+  v("nominal", x.nominal());  // before "uncertainty": its type picks the uncertainty's form
+  v("uncertainty", x.uncertainty());
   v("measured", x.measured());
+  v("options", x.options());
+}
+template <typename V>
+void Visit(V& v, idl::GapBand& x) {
+  v("omega_lo_rad_s", x.omega_lo_rad_s());
+  v("omega_hi_rad_s", x.omega_hi_rad_s());
+  v("omega_peak_rad_s", x.omega_peak_rad_s());
+  v("peak_relative_excess", x.peak_relative_excess());
+  v("peak_excess_sigma", x.peak_excess_sigma());
+  v("points", x.points());
+}
+template <typename V>
+void Visit(V& v, idl::ResidualBand& x) {
+  v("omega_lo_rad_s", x.omega_lo_rad_s());
+  v("omega_hi_rad_s", x.omega_hi_rad_s());
+  v("peak_relative_excess", x.peak_relative_excess());
+  v("peak_excess_sigma", x.peak_excess_sigma());
+  v("points", x.points());
+}
+template <typename V>
+void Visit(V& v, idl::NoiseFloorBand& x) {
+  v("omega_lo_rad_s", x.omega_lo_rad_s());
+  v("omega_hi_rad_s", x.omega_hi_rad_s());
+  v("points", x.points());
+}
+template <typename V>
+void Visit(V& v, idl::GapChannel& x) {
+  v("output", x.output());
+  v("input", x.input());
+  v("bands", x.bands());
+  v("residual_bands_after_verdict", x.residual_bands_after_verdict());
+  v("max_relative_error", x.max_relative_error());
+  v("noise_floor_bands", x.noise_floor_bands());
+}
+template <typename V>
+void Visit(V& v, idl::DiagnosisGap& x) {
+  v("channels", x.channels());
+  v("noise_from_repeats", x.noise_from_repeats());
+  v("amplitude_groups", x.amplitude_groups());
+  v("amplitude_dependent", x.amplitude_dependent());
+  v("amplitude_dependent_fraction", x.amplitude_dependent_fraction());
+  v("overall_relative_error_before", x.overall_relative_error_before());
+  v("frequencies_in_gap", x.frequencies_in_gap());
+}
+template <typename V>
+void Visit(V& v, idl::FittedParameter& x) {
+  v("name", x.name());
+  v("unit", x.unit());
+  v("value", x.value());
+  v("std_error", x.std_error());
+}
+template <typename V>
+void Visit(V& v, idl::RankedEffect& x) {
+  v("effect", x.effect());
+  v("applicable", x.applicable());
+  v("skipped_reason", x.skipped_reason());
+  v("variant", x.variant());
+  v("where", x.where());
+  v("parameters", x.parameters());
+  v("num_parameters", x.num_parameters());
+  v("heldout_error_before", x.heldout_error_before());
+  v("heldout_error_after", x.heldout_error_after());
+  v("shrink_pct", x.shrink_pct());
+  v("bic", x.bic());
+  v("aic", x.aic());
+  v("training_chi2", x.training_chi2());
+  v("converged", x.converged());
+  v("fit_internal", x.fit_internal());
+  v("target_output", x.target_output());
+  v("reference_amplitude", x.reference_amplitude());
+  v("band_rad_s", x.band_rad_s());
+}
+template <typename V>
+void Visit(V& v, idl::DiagnosisVerdict& x) {
+  v("effect", x.effect());
+  v("where", x.where());
+  v("shrink_pct", x.shrink_pct());
+  v("confidence", x.confidence());
+  v("contenders", x.contenders());
+  v("reason", x.reason());
+}
+template <typename V>
+void Visit(V& v, idl::ComplexSeries& x) {
+  v("re", x.re());
+  v("im", x.im());
+}
+template <typename V>
+void Visit(V& v, idl::PlotGroup& x) {
+  v("amplitude", x.amplitude());
+  v("measured", x.measured());
+  v("augmented", x.augmented());
+}
+template <typename V>
+void Visit(V& v, idl::PlotChannel& x) {
+  v("output", x.output());
+  v("input", x.input());
+  v("nominal", x.nominal());
+  v("excess_sigma", x.excess_sigma());
+  v("groups", x.groups());
+}
+template <typename V>
+void Visit(V& v, idl::DiagnosisPlotData& x) {
+  v("frequencies_rad_s", x.frequencies_rad_s());
+  v("heldout", x.heldout());
+  v("channels", x.channels());
+  v("gap_threshold_sigma", x.gap_threshold_sigma());
+}
+template <typename V>
+void Visit(V& v, idl::DiagnoseResultBody& x) {
+  v("schema", x.schema());
+  v("summary", x.summary());
+  v("nominal_type", x.nominal_type());
+  v("inputs", x.inputs());
+  v("outputs", x.outputs());
+  v("measured_source", x.measured_source());
+  v("gap", x.gap());
+  v("ranking", x.ranking());
+  v("verdict", x.verdict());
+  v("interpretation", x.interpretation());
+  v("plot_data", x.plot_data());
 }
 template <typename V>
 void Visit(V&, NoBody&) {}
@@ -475,6 +669,9 @@ struct HasTable<T, std::void_t<decltype(Visit(std::declval<Probe&>(), std::declv
 
 struct EncodeContext {
   idl::Envelope* envelope;
+  // The diagnose request's nominal.type once its nominal is typed (the uncertainty's form
+  // follows it; DiagnoseRequestBody's table visits the nominal first).
+  std::string diagnose_nominal_type;
   void Extend(const std::string& pointer, const json& value) {
     idl::Extension extension;
     extension.pointer(pointer);
@@ -535,6 +732,25 @@ bool EncodeValue(const json& j, const std::string&, std::vector<double>& out, En
   out = j.get<std::vector<double>>();
   return true;
 }
+bool EncodeValue(const json& j, const std::string&, std::vector<bool>& out, EncodeContext&) {
+  if (!j.is_array()) return false;
+  for (const auto& element : j) {
+    if (!element.is_boolean()) return false;
+  }
+  out.clear();
+  for (const auto& element : j) out.push_back(element.get<bool>());
+  return true;
+}
+bool EncodeValue(const json& j, const std::string&, idl::NullableDouble& out, EncodeContext&) {
+  if (j.is_null()) {
+    out.is_null(true);
+    return true;
+  }
+  if (!j.is_number_float()) return false;
+  out.is_null(false);
+  out.value(j.get<double>());
+  return true;
+}
 bool EncodeValue(const json& j, const std::string&, std::vector<std::string>& out, EncodeContext&) {
   if (!j.is_array()) return false;
   for (const auto& element : j) {
@@ -585,6 +801,14 @@ bool EncodeValue(const json& j, const std::string& pointer, idl::Frequencies& ou
 bool EncodeValue(const json& j, const std::string& pointer, idl::StringMap& out,
                  EncodeContext& context);
 bool EncodeValue(const json& j, const std::string& pointer, idl::Theorem2Conditions& out,
+                 EncodeContext& context);
+bool EncodeValue(const json& j, const std::string& pointer, idl::DiagnoseNominal& out,
+                 EncodeContext& context);
+bool EncodeValue(const json& j, const std::string& pointer, idl::DiagnoseUncertainty& out,
+                 EncodeContext& context);
+bool EncodeValue(const json& j, const std::string& pointer, idl::MeasuredSource& out,
+                 EncodeContext& context);
+bool EncodeValue(const json& j, const std::string& pointer, idl::DiagnoseMeasured& out,
                  EncodeContext& context);
 
 // Walks one JSON object against a field table.
@@ -675,6 +899,67 @@ bool EncodeValue(const json& j, const std::string& pointer, idl::Theorem2Conditi
   return EncodeMap(j, pointer, out.entries(), context);
 }
 
+// The diagnose oneOf's. A variant is chosen before anything is recorded, so a `false` (the
+// whole value travels as an extension) never leaves absent or extension entries behind.
+bool EncodeValue(const json& j, const std::string& pointer, idl::DiagnoseNominal& out,
+                 EncodeContext& context) {
+  if (!j.is_object()) return false;
+  const auto type = j.find("type");
+  if (type == j.end() || !type->is_string()) return false;
+  const std::string name = type->get<std::string>();
+  if (name == "transfer_function") {
+    EncodeValue(j, pointer, out.transfer_function(), context);
+  } else if (name == "stewart_dido") {
+    EncodeValue(j, pointer, out.stewart_dido(), context);
+  } else if (name == "flexible_arm") {
+    EncodeValue(j, pointer, out.flexible_arm(), context);
+  } else {
+    return false;  // the parser names the bad type; the value travels unchanged
+  }
+  out.type(name);
+  context.diagnose_nominal_type = name;
+  return true;
+}
+bool EncodeValue(const json& j, const std::string& pointer, idl::DiagnoseUncertainty& out,
+                 EncodeContext& context) {
+  if (!j.is_object()) return false;
+  const std::string& form = context.diagnose_nominal_type;
+  if (form == "transfer_function") {
+    EncodeValue(j, pointer, out.transfer_function(), context);
+  } else if (form == "stewart_dido") {
+    EncodeValue(j, pointer, out.stewart_dido(), context);
+  } else if (form == "flexible_arm") {
+    EncodeValue(j, pointer, out.flexible_arm(), context);
+  } else {
+    return false;  // no typed nominal: nothing says which form this is
+  }
+  out.nominal_type(form);
+  return true;
+}
+// A source naming a file (or a CSV source) versus inline frd/1 data, as the parser tells them.
+bool IsDataSource(const json& j) {
+  if (j.contains("file")) return true;
+  const auto format = j.find("format");
+  return format != j.end() && format->is_string() && format->get<std::string>() == "csv";
+}
+bool EncodeValue(const json& j, const std::string& pointer, idl::MeasuredSource& out,
+                 EncodeContext& context) {
+  if (!j.is_object()) return false;
+  out.is_frd(!IsDataSource(j));
+  return out.is_frd() ? EncodeValue(j, pointer, out.frd(), context)
+                      : EncodeValue(j, pointer, out.data(), context);
+}
+bool EncodeValue(const json& j, const std::string& pointer, idl::DiagnoseMeasured& out,
+                 EncodeContext& context) {
+  if (j.is_object()) {
+    out.is_array(false);
+    out.sources().resize(1);
+    return EncodeValue(j, pointer, out.sources()[0], context);
+  }
+  out.is_array(true);
+  return EncodeValue(j, pointer, out.sources(), context);
+}
+
 // ---- decode: IDL -> JSON ------------------------------------------------------------------
 // A received sample is hostile until proven otherwise: every size in it is checked against the
 // data actually present before anything is allocated, and the JSON built from one sample is
@@ -730,6 +1015,16 @@ json DecodeValue(const std::vector<std::string>& x, const std::string& pointer,
   state.Charge(1 + x.size(), pointer);
   return x;
 }
+json DecodeValue(const std::vector<bool>& x, const std::string& pointer, DecodeState& state) {
+  state.Charge(1 + x.size(), pointer);
+  json out = json::array();
+  for (bool b : x) out.push_back(b);
+  return out;
+}
+json DecodeValue(const idl::NullableDouble& x, const std::string& pointer, DecodeState& state) {
+  state.Charge(1, pointer);
+  return x.is_null() ? json(nullptr) : json(x.value());
+}
 json DecodeValue(const idl::Complex& x, const std::string& pointer, DecodeState& state) {
   state.Charge(3, pointer);
   return json::array({x.re(), x.im()});
@@ -776,6 +1071,10 @@ json DecodeValue(const std::vector<S>& x, const std::string& pointer, DecodeStat
 json DecodeValue(const idl::Frequencies& x, const std::string& pointer, DecodeState& state);
 json DecodeValue(const idl::StringMap& x, const std::string& pointer, DecodeState& state);
 json DecodeValue(const idl::Theorem2Conditions& x, const std::string& pointer, DecodeState& state);
+json DecodeValue(const idl::DiagnoseNominal& x, const std::string& pointer, DecodeState& state);
+json DecodeValue(const idl::DiagnoseUncertainty& x, const std::string& pointer, DecodeState& state);
+json DecodeValue(const idl::MeasuredSource& x, const std::string& pointer, DecodeState& state);
+json DecodeValue(const idl::DiagnoseMeasured& x, const std::string& pointer, DecodeState& state);
 
 class ObjectDecoder {
  public:
@@ -828,6 +1127,43 @@ json DecodeValue(const idl::StringMap& x, const std::string& pointer, DecodeStat
 }
 json DecodeValue(const idl::Theorem2Conditions& x, const std::string& pointer, DecodeState& state) {
   return DecodeMap(x.entries(), pointer, state);
+}
+
+// The diagnose oneOf's: only the member the discriminator names is decoded. An empty
+// discriminator is what the encoder leaves when the JSON had no such value (the absent list or
+// an extension then removes or replaces the placeholder); any other unknown one is a malformed
+// sample.
+json EmptyPlaceholder(const std::string& pointer, DecodeState& state) {
+  state.Charge(1, pointer);
+  return json::object();
+}
+json DecodeValue(const idl::DiagnoseNominal& x, const std::string& pointer, DecodeState& state) {
+  if (x.type() == "transfer_function") return DecodeValue(x.transfer_function(), pointer, state);
+  if (x.type() == "stewart_dido") return DecodeValue(x.stewart_dido(), pointer, state);
+  if (x.type() == "flexible_arm") return DecodeValue(x.flexible_arm(), pointer, state);
+  if (x.type().empty()) return EmptyPlaceholder(pointer, state);
+  throw DecodeError{pointer + "/type", "DiagnoseNominal.type names no variant of the IDL"};
+}
+json DecodeValue(const idl::DiagnoseUncertainty& x, const std::string& pointer,
+                 DecodeState& state) {
+  const std::string& form = x.nominal_type();
+  if (form == "transfer_function") return DecodeValue(x.transfer_function(), pointer, state);
+  if (form == "stewart_dido") return DecodeValue(x.stewart_dido(), pointer, state);
+  if (form == "flexible_arm") return DecodeValue(x.flexible_arm(), pointer, state);
+  if (form.empty()) return EmptyPlaceholder(pointer, state);
+  throw DecodeError{pointer, "DiagnoseUncertainty.nominal_type names no variant of the IDL"};
+}
+json DecodeValue(const idl::MeasuredSource& x, const std::string& pointer, DecodeState& state) {
+  return x.is_frd() ? DecodeValue(x.frd(), pointer, state) : DecodeValue(x.data(), pointer, state);
+}
+json DecodeValue(const idl::DiagnoseMeasured& x, const std::string& pointer, DecodeState& state) {
+  if (x.is_array()) return DecodeValue(x.sources(), pointer, state);
+  if (x.sources().empty()) return EmptyPlaceholder(pointer, state);
+  if (x.sources().size() != 1) {
+    throw DecodeError{pointer, "DiagnoseMeasured is one source (is_array false) but holds " +
+                                   std::to_string(x.sources().size())};
+  }
+  return DecodeValue(x.sources()[0], pointer, state);
 }
 
 // The value at `pointer` in `document`, never creating anything: json_pointer's operator[]
@@ -887,7 +1223,7 @@ std::string PointerToPath(const std::string& pointer) {
 
 template <typename Body>
 void Encode(const nlohmann::json& document, Body& body, idl::Envelope& envelope) {
-  EncodeContext context{&envelope};
+  EncodeContext context{&envelope, {}};
   if (!EncodeValue(document, "", body, context)) context.Extend("", document);
 }
 
@@ -951,6 +1287,7 @@ RDESIGN_CODEC_INSTANTIATE(idl::WeightingResultBody)
 RDESIGN_CODEC_INSTANTIATE(idl::PlacementRequestBody)
 RDESIGN_CODEC_INSTANTIATE(idl::PlacementResultBody)
 RDESIGN_CODEC_INSTANTIATE(idl::DiagnoseRequestBody)
+RDESIGN_CODEC_INSTANTIATE(idl::DiagnoseResultBody)
 RDESIGN_CODEC_INSTANTIATE(NoBody)
 #undef RDESIGN_CODEC_INSTANTIATE
 

@@ -112,10 +112,11 @@ TEST(IdlCodec, WeightingRequestTravelsInTypedFieldsAndComesBackExactly) {
   EXPECT_EQ(body.frequencies_rad_s().grid().count(), 60);
   EXPECT_TRUE(envelope.extensions().empty());
   // Only the optional blocks this request leaves out are listed absent.
-  EXPECT_EQ(envelope.absent(),
-            (std::vector<std::string>{"/version", "/perturbation/relative/KT",
-                                      "/perturbation/relative/L", "/perturbation/relative/R",
-                                      "/perturbation/relative/B", "/experiments", "/options"}));
+  EXPECT_EQ(
+      envelope.absent(),
+      (std::vector<std::string>{"/version", "/perturbation/relative/KT", "/perturbation/relative/L",
+                                "/perturbation/relative/R", "/perturbation/relative/B",
+                                "/perturbation/legs", "/experiments", "/options"}));
 }
 
 TEST(IdlCodec, MissingKeyStaysMissingSoTheRegistryReportsIt) {
@@ -305,6 +306,259 @@ TEST(IdlCodec, EveryWeightingAndPlacementExampleAndResultTravelsTypedAndExact) {
   EXPECT_GE(checked, 2);
 }
 
+// JSON -> IDL -> CDR bytes -> IDL sample, as between the rdesign client and rdesignd.
+template <typename Type, typename Sample, typename Select>
+Sample ThroughCdr(const json& document, Select part) {
+  Sample sample;
+  sample.header().request_id(3);
+  Encode(document, part(sample), sample.envelope());
+  Type type;
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(&sample)());
+  EXPECT_TRUE(type.serialize(&sample, &payload));
+  Sample received;
+  EXPECT_TRUE(type.deserialize(&payload, &received));
+  return received;
+}
+idl::DiagnoseRequest DiagnoseRequestThroughCdr(const json& request) {
+  return ThroughCdr<idl::DiagnoseRequestPubSubType, idl::DiagnoseRequest>(
+      request, [](idl::DiagnoseRequest& s) -> idl::DiagnoseRequestBody& { return s.body(); });
+}
+idl::DiagnoseReply DiagnoseReplyThroughCdr(const json& result) {
+  return ThroughCdr<idl::DiagnoseReplyPubSubType, idl::DiagnoseReply>(
+      result, [](idl::DiagnoseReply& s) -> idl::DiagnoseResultBody& { return s.result(); });
+}
+std::string Pointers(const idl::Envelope& envelope) {
+  std::string out;
+  for (const auto& extension : envelope.extensions()) out += extension.pointer() + " ";
+  return out;
+}
+
+// Every diagnose example and the result computed from it in this process: through CDR and back
+// each is the original document, and nothing of it rides in the envelope's value trees.
+TEST(IdlCodec, EveryDiagnoseExampleAndResultTravelsTypedAndExactThroughCdr) {
+  const io::DesignKind* kind = io::FindDesignKind("diagnose");
+  ASSERT_NE(kind, nullptr);
+  // The examples name their data files relative to the repository root.
+  const std::filesystem::path cwd = std::filesystem::current_path();
+  std::filesystem::current_path(RDESIGN_SOURCE_DIR);
+  int checked = 0;
+  int null_amplitudes = 0;
+  for (const auto& entry : std::filesystem::directory_iterator("examples")) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind("diagnose_", 0) != 0 || name.find(".request.json") == std::string::npos) {
+      continue;
+    }
+    SCOPED_TRACE(name);
+    auto request = io::ReadJsonFile(entry.path().string());
+    ASSERT_TRUE(request.ok()) << request.status().ToString();
+    const idl::DiagnoseRequest sent = DiagnoseRequestThroughCdr(*request);
+    EXPECT_TRUE(sent.envelope().extensions().empty()) << Pointers(sent.envelope());
+    auto request_back = Decode(sent.body(), sent.envelope());
+    ASSERT_TRUE(request_back.ok()) << request_back.status().ToString();
+    EXPECT_EQ(request_back->dump(), request->dump());
+    EXPECT_EQ(sent.body().nominal().type(), (*request)["nominal"]["type"].get<std::string>());
+    EXPECT_EQ(sent.body().uncertainty().nominal_type().empty(), !request->contains("uncertainty"));
+
+    auto result = kind->run(*request, RunControl());
+    ASSERT_TRUE(result.ok()) << result.status().ToString();
+    const idl::DiagnoseReply reply = DiagnoseReplyThroughCdr(*result);
+    EXPECT_TRUE(reply.envelope().extensions().empty()) << Pointers(reply.envelope());
+    auto result_back = Decode(reply.result(), reply.envelope());
+    ASSERT_TRUE(result_back.ok()) << result_back.status().ToString();
+    EXPECT_EQ(result_back->dump(), result->dump());
+    // The typed fields hold the values themselves.
+    const idl::DiagnoseResultBody& body = reply.result();
+    EXPECT_EQ(body.verdict().effect(), (*result)["verdict"]["effect"].get<std::string>());
+    ASSERT_EQ(body.ranking().size(), (*result)["ranking"].size());
+    EXPECT_EQ(body.plot_data().heldout().size(), (*result)["plot_data"]["heldout"].size());
+    ASSERT_FALSE(body.gap().channels().empty());
+    for (const auto& channel : body.plot_data().channels()) {
+      for (const auto& group : channel.groups()) null_amplitudes += group.amplitude().is_null();
+    }
+    ++checked;
+  }
+  std::filesystem::current_path(cwd);
+  EXPECT_GE(checked, 4);
+  // The Quanser data state no amplitude: its plot groups carry a typed null.
+  EXPECT_GE(null_amplitudes, 1);
+}
+
+json DiagnoseExample(const std::string& name) {
+  auto request = io::ReadJsonFile(std::string(RDESIGN_SOURCE_DIR) + "/examples/" + name);
+  EXPECT_TRUE(request.ok()) << request.status().ToString();
+  return request.ok() ? *request : json();
+}
+
+// A value of the wrong JSON type rides in the envelope unchanged, and the one validation (the
+// registry's) then rejects the decoded document naming the value's JSON path.
+TEST(IdlCodec, WrongTypedDiagnoseValueRoundTripsAndTheRegistryNamesItsPath) {
+  struct Case {
+    const char* example;
+    const char* pointer;
+    json value;
+    const char* extension;  // where the value travels
+    const char* path;       // what the registry reports
+  };
+  const Case cases[] = {
+      {"diagnose_motor_rig_case018.request.json", "/uncertainty/relative", "3 %",
+       "/uncertainty/relative", "$.uncertainty.relative"},
+      {"diagnose_motor_rig_case018.request.json", "/options/gap_threshold_sigma", "four",
+       "/options/gap_threshold_sigma", "$.options.gap_threshold_sigma"},
+      {"diagnose_motor_rig_case018.request.json", "/measured/experiments/0/amplitude", "big",
+       "/measured/experiments/0/amplitude", "$.measured.experiments[0].amplitude"},
+      {"diagnose_stewart_rig_case016.request.json", "/nominal/legs/1/R", "13 ohm",
+       "/nominal/legs/1/R", "$.nominal.legs[1].R"},
+      {"diagnose_arm_rig_case017.request.json", "/nominal/modes", "two", "/nominal/modes",
+       "$.nominal.modes"},
+      {"diagnose_arm_rig_case017.request.json", "/nominal/type", "rigid_arm", "/nominal",
+       "$.nominal.type"},
+      {"diagnose_quanser_flexlink.request.json", "/measured/layout", 3, "/measured/layout",
+       "$.measured.layout"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(std::string(c.example) + " " + c.pointer);
+    json request = DiagnoseExample(c.example);
+    request[json::json_pointer(c.pointer)] = c.value;
+    const idl::DiagnoseRequest sent = DiagnoseRequestThroughCdr(request);
+    bool found = false;
+    for (const auto& extension : sent.envelope().extensions()) {
+      found = found || extension.pointer() == c.extension;
+    }
+    EXPECT_TRUE(found) << Pointers(sent.envelope());
+    auto back = Decode(sent.body(), sent.envelope());
+    ASSERT_TRUE(back.ok()) << back.status().ToString();
+    EXPECT_EQ(back->dump(), request.dump());
+    const Status validation = io::ValidateDesign("diagnose", *back);
+    EXPECT_EQ(validation.code(), StatusCode::kInvalidArgument) << validation.ToString();
+    EXPECT_EQ(validation.field_path(), c.path) << validation.ToString();
+  }
+}
+
+TEST(IdlCodec, DiagnoseOneOfsTravelInTheirVariant) {
+  // A matrix nominal; an array of sources: CSV text and a file with client-embedded content.
+  const json tf_request = {
+      {"version", 1},
+      {"nominal",
+       {{"type", "transfer_function"},
+        {"matrix", {{{{"num", {1.0}}, {"den", {1.0, 2.0}}}}}},
+        {"inputs", {"u"}},
+        {"outputs", {"y"}}}},
+      {"uncertainty", {{"relative", 0.05}}},
+      {"measured",
+       {{{"format", "csv"}, {"text", "1 2 3\n1.0 0.5 0.25\n0 -0.1 -0.2\n"}, {"amplitude", 0.5}},
+        {{"file", "sweep.csv"}, {"content", "1,1,0\n2,0.5,-0.1\n"}}}},
+      {"options",
+       {{"effects", {"delay", "gain_error"}},
+        {"split", {{"method", "random"}, {"seed", 3}}},
+        {"min_snr", 2.5}}}};
+  idl::DiagnoseRequestBody tf;
+  idl::Envelope envelope;
+  EXPECT_EQ(RoundTrip(tf_request, &tf, &envelope).dump(), tf_request.dump());
+  EXPECT_TRUE(envelope.extensions().empty()) << Pointers(envelope);
+  EXPECT_EQ(tf.nominal().type(), "transfer_function");
+  ASSERT_EQ(tf.nominal().transfer_function().matrix().size(), 1u);
+  EXPECT_EQ(tf.nominal().transfer_function().matrix()[0][0].den(), (std::vector<double>{1.0, 2.0}));
+  EXPECT_EQ(tf.uncertainty().nominal_type(), "transfer_function");
+  EXPECT_EQ(tf.uncertainty().transfer_function().relative(), 0.05);
+  EXPECT_TRUE(tf.measured().is_array());
+  ASSERT_EQ(tf.measured().sources().size(), 2u);
+  EXPECT_FALSE(tf.measured().sources()[0].is_frd());
+  EXPECT_EQ(tf.measured().sources()[0].data().amplitude(), 0.5);
+  EXPECT_EQ(tf.measured().sources()[1].data().content(), "1,1,0\n2,0.5,-0.1\n");
+  EXPECT_EQ(tf.options().split().seed(), 3);
+  EXPECT_EQ(tf.options().effects(), (std::vector<std::string>{"delay", "gain_error"}));
+
+  // A flexible arm with interval uncertainty and one frd/1 file source.
+  const json arm_request = {
+      {"nominal",
+       {{"type", "flexible_arm"},
+        {"arm",
+         {{"EI", 2.0}, {"rho_a", 0.6}, {"length", 0.8}, {"tip_mass", 0.2}, {"hub_inertia", 0.02}}},
+        {"modes", 2}}},
+      {"uncertainty", {{"tip_mass", {0.18, 0.22}}, {"EI", {1.9, 2.1}}, {"grid_points", 5}}},
+      {"measured", {{"file", "sweep.frd.json"}}}};
+  idl::DiagnoseRequestBody arm;
+  envelope = idl::Envelope();
+  EXPECT_EQ(RoundTrip(arm_request, &arm, &envelope).dump(), arm_request.dump());
+  EXPECT_TRUE(envelope.extensions().empty()) << Pointers(envelope);
+  EXPECT_EQ(arm.nominal().flexible_arm().arm().hub_inertia(), 0.02);
+  EXPECT_EQ(arm.uncertainty().flexible_arm().grid_points(), 5);
+  EXPECT_FALSE(arm.measured().is_array());
+  EXPECT_EQ(arm.measured().sources()[0].data().file(), "sweep.frd.json");
+
+  // Without a typed nominal nothing says which form the uncertainty has: it travels whole.
+  json no_nominal = arm_request;
+  no_nominal.erase("nominal");
+  idl::DiagnoseRequestBody untyped;
+  envelope = idl::Envelope();
+  EXPECT_EQ(RoundTrip(no_nominal, &untyped, &envelope).dump(), no_nominal.dump());
+  ASSERT_EQ(envelope.extensions().size(), 1u);
+  EXPECT_EQ(envelope.extensions()[0].pointer(), "/uncertainty");
+}
+
+TEST(IdlCodec, DiagnoseDiscriminatorsThatNameNoVariantAreInvalidArgument) {
+  idl::DiagnoseRequestBody nominal;
+  nominal.nominal().type("rigid_arm");
+  auto decoded = Decode(nominal, idl::Envelope());
+  ASSERT_FALSE(decoded.ok());
+  EXPECT_EQ(decoded.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(decoded.status().field_path(), "$.nominal.type");
+
+  idl::DiagnoseRequestBody uncertainty;
+  uncertainty.uncertainty().nominal_type("rigid_arm");
+  decoded = Decode(uncertainty, idl::Envelope());
+  ASSERT_FALSE(decoded.ok());
+  EXPECT_EQ(decoded.status().field_path(), "$.uncertainty");
+
+  idl::DiagnoseRequestBody measured;
+  measured.measured().is_array(false);
+  measured.measured().sources().resize(2);
+  decoded = Decode(measured, idl::Envelope());
+  ASSERT_FALSE(decoded.ok());
+  EXPECT_EQ(decoded.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(decoded.status().field_path(), "$.measured");
+}
+
+TEST(IdlCodec, PlacementGravitySlopeScanAndSimulationErrorAreTyped) {
+  auto request = io::ReadJsonFile(std::string(RDESIGN_SOURCE_DIR) +
+                                  "/examples/placement_lab_arm.request.json");
+  ASSERT_TRUE(request.ok());
+  (*request)["verification"]["gravity_slope_scan"] = true;
+  const auto sent = ThroughCdr<idl::PlacementRequestPubSubType, idl::PlacementRequest>(
+      *request, [](idl::PlacementRequest& s) -> idl::PlacementRequestBody& { return s.body(); });
+  EXPECT_TRUE(sent.body().verification().gravity_slope_scan());
+  for (const auto& extension : sent.envelope().extensions()) {
+    EXPECT_NE(extension.pointer().rfind("/verification", 0), 0u) << extension.pointer();
+  }
+  auto request_back = Decode(sent.body(), sent.envelope());
+  ASSERT_TRUE(request_back.ok());
+  EXPECT_EQ(request_back->dump(), request->dump());
+
+  auto result = io::FindDesignKind("placement")->run(*request_back, RunControl());
+  ASSERT_TRUE(result.ok()) << result.status().ToString();
+  ASSERT_TRUE((*result)["verification"].contains("gravity_slope_scan"));
+  const auto reply = ThroughCdr<idl::PlacementReplyPubSubType, idl::PlacementReply>(
+      *result, [](idl::PlacementReply& s) -> idl::PlacementResultBody& { return s.result(); });
+  EXPECT_TRUE(reply.envelope().extensions().empty()) << Pointers(reply.envelope());
+  const idl::GravitySlopeScan& scan = reply.result().verification().gravity_slope_scan();
+  EXPECT_GT(scan.h_local().size(), 1u);
+  EXPECT_EQ(scan.abscissa().size(), scan.h_local().size());
+  // The 1 m lab arm is stable for every local slope (README).
+  EXPECT_TRUE(scan.stable_for_every_local_slope());
+  EXPECT_LT(scan.worst_abscissa(), 0.0);
+  auto result_back = Decode(reply.result(), reply.envelope());
+  ASSERT_TRUE(result_back.ok());
+  EXPECT_EQ(result_back->dump(), result->dump());
+
+  // A failed simulation reports its error in a typed field too.
+  const json failed = {{"simulation", {{"error", "the integrator diverged at t = 0.61 s"}}}};
+  idl::PlacementResultBody body;
+  idl::Envelope envelope;
+  EXPECT_EQ(RoundTrip(failed, &body, &envelope), failed);
+  EXPECT_TRUE(envelope.extensions().empty()) << Pointers(envelope);
+  EXPECT_EQ(body.simulation().error(), "the integrator diverged at t = 0.61 s");
+}
+
 // notes/requests-from-issue6.md #10: sizes in a received sample are checked against the
 // values present before anything is built.
 TEST(IdlCodec, Array3WhoseSizesDoNotDescribeItsValuesIsRefusedWithoutAllocating) {
@@ -328,7 +582,9 @@ TEST(IdlCodec, Array3WhoseSizesDoNotDescribeItsValuesIsRefusedWithoutAllocating)
     experiment.re().n1(c.n1);
     experiment.re().n2(c.n2);
     experiment.re().values(std::vector<double>(c.values, 1.0));
-    body.measured().experiments().push_back(experiment);
+    body.measured().sources().resize(1);
+    body.measured().sources()[0].is_frd(true);
+    body.measured().sources()[0].frd().experiments().push_back(experiment);
     StatusOr<json> decoded = Status::Ok();
     const std::size_t peak = PeakHeapBytes(64u << 20, [&] { decoded = Decode(body, {}); });
     SCOPED_TRACE(std::to_string(c.n0) + "x" + std::to_string(c.n1) + "x" + std::to_string(c.n2));
@@ -346,7 +602,9 @@ TEST(IdlCodec, Array3WhoseSizesDoNotDescribeItsValuesIsRefusedWithoutAllocating)
   experiment.re().n1(2);
   experiment.re().n2(3);
   experiment.re().values({1.0, 2.0, 3.0, 4.0, 5.0, 6.0});
-  good.measured().experiments().push_back(experiment);
+  good.measured().sources().resize(1);
+  good.measured().sources()[0].is_frd(true);
+  good.measured().sources()[0].frd().experiments().push_back(experiment);
   auto decoded = Decode(good, {});
   ASSERT_TRUE(decoded.ok()) << decoded.status().ToString();
   EXPECT_EQ((*decoded)["measured"]["experiments"][0]["re"],
