@@ -65,25 +65,8 @@ using WeightingWire = TypedBodyWire<idl::WeightingRequest, idl::WeightingRequest
                                     idl::WeightingReply, idl::WeightingReplyPubSubType>;
 using PlacementWire = TypedBodyWire<idl::PlacementRequest, idl::PlacementRequestPubSubType,
                                     idl::PlacementReply, idl::PlacementReplyPubSubType>;
-struct DiagnoseWire {
-  using Request = idl::DiagnoseRequest;
-  using RequestType = idl::DiagnoseRequestPubSubType;
-  using Reply = idl::DiagnoseReply;
-  using ReplyType = idl::DiagnoseReplyPubSubType;
-  static void Put(const nlohmann::json& j, Request& r) {
-    idl_codec::Encode(j, r.body(), r.envelope());
-  }
-  static StatusOr<nlohmann::json> Get(const Request& r) {
-    return idl_codec::Decode(r.body(), r.envelope());
-  }
-  static void Put(const nlohmann::json& j, Reply& r) {
-    idl_codec::NoBody none;
-    idl_codec::Encode(j, none, r.envelope());
-  }
-  static StatusOr<nlohmann::json> Get(const Reply& r) {
-    return idl_codec::Decode(idl_codec::NoBody{}, r.envelope());
-  }
-};
+using DiagnoseWire = TypedBodyWire<idl::DiagnoseRequest, idl::DiagnoseRequestPubSubType,
+                                   idl::DiagnoseReply, idl::DiagnoseReplyPubSubType>;
 struct GenericWire {
   using Request = idl::GenericRequest;
   using RequestType = idl::GenericRequestPubSubType;

@@ -26,3 +26,8 @@ rdesign_add_test(result_cache_test result_cache_test.cc LIBS rdesign::result_cac
 rdesign_add_test(restart_journal_test restart_journal_test.cc
   LIBS rdesign_service_testing rdesign::service_client LABELS service TIMEOUT 120)
 add_dependencies(restart_journal_test rdesignd-test)
+
+# rdesignd reads no data file a request names unless started with --data-dir (docs/security.md).
+rdesign_add_test(data_files_test data_files_test.cc
+  LIBS rdesign_service_testing rdesign::service_client LABELS service TIMEOUT 300)
+add_dependencies(data_files_test rdesignd rdesign)
