@@ -6,6 +6,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <cerrno>
 #include <cmath>
@@ -76,11 +77,33 @@ std::int64_t ToUnixMs(SystemClock::time_point t) {
   return std::chrono::duration_cast<std::chrono::milliseconds>(t.time_since_epoch()).count();
 }
 
-// The payload of a record back to its key and reply; nullopt if it is not one of ours.
-std::optional<std::pair<std::string, RememberedReply>> DecodePayload(const std::string& payload) {
+// The key and time at the front of a record's payload (read without decoding the CBOR body,
+// so that replay decodes only the records it keeps); nullopt if malformed.
+struct RecordKey {
+  std::string key;
+  std::int64_t unix_ms = 0;
+  std::size_t body_offset = 0;  // of the CBOR body in the payload
+};
+std::optional<RecordKey> DecodeKey(const std::string& payload) {
+  const auto* bytes = reinterpret_cast<const unsigned char*>(payload.data());
+  if (payload.size() < 12) return std::nullopt;
+  const std::uint32_t key_length = GetU32(bytes);
+  if (key_length > payload.size() - 12) return std::nullopt;
+  RecordKey out;
+  out.key.assign(payload, 4, key_length);
+  const std::uint64_t t = static_cast<std::uint64_t>(GetU32(bytes + 4 + key_length)) |
+                          static_cast<std::uint64_t>(GetU32(bytes + 8 + key_length)) << 32;
+  out.unix_ms = static_cast<std::int64_t>(t);
+  out.body_offset = 12 + key_length;
+  return out;
+}
+
+// The CBOR body of a record back to its reply; nullopt if it is not one of ours.
+std::optional<RememberedReply> DecodeBody(const std::string& payload, const RecordKey& key) {
   nlohmann::json doc;
   try {
-    doc = nlohmann::json::from_cbor(payload);
+    doc = nlohmann::json::from_cbor(payload.begin() + static_cast<std::ptrdiff_t>(key.body_offset),
+                                    payload.end());
   } catch (const std::exception&) {
     return std::nullopt;
   }
@@ -89,10 +112,9 @@ std::optional<std::pair<std::string, RememberedReply>> DecodePayload(const std::
     auto it = doc.find(name);
     return it == doc.end() ? nullptr : &*it;
   };
-  const nlohmann::json *k = field("k"), *t = field("t"), *s = field("s"), *m = field("m"),
-                       *f = field("f"), *q = field("q"), *x = field("x"), *r = field("r");
-  if (k == nullptr || !k->is_string() || t == nullptr || !t->is_number_integer() || s == nullptr ||
-      !s->is_number_integer() || m == nullptr || !m->is_string() || f == nullptr ||
+  const nlohmann::json *s = field("s"), *m = field("m"), *f = field("f"), *q = field("q"),
+                       *x = field("x"), *r = field("r");
+  if (s == nullptr || !s->is_number_integer() || m == nullptr || !m->is_string() || f == nullptr ||
       !f->is_string() || q == nullptr || !q->is_number() || x == nullptr || !x->is_number()) {
     return std::nullopt;
   }
@@ -103,10 +125,10 @@ std::optional<std::pair<std::string, RememberedReply>> DecodePayload(const std::
       Status(static_cast<StatusCode>(code), m->get<std::string>(), f->get<std::string>());
   reply.queue_ms = q->get<double>();
   reply.run_ms = x->get<double>();
-  reply.remembered_at = SystemClock::time_point(std::chrono::milliseconds(t->get<std::int64_t>()));
+  reply.remembered_at = SystemClock::time_point(std::chrono::milliseconds(key.unix_ms));
   if (reply.status.ok() != (r != nullptr)) return std::nullopt;
   if (r != nullptr) reply.result = *r;
-  return std::make_pair(k->get<std::string>(), std::move(reply));
+  return reply;
 }
 
 }  // namespace
@@ -130,20 +152,25 @@ std::uint32_t Crc32c(const void* data, std::size_t size) {
 }
 
 std::string EncodeRecord(const std::string& key, const RememberedReply& reply) {
-  nlohmann::json doc = {{"k", key},
-                        {"t", ToUnixMs(reply.remembered_at)},
-                        {"s", static_cast<int>(reply.status.code())},
+  nlohmann::json doc = {{"s", static_cast<int>(reply.status.code())},
                         {"m", reply.status.message()},
                         {"f", reply.status.field_path()},
                         {"q", reply.queue_ms},
                         {"x", reply.run_ms}};
   if (reply.result) doc["r"] = *reply.result;
-  const std::vector<std::uint8_t> payload = nlohmann::json::to_cbor(doc);
-  std::string record(kHeaderBytes + payload.size(), '\0');
+  const std::vector<std::uint8_t> body = nlohmann::json::to_cbor(doc);
+  const std::size_t payload_size = 12 + key.size() + body.size();
+  std::string record(kHeaderBytes + payload_size, '\0');
+  char* payload = &record[kHeaderBytes];
+  PutU32(static_cast<std::uint32_t>(key.size()), payload);
+  std::memcpy(payload + 4, key.data(), key.size());
+  const auto t = static_cast<std::uint64_t>(ToUnixMs(reply.remembered_at));
+  PutU32(static_cast<std::uint32_t>(t & 0xFFFFFFFFu), payload + 4 + key.size());
+  PutU32(static_cast<std::uint32_t>(t >> 32), payload + 8 + key.size());
+  std::memcpy(payload + 12 + key.size(), body.data(), body.size());
   PutU32(kRecordMagic, &record[0]);
-  PutU32(static_cast<std::uint32_t>(payload.size()), &record[4]);
-  PutU32(Crc32c(payload.data(), payload.size()), &record[8]);
-  std::memcpy(&record[kHeaderBytes], payload.data(), payload.size());
+  PutU32(static_cast<std::uint32_t>(payload_size), &record[4]);
+  PutU32(Crc32c(payload, payload_size), &record[8]);
   return record;
 }
 
@@ -224,45 +251,45 @@ Status ResultCache::Replay() {
   const SystemClock::time_point now = clock_();
   const off_t end = lseek(journal_fd_, 0, SEEK_END);
   if (end < 0) return StateDirError(options_.state_dir, "cannot read the journal: " + Errno());
+  // Pass 1: check every record (length, checksum, key) up to the first bad one, and find the
+  // last record of each key. Nothing is decoded yet.
+  struct Located {
+    off_t offset;
+    std::uint32_t length;
+    std::uint64_t sequence;
+  };
+  std::unordered_map<std::string, Located> latest;
   off_t offset = 0;
   std::string payload;
   while (offset < end) {
     unsigned char header[kHeaderBytes];
     const std::size_t got =
         ReadAll(journal_fd_, reinterpret_cast<char*>(header), kHeaderBytes, offset);
+    const std::uint32_t length = got < kHeaderBytes ? 0 : GetU32(header + 4);
     std::string reason;
+    std::optional<RecordKey> key;
     if (got < kHeaderBytes) {
       reason = "torn record header";
     } else if (GetU32(header) != kRecordMagic) {
       reason = "bad record magic";
-    } else if (GetU32(header + 4) > options_.max_record_bytes) {
-      reason = "record length " + std::to_string(GetU32(header + 4)) + " above the limit";
-    } else {
-      const std::uint32_t length = GetU32(header + 4);
-      payload.resize(length);
-      if (ReadAll(journal_fd_, payload.data(), length, offset + kHeaderBytes) < length) {
-        reason = "torn record (" + std::to_string(length) + " bytes announced)";
-      } else if (internal::Crc32c(payload.data(), length) != GetU32(header + 8)) {
-        reason = "checksum mismatch";
-      } else if (auto decoded = DecodePayload(payload); !decoded) {
-        reason = "undecodable record";
-      } else {
-        ++replay_.records;
-        if (Expired(decoded->second, now)) {
-          ++replay_.expired;
-          // An older record of the same key is superseded even though this one expired.
-          if (auto it = entries_.find(decoded->first); it != entries_.end()) Erase(it);
-        } else {
-          Insert(decoded->first, std::move(decoded->second));
-        }
-        offset += static_cast<off_t>(kHeaderBytes + length);
-        continue;
-      }
+    } else if (length > options_.max_record_bytes) {
+      reason = "record length " + std::to_string(length) + " above the limit";
+    } else if (payload.resize(length);
+               ReadAll(journal_fd_, payload.data(), length, offset + kHeaderBytes) < length) {
+      reason = "torn record (" + std::to_string(length) + " bytes announced)";
+    } else if (internal::Crc32c(payload.data(), length) != GetU32(header + 8)) {
+      reason = "checksum mismatch";
+    } else if (key = DecodeKey(payload); !key) {
+      reason = "undecodable record key";
     }
-    replay_.bad_offset = static_cast<std::uint64_t>(offset);
-    replay_.bad_reason = reason;
-    replay_.dropped_bytes = static_cast<std::uint64_t>(end - offset);
-    break;
+    if (!reason.empty()) {
+      replay_.bad_offset = static_cast<std::uint64_t>(offset);
+      replay_.bad_reason = reason;
+      replay_.dropped_bytes = static_cast<std::uint64_t>(end - offset);
+      break;
+    }
+    latest[key->key] = Located{offset, length, replay_.records++};
+    offset += static_cast<off_t>(kHeaderBytes + length);
   }
   if (!replay_.bad_reason.empty()) {
     // Cut the bad tail off: new records must not follow bytes that replay cannot pass.
@@ -276,6 +303,34 @@ Status ResultCache::Replay() {
   }
   journal_size_ = static_cast<std::uint64_t>(offset);
   journal_records_ = replay_.records;
+  // Pass 2: decode only what is kept, the `capacity` keys written last (the LRU would evict
+  // the others as it inserted them in journal order), oldest first; expired ones are skipped.
+  std::vector<const Located*> order;
+  order.reserve(latest.size());
+  for (const auto& [key, located] : latest) order.push_back(&located);
+  std::sort(order.begin(), order.end(),
+            [](const Located* a, const Located* b) { return a->sequence < b->sequence; });
+  std::vector<std::pair<std::string, RememberedReply>> kept;
+  for (auto it = order.rbegin();
+       it != order.rend() && static_cast<int>(kept.size()) < options_.capacity; ++it) {
+    const Located& located = **it;
+    payload.resize(located.length);
+    ReadAll(journal_fd_, payload.data(), located.length, located.offset + kHeaderBytes);
+    const std::optional<RecordKey> key = DecodeKey(payload);
+    std::optional<RememberedReply> reply = key ? DecodeBody(payload, *key) : std::nullopt;
+    if (!reply) {
+      // The checksum held, so this is not a torn write but a record this code cannot read.
+      spdlog::warn("event=journal_record_skipped path={} offset={} reason=\"undecodable body\"",
+                   journal_path(), located.offset);
+      continue;
+    }
+    if (Expired(*reply, now)) {
+      ++replay_.expired;
+      continue;
+    }
+    kept.emplace_back(key->key, std::move(*reply));
+  }
+  for (auto it = kept.rbegin(); it != kept.rend(); ++it) Insert(it->first, std::move(it->second));
   replay_.kept = entries_.size();
   spdlog::info(
       "event=journal_replayed path={} records={} kept={} expired={} dropped_bytes={} ms={:.1f}",

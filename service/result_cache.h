@@ -6,13 +6,19 @@
 //
 //   u32 magic "RDJ1" | u32 payload length | u32 CRC-32C of the payload | payload
 //
-// (little-endian), the payload a CBOR map {k: key, t: unix ms written, s: status code,
-// m: message, f: field path, q: queue ms, x: run ms, r: result JSON (absent if none)}. CBOR, not
-// JSON text: it keeps every double bit for bit (NaN and infinities too), so the reply a
-// restarted service sends is byte-identical in its result to the first one. A later record of
-// a key supersedes an earlier one. Replay on open stops at the first record that is torn (a
-// crash mid-write) or corrupt (bad magic, length, checksum or CBOR), logs it, and truncates the
-// file there so that new records do not follow garbage. When the journal holds more than
+// (little-endian), the payload
+//
+//   u32 key length | key | i64 unix ms remembered | CBOR map {s: status code, m: message,
+//   f: field path, q: queue ms, x: run ms, r: result JSON (absent unless OK)}
+//
+// CBOR, not JSON text: it keeps every double bit for bit (NaN and infinities too), so the reply
+// a restarted service sends is byte-identical in its result to the first one. The key before
+// the body lets replay find the live records without decoding the others. A later record of a
+// key supersedes an earlier one. Replay on open checks every record and stops at the first one
+// that is torn (a crash mid-write) or corrupt (bad magic, length, checksum or key), logs it,
+// and truncates the file there so that new records do not follow garbage; then it decodes only
+// the `capacity` keys written last (the LRU bound holds for replay work too), skipping expired
+// ones. When the journal holds more than
 // `compact_ratio` times the live entries, it is rewritten with exactly the live entries (to a
 // temporary file, fdatasync, rename, fsync of the directory: a crash leaves the old or the new
 // journal, never a mix). One process per directory: an flock on DIR/lock (released by the

@@ -31,3 +31,10 @@ add_dependencies(restart_journal_test rdesignd-test)
 rdesign_add_test(data_files_test data_files_test.cc
   LIBS rdesign_service_testing rdesign::service_client LABELS service TIMEOUT 300)
 add_dependencies(data_files_test rdesignd rdesign)
+
+if(RDESIGN_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  find_package(spdlog REQUIRED)
+  rdesign_add_benchmark(result_cache_benchmark bench/result_cache_benchmark.cc
+    LIBS rdesign::result_cache spdlog::spdlog)
+endif()
