@@ -5,12 +5,10 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
-#include <complex>
 #include <filesystem>
 #include <fstream>
 
 #include "common/service_client.h"
-#include "rdesign/core/frequency.h"
 #include "rdesign/io/design_registry.h"
 #include "rdesign/io/json_cursor.h"
 #include "service/process.h"
@@ -26,40 +24,15 @@ const std::string kProfiles = std::string(RDESIGN_SOURCE_DIR) + "/deploy/rdesign
 
 int TestDomain() { return 10 + static_cast<int>(getpid() % 200); }
 
-json WithoutTimings(json value) {
-  if (value.is_object()) {
-    value.erase("timing_ms");
-    for (auto& [key, member] : value.items()) member = WithoutTimings(member);
-  } else if (value.is_array()) {
-    for (auto& element : value) element = WithoutTimings(element);
-  }
-  return value;
-}
+// Gain and phase of 20 / (s (0.05 s + 1)) at six frequencies (rows: omega, gain, phase).
+constexpr const char* kSweepCsv =
+    "1,2,4,8,16,32\n20,5,1.2,0.3,0.07,0.015\n-1.6,-1.7,-1.8,-1.9,-2.2,-2.5\n";
 
-// Measured data of 20 / (s (0.05 s + 1)), two repeats 1 % apart, as an frd/1 document.
-json MeasuredFrd() {
-  FrequencyResponseData data;
-  data.inputs = {"u"};
-  data.outputs = {"y"};
-  data.frequencies_rad_s = {1, 2, 4, 8, 16, 32};
-  for (int k = 0; k < 2; ++k) {
-    FrdExperiment e;
-    e.id = "run" + std::to_string(k);
-    for (double w : data.frequencies_rad_s) {
-      const std::complex<double> s(0, w);
-      Eigen::MatrixXcd m(1, 1);
-      m(0, 0) = 20.0 / (s * (0.05 * s + 1.0)) * (1.0 + 0.01 * k);
-      e.response.push_back(m);
-    }
-    data.experiments.push_back(e);
-  }
-  return io::WriteFrd(data);
-}
-
+// A diagnose request whose measured data are the CSV file `file`.
 json RequestWithFile(const std::string& file) {
   json request;
   request["nominal"] = {{"type", "transfer_function"}, {"num", {20.0}}, {"den", {0.05, 1.0, 0.0}}};
-  request["measured"] = {{"file", file}};
+  request["measured"] = {{"format", "csv"}, {"file", file}};
   return request;
 }
 
@@ -70,11 +43,9 @@ class DataFilesTest : public ::testing::Test {
     std::filesystem::remove_all(root_);
     std::filesystem::create_directories(root_ / "data");
     std::filesystem::create_directories(root_ / "outside");
-    const std::string frd = MeasuredFrd().dump();
-    std::ofstream(root_ / "data" / "sweep.frd.json") << frd;
-    std::ofstream(root_ / "outside" / "secret.frd.json") << frd;
-    std::filesystem::create_symlink(root_ / "outside" / "secret.frd.json",
-                                    root_ / "data" / "link.frd.json");
+    std::ofstream(root_ / "data" / "sweep.csv") << kSweepCsv;
+    std::ofstream(root_ / "outside" / "secret.csv") << kSweepCsv;
+    std::filesystem::create_symlink(root_ / "outside" / "secret.csv", root_ / "data" / "link.csv");
   }
   void TearDown() override { std::filesystem::remove_all(root_); }
 
@@ -116,8 +87,8 @@ TEST_F(DataFilesTest, WithoutADataDirectoryTheServiceRefusesEveryFileReference) 
   auto client = Client("nodir");
   ASSERT_NE(client, nullptr);
   ASSERT_TRUE(client->WaitForInstance("diagnose", 15s)) << daemon.Log();
-  // A readable, valid frd/1 file: the request is refused, not computed from the host's file.
-  for (const std::string& file : {std::string("/etc/passwd"), Path("data/sweep.frd.json")}) {
+  // A readable, valid data file: the request is refused, not computed from the host's file.
+  for (const std::string& file : {std::string("/etc/passwd"), Path("data/sweep.csv")}) {
     SCOPED_TRACE(file);
     const client::CallResult reply = Call(*client, RequestWithFile(file));
     EXPECT_EQ(reply.status.code(), StatusCode::kInvalidArgument) << reply.status.ToString();
@@ -127,7 +98,8 @@ TEST_F(DataFilesTest, WithoutADataDirectoryTheServiceRefusesEveryFileReference) 
     EXPECT_EQ(reply.status.message().find("root:"), std::string::npos);
   }
   json in_array = RequestWithFile("");
-  in_array["measured"] = json::array({MeasuredFrd(), {{"file", "/etc/passwd"}}});
+  in_array["measured"] = json::array(
+      {{{"format", "csv"}, {"text", kSweepCsv}}, {{"format", "csv"}, {"file", "/etc/passwd"}}});
   const client::CallResult reply = Call(*client, in_array);
   EXPECT_EQ(reply.status.code(), StatusCode::kInvalidArgument);
   EXPECT_EQ(reply.status.field_path(), "$.measured[1].file");
@@ -139,19 +111,18 @@ TEST_F(DataFilesTest, WithADataDirectoryOnlyFilesThatResolveInsideItAreRead) {
   auto client = Client("withdir");
   ASSERT_NE(client, nullptr);
   ASSERT_TRUE(client->WaitForInstance("diagnose", 15s)) << daemon.Log();
-  auto expected = io::RunDesign("diagnose", RequestWithFile("sweep.frd.json"), [this] {
+  auto expected = io::RunDesign("diagnose", RequestWithFile("sweep.csv"), [this] {
     RunControl control;
     control.data_files = DataFileAccess::InsideDirectory(Path("data"));
     return control;
   }());
   ASSERT_TRUE(expected.ok()) << expected.status().ToString();
-  const client::CallResult inside = Call(*client, RequestWithFile("sweep.frd.json"));
+  const client::CallResult inside = Call(*client, RequestWithFile("sweep.csv"));
   ASSERT_TRUE(inside.status.ok()) << inside.status.ToString() << "\n" << daemon.Log();
-  EXPECT_EQ(WithoutTimings(inside.result).dump(), WithoutTimings(*expected).dump());
-  EXPECT_EQ(inside.result["measured_source"], "sweep.frd.json");
-  for (const std::string& escape :
-       {std::string("../outside/secret.frd.json"), std::string("link.frd.json"),
-        Path("outside/secret.frd.json"), std::string("/etc/passwd")}) {
+  EXPECT_EQ(inside.result.dump(), expected->dump());
+  EXPECT_EQ(inside.result["measured_source"], "sweep.csv");
+  for (const std::string& escape : {std::string("../outside/secret.csv"), std::string("link.csv"),
+                                    Path("outside/secret.csv"), std::string("/etc/passwd")}) {
     SCOPED_TRACE(escape);
     const client::CallResult reply = Call(*client, RequestWithFile(escape));
     EXPECT_EQ(reply.status.code(), StatusCode::kInvalidArgument) << reply.status.ToString();
@@ -165,7 +136,7 @@ TEST_F(DataFilesTest, WithADataDirectoryOnlyFilesThatResolveInsideItAreRead) {
 TEST_F(DataFilesTest, RdesignSendsTheFileItNamesAndGetsTheLocalResult) {
   Process daemon = StartDaemon("cli");  // no --data-dir: it reads no file itself
   const std::string request_path = Path("diagnose.request.json");
-  std::ofstream(request_path) << RequestWithFile(Path("outside/secret.frd.json")).dump(2);
+  std::ofstream(request_path) << RequestWithFile(Path("outside/secret.csv")).dump(2);
   const std::string local_out = Path("local.json");
   const std::string remote_out = Path("remote.json");
   const RunResult local =
@@ -182,11 +153,11 @@ TEST_F(DataFilesTest, RdesignSendsTheFileItNamesAndGetsTheLocalResult) {
   auto a = io::ReadJsonFile(local_out);
   auto b = io::ReadJsonFile(remote_out);
   ASSERT_TRUE(a.ok() && b.ok());
-  EXPECT_EQ(WithoutTimings(*b).dump(), WithoutTimings(*a).dump());
-  EXPECT_EQ((*b)["measured_source"], Path("outside/secret.frd.json"));
+  EXPECT_EQ(b->dump(), a->dump());
+  EXPECT_EQ((*b)["measured_source"], Path("outside/secret.csv"));
 
   // A file the client cannot read fails as --local fails, at the same path.
-  std::ofstream(request_path) << RequestWithFile(Path("outside/missing.frd.json")).dump(2);
+  std::ofstream(request_path) << RequestWithFile(Path("outside/missing.csv")).dump(2);
   const RunResult local_missing = rdesign::testing::Run(
       {kBin + "rdesign", "diagnose", request_path, "--local", "--output", local_out}, Env(), 60s);
   const RunResult remote_missing =
