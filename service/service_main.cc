@@ -37,6 +37,7 @@ int ServiceMain(int argc, char** argv, std::vector<io::DesignKind> kinds) {
       ->capture_default_str();
   app.add_option("--cache-ttl-s", options.cache.ttl_s,
                  "seconds a remembered reply is served and kept (0: forever)")
+      ->envname("RDESIGN_CACHE_TTL_S")
       ->capture_default_str();
   app.add_option("--state-dir", options.cache.state_dir,
                  "directory of the result journal: retries are answered from it after a "
