@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <string>
+#include <utility>
 
 namespace rdesign::diagnosis::internal {
 namespace {
@@ -24,52 +26,70 @@ std::vector<double> LogGrid(double lo, double hi, int count) {
   return out;
 }
 
-class DelayModel : public EffectModel {
+// A model of one positive parameter, fitted as its logarithm so that it stays positive: the
+// starts are given as values, the description is the value and d(value)/d(log value) = value.
+class LogScaleModel : public EffectModel {
  public:
-  DelayModel() {
+  std::vector<std::vector<double>> Starts(const FitContext& c) const final {
+    std::vector<std::vector<double>> starts;
+    for (double value : StartValues(c)) starts.push_back({std::log(value)});
+    return starts;
+  }
+  void Describe(const double* p, std::vector<FittedParameter>* out,
+                std::vector<double>* slope) const final {
+    out->push_back({parameter_name_, parameter_unit_, Value(p), 0.0});
+    slope->push_back(Value(p));
+  }
+
+ protected:
+  LogScaleModel(std::string parameter_name, std::string parameter_unit)
+      : parameter_name_(std::move(parameter_name)), parameter_unit_(std::move(parameter_unit)) {
+    num_parameters_ = 1;
+  }
+  static double Value(const double* p) { return std::exp(p[0]); }
+  virtual std::vector<double> StartValues(const FitContext& c) const = 0;
+
+ private:
+  std::string parameter_name_;
+  std::string parameter_unit_;
+};
+
+class DelayModel : public LogScaleModel {
+ public:
+  DelayModel() : LogScaleModel("delay", "s") {
     effect_ = Effect::kDelay;
     variant_ = "transport_delay";
     where_ = "every channel";
-    num_parameters_ = 1;
   }
   Eigen::MatrixXcd Evaluate(const double* p, double omega, const Eigen::MatrixXcd& nominal,
                             double) const override {
-    return nominal * std::exp(cd(0.0, -omega * std::exp(p[0])));
+    return nominal * std::exp(cd(0.0, -omega * Value(p)));
   }
-  std::vector<std::vector<double>> Starts(const FitContext& c) const override {
-    std::vector<std::vector<double>> starts;
-    for (double phase : {0.1, 0.5, 1.5}) starts.push_back({std::log(phase / c.omega_max)});
-    return starts;
-  }
-  void Describe(const double* p, std::vector<FittedParameter>* out,
-                std::vector<double>* slope) const override {
-    out->push_back({"delay", "s", std::exp(p[0]), 0.0});
-    slope->push_back(std::exp(p[0]));
+
+ protected:
+  std::vector<double> StartValues(const FitContext& c) const override {
+    // Phase lags of 0.1, 0.5 and 1.5 rad at the highest measured frequency.
+    return {0.1 / c.omega_max, 0.5 / c.omega_max, 1.5 / c.omega_max};
   }
 };
 
-class LagModel : public EffectModel {
+class LagModel : public LogScaleModel {
  public:
-  LagModel() {
+  LagModel() : LogScaleModel("time_constant", "s") {
     effect_ = Effect::kActuatorLag;
     variant_ = "first_order_lag";
     where_ = "every input";
-    num_parameters_ = 1;
   }
   Eigen::MatrixXcd Evaluate(const double* p, double omega, const Eigen::MatrixXcd& nominal,
                             double) const override {
-    return nominal / cd(1.0, omega * std::exp(p[0]));
+    return nominal / cd(1.0, omega * Value(p));
   }
-  std::vector<std::vector<double>> Starts(const FitContext& c) const override {
-    std::vector<std::vector<double>> starts;
-    for (double w : LogGrid(c.omega_min, c.omega_max, 4)) starts.push_back({std::log(1.0 / w)});
+
+ protected:
+  std::vector<double> StartValues(const FitContext& c) const override {
+    std::vector<double> starts;
+    for (double w : LogGrid(c.omega_min, c.omega_max, 4)) starts.push_back(1.0 / w);
     return starts;
-  }
-  void Describe(const double* p, std::vector<FittedParameter>* out,
-                std::vector<double>* slope) const override {
-    out->push_back({"time_constant", "s", std::exp(p[0]), 0.0});
-    slope->push_back(std::exp(p[0]));
-    // The bandwidth 1/tau is reported too; its uncertainty follows from the same covariance.
   }
 };
 
@@ -224,13 +244,12 @@ class CouplingModel : public EffectModel {
   std::vector<std::string> outputs_;
 };
 
-class FrictionModel : public EffectModel {
+class FrictionModel : public LogScaleModel {
  public:
-  explicit FrictionModel(double reference) {
+  explicit FrictionModel(double reference) : LogScaleModel("friction_level", "input units") {
     effect_ = Effect::kCoulombFriction;
     variant_ = "describing_function";
     where_ = "every input";
-    num_parameters_ = 1;
     reference_amplitude_ = reference;
   }
   Eigen::MatrixXcd Evaluate(const double* p, double, const Eigen::MatrixXcd& nominal,
@@ -238,19 +257,14 @@ class FrictionModel : public EffectModel {
     if (!std::isfinite(amplitude)) return nominal;
     Eigen::MatrixXcd out(nominal.rows(), nominal.cols());
     for (int c = 0; c < nominal.cols(); ++c) {
-      out.col(c) = FrictionColumnResponse(nominal, c, amplitude, std::exp(p[0]));
+      out.col(c) = FrictionColumnResponse(nominal, c, amplitude, Value(p));
     }
     return out;
   }
-  std::vector<std::vector<double>> Starts(const FitContext& c) const override {
-    std::vector<std::vector<double>> starts;
-    for (double f : {0.05, 0.2, 0.5}) starts.push_back({std::log(f * c.min_amplitude)});
-    return starts;
-  }
-  void Describe(const double* p, std::vector<FittedParameter>* out,
-                std::vector<double>* slope) const override {
-    out->push_back({"friction_level", "input units", std::exp(p[0]), 0.0});
-    slope->push_back(std::exp(p[0]));
+
+ protected:
+  std::vector<double> StartValues(const FitContext& c) const override {
+    return {0.05 * c.min_amplitude, 0.2 * c.min_amplitude, 0.5 * c.min_amplitude};
   }
 };
 

@@ -9,6 +9,8 @@
 #include <iomanip>
 #include <limits>
 #include <sstream>
+#include <string>
+#include <utility>
 
 #include "rdesign/io/plot.h"
 #include "rdesign/weighting/weighting_json.h"
@@ -95,14 +97,23 @@ StatusOr<Weights> ReadWeights(const json& result) {
   return out;
 }
 
+// The assignments both scripts start and end with, each statement closed by `end`.
+void WriteScalars(std::ostream& out, const Weights& x, const char* end) {
+  out << "kp = " << x.kp << end << "b_prime = " << x.b_prime << end << "c1 = " << x.c1 << end
+      << "c2 = " << x.c2 << end;
+}
+void WriteGrid(std::ostream& out, const Weights& x, const char* end) {
+  out << "w = " << Vector(x.w, "[", "]") << end << "e = " << Vector(x.e, "[", "]") << end
+      << "d = " << Vector(x.d, "[", "]") << end;
+}
+
 std::string MatlabScript(const Weights& x) {
   std::ostringstream m;
   m << std::setprecision(17);
   m << "% Uncertainty weights from rdesign (weighting, rdesign/weighting-result/1).\n"
-    << "% P = (KV0/s) G0 (I + Delta_tm W_tm)^-1, ||Delta_tm|| <= 1.\n"
-    << "kp = " << x.kp << ";\nb_prime = " << x.b_prime << ";\nc1 = " << x.c1 << ";\nc2 = " << x.c2
-    << ";\n"
-    << "Wc = tf(" << Vector(x.wc_num, "[", "]") << ", " << Vector(x.wc_den, "[", "]") << ");\n"
+    << "% P = (KV0/s) G0 (I + Delta_tm W_tm)^-1, ||Delta_tm|| <= 1.\n";
+  WriteScalars(m, x, ";\n");
+  m << "Wc = tf(" << Vector(x.wc_num, "[", "]") << ", " << Vector(x.wc_den, "[", "]") << ");\n"
     << "Wtm = [";
   for (int r = 0; r < 2; ++r) {
     for (int c = 0; c < 2; ++c) {
@@ -110,10 +121,8 @@ std::string MatlabScript(const Weights& x) {
         << ")" << (c == 0 ? ", " : (r == 0 ? "; ..\n       " : ""));
     }
   }
-  m << "];\n"
-    << "w = " << Vector(x.w, "[", "]") << ";\n"
-    << "e = " << Vector(x.e, "[", "]") << ";\n"
-    << "d = " << Vector(x.d, "[", "]") << ";\n";
+  m << "];\n";
+  WriteGrid(m, x, ";\n");
   std::string s = m.str();
   // MATLAB continuation is "...".
   const std::string bad = "; ..\n";
@@ -126,9 +135,9 @@ std::string PythonScript(const Weights& x) {
   p << std::setprecision(17);
   p << "\"\"\"Uncertainty weights from rdesign (weighting, rdesign/weighting-result/1).\n\n"
     << "P = (KV0/s) G0 (I + Delta_tm W_tm)^-1, ||Delta_tm|| <= 1. Needs python-control.\n\"\"\"\n"
-    << "import control as ct\n\n"
-    << "kp = " << x.kp << "\nb_prime = " << x.b_prime << "\nc1 = " << x.c1 << "\nc2 = " << x.c2
-    << "\n\n"
+    << "import control as ct\n\n";
+  WriteScalars(p, x, "\n");
+  p << "\n"
     << "Wc = ct.tf(" << Vector(x.wc_num, "[", "]") << ", " << Vector(x.wc_den, "[", "]") << ")\n\n"
     << "Wtm = ct.tf(\n    [";
   for (int r = 0; r < 2; ++r) {
@@ -140,34 +149,33 @@ std::string PythonScript(const Weights& x) {
     p << "[" << Vector(x.wtm_den[r][0], "[", "]") << ", " << Vector(x.wtm_den[r][1], "[", "]")
       << "]" << (r == 0 ? ",\n     " : "");
   }
-  p << "])\n\n"
-    << "w = " << Vector(x.w, "[", "]") << "\n"
-    << "e = " << Vector(x.e, "[", "]") << "\n"
-    << "d = " << Vector(x.d, "[", "]") << "\n";
+  p << "])\n\n";
+  WriteGrid(p, x, "\n");
   return p.str();
+}
+
+// A panel over frequency (log scale), as every weighting figure has.
+io::Panel FrequencyPanel(std::string title, std::string y_label) {
+  io::Panel panel;
+  panel.title = std::move(title);
+  panel.x_label = "frequency [rad/s]";
+  panel.y_label = std::move(y_label);
+  panel.log_x = true;
+  return panel;
 }
 
 // The paper's Fig. 4: d_i and e_i, with the baseline's d_i for comparison, and the margins.
 StatusOr<fs::path> RenderFig4(const json& result, const std::vector<double>& w,
                               const std::vector<double>& e, const std::vector<double>& d,
                               const fs::path& directory, const std::string& stem) {
-  // Fig. 4 of the paper: d_i and e_i, with the baseline's d_i for comparison.
   io::Figure fig;
   fig.title = "Covering the model error: d_i >= e_i";
-  io::Panel top;
-  top.title = "e_i (worst case over models) and the bounds d_i";
-  top.x_label = "frequency [rad/s]";
-  top.y_label = "magnitude";
-  top.log_x = true;
+  io::Panel top = FrequencyPanel("e_i (worst case over models) and the bounds d_i", "magnitude");
   top.series.push_back({"e_i", w, e, "linespoints", "#000000", 1});
   top.series.push_back({"d_i (Ceres, constrained)", w, d, "lines", "#1f77b4", 2});
   std::vector<double> margin(w.size());
   for (size_t i = 0; i < w.size(); ++i) margin[i] = d[i] - e[i];
-  io::Panel bottom;
-  bottom.title = "margin d_i - e_i (must be >= 0)";
-  bottom.x_label = "frequency [rad/s]";
-  bottom.y_label = "d_i - e_i";
-  bottom.log_x = true;
+  io::Panel bottom = FrequencyPanel("margin d_i - e_i (must be >= 0)", "d_i - e_i");
   bottom.horizontal_lines = {0.0};
   bottom.series.push_back({"Ceres", w, margin, "lines", "#1f77b4", 2});
   if (auto bd = Numbers(result, json::json_pointer("/baseline/d"));
@@ -179,6 +187,38 @@ StatusOr<fs::path> RenderFig4(const json& result, const std::vector<double>& w,
   }
   fig.panels = {top, bottom};
   return io::RenderFigure(fig, directory, stem + "_d_e");
+}
+
+// |W_c| against f on the check grid, and the over-bound in dB.
+StatusOr<fs::path> RenderWcFigure(const json& result, const fs::path& directory,
+                                  const std::string& stem) {
+  RDESIGN_ASSIGN_OR_RETURN(std::vector<double> wc_w,
+                           Numbers(result, json::json_pointer("/Wc_check/frequencies_rad_s")));
+  RDESIGN_ASSIGN_OR_RETURN(std::vector<double> wc_f,
+                           Numbers(result, json::json_pointer("/Wc_check/f")));
+  RDESIGN_ASSIGN_OR_RETURN(std::vector<double> wc_mag,
+                           Numbers(result, json::json_pointer("/Wc_check/Wc_magnitude")));
+  io::Figure wc_fig;
+  wc_fig.title = "Unified weight: |W_c(jw)| >= f(w)";
+  io::Panel mag = FrequencyPanel("magnitude", "magnitude");
+  {
+    // Log scale only where the curves span a decade or more (a flat f reads better linear).
+    double lo = std::numeric_limits<double>::infinity(), hi = 0.0;
+    for (size_t k = 0; k < wc_f.size(); ++k) {
+      lo = std::min({lo, wc_f[k], wc_mag[k]});
+      hi = std::max({hi, wc_f[k], wc_mag[k]});
+    }
+    mag.log_y = lo > 0.0 && hi / lo > 10.0;
+  }
+  mag.series.push_back({"f(w)", wc_w, wc_f, "lines", "#000000", 2});
+  mag.series.push_back({"|W_c(jw)|", wc_w, wc_mag, "lines", "#1f77b4", 2});
+  io::Panel over = FrequencyPanel("over-bound 20 log10(|W_c| / f) [dB] (must be >= 0)", "dB");
+  over.horizontal_lines = {0.0};
+  std::vector<double> db(wc_w.size());
+  for (size_t k = 0; k < wc_w.size(); ++k) db[k] = 20.0 * std::log10(wc_mag[k] / wc_f[k]);
+  over.series.push_back({"over-bound", wc_w, db, "lines", "#1f77b4", 2});
+  wc_fig.panels = {mag, over};
+  return io::RenderFigure(wc_fig, directory, stem + "_wc");
 }
 
 }  // namespace
@@ -241,42 +281,7 @@ StatusOr<std::vector<fs::path>> WriteWeightingArtifacts(const json& request, con
   RDESIGN_ASSIGN_OR_RETURN(fs::path fig4, RenderFig4(result, x.w, x.e, x.d, directory, stem));
   files.push_back(fig4);
 
-  // |W_c| against f on the check grid.
-  RDESIGN_ASSIGN_OR_RETURN(std::vector<double> wc_w,
-                           Numbers(result, json::json_pointer("/Wc_check/frequencies_rad_s")));
-  RDESIGN_ASSIGN_OR_RETURN(std::vector<double> wc_f,
-                           Numbers(result, json::json_pointer("/Wc_check/f")));
-  RDESIGN_ASSIGN_OR_RETURN(std::vector<double> wc_mag,
-                           Numbers(result, json::json_pointer("/Wc_check/Wc_magnitude")));
-  io::Figure wc_fig;
-  wc_fig.title = "Unified weight: |W_c(jw)| >= f(w)";
-  io::Panel mag;
-  mag.title = "magnitude";
-  mag.x_label = "frequency [rad/s]";
-  mag.y_label = "magnitude";
-  mag.log_x = true;
-  {
-    // Log scale only where the curves span a decade or more (a flat f reads better linear).
-    double lo = std::numeric_limits<double>::infinity(), hi = 0.0;
-    for (size_t k = 0; k < wc_f.size(); ++k) {
-      lo = std::min({lo, wc_f[k], wc_mag[k]});
-      hi = std::max({hi, wc_f[k], wc_mag[k]});
-    }
-    mag.log_y = lo > 0.0 && hi / lo > 10.0;
-  }
-  mag.series.push_back({"f(w)", wc_w, wc_f, "lines", "#000000", 2});
-  mag.series.push_back({"|W_c(jw)|", wc_w, wc_mag, "lines", "#1f77b4", 2});
-  io::Panel over;
-  over.title = "over-bound 20 log10(|W_c| / f) [dB] (must be >= 0)";
-  over.x_label = "frequency [rad/s]";
-  over.y_label = "dB";
-  over.log_x = true;
-  over.horizontal_lines = {0.0};
-  std::vector<double> db(wc_w.size());
-  for (size_t k = 0; k < wc_w.size(); ++k) db[k] = 20.0 * std::log10(wc_mag[k] / wc_f[k]);
-  over.series.push_back({"over-bound", wc_w, db, "lines", "#1f77b4", 2});
-  wc_fig.panels = {mag, over};
-  RDESIGN_ASSIGN_OR_RETURN(fs::path wc_png, io::RenderFigure(wc_fig, directory, stem + "_wc"));
+  RDESIGN_ASSIGN_OR_RETURN(fs::path wc_png, RenderWcFigure(result, directory, stem));
   files.push_back(wc_png);
   return files;
 }

@@ -189,14 +189,20 @@ TEST(DiagnoseRequest, CsvSourcesAtTwoAmplitudesAreMergedIntoTwoGroups) {
   EXPECT_EQ(ParseStatus(request).field_path(), "$.measured[1]");
 }
 
+// gain / (s (tau s + 1)): an inertia with viscous damping, as a 1x1 transfer matrix.
+TransferMatrix DampedInertia(double gain, double tau) {
+  TransferMatrix tm(1, 1);
+  tm.at(0, 0) = TransferFunction(Polynomial(std::vector<double>{gain}),
+                                 Polynomial(std::vector<double>{tau, 1.0, 0.0}));
+  return tm;
+}
+
 TEST(DescribingFunctions, FrictionMatchesTheTimeDomainSineDwell) {
   // Inertia with viscous damping, 1 / (s (0.5 s + 1)): the describing function of Coulomb
   // friction against an independent time-domain simulation with the first harmonic extracted.
   // The describing function is an approximation (it neglects the higher harmonics): measured
   // here within 5 % for friction up to a quarter of the drive amplitude (about 18 % at half).
-  TransferMatrix tm(1, 1);
-  tm.at(0, 0) = TransferFunction(Polynomial(std::vector<double>{1.0}),
-                                 Polynomial(std::vector<double>{0.5, 1.0, 0.0}));
+  const TransferMatrix tm = DampedInertia(1.0, 0.5);
   auto ss = rig::Realize(tm);
   ASSERT_TRUE(ss.ok());
   rig::RigOptions options;
@@ -215,9 +221,7 @@ TEST(DescribingFunctions, FrictionMatchesTheTimeDomainSineDwell) {
 }
 
 TEST(DescribingFunctions, BacklashMatchesTheTimeDomainSineDwell) {
-  TransferMatrix tm(1, 1);
-  tm.at(0, 0) = TransferFunction(Polynomial(std::vector<double>{10.0}),
-                                 Polynomial(std::vector<double>{0.1, 1.0, 0.0}));
+  const TransferMatrix tm = DampedInertia(10.0, 0.1);
   auto ss = rig::Realize(tm);
   ASSERT_TRUE(ss.ok());
   rig::RigOptions options;

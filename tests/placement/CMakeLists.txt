@@ -1,6 +1,7 @@
-rdesign_add_test(placement_test placement_test.cc LIBS rdesign::placement rdesign::arm Threads::Threads)
+rdesign_add_test(placement_test placement_test.cc LIBS rdesign::placement rdesign::arm Threads::Threads
+  LABELS placement)
 rdesign_add_test(placement_json_test placement_json_test.cc
-  LIBS rdesign::placement_json rdesign::designs)
+  LIBS rdesign::placement_json rdesign::designs LABELS placement)
 # The CLI tests run the real binary.
 add_dependencies(placement_json_test rdesign)
 

@@ -6,6 +6,7 @@
 //       --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
+#include "lab_arm.h"
 #include "rdesign/arm/flexible_arm.h"
 #include "rdesign/placement/design.h"
 #include "rdesign/placement/sliding_mode.h"
@@ -14,26 +15,10 @@
 namespace rdesign::placement {
 namespace {
 
-arm::ArmParameters LabArm() {
-  arm::ArmParameters a;
-  a.EI = 7.875;
-  a.rho_a = 0.405;
-  a.length = 1.0;
-  a.tip_mass = 0.1;
-  a.hub_inertia = 0.01;
-  a.g = 9.81;
-  return a;
-}
+using testing::LabArm;
 
 DesignProblem Problem(int r) {
-  DesignProblem problem;
-  arm::ArmUncertainty u;
-  u.tip_mass_lo = 0.0999;
-  u.tip_mass_hi = 0.1001;
-  u.EI_lo = u.EI_hi = LabArm().EI;
-  auto range = arm::ComputeModalRange(LabArm(), u, r);
-  problem.nominal = range->nominal;
-  problem.uncertainty = MeasureOf(*range);
+  DesignProblem problem = *testing::LabArmProblem(r, 0.0999, 0.1001);
   problem.options.enforce_sigma_condition = false;
   return problem;
 }
@@ -85,10 +70,7 @@ void BM_MonteCarlo100(benchmark::State& state) {
   const DesignProblem problem = Problem(r);
   const PoleSet poles = Theorem3Start(problem)->poles;
   const auto c = ExplicitCoefficients(problem.nominal, poles);
-  arm::ArmUncertainty u;
-  u.tip_mass_lo = 0.09;
-  u.tip_mass_hi = 0.11;
-  u.EI_lo = u.EI_hi = LabArm().EI;
+  const arm::ArmUncertainty u = testing::LabPayloadRange(0.09, 0.11);
   MonteCarloOptions options;
   options.samples = 100;
   for (auto _ : state) {

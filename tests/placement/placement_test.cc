@@ -6,6 +6,7 @@
 #include <random>
 #include <thread>
 
+#include "lab_arm.h"
 #include "rdesign/arm/flexible_arm.h"
 #include "rdesign/placement/design.h"
 #include "rdesign/placement/simulation.h"
@@ -15,17 +16,8 @@
 namespace rdesign::placement {
 namespace {
 
-// A lab-scale aluminium strip (1 m x 50 mm x 3 mm), 0.1 kg payload, 0.01 kg m^2 hub.
-arm::ArmParameters LabArm() {
-  arm::ArmParameters a;
-  a.EI = 7.875;
-  a.rho_a = 0.405;
-  a.length = 1.0;
-  a.tip_mass = 0.1;
-  a.hub_inertia = 0.01;
-  a.g = 9.81;
-  return a;
-}
+using testing::LabArm;
+using testing::LabPayloadRange;
 
 arm::ModalData LabModal(int r) {
   auto data = arm::ComputeModalData(LabArm(), r);
@@ -212,16 +204,9 @@ TEST(Theorem3, StartSatisfiesInterlacingForTheLabArm) {
 }
 
 DesignProblem LabProblem(int r, double payload_spread) {
-  DesignProblem problem;
-  arm::ArmUncertainty u;
-  u.tip_mass_lo = 0.1 - payload_spread;
-  u.tip_mass_hi = 0.1 + payload_spread;
-  u.EI_lo = u.EI_hi = LabArm().EI;
-  auto range = arm::ComputeModalRange(LabArm(), u, r);
-  EXPECT_TRUE(range.ok());
-  problem.nominal = range->nominal;
-  problem.uncertainty = MeasureOf(*range);
-  return problem;
+  auto problem = testing::LabArmProblem(r, 0.1 - payload_spread, 0.1 + payload_spread);
+  EXPECT_TRUE(problem.ok()) << problem.status().ToString();
+  return problem.ok() ? *problem : DesignProblem{};
 }
 
 TEST(IpoptDesign, MaxMarginSatisfiesEveryConstraintAndBeatsTheStart) {
@@ -277,10 +262,7 @@ TEST(Verification, MonteCarloOnTheDesignedPolesIsStable) {
   const DesignProblem problem = LabProblem(2, 0.001);
   const DesignResult result = DesignPoles(problem, RunControl{});
   ASSERT_TRUE(result.is_success());
-  arm::ArmUncertainty u;
-  u.tip_mass_lo = 0.099;
-  u.tip_mass_hi = 0.101;
-  u.EI_lo = u.EI_hi = LabArm().EI;
+  const arm::ArmUncertainty u = LabPayloadRange(0.099, 0.101);
   MonteCarloOptions options;
   options.samples = 100;
   auto mc = MonteCarloPhysical(LabArm(), u, 2, result.coefficients, options, RunControl{});
@@ -307,10 +289,7 @@ TEST(Simulation, SlidingModeLawSettlesTheTipOnTheTargetWithSpillover) {
   const DesignProblem problem = LabProblem(2, 0.001);
   const DesignResult design = DesignPoles(problem, RunControl{});
   ASSERT_TRUE(design.is_success());
-  arm::ArmUncertainty u;
-  u.tip_mass_lo = 0.099;
-  u.tip_mass_hi = 0.101;
-  u.EI_lo = u.EI_hi = LabArm().EI;
+  const arm::ArmUncertainty u = LabPayloadRange(0.099, 0.101);
   SimulationOptions options;
   options.duration = 4.0;
   options.plant_tip_mass = 0.1005;
