@@ -12,6 +12,10 @@ PACKAGES=(
   gnuplot-nox
   openssl iproute2 procps
   tcpdump
+  jq
+  # The bounded libFuzzer runs (tests/fuzz): clang and its sanitizer/libFuzzer runtimes, which
+  # clang-14 only recommends (so --no-install-recommends would leave them out).
+  clang-14 libclang-rt-14-dev
 )
 
 missing=()

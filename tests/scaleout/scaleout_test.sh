@@ -4,8 +4,8 @@
 # Fast DDS discovery server (deploy/multi-host/ profiles), two service hosts with one worker
 # each, and a client host running rdesign-load:
 #   A. requests are shared across both instances (both serve some; none lost or duplicated);
-#   B. throughput with CPU-bound requests, one instance against two (the ratio is reported; it
-#      is asserted > RDESIGN_SCALEOUT_MIN_RATIO when that is set, e.g. 1.5 on an idle machine);
+#   (B. the throughput of one instance against two is its own test, scaling_ratio_test.sh:
+#      ctest scaleout_scaling_ratio_netns, asserted by default);
 #   C. one service host killed (SIGKILL of everything on it) mid-run: every request answered
 #      exactly once (ok = sent, lost = 0, duplicated = 0), some after a failover;
 #   D. both discovery servers killed mid-run and the primary restarted: the running load loses
@@ -50,16 +50,6 @@ start_service() {  # host
   netns_exec "$1" "$DAEMON" --instance-id "$1" --workers 1 --queue-capacity 256 \
     --status-period-ms 250 --log-level info >>"$WORK/$1.log" 2>&1 &
 }
-stop_service() {  # host: SIGTERM, wait until it has exited
-  local pids
-  pids=$(ip netns pids "$(netns_name "$1")" 2>/dev/null)
-  [[ -n $pids ]] && kill -TERM $pids 2>/dev/null
-  for _ in $(seq 50); do
-    [[ -z $(ip netns pids "$(netns_name "$1")" 2>/dev/null) ]] && return 0
-    sleep 0.2
-  done
-  netns_kill_host "$1"
-}
 load() {  # name args... : rdesign-load on the client host, report in $WORK/name.json
   local name=$1
   shift
@@ -79,7 +69,6 @@ exactly_once() {  # name expected-count description
 }
 
 echo '{"spin_ms": 20, "seed": 1}' >"$WORK/spin20.json"
-echo '{"spin_ms": 100, "seed": 2}' >"$WORK/spin100.json"
 echo '{"spin_ms": 60, "seed": 3}' >"$WORK/spin60.json"
 
 start_server ds1 rdesign_ds_primary
@@ -99,26 +88,6 @@ report instances 2
 report hosts 5
 report shared_svc1 "$s1"
 report shared_svc2 "$s2"
-
-# B. Throughput: one instance, then two (closed loop, enough clients to keep every worker busy).
-stop_service svc2
-sleep 3   # the client side must take svc2 for gone (status lease) before the measurement
-load one --clients 4 --requests 8 --request "test_spin=$WORK/spin100.json"
-exactly_once one 32 "B. one instance"
-start_service svc2
-sleep 3
-load two --clients 4 --requests 8 --request "test_spin=$WORK/spin100.json"
-exactly_once two 32 "B. two instances"
-t1=$(field one .throughput_rps) t2=$(field two .throughput_rps)
-ratio=$(jq -n "$t2 / $t1 * 1000 | round / 1000")
-report throughput_one_rps "$t1"
-report throughput_two_rps "$t2"
-report scaling_ratio "$ratio"
-echo "B. two one-worker instances / one: $t2 / $t1 rps = $ratio"
-if [[ -n ${RDESIGN_SCALEOUT_MIN_RATIO:-} ]]; then
-  if jq -e -n "$ratio > $RDESIGN_SCALEOUT_MIN_RATIO" >/dev/null; then ok "B. ratio $ratio > $RDESIGN_SCALEOUT_MIN_RATIO"
-  else bad "B. ratio $ratio <= $RDESIGN_SCALEOUT_MIN_RATIO"; fi
-fi
 
 # C. A service host dies mid-run.
 replies_before=$(grep -c "event=reply" "$WORK/svc1.log")
@@ -167,7 +136,7 @@ if ((a1 > 0 && a2 > 0)); then ok "D. the new client found both instances (svc1=$
 report dsfault_requests "$dsent"
 report dsfault_lost "$(field dsfault .lost)"
 
-total=$((40 + 32 + 32 + 60 + dsent + 20))
+total=$((40 + 60 + dsent + 20))
 report requests_served "$total"
 report faults_injected 3
 if [[ -n ${RDESIGN_SCALEOUT_REPORT:-} ]]; then

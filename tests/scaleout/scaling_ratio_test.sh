@@ -1,0 +1,191 @@
+#!/usr/bin/env bash
+# Scale-out throughput, asserted: with CPU-bound requests, two one-worker rdesignd instances on
+# two hosts serve close to twice the requests per second of one (issue 6).
+#
+# Hosts are network namespaces (tests/netns/netns.sh): a primary and a backup discovery server,
+# svc1 and svc2 (rdesignd-scale --workers 1), and a client host running rdesign-load. Both
+# instances run throughout; the configurations are
+#   one: the clients address svc1 only (rdesign-load --instance svc1); svc2 stays idle,
+#   two: the clients share the requests over both instances by themselves (the normal choice on
+#        the announced load, no --instance),
+# each a closed loop of RDESIGN_SCALING_CLIENTS (6: enough that neither worker waits for work
+# although the clients choose on a status that is up to a period old) sending test_spin requests
+# of RDESIGN_SCALING_SPIN_MS (100 ms of the worker thread's own CPU time: the DDS round trip,
+# ~0.2 ms, is noise) for RDESIGN_SCALING_SECONDS (8 s, so that the ~0.5 s in which a new client
+# matches the instances is a small part). They are measured in RDESIGN_SCALING_ROUNDS (3)
+# interleaved rounds, alternating which goes first, so that a change of the machine's load during
+# the test hits both; the ratio is median(two) / median(one) and must exceed
+# RDESIGN_SCALEOUT_MIN_RATIO (default 1.5; docs/testing.md has the measured distributions).
+#
+# Every run also reads the CPU time each rdesignd consumed (/proc/<pid>/stat) and the machine's
+# (/proc/stat: busy, steal) to report how much of a core each instance got, the parallel
+# efficiency (ratio / 2), and how much CPU went to everything else (client, discovery servers,
+# other processes): on a 2-core machine the two instances need both cores, so whatever else
+# runs is taken from them, and that figure tells a busy machine from a scaling problem.
+# Each run must also be answered exactly once (ok = sent, 0 lost, 0 duplicated), "one" only by
+# svc1 and "two" by both.
+#
+# SKIP (77): fewer than 2 cores online, no namespaces (not root), binaries missing.
+# Output: "scaling: key=value" lines; $RDESIGN_SCALEOUT_REPORT (JSON) when set.
+# Usage: scaling_ratio_test.sh BIN_DIR TESTS_BIN_DIR SOURCE_DIR
+set -uo pipefail
+BIN=$1
+TBIN=$2
+SRC=$3
+HERE=$(cd "$(dirname "$0")" && pwd)
+CORES=$(getconf _NPROCESSORS_ONLN)
+if ((CORES < 2)); then
+  echo "SKIP: the scaling check needs at least 2 cores online (this machine has $CORES):" \
+    "two one-worker instances cannot run in parallel on one core"
+  exit 77
+fi
+source "$HERE/../netns/netns.sh"
+netns_require
+DAEMON=$TBIN/rdesignd-scale
+LOAD=$BIN/rdesign-load
+for exe in "$DAEMON" "$LOAD"; do
+  [[ -x $exe ]] || { echo "SKIP: $exe not built"; exit 77; }
+done
+command -v fast-discovery-server >/dev/null || { echo "SKIP: fast-discovery-server missing"; exit 77; }
+command -v jq >/dev/null || { echo "SKIP: jq missing"; exit 77; }
+
+MIN_RATIO=${RDESIGN_SCALEOUT_MIN_RATIO:-1.5}
+ROUNDS=${RDESIGN_SCALING_ROUNDS:-3}
+RUN_S=${RDESIGN_SCALING_SECONDS:-8}
+CLIENTS=${RDESIGN_SCALING_CLIENTS:-6}
+SPIN_MS=${RDESIGN_SCALING_SPIN_MS:-100}
+TICK=$(getconf CLK_TCK)
+
+WORK=$(mktemp -d)
+NETNS_MULTICAST=0 netns_make_hosts ds1 ds2 svc1 svc2 cli
+trap 'netns_cleanup; [[ -n "${KEEP_WORK:-}" ]] || rm -rf "$WORK"' EXIT
+XML=$WORK/discovery.xml
+RDESIGN_DS_PRIMARY=$(netns_addr ds1):11811 RDESIGN_DS_BACKUP=$(netns_addr ds2):11811 \
+  RDESIGN_DDS_LEASE_S=3 bash "$SRC/deploy/multi-host/render-profiles.sh" "$XML" /dev/null >/dev/null
+export FASTRTPS_DEFAULT_PROFILES_FILE=$XML
+export RDESIGN_DDS_PROFILE=rdesign_ds_client
+export RDESIGN_DOMAIN=0
+FAILURES=0
+ok() { echo "ok: $*"; }
+bad() { echo "FAIL: $*"; FAILURES=$((FAILURES + 1)); }
+REPORT=()
+report() { echo "scaling: $1=$2"; REPORT+=("\"$1\": $2"); }
+
+start_server() {  # host profile
+  mkdir -p "$WORK/$1"
+  (cd "$WORK/$1" && exec ip netns exec "$(netns_name "$1")" fast-discovery-server -x "$2@$XML") \
+    >>"$WORK/$1.log" 2>&1 &
+}
+start_service() {  # host
+  netns_exec "$1" "$DAEMON" --instance-id "$1" --workers 1 --queue-capacity 256 \
+    --status-period-ms 100 --log-level warn >>"$WORK/$1.log" 2>&1 &
+}
+daemon_pid() {  # host -> pid of its rdesignd-scale
+  local pid
+  for pid in $(ip netns pids "$(netns_name "$1")" 2>/dev/null); do
+    [[ $(cat "/proc/$pid/comm" 2>/dev/null) == rdesignd-scale ]] && { echo "$pid"; return; }
+  done
+}
+cpu_ticks() {  # pid -> utime+stime in clock ticks (fields 14, 15 after the "(comm)" field)
+  sed 's/^.*) //' "/proc/$1/stat" 2>/dev/null | awk '{print $12 + $13}'
+}
+machine_ticks() {  # -> "busy steal total" over all cores (/proc/stat)
+  awk '/^cpu / {busy = $2 + $3 + $4 + $7 + $8 + $9; print busy, $9, busy + $5 + $6}' /proc/stat
+}
+field() { jq -r "$2" "$WORK/$1.json" 2>/dev/null; }
+
+echo "{\"spin_ms\": $SPIN_MS, \"seed\": 11}" >"$WORK/spin.json"
+start_server ds1 rdesign_ds_primary
+start_server ds2 rdesign_ds_backup
+sleep 0.5
+start_service svc1
+start_service svc2
+sleep 2
+PID1=$(daemon_pid svc1) PID2=$(daemon_pid svc2)
+if [[ -z $PID1 || -z $PID2 ]]; then
+  bad "the instances did not start (svc1 pid '$PID1', svc2 pid '$PID2')"
+  cat "$WORK"/svc*.log
+  exit 1
+fi
+# Warm-up: both instances answer (and are matched through the discovery servers) before timing.
+netns_exec cli timeout 60 "$LOAD" --clients 2 --requests 4 --failover-timeout 20 --timeout 30 \
+  --request "test_spin=$WORK/spin.json" --output "$WORK/warmup.json" >/dev/null 2>"$WORK/warmup.err"
+echo "warm-up: by instance $(field warmup .by_instance | jq -c .)"
+
+declare -a T_ONE T_TWO PAIR
+run() {  # config round : one timed closed-loop run, its figures appended to the arrays
+  local config=$1 round=$2 name="$1-$2" instance=() c1a c2a c1b c2b ma mb
+  [[ $config == one ]] && instance=(--instance svc1)
+  c1a=$(cpu_ticks "$PID1") c2a=$(cpu_ticks "$PID2")
+  read -r -a ma <<<"$(machine_ticks)"
+  netns_exec cli timeout $((RUN_S + 60)) "$LOAD" "${instance[@]}" --clients "$CLIENTS" \
+    --duration "$RUN_S" --failover-timeout 20 --timeout 30 --request "test_spin=$WORK/spin.json" \
+    --output "$WORK/$name.json" >/dev/null 2>"$WORK/$name.err"
+  c1b=$(cpu_ticks "$PID1") c2b=$(cpu_ticks "$PID2")
+  read -r -a mb <<<"$(machine_ticks)"
+  local sent okc lost dup s1 s2 tput wall
+  sent=$(field "$name" .requests) okc=$(field "$name" .ok) lost=$(field "$name" .lost)
+  dup=$(field "$name" .duplicated) tput=$(field "$name" .throughput_rps) wall=$(field "$name" .duration_s)
+  s1=$(field "$name" '.by_instance.svc1 // 0') s2=$(field "$name" '.by_instance.svc2 // 0')
+  if [[ -z $sent || $sent == null || $okc != "$sent" || $lost != 0 || $dup != 0 || $sent == 0 ]]; then
+    bad "$name: sent=$sent ok=$okc lost=$lost duplicated=$dup (want every request answered OK once)"
+    tail -20 "$WORK/$name.err"
+    tput=0
+  fi
+  if [[ $config == one ]] && ((s2 != 0)); then bad "$name: svc2 served $s2 although not addressed"; fi
+  if [[ $config == two ]] && ! ((s1 > 0 && s2 > 0)); then bad "$name: not shared (svc1=$s1 svc2=$s2)"; fi
+  # Cores used over the run's wall time (the machine ticks cover the client's start-up too, so
+  # "others" is an upper bound of what the run itself left to the instances).
+  local figures
+  figures=$(awk -v t="$TICK" -v w="$wall" -v a1="$c1a" -v b1="$c1b" -v a2="$c2a" -v b2="$c2b" \
+    -v mab="${ma[0]}" -v mbb="${mb[0]}" -v mas="${ma[1]}" -v mbs="${mb[1]}" \
+    -v mat="${ma[2]}" -v mbt="${mb[2]}" -v cores="$CORES" 'BEGIN {
+      span = (mbt - mat) / cores / t;               # seconds the machine ticks cover
+      svc1 = (b1 - a1) / t / w; svc2 = (b2 - a2) / t / w;
+      busy = (mbb - mab) / t / span; steal = (mbs - mas) / t / span;
+      printf "%.3f %.3f %.3f %.3f %.3f", svc1, svc2, busy, busy - svc1 - svc2, steal }')
+  local f1 f2 busy others steal
+  read -r f1 f2 busy others steal <<<"$figures"
+  echo "scaling: run=$name throughput_rps=$tput requests=$sent svc1=$s1 svc2=$s2" \
+    "svc1_cores=$f1 svc2_cores=$f2 machine_busy_cores=$busy other_cores=$others steal_cores=$steal"
+  RUNS+=("{\"run\": \"$name\", \"throughput_rps\": $tput, \"requests\": ${sent:-0}, \"svc1\": $s1, \"svc2\": $s2, \"svc1_cores\": $f1, \"svc2_cores\": $f2, \"machine_busy_cores\": $busy, \"other_cores\": $others, \"steal_cores\": $steal}")
+  if [[ $config == one ]]; then T_ONE+=("$tput"); else T_TWO+=("$tput"); fi
+}
+median() { printf '%s\n' "$@" | sort -g | awk '{v[NR] = $1} END {print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2}'; }
+
+RUNS=()
+for round in $(seq "$ROUNDS"); do
+  if ((round % 2)); then run one "$round"; run two "$round"; else run two "$round"; run one "$round"; fi
+  PAIR+=("$(jq -n "${T_TWO[-1]} / ([${T_ONE[-1]}, 1e-9] | max) * 1000 | round / 1000")")
+done
+m1=$(median "${T_ONE[@]}") m2=$(median "${T_TWO[@]}")
+ratio=$(jq -n "$m2 / ([$m1, 1e-9] | max) * 1000 | round / 1000")
+efficiency=$(jq -n "$ratio / 2 * 1000 | round / 1000")
+report cores_online "$CORES"
+report spin_ms "$SPIN_MS"
+report clients "$CLIENTS"
+report run_seconds "$RUN_S"
+report rounds "$ROUNDS"
+report throughput_one_rps "$(jq -n "$m1 * 100 | round / 100")"
+report throughput_two_rps "$(jq -n "$m2 * 100 | round / 100")"
+report round_ratios "[$(IFS=,; echo "${PAIR[*]}")]"
+report scaling_ratio "$ratio"
+report parallel_efficiency "$efficiency"
+report min_ratio "$MIN_RATIO"
+REPORT+=("\"runs\": [$(IFS=,; echo "${RUNS[*]}")]")
+echo "two one-worker instances / one: median $m2 / $m1 req/s = $ratio (rounds: ${PAIR[*]})"
+if jq -e -n "$ratio > $MIN_RATIO" >/dev/null; then
+  ok "scaling ratio $ratio > $MIN_RATIO (parallel efficiency $efficiency)"
+else
+  bad "scaling ratio $ratio <= $MIN_RATIO (parallel efficiency $efficiency); see other_cores and" \
+    "steal_cores above: CPU taken by other processes or the hypervisor is taken from the instances"
+fi
+if [[ -n ${RDESIGN_SCALEOUT_REPORT:-} ]]; then
+  (IFS=,; echo "{${REPORT[*]}}") | jq . >"$RDESIGN_SCALEOUT_REPORT"
+fi
+if ((FAILURES > 0)); then
+  for f in "$WORK"/svc*.log; do echo "== $f"; tail -20 "$f"; done
+  echo "scaling_ratio_test: $FAILURES failure(s)"
+  exit 1
+fi
+echo "scaling_ratio_test: all checks passed"
