@@ -174,6 +174,7 @@ void Visit(V& v, idl::WeightingBaseline& x) {
   v("Wc", x.Wc());
   v("Wc_overbound_db", x.Wc_overbound_db());
   v("Wtm", x.Wtm());
+  v("Wc_summary", x.Wc_summary());
   v("kp_grid_size", x.kp_grid_size());
   v("method", x.method());
   v("summary", x.summary());
@@ -221,6 +222,7 @@ void Visit(V& v, idl::WeightingResultBody& x) {
   v("Wc_overbound_db", x.Wc_overbound_db());
   v("Wc_check", x.Wc_check());
   v("Wtm", x.Wtm());
+  v("Wc_summary", x.Wc_summary());
   v("G0", x.G0());
   v("baseline", x.baseline());
   v("reference_grid", x.reference_grid());
@@ -654,6 +656,13 @@ void Visit(V& v, idl::DiagnoseResultBody& x) {
 template <typename V>
 void Visit(V&, NoBody&) {}
 
+// Nullable<T> structs: exactly {is_null, value}.
+template <typename T, typename = void>
+struct IsNullable : std::false_type {};
+template <typename T>
+struct IsNullable<T, std::void_t<decltype(std::declval<T&>().is_null(true)),
+                                 decltype(std::declval<T&>().value())>> : std::true_type {};
+
 // Structs that have a field table.
 template <typename T, typename = void>
 struct HasTable : std::false_type {};
@@ -741,16 +750,6 @@ bool EncodeValue(const json& j, const std::string&, std::vector<bool>& out, Enco
   for (const auto& element : j) out.push_back(element.get<bool>());
   return true;
 }
-bool EncodeValue(const json& j, const std::string&, idl::NullableDouble& out, EncodeContext&) {
-  if (j.is_null()) {
-    out.is_null(true);
-    return true;
-  }
-  if (!j.is_number_float()) return false;
-  out.is_null(false);
-  out.value(j.get<double>());
-  return true;
-}
 bool EncodeValue(const json& j, const std::string&, std::vector<std::string>& out, EncodeContext&) {
   if (!j.is_array()) return false;
   for (const auto& element : j) {
@@ -793,6 +792,8 @@ bool EncodeValue(const json& j, const std::string&, idl::Array3& out, EncodeCont
 }
 template <typename S, std::enable_if_t<HasTable<S>::value, int> = 0>
 bool EncodeValue(const json& j, const std::string& pointer, S& out, EncodeContext& context);
+template <typename N, std::enable_if_t<IsNullable<N>::value, int> = 0>
+bool EncodeValue(const json& j, const std::string& pointer, N& out, EncodeContext& context);
 template <typename S>
 bool EncodeValue(const json& j, const std::string& pointer, std::vector<S>& out,
                  EncodeContext& context);
@@ -852,6 +853,15 @@ bool EncodeValue(const json& j, const std::string& pointer, S& out, EncodeContex
   Visit(encoder, out);
   encoder.Finish();
   return true;
+}
+template <typename N, std::enable_if_t<IsNullable<N>::value, int>>
+bool EncodeValue(const json& j, const std::string& pointer, N& out, EncodeContext& context) {
+  if (j.is_null()) {
+    out.is_null(true);
+    return true;
+  }
+  out.is_null(false);
+  return EncodeValue(j, pointer, out.value(), context);
 }
 template <typename S>
 bool EncodeValue(const json& j, const std::string& pointer, std::vector<S>& out,
@@ -1021,10 +1031,7 @@ json DecodeValue(const std::vector<bool>& x, const std::string& pointer, DecodeS
   for (bool b : x) out.push_back(b);
   return out;
 }
-json DecodeValue(const idl::NullableDouble& x, const std::string& pointer, DecodeState& state) {
-  state.Charge(1, pointer);
-  return x.is_null() ? json(nullptr) : json(x.value());
-}
+
 json DecodeValue(const idl::Complex& x, const std::string& pointer, DecodeState& state) {
   state.Charge(3, pointer);
   return json::array({x.re(), x.im()});
@@ -1066,6 +1073,8 @@ json DecodeValue(const idl::Array3& x, const std::string& pointer, DecodeState& 
 }
 template <typename S, std::enable_if_t<HasTable<S>::value, int> = 0>
 json DecodeValue(const S& x, const std::string& pointer, DecodeState& state);
+template <typename N, std::enable_if_t<IsNullable<N>::value, int> = 0>
+json DecodeValue(const N& x, const std::string& pointer, DecodeState& state);
 template <typename S>
 json DecodeValue(const std::vector<S>& x, const std::string& pointer, DecodeState& state);
 json DecodeValue(const idl::Frequencies& x, const std::string& pointer, DecodeState& state);
@@ -1098,6 +1107,12 @@ json DecodeValue(const S& x, const std::string& pointer, DecodeState& state) {
   ObjectDecoder decoder(pointer, state);
   Visit(decoder, const_cast<S&>(x));  // the table is shared with the encoder; read only here
   return decoder.Take();
+}
+template <typename N, std::enable_if_t<IsNullable<N>::value, int>>
+json DecodeValue(const N& x, const std::string& pointer, DecodeState& state) {
+  if (!x.is_null()) return DecodeValue(x.value(), pointer, state);
+  state.Charge(1, pointer);
+  return nullptr;
 }
 template <typename S>
 json DecodeValue(const std::vector<S>& x, const std::string& pointer, DecodeState& state) {

@@ -519,6 +519,31 @@ TEST(IdlCodec, DiagnoseDiscriminatorsThatNameNoVariantAreInvalidArgument) {
   EXPECT_EQ(decoded.status().field_path(), "$.measured");
 }
 
+// c1 = 0 leaves the weighting result without a unified weight: its blocks are null, typed.
+TEST(IdlCodec, NullWeightBlocksAreTypedNulls) {
+  const json result = {{"c1", 0.0},
+                       {"Wc", nullptr},
+                       {"Wc_overbound_db", nullptr},
+                       {"Wtm", nullptr},
+                       {"Wc_summary", "c1 = 0: the bound is the constant b'"},
+                       {"baseline", {{"Wc", nullptr}, {"Wc_summary", "c1 = 0"}}}};
+  idl::WeightingResultBody body;
+  idl::Envelope envelope;
+  EXPECT_EQ(RoundTrip(result, &body, &envelope).dump(), result.dump());
+  EXPECT_TRUE(envelope.extensions().empty()) << Pointers(envelope);
+  EXPECT_TRUE(body.Wc().is_null());
+  EXPECT_TRUE(body.Wtm().is_null());
+  EXPECT_TRUE(body.baseline().Wc().is_null());
+  EXPECT_EQ(body.Wc_summary(), "c1 = 0: the bound is the constant b'");
+  // A value that is neither null nor the block's object still travels unchanged.
+  json odd = result;
+  odd["Wc"] = "none";
+  envelope = idl::Envelope();
+  EXPECT_EQ(RoundTrip(odd, &body, &envelope).dump(), odd.dump());
+  ASSERT_EQ(envelope.extensions().size(), 1u);
+  EXPECT_EQ(envelope.extensions()[0].pointer(), "/Wc");
+}
+
 TEST(IdlCodec, PlacementGravitySlopeScanAndSimulationErrorAreTyped) {
   auto request = io::ReadJsonFile(std::string(RDESIGN_SOURCE_DIR) +
                                   "/examples/placement_lab_arm.request.json");
@@ -550,13 +575,32 @@ TEST(IdlCodec, PlacementGravitySlopeScanAndSimulationErrorAreTyped) {
   ASSERT_TRUE(result_back.ok());
   EXPECT_EQ(result_back->dump(), result->dump());
 
-  // A failed simulation reports its error in a typed field too.
-  const json failed = {{"simulation", {{"error", "the integrator diverged at t = 0.61 s"}}}};
-  idl::PlacementResultBody body;
-  idl::Envelope envelope;
-  EXPECT_EQ(RoundTrip(failed, &body, &envelope), failed);
-  EXPECT_TRUE(envelope.extensions().empty()) << Pointers(envelope);
-  EXPECT_EQ(body.simulation().error(), "the integrator diverged at t = 0.61 s");
+  // A simulation that fails reports its error in a typed field too: the same strip 3 m long
+  // leans on the secant and diverges near the horizontal (tests/placement/placement_json_test).
+  json strip = *request;
+  strip["arm"]["length"] = 3.0;
+  strip["arm"]["hub_inertia"] = 0.05;
+  strip["tip_mass_range"] = {0.0999, 0.1001};
+  strip["design"] = {{"max_pole_modulus", 60.0}};
+  strip["verification"] = {{"samples", 50}};
+  strip["simulation"] = {{"duration", 2.0}, {"theta_initial", -0.05}, {"extra_modes", 0}};
+  auto failed = io::FindDesignKind("placement")->run(strip, RunControl());
+  ASSERT_TRUE(failed.ok()) << failed.status().ToString();
+  ASSERT_TRUE((*failed)["simulation"].contains("error")) << (*failed)["simulation"].dump();
+  // The scan is on by default.
+  ASSERT_TRUE((*failed)["verification"].contains("gravity_slope_scan"));
+  const auto failed_reply = ThroughCdr<idl::PlacementReplyPubSubType, idl::PlacementReply>(
+      *failed, [](idl::PlacementReply& s) -> idl::PlacementResultBody& { return s.result(); });
+  EXPECT_TRUE(failed_reply.envelope().extensions().empty()) << Pointers(failed_reply.envelope());
+  EXPECT_NE(failed_reply.result().simulation().error().find("diverged"), std::string::npos);
+  EXPECT_FALSE(
+      failed_reply.result().verification().gravity_slope_scan().stable_for_every_local_slope());
+  // Theorem 2 holds on no payload interval of this strip: a typed null.
+  EXPECT_TRUE((*failed)["verification"]["theorem2_payload_range"].is_null());
+  EXPECT_TRUE(failed_reply.result().verification().theorem2_payload_range().is_null());
+  auto failed_back = Decode(failed_reply.result(), failed_reply.envelope());
+  ASSERT_TRUE(failed_back.ok());
+  EXPECT_EQ(failed_back->dump(), failed->dump());
 }
 
 // notes/requests-from-issue6.md #10: sizes in a received sample are checked against the
