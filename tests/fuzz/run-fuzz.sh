@@ -2,27 +2,53 @@
 # Builds the libFuzzer targets with clang in their own build dir and fuzzes both for a bounded
 # time. The documented long run:
 #   RDESIGN_FUZZ_SECONDS=3600 bash tests/fuzz/run-fuzz.sh            # an hour per target
-# Default 30 s per target. BUILD_DIR defaults to build-fuzz next to the sources. Exit 77 (SKIP)
-# when clang or libFuzzer is missing. Crashing inputs land in BUILD_DIR/tests/fuzz/artifacts-*/;
-# the grown corpora stay in BUILD_DIR/tests/fuzz/corpus-*/ for the next run.
+# Default 60 s per target. BUILD_DIR defaults to build-fuzz next to the sources.
+#   run-fuzz.sh --probe        exit 0 when clang++ can link libFuzzer, else 77 with the reason
+#   run-fuzz.sh --build-only   configure and build the fuzzers, do not fuzz (scripts/run-tests.sh
+#                              and the ctest fixture fuzz_libfuzzer_build call this)
+# Exit 77 (SKIP) when clang or libFuzzer is missing. Crashing inputs land in
+# BUILD_DIR/tests/fuzz/artifacts-*/; the grown corpora stay in BUILD_DIR/tests/fuzz/corpus-*/.
+#
+# The build is cut to what the fuzzers need: only the three targets (the request kinds'
+# libraries, the IDL types and codec), -O1 with line tables only (symbolised stack traces, no
+# full debug info), ASan + most of UBSan on every translation unit the fuzzers link (any of them
+# can hold the bug) except the generated type objects (tests/fuzz/CMakeLists.txt). Measured
+# times: docs/testing.md.
 set -euo pipefail
+MODE=${1:-fuzz}
 SRC=$(cd "$(dirname "$0")/../.." && pwd)
 BUILD=${BUILD_DIR:-$SRC/build-fuzz}
-CLANGXX=${CLANGXX:-$(command -v clang++ || true)}
-if [[ -z "$CLANGXX" ]]; then echo "SKIP: clang++ not installed"; exit 77; fi
+CLANGXX=${CLANGXX:-$(command -v clang++ || command -v clang++-14 || true)}
+if [[ -z "$CLANGXX" ]]; then
+  echo "SKIP: clang++ not installed (the libFuzzer run needs Debian's clang-14 and" \
+    "libclang-rt-14-dev; scripts/install-deps.sh lists them)"
+  exit 77
+fi
 probe=$(mktemp -d)
 trap 'rm -rf "$probe"' EXIT
 echo 'extern "C" int LLVMFuzzerTestOneInput(const unsigned char*, unsigned long) { return 0; }' >"$probe/p.cc"
-if ! "$CLANGXX" -fsanitize=fuzzer,address "$probe/p.cc" -o "$probe/p" 2>/dev/null; then
-  echo "SKIP: clang cannot link libFuzzer (install libclang-rt-14-dev)"
+if ! "$CLANGXX" -fsanitize=fuzzer,address,undefined "$probe/p.cc" -o "$probe/p" 2>"$probe/err"; then
+  echo "SKIP: $CLANGXX cannot link libFuzzer with ASan/UBSan (install libclang-rt-14-dev):"
+  head -3 "$probe/err"
   exit 77
 fi
-SAN="-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
-if [[ ! -f "$BUILD/CMakeCache.txt" ]]; then
-  cmake -S "$SRC" -B "$BUILD" -DCMAKE_CXX_COMPILER="$CLANGXX" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-    -DCMAKE_CXX_FLAGS="$SAN" -DRDESIGN_BUILD_FUZZERS=ON -DRDESIGN_BUILD_BENCHMARKS=OFF >/dev/null
-fi
+[[ $MODE == --probe ]] && exit 0
+
+# UBSan without vptr, alignment, null and object-size: those checks doubled the compile time of
+# the Eigen-heavy files (polynomial.cc: 23 s -> 12 s of CPU without them) and cover what ASan
+# (null dereferences, object bounds) already catches or nothing the request path does (dynamic
+# casts, vector alignment); signed overflow, float-to-int overflow, shifts, bounds, enum/bool
+# values stay on.
+SAN="-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize=vptr,alignment,null,object-size"
+SAN="$SAN -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
+# Configured every time (cheap) so that a build dir made with other flags is brought in line.
+cmake -S "$SRC" -B "$BUILD" -DCMAKE_CXX_COMPILER="$CLANGXX" -DCMAKE_BUILD_TYPE=Fuzz \
+  -DCMAKE_CXX_FLAGS_FUZZ="-O1 -gline-tables-only" -DCMAKE_CXX_FLAGS="$SAN" \
+  -DRDESIGN_BUILD_FUZZERS=ON -DRDESIGN_BUILD_BENCHMARKS=OFF >"$BUILD.cmake.log" 2>&1 \
+  || { cat "$BUILD.cmake.log"; exit 1; }
 cmake --build "$BUILD" -j"${JOBS:-2}" --target json_request_fuzzer idl_request_fuzzer make_fuzz_seeds
+[[ $MODE == --build-only ]] && exit 0
+
 rc=0
 for kind in json idl; do
   bash "$SRC/tests/fuzz/fuzz-once.sh" "$BUILD/tests/${kind}_request_fuzzer" "$kind" \
