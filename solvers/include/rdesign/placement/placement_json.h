@@ -35,9 +35,10 @@ struct PlacementRequest {
   DesignOptions design;
   MonteCarloOptions monte_carlo;
   double payload_search_max = 0.0;  // resolved (> 0)
-  // verification.gravity_slope_scan: also scan the local gravity slope (default false: the
-  // typed IDL result has no field for it yet).
-  bool gravity_slope_scan = false;
+  // verification.gravity_slope_scan: also scan the local gravity slope (default true: it
+  // costs about 0.15 ms of CPU next to a verification of about 100 ms, and reports a risk
+  // Theorem 2 does not cover).
+  bool gravity_slope_scan = true;
   bool simulate = true;
   SimulationOptions simulation;
   // The modal data and the uncertainty measure, computed while validating.
