@@ -183,7 +183,7 @@ class DesignService {
   std::condition_variable queue_changed_;
   std::deque<std::shared_ptr<Job>> queue_;
   std::unordered_map<std::string, std::shared_ptr<Job>> in_flight_;  // queued or running
-  ClientAdmission admission_{0, 1};     // with mutex_; set up by Start()
+  ClientAdmission admission_{0, 1};  // with mutex_; set up by Start()
   std::map<std::size_t, nlohmann::json> echo_results_;
 
   std::atomic<bool> accepting_{false};
