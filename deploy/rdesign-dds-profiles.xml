@@ -77,7 +77,7 @@
 
     <!--
       Requests: reliable, VOLATILE. A client sends only after its writer has matched the
-      addressed instance's reader (and its reply reader that instance's reply writer), and a
+      addressed instance's reader, and a
       request that a dying instance never answered is re-sent, with the same request id, to
       the next instance; a durable request would instead be replayed to *every* instance that
       joins later, and be computed twice. The depth covers a client's outstanding requests.
@@ -121,13 +121,23 @@
     </data_reader>
 
     <!--
-      Replies: reliable, VOLATILE. The known lost-reply race (a reply written before the
-      writer has matched the requester's reply reader) is closed by the service, which waits
-      (bounded) until its reply writer has matched a reader of the requesting participant (the
-      GUID prefix of the request's sample identity) before writing, and by the client, which
-      retries with the same request id (answered from the service's result cache, not
-      recomputed). TRANSIENT_LOCAL would make every newly joined client receive the last N
-      replies of everybody, with N growing with the load, for a race these two already close.
+      Replies: reliable, VOLATILE, in a partition per client. The service writes each client's
+      replies (and progress) with writers of its own in a Publisher of the partition
+      "rdesign.client.<client_id>", where that client's reply readers are (service/dds/
+      client_routes.h), so a reply goes on the wire only to its requester, not to every client.
+      The known lost-reply race (a reply written before the writer has matched the requester's
+      reply reader; likelier here, as a client's writer is made on its first request) is closed
+      three ways: the service waits (bounded, reply_match_timeout_s) until the writer has
+      matched a reader of the requesting participant (the GUID prefix of the request's sample
+      identity); a reply whose wait timed out is held by the service and written when the
+      match comes (ClientRoutes::FlushHeld, up to held_reply_ttl_s); and the client retries
+      with the same request id (answered from the service's result cache, not recomputed).
+      Why not TRANSIENT_LOCAL, the other guard for late joiners: a reader that loses and
+      regains its match (lease expiry, discovery servers restarted) would be sent the writer's
+      last N replies again (duplicates), and the writer would keep N replies per client and
+      kind in memory after they were acknowledged, where VOLATILE frees each once every matched
+      reader has acknowledged it (that is also what lets an idle client's writers be deleted
+      without losing a reply). allocated_samples keeps a writer per client small until used.
     -->
     <data_writer profile_name="rdesign_reply_writer">
       <topic>
@@ -135,6 +145,10 @@
           <kind>KEEP_LAST</kind>
           <depth>256</depth>
         </historyQos>
+        <resourceLimitsQos>
+          <max_samples>256</max_samples>
+          <allocated_samples>4</allocated_samples>
+        </resourceLimitsQos>
       </topic>
       <qos>
         <reliability>
@@ -199,13 +213,18 @@
       </qos>
     </data_reader>
 
-    <!-- Progress: best effort, keep the latest few; a lost progress sample costs nothing. -->
+    <!-- Progress: best effort, keep the latest few; a lost progress sample costs nothing. In the
+         client's reply partition, like the replies (one writer per client route). -->
     <data_writer profile_name="rdesign_progress_writer">
       <topic>
         <historyQos>
           <kind>KEEP_LAST</kind>
           <depth>4</depth>
         </historyQos>
+        <resourceLimitsQos>
+          <max_samples>4</max_samples>
+          <allocated_samples>4</allocated_samples>
+        </resourceLimitsQos>
       </topic>
       <qos>
         <reliability>

@@ -3,7 +3,7 @@ find_package(spdlog REQUIRED)
 
 # DDS plumbing shared by the service and the clients: participant RAII, profiles, endpoints.
 add_library(rdesign_dds STATIC dds/dds_options.cc dds/participant.cc dds/endpoints.cc
-  dds/field_filter.cc)
+  dds/field_filter.cc dds/client_routes.cc)
 add_library(rdesign::dds ALIAS rdesign_dds)
 target_include_directories(rdesign_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(rdesign_dds PUBLIC rdesign::idl_codec spdlog::spdlog Threads::Threads)

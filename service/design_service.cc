@@ -7,6 +7,7 @@
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 
 #include "codec/codec.h"
+#include "dds/take_next_valid.h"
 #include "rdesignPubSubTypes.h"
 
 namespace rdesign::service {
@@ -39,6 +40,12 @@ Status ServiceOptions::Validate() const {
                            "must be in [10, 1500] (the status liveliness lease is 2 s)");
   }
   if (drain_timeout_s < 0) return InvalidArgument("--drain-timeout", "must be >= 0");
+  if (max_client_routes < 1) return InvalidArgument("--max-client-routes", "must be >= 1");
+  if (client_route_idle_s < 0) return InvalidArgument("--client-route-idle-s", "must be >= 0");
+  if (reply_match_timeout_s < 0) {
+    return InvalidArgument("--reply-match-timeout-s", "must be >= 0");
+  }
+  if (held_reply_ttl_s < 0) return InvalidArgument("held_reply_ttl_s", "must be >= 0");
   if (instance_id.find('\'') != std::string::npos) {
     return InvalidArgument("--instance-id", "must not contain a quote");
   }
@@ -83,14 +90,19 @@ Status DesignService::Start() {
   fdds::Topic* cancel_topic =
       participant_->GetTopic(dds::kCancelTopic, fdds::TypeSupport(new idl::CancelPubSubType()));
   status_writer_ = participant_->CreateWriter(status_topic, "rdesign_status_writer", nullptr);
-  progress_writer_ = participant_->CreateWriter(progress_topic, "rdesign_progress_writer", nullptr);
+  // Replies and progress go out per client, in its reply partition (dds/client_routes.h).
+  routes_ = std::make_unique<dds::ClientRoutes>(
+      *participant_, static_cast<std::size_t>(options_.max_client_routes),
+      std::chrono::milliseconds(static_cast<long long>(options_.client_route_idle_s * 1e3)),
+      std::chrono::milliseconds(static_cast<long long>(options_.held_reply_ttl_s * 1e3)),
+      progress_topic);
   cancel_filter_ = participant_->CreateFilter(
       std::string(dds::kCancelTopic) + "/for/" + options_.instance_id, cancel_topic,
       "target_instance", {dds::SqlString(options_.instance_id), dds::SqlString("")});
   cancel_listener_.on_data = wake;
   cancel_reader_ =
       participant_->CreateReader(cancel_filter_, "rdesign_cancel_reader", &cancel_listener_);
-  if (status_writer_ == nullptr || progress_writer_ == nullptr || cancel_reader_ == nullptr) {
+  if (status_writer_ == nullptr || progress_topic == nullptr || cancel_reader_ == nullptr) {
     return Unavailable("cannot create the status/progress/cancel endpoints");
   }
   admission_ = ClientAdmission(options_.queue_capacity, options_.EffectiveMaxQueuedPerClient());
@@ -136,8 +148,7 @@ void DesignService::IntakeLoop() {
 void DesignService::TakeCancels() {
   idl::Cancel cancel;
   fdds::SampleInfo info;
-  while (cancel_reader_->take_next_sample(&cancel, &info) == ReturnCode_t::RETCODE_OK) {
-    if (!info.valid_data) continue;
+  while (dds::TakeNextValid(cancel_reader_, &cancel, &info)) {
     const std::string key = cancel.client_id() + "#" + std::to_string(cancel.request_id());
     std::lock_guard<std::mutex> lock(mutex_);
     if (auto it = in_flight_.find(key); it != in_flight_.end()) {
@@ -152,9 +163,13 @@ void DesignService::Admit(std::size_t kind, dds::ReceivedRequest request) {
   const Clock::time_point received = Clock::now();
   ++received_;
   const idl::RequestHeader& header = request.header;
-  if (header.client_id().empty()) {
-    // Nobody could receive a reply filtered on an empty client id.
-    spdlog::warn("event=dropped reason=empty_client_id kind={}", kinds_[kind].name);
+  // The requester's reply route, made now so that its writer matches the client's reply
+  // reader while the request is validated, queued and run.
+  StatusOr<std::shared_ptr<dds::ClientRoute>> route = routes_->Get(header.client_id());
+  if (!route.ok()) {
+    // An empty id, or one that is no partition name (wildcards): nowhere to reply.
+    spdlog::warn("event=dropped reason=bad_client_id kind={} request={} {}", kinds_[kind].name,
+                 header.request_id(), route.status().ToString());
     return;
   }
   const std::string key = Key(header);
@@ -226,6 +241,7 @@ void DesignService::Admit(std::size_t kind, dds::ReceivedRequest request) {
   job->document = std::move(*request.document);
   job->identity = request.identity;
   job->received = received;
+  job->route = std::move(*route);
   const double deadline_ms =
       header.deadline_ms() > 0 ? header.deadline_ms() : options_.default_deadline_ms;
   if (deadline_ms > 0) {
@@ -309,7 +325,7 @@ void DesignService::RunJob(const std::shared_ptr<Job>& job) {
     progress.instance_id(options_.instance_id);
     progress.fraction(fraction);
     progress.stage(std::string(stage));
-    progress_writer_->write(&progress);
+    job->route->WriteProgress(progress);
   };
   StatusOr<nlohmann::json> result = Status(StatusCode::kInternal, "not run");
   if (job->shutdown) {
@@ -359,15 +375,25 @@ void DesignService::Reply(std::size_t kind, const idl::RequestHeader& request,
                           const eprosima::fastrtps::rtps::SampleIdentity& identity,
                           const Status& status, const nlohmann::json* result, double queue_ms,
                           double run_ms, Clock::time_point received, bool from_cache) {
-  dds::ServerEndpoint& endpoint = *endpoints_[kind];
-  const auto& prefix = identity.writer_guid().guidPrefix;
-  // The lost-reply race: wait until this writer has matched a reader of the requester.
-  if (!endpoint.reply_matches().HasPrefix(prefix) &&
-      !endpoint.reply_matches().WaitForPrefix(prefix, std::chrono::milliseconds(static_cast<long>(
-                                                          options_.reply_match_timeout_s * 1e3)))) {
-    spdlog::warn("event=reply_unmatched kind={} client={} request={} (writing anyway)",
-                 kinds_[kind].name, request.client_id(), request.request_id());
+  // This client's own reply writer of this kind, in its reply partition.
+  StatusOr<std::shared_ptr<dds::ClientRoute>> route = routes_->Get(request.client_id());
+  dds::ReplyWriter* writer = route.ok() ? (*route)->Reply(kind, *endpoints_[kind]) : nullptr;
+  if (writer == nullptr) {
+    spdlog::error("event=reply_lost kind={} client={} request={} reason=\"no reply writer{}\"",
+                  kinds_[kind].name, request.client_id(), request.request_id(),
+                  route.ok() ? "" : ": " + route.status().ToString());
+    return;
   }
+  const auto& prefix = identity.writer_guid().guidPrefix;
+  // The lost-reply race, likelier with a writer per client (often brand new): wait until the
+  // writer has matched a reader of the requester. Should the wait time out, the reply is held
+  // by the route and written once the writer matches (ClientRoutes::FlushHeld, status loop);
+  // the writer is VOLATILE, so a reply written unmatched would be lost to this requester.
+  const bool matched =
+      writer->matches().HasPrefix(prefix) ||
+      writer->matches().WaitForPrefix(
+          prefix,
+          std::chrono::milliseconds(static_cast<long>(options_.reply_match_timeout_s * 1e3)));
   idl::ReplyHeader header;
   header.client_id(request.client_id());
   header.request_id(request.request_id());
@@ -379,7 +405,16 @@ void DesignService::Reply(std::size_t kind, const idl::RequestHeader& request,
   header.timings().run_ms(run_ms);
   header.timings().total_ms(MsBetween(received, Clock::now()));
   header.from_cache(from_cache);
-  const bool written = endpoint.WriteReply(header, result, identity);
+  if (!matched) {
+    spdlog::warn(
+        "event=reply_held kind={} client={} request={} status={} reason=\"the reply writer has "
+        "not matched the requester's reply reader within {} s\"",
+        kinds_[kind].name, request.client_id(), request.request_id(), StatusCodeName(status.code()),
+        options_.reply_match_timeout_s);
+    (*route)->Hold(kind, prefix, header, result, identity);
+    return;
+  }
+  const bool written = writer->WriteReply(header, result, identity);
   spdlog::info(
       "event=reply kind={} client={} request={} attempt={} status={} field_path={} queue_ms={:.2f} "
       "run_ms={:.2f} total_ms={:.2f} cached={} written={}",
@@ -435,6 +470,8 @@ void DesignService::StatusLoop() {
   const auto period = std::chrono::microseconds(static_cast<long>(options_.status_period_ms * 1e3));
   while (!stopping_threads_) {
     PublishStatus();
+    routes_->FlushHeld();  // replies held for requesters not matched in time
+    routes_->Sweep();      // idle or over-capacity routes whose replies are acknowledged
     std::unique_lock<std::mutex> lock(intake_mutex_);
     status_wakeup_.wait_for(lock, period, [this] { return stopping_threads_.load(); });
   }
@@ -464,6 +501,7 @@ void DesignService::Stop() {
       std::lock_guard<std::mutex> lock(mutex_);
       Finished(*job);
     }
+    queued.clear();  // their client routes must go before the participant does
     // Running: finish within the drain timeout, then cancel.
     const Clock::time_point drain_end =
         Clock::now() + std::chrono::milliseconds(static_cast<long>(options_.drain_timeout_s * 1e3));
@@ -484,9 +522,8 @@ void DesignService::Stop() {
     if (intake_thread_.joinable()) intake_thread_.join();
     if (status_thread_.joinable()) status_thread_.join();
     PublishStatus();
-    for (auto& endpoint : endpoints_) {
-      endpoint->reply_writer()->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(2, 0));
-    }
+    routes_->FlushHeld();
+    routes_->WaitForAcknowledgments(Clock::now() + std::chrono::seconds(2));
     // Leaving: readers see the instance disposed at once, not after the lease.
     idl::ServiceStatus key;
     key.instance_id(options_.instance_id);
@@ -494,9 +531,18 @@ void DesignService::Stop() {
     status_writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(1, 0));
     spdlog::info(
         "event=stopped instance={} received={} ok={} errors={} rejected_full={} "
-        "rejected_client_limit={} cache_hits={}",
+        "rejected_client_limit={} cache_hits={} client_routes={} client_routes_created={} "
+        "client_routes_evicted={}",
         options_.instance_id, received_.load(), served_ok_.load(), served_error_.load(),
-        rejected_full_.load(), rejected_client_.load(), cache_hits_.load());
+        rejected_full_.load(), rejected_client_.load(), cache_hits_.load(), routes_->size(),
+        routes_->created(), routes_->evicted());
+    {
+      // Every thread is joined: nothing may hold a client route past this point.
+      std::lock_guard<std::mutex> lock(mutex_);
+      queue_.clear();
+      in_flight_.clear();
+    }
+    routes_.reset();
     endpoints_.clear();
     if (cancel_reader_ != nullptr) participant_->DeleteReader(cancel_reader_);
     if (cancel_filter_ != nullptr) participant_->get()->delete_contentfilteredtopic(cancel_filter_);

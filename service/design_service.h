@@ -27,6 +27,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "dds/client_routes.h"
 #include "dds/dds_options.h"
 #include "dds/endpoints.h"
 #include "dds/participant.h"
@@ -59,8 +60,18 @@ struct ServiceOptions {
   double status_period_ms = 500;
   // How long Stop() lets running requests finish before cancelling them.
   double drain_timeout_s = 10;
-  // How long a reply waits for the reply writer to match the requester's reply reader.
+  // How long a reply waits for the reply writer to match the requester's reply reader; after
+  // it the reply is held and written when the match comes (dds/client_routes.h). Default 5 s.
   double reply_match_timeout_s = 5;
+  // How long such a held reply is kept; a retry after it is answered from the cache.
+  // Default 120 s (twice the client's default resend interval).
+  double held_reply_ttl_s = 120;
+  // Client reply routes kept (a Publisher in the client's reply partition with its reply and
+  // progress writers, dds/client_routes.h); beyond it the least recently used route whose
+  // replies are all acknowledged is deleted. Default 256.
+  int max_client_routes = 256;
+  // A route unused for this long is deleted once its replies are acknowledged. Default 300 s.
+  double client_route_idle_s = 300;
   // Transport floor: answer each request with the first result computed for its kind,
   // without computing (same topics, same message sizes). For benchmarks only.
   bool echo = false;
@@ -136,8 +147,9 @@ class DesignService {
     std::chrono::steady_clock::time_point received;
     std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::time_point::max();
     std::atomic<bool> cancel{false};
-    std::atomic<bool> shutdown{false};  // cancelled by Stop(), not by the client
-    bool counted = false;               // in admission_ (with mutex_)
+    std::atomic<bool> shutdown{false};        // cancelled by Stop(), not by the client
+    bool counted = false;                     // in admission_ (with mutex_)
+    std::shared_ptr<dds::ClientRoute> route;  // held until answered: never evicted before
   };
 
   void IntakeLoop();
@@ -168,7 +180,7 @@ class DesignService {
   std::unique_ptr<dds::Participant> participant_;
   std::vector<std::unique_ptr<dds::ServerEndpoint>> endpoints_;  // index = kind
   eprosima::fastdds::dds::DataWriter* status_writer_ = nullptr;
-  eprosima::fastdds::dds::DataWriter* progress_writer_ = nullptr;
+  std::unique_ptr<dds::ClientRoutes> routes_;  // per client: its reply/progress writers
   eprosima::fastdds::dds::DataReader* cancel_reader_ = nullptr;
   eprosima::fastdds::dds::ContentFilteredTopic* cancel_filter_ = nullptr;
   dds::ReaderMatchListener cancel_listener_;

@@ -59,6 +59,17 @@ int ServiceMain(int argc, char** argv, std::vector<io::DesignKind> kinds) {
   app.add_option("--drain-timeout", options.drain_timeout_s,
                  "seconds running requests may finish after SIGTERM")
       ->capture_default_str();
+  app.add_option("--reply-match-timeout-s", options.reply_match_timeout_s,
+                 "seconds a reply waits for its writer to match the requester, then it is held "
+                 "until the match")
+      ->capture_default_str();
+  app.add_option("--max-client-routes", options.max_client_routes,
+                 "clients whose reply writers (one partition each) are kept; beyond it the "
+                 "least recently used route with every reply acknowledged is deleted")
+      ->capture_default_str();
+  app.add_option("--client-route-idle-s", options.client_route_idle_s,
+                 "seconds after which an unused client route is deleted (once acknowledged)")
+      ->capture_default_str();
   app.add_flag("--echo", options.echo,
                "transport floor for benchmarks: answer with the first result of each kind");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error")

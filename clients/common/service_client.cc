@@ -4,11 +4,13 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <functional>
 #include <random>
 
 #include "codec/codec.h"
+#include "dds/take_next_valid.h"
 #include "rdesignPubSubTypes.h"
 
 namespace rdesign::client {
@@ -20,9 +22,15 @@ using Clock = std::chrono::steady_clock;
 std::string DefaultClientId() {
   char host[128] = {0};
   gethostname(host, sizeof host - 1);
+  std::string name = host;
+  // The id names a partition (dds::ValidateClientId): any other character of the host name
+  // becomes '-'.
+  for (char& c : name) {
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '.') c = '-';
+  }
+  if (name.size() > 64) name.resize(64);
   std::random_device random;
-  return std::string(host) + "-" + std::to_string(getpid()) + "-" +
-         std::to_string(random() % 1000000);
+  return name + "-" + std::to_string(getpid()) + "-" + std::to_string(random() % 1000000);
 }
 
 Clock::duration Seconds(double s) {
@@ -33,9 +41,7 @@ Clock::duration Seconds(double s) {
 
 StatusOr<std::unique_ptr<ServiceClient>> ServiceClient::Create(ClientOptions options) {
   if (options.client_id.empty()) options.client_id = DefaultClientId();
-  if (options.client_id.find('\'') != std::string::npos) {
-    return InvalidArgument("client_id", "must not contain a quote");
-  }
+  RDESIGN_RETURN_IF_ERROR(dds::ValidateClientId(options.client_id));
   std::unique_ptr<ServiceClient> self(new ServiceClient(options));
   RDESIGN_ASSIGN_OR_RETURN(self->participant_,
                            dds::Participant::Create(options.dds, "rdesign " + options.client_id));
@@ -55,12 +61,23 @@ StatusOr<std::unique_ptr<ServiceClient>> ServiceClient::Create(ClientOptions opt
   self->status_listener_.on_data = [raw] { raw->OnStatus(); };
   self->status_reader_ = self->participant_->CreateReader(status_topic, "rdesign_status_reader",
                                                           &self->status_listener_);
+  // Replies and progress for this client arrive in its own partition: the service writes them
+  // with writers of that partition only (dds/endpoints.h), so other clients' replies never
+  // reach this participant.
+  self->reply_subscriber_ =
+      self->participant_->CreateSubscriber(dds::ClientPartition(options.client_id));
+  if (self->reply_subscriber_ == nullptr) {
+    return Unavailable("cannot create the reply subscriber (partition " +
+                       dds::ClientPartition(options.client_id) + ")");
+  }
+  // The client_id filter is a second check (dds/field_filter.h), as on the reply readers.
   self->progress_filter_ = self->participant_->CreateFilter(
       std::string(dds::kProgressTopic) + "/for/" + options.client_id, progress_topic, "client_id",
       {dds::SqlString(options.client_id)});
   self->progress_listener_.on_data = [raw] { raw->OnProgress(); };
-  self->progress_reader_ = self->participant_->CreateReader(
-      self->progress_filter_, "rdesign_progress_reader", &self->progress_listener_);
+  self->progress_reader_ =
+      self->participant_->CreateReader(self->progress_filter_, "rdesign_progress_reader",
+                                       &self->progress_listener_, self->reply_subscriber_);
   self->cancel_writer_ =
       self->participant_->CreateWriter(cancel_topic, "rdesign_cancel_writer", nullptr);
   if (self->status_reader_ == nullptr || self->progress_reader_ == nullptr ||
@@ -90,18 +107,26 @@ ServiceClient::~ServiceClient() {
     if (progress_filter_ != nullptr) {
       participant_->get()->delete_contentfilteredtopic(progress_filter_);
     }
+    participant_->DeleteSubscriber(reply_subscriber_);
   }
   participant_.reset();
 }
 
 std::uint64_t ServiceClient::NewRequestId() { return next_request_id_++; }
 
+std::vector<eprosima::fastrtps::rtps::GUID_t> ServiceClient::MatchedReplyWriters(
+    const std::string& kind) {
+  auto endpoint = Endpoint(kind);
+  if (!endpoint.ok()) return {};
+  return (*endpoint)->reply_matches().guids();
+}
+
 StatusOr<dds::ClientEndpoint*> ServiceClient::Endpoint(const std::string& kind) {
   std::lock_guard<std::mutex> lock(endpoints_mutex_);
   if (auto it = endpoints_.find(kind); it != endpoints_.end()) return it->second.get();
-  RDESIGN_ASSIGN_OR_RETURN(auto endpoint,
-                           dds::MakeClientEndpoint(*participant_, kind, options_.client_id,
-                                                   [this, kind] { OnReplies(kind); }));
+  RDESIGN_ASSIGN_OR_RETURN(
+      auto endpoint, dds::MakeClientEndpoint(*participant_, kind, options_.client_id,
+                                             reply_subscriber_, [this, kind] { OnReplies(kind); }));
   dds::ClientEndpoint* raw = endpoint.get();
   endpoints_[kind] = std::move(endpoint);
   return raw;
@@ -135,7 +160,7 @@ void ServiceClient::OnStatus() {
   idl::ServiceStatus status;
   fdds::SampleInfo info;
   std::lock_guard<std::mutex> lock(mutex_);
-  while (status_reader_->take_next_sample(&status, &info) == ReturnCode_t::RETCODE_OK) {
+  while (dds::TakeNextValid(status_reader_, &status, &info, /*keep_invalid=*/true)) {
     if (info.valid_data) {
       InstanceInfo& instance = instances_[status.instance_id()];
       instance.status = status;
@@ -160,8 +185,7 @@ void ServiceClient::OnProgress() {
   if (!ready_) return;
   idl::Progress progress;
   fdds::SampleInfo info;
-  while (progress_reader_->take_next_sample(&progress, &info) == ReturnCode_t::RETCODE_OK) {
-    if (!info.valid_data) continue;
+  while (dds::TakeNextValid(progress_reader_, &progress, &info)) {
     std::function<void(double, const std::string&)> callback;
     {
       std::lock_guard<std::mutex> lock(mutex_);
@@ -336,17 +360,17 @@ CallResult ServiceClient::Call(const std::string& kind, const nlohmann::json& re
       spdlog::debug("client {}: request {} -> instance {}", options_.client_id, out.request_id,
                     current->status.instance_id());
       dds::PrefixFromString(current->status.participant_guid_prefix(), &prefix);
-      // Send only once both directions are matched with this instance (no lost request, and
-      // the reply reader is there before the reply is written).
+      // Send only once the request writer has matched this instance (no lost request). The
+      // reply direction cannot be awaited here: the instance makes this client's reply writer
+      // (in this client's partition) when the first request arrives, and waits itself until
+      // that writer has matched this client's reply reader before replying.
       const Clock::time_point failover_end = lost_since + Seconds(options_.failover_timeout_s);
       const Clock::time_point match_end =
           std::min({Clock::now() + std::chrono::seconds(5), give_up, failover_end});
-      while (Clock::now() < match_end && !(endpoint->request_matches().HasPrefix(prefix) &&
-                                           endpoint->reply_matches().HasPrefix(prefix))) {
+      while (Clock::now() < match_end && !endpoint->request_matches().HasPrefix(prefix)) {
         endpoint->request_matches().WaitForPrefix(prefix, std::chrono::milliseconds(20));
       }
-      if (!endpoint->request_matches().HasPrefix(prefix) ||
-          !endpoint->reply_matches().HasPrefix(prefix)) {
+      if (!endpoint->request_matches().HasPrefix(prefix)) {
         // Alive but not matched (e.g. partial discovery): another live instance first; this
         // one again after a pause. The timeout and the failover timeout bound the retries.
         spdlog::debug("client {}: instance {} alive but not matched; request {} tries another",

@@ -1,9 +1,10 @@
 // A client of rdesignd: picks a live instance from the status topic, addresses each request to
-// it (header.target_instance), sends only once its request writer and reply reader have matched
-// that instance, waits for the reply correlated by request id (and the request's sample
-// identity), and when the instance goes away (status lease lost, disposed, SHUTTING_DOWN)
-// re-sends the same request id to the next live instance. Thread-safe: several threads may
-// call Call() at once (the load generator does).
+// it (header.target_instance), sends only once its request writer has matched that instance
+// (the instance replies only once its writer for this client, in this client's reply partition,
+// has matched this client's reply reader), waits for the reply correlated by request id (and
+// the request's sample identity), and when the instance goes away (status lease lost, disposed,
+// SHUTTING_DOWN) re-sends the same request id to the next live instance. Thread-safe: several
+// threads may call Call() at once (the load generator does).
 #pragma once
 
 #include <atomic>
@@ -29,7 +30,9 @@ namespace rdesign::client {
 
 struct ClientOptions {
   dds::DdsOptions dds = dds::DdsOptions::FromEnvironment();
-  // Unique per client process; replies are filtered on it. Default: "<host>-<pid>-<random>".
+  // Unique per client process; names the DDS partition of this client's replies and progress
+  // ("rdesign.client.<client_id>"), so it may hold only letters, digits and "-_.:@+"
+  // (dds::ValidateClientId). Default: "<host>-<pid>-<random>".
   std::string client_id;
   // Only this instance ("" = the least loaded live one).
   std::string target_instance;
@@ -96,6 +99,9 @@ class ServiceClient {
   // request id matches; counted because it should not happen).
   std::uint64_t uncorrelated_replies() const { return uncorrelated_; }
   std::uint64_t NewRequestId();
+  // The reply writers (of the service instances) that this client's `kind` reply reader has
+  // matched: only writers of this client's partition can match it.
+  std::vector<eprosima::fastrtps::rtps::GUID_t> MatchedReplyWriters(const std::string& kind);
 
  private:
   explicit ServiceClient(ClientOptions options) : options_(std::move(options)) {}
@@ -119,6 +125,8 @@ class ServiceClient {
 
   eprosima::fastdds::dds::DataReader* status_reader_ = nullptr;
   dds::ReaderMatchListener status_listener_;
+  // In this client's reply partition: the reply readers and the progress reader.
+  eprosima::fastdds::dds::Subscriber* reply_subscriber_ = nullptr;
   eprosima::fastdds::dds::DataReader* progress_reader_ = nullptr;
   eprosima::fastdds::dds::ContentFilteredTopic* progress_filter_ = nullptr;
   dds::ReaderMatchListener progress_listener_;

@@ -3,10 +3,10 @@
 #include <fastdds/rtps/common/WriteParams.h>
 #include <spdlog/spdlog.h>
 
-#include <exception>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 
 #include "codec/codec.h"
+#include "dds/take_next_valid.h"
 #include "rdesignPubSubTypes.h"
 
 namespace rdesign::dds {
@@ -15,30 +15,6 @@ namespace {
 namespace fdds = eprosima::fastdds::dds;
 using eprosima::fastrtps::rtps::SampleIdentity;
 using eprosima::fastrtps::rtps::WriteParams;
-
-// Takes the next sample from `reader`. fastddsgen 2.3.0's deserialize() lets fastcdr
-// exceptions (e.g. BadParamException for a bad encapsulation header) escape through
-// take_next_sample() onto our thread (notes/requests-from-issue6.md #9): such a sample is
-// logged and skipped, a bounded number of times per call in case Fast DDS leaves it in the
-// history.
-template <typename Sample>
-bool TakeNextValid(fdds::DataReader* reader, Sample* sample, fdds::SampleInfo* info) {
-  constexpr int kMaxMalformedPerCall = 16;
-  for (int malformed = 0; malformed < kMaxMalformedPerCall;) {
-    ReturnCode_t code = ReturnCode_t::RETCODE_ERROR;
-    try {
-      code = reader->take_next_sample(sample, info);
-    } catch (const std::exception& error) {
-      ++malformed;
-      spdlog::warn("event=malformed_sample topic={} action=dropped error=\"{}\"",
-                   reader->get_topicdescription()->get_name(), error.what());
-      continue;
-    }
-    if (code != ReturnCode_t::RETCODE_OK) return false;
-    if (info->valid_data) return true;
-  }
-  return false;
-}
 
 // Per-kind wire types and where the JSON body goes in them.
 // A kind whose request carries a typed `body` and whose reply a typed `result`.
@@ -83,13 +59,45 @@ struct GenericWire {
   }
 };
 
+// One client's reply writer of one kind, in that client's reply partition.
+template <typename Wire>
+class TypedReplyWriter final : public ReplyWriter {
+ public:
+  explicit TypedReplyWriter(Participant& participant) : participant_(participant) {}
+  ~TypedReplyWriter() override { participant_.DeleteWriter(writer_); }
+
+  Status Init(fdds::Topic* reply_topic, fdds::Publisher* publisher) {
+    writer_ = participant_.CreateWriter(reply_topic, "rdesign_reply_writer", &listener_, publisher);
+    if (writer_ == nullptr) {
+      return Unavailable("cannot create the reply writer on " + reply_topic->get_name());
+    }
+    return Status::Ok();
+  }
+
+  bool WriteReply(const idl::ReplyHeader& header, const nlohmann::json* result,
+                  const SampleIdentity& related) override {
+    typename Wire::Reply reply;
+    reply.header(header);
+    if (result != nullptr) Wire::Put(*result, reply);
+    WriteParams params;
+    params.related_sample_identity(related);
+    return writer_->write(&reply, params);
+  }
+  const MatchTracker& matches() const override { return listener_.tracker; }
+  fdds::DataWriter* writer() override { return writer_; }
+
+ private:
+  Participant& participant_;
+  fdds::DataWriter* writer_ = nullptr;
+  WriterMatchListener listener_;
+};
+
 template <typename Wire>
 class TypedServerEndpoint final : public ServerEndpoint {
  public:
   explicit TypedServerEndpoint(Participant& participant) : participant_(participant) {}
   ~TypedServerEndpoint() override {
     participant_.DeleteReader(reader_);
-    participant_.DeleteWriter(writer_);
     if (filter_ != nullptr) participant_.get()->delete_contentfilteredtopic(filter_);
   }
 
@@ -97,9 +105,9 @@ class TypedServerEndpoint final : public ServerEndpoint {
               std::function<void()> on_request) {
     fdds::Topic* request_topic = participant_.GetTopic(
         RequestTopicName(kind), fdds::TypeSupport(new typename Wire::RequestType()));
-    fdds::Topic* reply_topic = participant_.GetTopic(
-        ReplyTopicName(kind), fdds::TypeSupport(new typename Wire::ReplyType()));
-    if (request_topic == nullptr || reply_topic == nullptr) {
+    reply_topic_ = participant_.GetTopic(ReplyTopicName(kind),
+                                         fdds::TypeSupport(new typename Wire::ReplyType()));
+    if (request_topic == nullptr || reply_topic_ == nullptr) {
       return Unavailable("cannot create the " + kind + " topics");
     }
     // Only requests addressed to this instance, or to any: several instances never compute
@@ -110,10 +118,7 @@ class TypedServerEndpoint final : public ServerEndpoint {
     if (filter_ == nullptr) return Unavailable("cannot create the " + kind + " request filter");
     request_listener_.on_data = std::move(on_request);
     reader_ = participant_.CreateReader(filter_, "rdesign_request_reader", &request_listener_);
-    writer_ = participant_.CreateWriter(reply_topic, "rdesign_reply_writer", &reply_listener_);
-    if (reader_ == nullptr || writer_ == nullptr) {
-      return Unavailable("cannot create the " + kind + " request reader / reply writer");
-    }
+    if (reader_ == nullptr) return Unavailable("cannot create the " + kind + " request reader");
     return Status::Ok();
   }
 
@@ -127,26 +132,18 @@ class TypedServerEndpoint final : public ServerEndpoint {
     return true;
   }
 
-  bool WriteReply(const idl::ReplyHeader& header, const nlohmann::json* result,
-                  const SampleIdentity& related) override {
-    typename Wire::Reply reply;
-    reply.header(header);
-    if (result != nullptr) Wire::Put(*result, reply);
-    WriteParams params;
-    params.related_sample_identity(related);
-    return writer_->write(&reply, params);
+  StatusOr<std::unique_ptr<ReplyWriter>> CreateReplyWriter(fdds::Publisher* publisher) override {
+    auto writer = std::make_unique<TypedReplyWriter<Wire>>(participant_);
+    RDESIGN_RETURN_IF_ERROR(writer->Init(reply_topic_, publisher));
+    return std::unique_ptr<ReplyWriter>(std::move(writer));
   }
-
-  const MatchTracker& reply_matches() const override { return reply_listener_.tracker; }
-  fdds::DataWriter* reply_writer() override { return writer_; }
 
  private:
   Participant& participant_;
   fdds::ContentFilteredTopic* filter_ = nullptr;
+  fdds::Topic* reply_topic_ = nullptr;
   fdds::DataReader* reader_ = nullptr;
-  fdds::DataWriter* writer_ = nullptr;
   ReaderMatchListener request_listener_;
-  WriterMatchListener reply_listener_;
 };
 
 template <typename Wire>
@@ -160,7 +157,7 @@ class TypedClientEndpoint final : public ClientEndpoint {
   }
 
   Status Init(const std::string& kind, const std::string& client_id,
-              std::function<void()> on_reply) {
+              fdds::Subscriber* reply_subscriber, std::function<void()> on_reply) {
     fdds::Topic* request_topic = participant_.GetTopic(
         RequestTopicName(kind), fdds::TypeSupport(new typename Wire::RequestType()));
     fdds::Topic* reply_topic = participant_.GetTopic(
@@ -168,14 +165,17 @@ class TypedClientEndpoint final : public ClientEndpoint {
     if (request_topic == nullptr || reply_topic == nullptr) {
       return Unavailable("cannot create the " + kind + " topics");
     }
-    // Replies for this client only (evaluated on this reader, dds/field_filter.h).
+    // The reply partition already keeps other clients' replies off this reader (and off the
+    // wire to it); the client_id filter (evaluated here, dds/field_filter.h) stays as a cheap
+    // second check against a writer in the wrong partition.
     filter_ = participant_.CreateFilter(ReplyTopicName(kind) + "/for/" + client_id, reply_topic,
                                         "client_id", {SqlString(client_id)});
     if (filter_ == nullptr) return Unavailable("cannot create the " + kind + " reply filter");
     reply_listener_.on_data = std::move(on_reply);
     writer_ =
         participant_.CreateWriter(request_topic, "rdesign_request_writer", &request_listener_);
-    reader_ = participant_.CreateReader(filter_, "rdesign_reply_reader", &reply_listener_);
+    reader_ = participant_.CreateReader(filter_, "rdesign_reply_reader", &reply_listener_,
+                                        reply_subscriber);
     if (reader_ == nullptr || writer_ == nullptr) {
       return Unavailable("cannot create the " + kind + " request writer / reply reader");
     }
@@ -240,6 +240,31 @@ StatusOr<std::unique_ptr<Base>> Make(Participant& participant, const std::string
 std::string RequestTopicName(const std::string& kind) { return "rdesign/" + kind + "/request"; }
 std::string ReplyTopicName(const std::string& kind) { return "rdesign/" + kind + "/reply"; }
 
+Status ValidateClientId(const std::string& client_id) {
+  if (client_id.empty()) return InvalidArgument("client_id", "must not be empty");
+  if (client_id.size() > kMaxClientIdLength) {
+    return InvalidArgument("client_id", "must have at most " + std::to_string(kMaxClientIdLength) +
+                                            " characters (got " + std::to_string(client_id.size()) +
+                                            ")");
+  }
+  for (char c : client_id) {
+    const bool allowed = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') ||
+                         (c >= '0' && c <= '9') || c == '-' || c == '_' || c == '.' || c == ':' ||
+                         c == '@' || c == '+';
+    if (!allowed) {
+      return InvalidArgument("client_id",
+                             "may hold only letters, digits and - _ . : @ + (it names the DDS "
+                             "reply partition, where * ? [ ] \\ are wildcards); got \"" +
+                                 client_id + "\"");
+    }
+  }
+  return Status::Ok();
+}
+
+std::string ClientPartition(const std::string& client_id) {
+  return std::string(kClientPartitionPrefix) + client_id;
+}
+
 std::string SqlString(const std::string& value) {
   std::string quoted = "'";
   for (char c : value) {
@@ -259,8 +284,9 @@ StatusOr<std::unique_ptr<ServerEndpoint>> MakeServerEndpoint(Participant& partic
 StatusOr<std::unique_ptr<ClientEndpoint>> MakeClientEndpoint(Participant& participant,
                                                              const std::string& kind,
                                                              const std::string& client_id,
+                                                             fdds::Subscriber* reply_subscriber,
                                                              std::function<void()> on_reply) {
-  return Make<TypedClientEndpoint, ClientEndpoint>(participant, kind, client_id,
+  return Make<TypedClientEndpoint, ClientEndpoint>(participant, kind, client_id, reply_subscriber,
                                                    std::move(on_reply));
 }
 

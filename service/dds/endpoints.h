@@ -1,6 +1,10 @@
 // The request/reply endpoints of one request kind, for the service and for a client. Topics:
 //   rdesign/<kind>/request   <Kind>Request   client -> service, filtered to the instance
-//   rdesign/<kind>/reply     <Kind>Reply     service -> client, filtered to the client
+//   rdesign/<kind>/reply     <Kind>Reply     service -> client, in the client's partition
+// Replies (and progress) travel in a DDS partition per client, ClientPartition(client_id): the
+// client's reply readers live in a Subscriber of that partition, and the service writes each
+// client's replies with writers of its own in a Publisher of the same partition
+// (service/dds/client_routes.h), so a reply is sent only to its requester's readers.
 // (weighting, placement and diagnose have typed bodies; any other kind uses GenericRequest /
 // GenericReply). Replies carry the request's sample identity as related_sample_identity and
 // the client's request id in their header. Above this layer requests and results are JSON.
@@ -40,16 +44,26 @@ struct ReceivedReply {
   eprosima::fastrtps::rtps::SampleIdentity related;
 };
 
+// One client's reply writer of one kind (profile rdesign_reply_writer).
+class ReplyWriter {
+ public:
+  virtual ~ReplyWriter() = default;
+  // `result` only for an OK header. False if the writer refused.
+  virtual bool WriteReply(const idl::ReplyHeader& header, const nlohmann::json* result,
+                          const eprosima::fastrtps::rtps::SampleIdentity& related) = 0;
+  // The reply readers this writer has matched (only its client's, by the partition).
+  virtual const MatchTracker& matches() const = 0;
+  virtual eprosima::fastdds::dds::DataWriter* writer() = 0;
+};
+
 class ServerEndpoint {
  public:
   virtual ~ServerEndpoint() = default;
   // Takes one request; false when none is left.
   virtual bool TakeRequest(ReceivedRequest* out) = 0;
-  // `result` only for an OK header. False if the writer refused.
-  virtual bool WriteReply(const idl::ReplyHeader& header, const nlohmann::json* result,
-                          const eprosima::fastrtps::rtps::SampleIdentity& related) = 0;
-  virtual const MatchTracker& reply_matches() const = 0;
-  virtual eprosima::fastdds::dds::DataWriter* reply_writer() = 0;
+  // A reply writer of this kind in `publisher` (a client's reply partition).
+  virtual StatusOr<std::unique_ptr<ReplyWriter>> CreateReplyWriter(
+      eprosima::fastdds::dds::Publisher* publisher) = 0;
 };
 
 // The request reader only sees requests addressed to `instance_id` (or to any instance);
@@ -69,12 +83,22 @@ class ClientEndpoint {
   virtual const MatchTracker& reply_matches() const = 0;
 };
 
-// The reply reader only sees replies whose header.client_id is `client_id`; `on_reply` runs on
-// the DDS listener thread when replies arrive.
-StatusOr<std::unique_ptr<ClientEndpoint>> MakeClientEndpoint(Participant& participant,
-                                                             const std::string& kind,
-                                                             const std::string& client_id,
-                                                             std::function<void()> on_reply);
+// The reply reader is created in `reply_subscriber` (the client's reply partition) and also
+// filters on header.client_id == `client_id`; `on_reply` runs on the DDS listener thread when
+// replies arrive.
+StatusOr<std::unique_ptr<ClientEndpoint>> MakeClientEndpoint(
+    Participant& participant, const std::string& kind, const std::string& client_id,
+    eprosima::fastdds::dds::Subscriber* reply_subscriber, std::function<void()> on_reply);
+
+// The partition of a client's replies and progress: "rdesign.client.<client_id>".
+inline constexpr const char* kClientPartitionPrefix = "rdesign.client.";
+std::string ClientPartition(const std::string& client_id);
+inline constexpr std::size_t kMaxClientIdLength = 128;
+// A client id names a partition, so it may hold only letters, digits and "-_.:@+" (no
+// partition wildcards * ? [ ] \, no quotes), 1 to kMaxClientIdLength characters.
+// INVALID_ARGUMENT with field path "client_id" otherwise. The client checks its own id; the
+// service drops requests whose id fails (it has nowhere to reply).
+Status ValidateClientId(const std::string& client_id);
 
 // Quotes a DDS-SQL string parameter ('...'), rejecting quotes inside.
 std::string SqlString(const std::string& value);

@@ -14,6 +14,7 @@
 #include <functional>
 #include <mutex>
 #include <set>
+#include <vector>
 
 namespace rdesign::dds {
 
@@ -47,6 +48,11 @@ class MatchTracker {
   std::size_t count() const {
     std::lock_guard<std::mutex> lock(mutex_);
     return matched_.size();
+  }
+  // The matched endpoints' GUIDs.
+  std::vector<eprosima::fastrtps::rtps::GUID_t> guids() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return {matched_.begin(), matched_.end()};
   }
 
  private:

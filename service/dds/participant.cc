@@ -106,10 +106,12 @@ fdds::ContentFilteredTopic* Participant::CreateFilter(const std::string& name, f
 }
 
 fdds::DataWriter* Participant::CreateWriter(fdds::Topic* topic, const std::string& profile,
-                                            fdds::DataWriterListener* listener) {
+                                            fdds::DataWriterListener* listener,
+                                            fdds::Publisher* publisher) {
   if (topic == nullptr) return nullptr;
+  if (publisher == nullptr) publisher = publisher_;
   fdds::DataWriterQos qos;
-  if (publisher_->get_datawriter_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
+  if (publisher->get_datawriter_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
     spdlog::error("no data_writer profile \"{}\" in {}", profile, options_.profiles_file);
     return nullptr;
   }
@@ -120,7 +122,7 @@ fdds::DataWriter* Participant::CreateWriter(fdds::Topic* topic, const std::strin
   // still apply, on the reader side. docs/service.md says what that costs.
   qos.writer_resource_limits().reader_filters_allocation =
       eprosima::fastrtps::ResourceLimitedContainerConfig(0u, 0u, 0u);
-  fdds::DataWriter* writer = publisher_->create_datawriter(topic, qos, listener);
+  fdds::DataWriter* writer = publisher->create_datawriter(topic, qos, listener);
   if (writer == nullptr) {
     // With DDS Security this is what a permissions document that does not grant the topic
     // looks like; the caller decides what to do without the writer.
@@ -134,9 +136,11 @@ fdds::DataWriter* Participant::CreateWriter(fdds::Topic* topic, const std::strin
 
 fdds::DataReader* Participant::CreateReader(fdds::TopicDescription* topic,
                                             const std::string& profile,
-                                            fdds::DataReaderListener* listener) {
+                                            fdds::DataReaderListener* listener,
+                                            fdds::Subscriber* subscriber) {
   if (topic == nullptr) return nullptr;
-  fdds::DataReader* reader = subscriber_->create_datareader_with_profile(topic, profile, listener);
+  if (subscriber == nullptr) subscriber = subscriber_;
+  fdds::DataReader* reader = subscriber->create_datareader_with_profile(topic, profile, listener);
   if (reader == nullptr) {
     spdlog::warn(
         "event=endpoint_refused entity=data_reader topic={} profile={} reason=\"Fast DDS "
@@ -147,10 +151,42 @@ fdds::DataReader* Participant::CreateReader(fdds::TopicDescription* topic,
 }
 
 void Participant::DeleteWriter(fdds::DataWriter* writer) {
-  if (writer != nullptr) publisher_->delete_datawriter(writer);
+  if (writer != nullptr)
+    const_cast<fdds::Publisher*>(writer->get_publisher())->delete_datawriter(writer);
 }
 void Participant::DeleteReader(fdds::DataReader* reader) {
-  if (reader != nullptr) subscriber_->delete_datareader(reader);
+  if (reader != nullptr) {
+    const_cast<fdds::Subscriber*>(reader->get_subscriber())->delete_datareader(reader);
+  }
+}
+
+fdds::Publisher* Participant::CreatePublisher(const std::string& partition) {
+  fdds::PublisherQos qos = participant_->get_default_publisher_qos();
+  qos.partition().clear();
+  qos.partition().push_back(partition.c_str());
+  fdds::Publisher* publisher = participant_->create_publisher(qos);
+  if (publisher == nullptr) {
+    spdlog::warn("event=endpoint_refused entity=publisher partition={}", partition);
+  }
+  return publisher;
+}
+
+fdds::Subscriber* Participant::CreateSubscriber(const std::string& partition) {
+  fdds::SubscriberQos qos = participant_->get_default_subscriber_qos();
+  qos.partition().clear();
+  qos.partition().push_back(partition.c_str());
+  fdds::Subscriber* subscriber = participant_->create_subscriber(qos);
+  if (subscriber == nullptr) {
+    spdlog::warn("event=endpoint_refused entity=subscriber partition={}", partition);
+  }
+  return subscriber;
+}
+
+void Participant::DeletePublisher(fdds::Publisher* publisher) {
+  if (publisher != nullptr) participant_->delete_publisher(publisher);
+}
+void Participant::DeleteSubscriber(fdds::Subscriber* subscriber) {
+  if (subscriber != nullptr) participant_->delete_subscriber(subscriber);
 }
 
 std::string Participant::GuidPrefixString() const {

@@ -58,14 +58,26 @@ class Participant {
   eprosima::fastdds::dds::ContentFilteredTopic* CreateFilter(
       const std::string& name, eprosima::fastdds::dds::Topic* topic, const std::string& expression,
       const std::vector<std::string>& parameters);
+  // A writer/reader from an XML endpoint profile, in `publisher`/`subscriber` (default: the
+  // participant's own, in the default partition).
   eprosima::fastdds::dds::DataWriter* CreateWriter(
       eprosima::fastdds::dds::Topic* topic, const std::string& profile,
-      eprosima::fastdds::dds::DataWriterListener* listener);
+      eprosima::fastdds::dds::DataWriterListener* listener,
+      eprosima::fastdds::dds::Publisher* publisher = nullptr);
   eprosima::fastdds::dds::DataReader* CreateReader(
       eprosima::fastdds::dds::TopicDescription* topic, const std::string& profile,
-      eprosima::fastdds::dds::DataReaderListener* listener);
+      eprosima::fastdds::dds::DataReaderListener* listener,
+      eprosima::fastdds::dds::Subscriber* subscriber = nullptr);
+  // Deletes a writer/reader from whichever publisher/subscriber made it (nullptr: nothing).
   void DeleteWriter(eprosima::fastdds::dds::DataWriter* writer);
   void DeleteReader(eprosima::fastdds::dds::DataReader* reader);
+  // A publisher/subscriber in the one partition `partition` (the per-client reply partitions,
+  // dds/endpoints.h); nullptr (logged) if Fast DDS refuses. Delete only after its writers or
+  // readers.
+  eprosima::fastdds::dds::Publisher* CreatePublisher(const std::string& partition);
+  eprosima::fastdds::dds::Subscriber* CreateSubscriber(const std::string& partition);
+  void DeletePublisher(eprosima::fastdds::dds::Publisher* publisher);
+  void DeleteSubscriber(eprosima::fastdds::dds::Subscriber* subscriber);
 
   eprosima::fastdds::dds::DomainParticipant* get() const { return participant_; }
   // Hex GUID prefix, as announced in ServiceStatus.participant_guid_prefix.

@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "common/service_client.h"
+#include "dds/take_next_valid.h"
 #include "design_service.h"
 #include "rdesign/io/design_registry.h"
 #include "rdesign/io/json_cursor.h"
@@ -606,6 +607,225 @@ TEST_P(ServiceTest, ProgressOfALongRequestReachesTheClient) {
   ASSERT_GE(fractions.size(), 3u);
   EXPECT_TRUE(std::is_sorted(fractions.begin(), fractions.end()));
   EXPECT_GT(fractions.back(), 0.5);
+}
+
+// A reader of one kind's reply topic in one partition, with no content filter: it counts every
+// sample that reaches it (what went on the wire to this partition), by request id.
+class ReplySpy {
+ public:
+  ReplySpy(dds::Participant& participant, const std::string& kind, const std::string& partition)
+      : participant_(participant) {
+    auto* topic = participant.GetTopic(
+        dds::ReplyTopicName(kind),
+        eprosima::fastdds::dds::TypeSupport(new idl::GenericReplyPubSubType()));
+    subscriber_ = partition.empty() ? nullptr : participant.CreateSubscriber(partition);
+    listener_.on_data = [this] { Take(); };
+    reader_ = participant.CreateReader(topic, "rdesign_reply_reader", &listener_, subscriber_);
+    EXPECT_NE(reader_, nullptr) << partition;
+    ready_ = true;
+    Take();
+  }
+  ~ReplySpy() {
+    participant_.DeleteReader(reader_);
+    participant_.DeleteSubscriber(subscriber_);
+  }
+  std::multiset<std::uint64_t> request_ids() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return ids_;
+  }
+  std::size_t samples() const { return request_ids().size(); }
+  const dds::MatchTracker& matches() const { return listener_.tracker; }
+
+ private:
+  void Take() {
+    if (!ready_) return;
+    idl::GenericReply reply;
+    eprosima::fastdds::dds::SampleInfo info;
+    std::lock_guard<std::mutex> lock(mutex_);
+    while (dds::TakeNextValid(reader_, &reply, &info)) ids_.insert(reply.header().request_id());
+  }
+  dds::Participant& participant_;
+  eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
+  eprosima::fastdds::dds::DataReader* reader_ = nullptr;
+  dds::ReaderMatchListener listener_;
+  std::atomic<bool> ready_{false};
+  mutable std::mutex mutex_;
+  std::multiset<std::uint64_t> ids_;
+};
+
+bool WaitUntil(const std::function<bool()>& condition, std::chrono::milliseconds timeout) {
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < end) {
+    if (condition()) return true;
+    std::this_thread::sleep_for(10ms);
+  }
+  return condition();
+}
+
+// Issue 4: "Avoid sending every reply to every client". Each client's replies are written by the
+// service's writer for that client, in that client's partition: client B's partition (and the
+// default partition, where the replies of all clients used to go) receive none of A's replies,
+// while an unfiltered reader in A's partition (the positive control) receives every one.
+TEST_P(ServiceTest, RepliesGoOnTheWireOnlyToTheRequestersPartition) {
+  Process daemon = StartDaemon(kTestDaemon, "svc");
+  auto a = Client();
+  auto b = Client();
+  ASSERT_TRUE(a && b);
+  ASSERT_NE(a->client_id(), b->client_id());
+  ASSERT_TRUE(a->WaitForInstance("test_sleep", 15s));
+  ASSERT_TRUE(b->WaitForInstance("test_sleep", 15s));
+  auto service_status = StatusOf(*a, "svc");
+  ASSERT_TRUE(service_status);
+  eprosima::fastrtps::rtps::GuidPrefix_t service_prefix;
+  ASSERT_TRUE(dds::PrefixFromString(service_status->participant_guid_prefix(), &service_prefix));
+
+  dds::DdsOptions options;
+  options.domain = TestDomain();
+  options.profile = profile();
+  options.profiles_file = std::string(RDESIGN_SOURCE_DIR) + "/deploy/rdesign-dds-profiles.xml";
+  auto spy_participant = dds::Participant::Create(options, "spy");
+  ASSERT_TRUE(spy_participant.ok()) << spy_participant.status().ToString();
+  ReplySpy spy_a(**spy_participant, "test_sleep", dds::ClientPartition(a->client_id()));
+  ReplySpy spy_b(**spy_participant, "test_sleep", dds::ClientPartition(b->client_id()));
+  ReplySpy spy_default(**spy_participant, "test_sleep", "");
+
+  // The first requests make each client's route; the spies then match its writer.
+  ASSERT_TRUE(a->Call("test_sleep", Sleep(0, 0)).status.ok());
+  const client::CallResult b_first = b->Call("test_sleep", Sleep(0, 0));
+  ASSERT_TRUE(b_first.status.ok()) << b_first.status.ToString();
+  std::set<std::uint64_t> b_ids = {b_first.request_id};
+  ASSERT_TRUE(WaitUntil([&] { return spy_a.matches().HasPrefix(service_prefix); }, 10s));
+  ASSERT_TRUE(WaitUntil([&] { return spy_b.matches().HasPrefix(service_prefix); }, 10s));
+  // Every sample B's partition ever saw is one of B's replies.
+  const auto only_b_replies = [&] {
+    for (std::uint64_t id : spy_b.request_ids()) {
+      if (b_ids.count(id) == 0) return false;
+    }
+    return true;
+  };
+
+  std::set<std::uint64_t> a_ids;
+  for (int i = 0; i < 5; ++i) {
+    const client::CallResult reply = a->Call("test_sleep", Sleep(i, 0));
+    ASSERT_TRUE(reply.status.ok()) << reply.status.ToString();
+    a_ids.insert(reply.request_id);
+  }
+  // The positive control saw every one of A's replies: a reader in a partition gets its traffic.
+  ASSERT_TRUE(WaitUntil(
+      [&] {
+        const auto seen = spy_a.request_ids();
+        return std::all_of(a_ids.begin(), a_ids.end(),
+                           [&](std::uint64_t id) { return seen.count(id) == 1; });
+      },
+      5s));
+  std::this_thread::sleep_for(300ms);  // time for anything stray to arrive
+  EXPECT_TRUE(only_b_replies()) << "A's replies reached B's partition";
+  for (std::uint64_t id : a_ids) EXPECT_EQ(spy_b.request_ids().count(id), 0u);
+  EXPECT_EQ(spy_default.samples(), 0u) << "replies reached the default partition";
+  EXPECT_EQ(spy_default.matches().count(), 0u);
+  EXPECT_EQ(b->duplicate_replies(), 0u);
+
+  // B's request: its reply reaches B's partition and not A's.
+  const client::CallResult b_reply = b->Call("test_sleep", Sleep(7, 0));
+  ASSERT_TRUE(b_reply.status.ok()) << b_reply.status.ToString();
+  b_ids.insert(b_reply.request_id);
+  ASSERT_TRUE(WaitUntil([&] { return spy_b.request_ids().count(b_reply.request_id) == 1; }, 5s));
+  EXPECT_EQ(spy_a.request_ids().count(b_reply.request_id), 0u);
+  EXPECT_TRUE(only_b_replies());
+  EXPECT_EQ(spy_default.samples(), 0u);
+
+  // Each client's reply reader matched exactly one writer, the service's writer for it: two
+  // different writers of the same service participant.
+  const auto a_writers = a->MatchedReplyWriters("test_sleep");
+  const auto b_writers = b->MatchedReplyWriters("test_sleep");
+  ASSERT_EQ(a_writers.size(), 1u);
+  ASSERT_EQ(b_writers.size(), 1u);
+  EXPECT_EQ(a_writers[0].guidPrefix, service_prefix);
+  EXPECT_EQ(b_writers[0].guidPrefix, service_prefix);
+  EXPECT_NE(a_writers[0], b_writers[0]);
+}
+
+// The lost-reply race with a per-client writer: the requester's reply reader matches only after
+// the reply is ready (here: the reader is created a second after the request, well past the
+// service's --reply-match-timeout-s 0.2). The reply is held and delivered once it matches.
+TEST_P(ServiceTest, ReplyReadyBeforeTheRequesterMatchedIsHeldAndDeliveredOnMatch) {
+  Process daemon = StartDaemon(kTestDaemon, "svc", {"--reply-match-timeout-s", "0.2"});
+  dds::DdsOptions options;
+  options.domain = TestDomain();
+  options.profile = profile();
+  options.profiles_file = std::string(RDESIGN_SOURCE_DIR) + "/deploy/rdesign-dds-profiles.xml";
+  auto participant = dds::Participant::Create(options, "late");
+  ASSERT_TRUE(participant.ok()) << participant.status().ToString();
+  const std::string client_id = "late-" + std::to_string(getpid());
+  // Sends with an endpoint whose reply reader is in another client's partition: nothing of
+  // client_id's can reach this participant yet.
+  auto* elsewhere = (*participant)->CreateSubscriber(dds::ClientPartition("elsewhere"));
+  auto sender = dds::MakeClientEndpoint(**participant, "test_sleep", "elsewhere", elsewhere, [] {});
+  ASSERT_TRUE(sender.ok()) << sender.status().ToString();
+  auto watcher = Client();
+  auto status = StatusOf(*watcher, "svc");
+  ASSERT_TRUE(status);
+  eprosima::fastrtps::rtps::GuidPrefix_t service_prefix;
+  ASSERT_TRUE(dds::PrefixFromString(status->participant_guid_prefix(), &service_prefix));
+  ASSERT_TRUE(
+      WaitUntil([&] { return (*sender)->request_matches().HasPrefix(service_prefix); }, 10s));
+  idl::RequestHeader header;
+  header.client_id(client_id);
+  header.request_id(42);
+  header.target_instance("svc");
+  header.kind("test_sleep");
+  header.attempt(1);
+  ASSERT_TRUE((*sender)->SendRequest(header, Sleep(3, 0)).ok());
+  ASSERT_TRUE(
+      WaitUntil([&] { return daemon.Log().find("event=reply_held") != std::string::npos; }, 10s))
+      << daemon.Log();
+  std::this_thread::sleep_for(500ms);
+
+  // Now the requester's reply reader (same participant, client_id's partition) appears.
+  auto* mine = (*participant)->CreateSubscriber(dds::ClientPartition(client_id));
+  std::atomic<int> arrived{0};
+  auto receiver =
+      dds::MakeClientEndpoint(**participant, "test_sleep", client_id, mine, [&] { ++arrived; });
+  ASSERT_TRUE(receiver.ok()) << receiver.status().ToString();
+  dds::ReceivedReply reply;
+  ASSERT_TRUE(WaitUntil([&] { return (*receiver)->TakeReply(&reply); }, 10s)) << daemon.Log();
+  EXPECT_EQ(reply.header.request_id(), 42u);
+  EXPECT_EQ(reply.header.client_id(), client_id);
+  ASSERT_EQ(reply.header.status(), idl::STATUS_OK) << reply.header.message();
+  ASSERT_TRUE(reply.result.ok()) << reply.result.status().ToString();
+  EXPECT_EQ(WithoutTimings(*reply.result).dump(),
+            WithoutTimings(*TestSleepKind().run(Sleep(3, 0), RunControl())).dump());
+  EXPECT_NE(daemon.Log().find("event=held_reply_written client=" + client_id), std::string::npos);
+  receiver->reset();
+  sender->reset();
+  (*participant)->DeleteSubscriber(mine);
+  (*participant)->DeleteSubscriber(elsewhere);
+}
+
+TEST(ClientId, OnlyPartitionSafeCharactersAreAccepted) {
+  for (const std::string& good :
+       std::vector<std::string>{"host-12-345", "a.b:c@d+e_f", "X", std::string(128, 'x')}) {
+    EXPECT_TRUE(dds::ValidateClientId(good).ok()) << good;
+  }
+  for (const std::string& bad :
+       std::vector<std::string>{"", "*", "client?", "c[1]", "back\\slash", "it's", "say\"hi\"",
+                                "two words", std::string(129, 'x')}) {
+    const Status status = dds::ValidateClientId(bad);
+    EXPECT_EQ(status.code(), StatusCode::kInvalidArgument) << bad;
+    EXPECT_EQ(status.field_path(), "client_id") << bad;
+  }
+  EXPECT_EQ(dds::ClientPartition("host-1"), "rdesign.client.host-1");
+}
+
+TEST(ClientId, ServiceClientRefusesAWildcardClientId) {
+  client::ClientOptions options;
+  options.client_id = "everyone*";
+  auto created = client::ServiceClient::Create(options);
+  ASSERT_FALSE(created.ok());
+  EXPECT_EQ(created.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(created.status().field_path(), "client_id");
+  EXPECT_NE(created.status().message().find("wildcards"), std::string::npos)
+      << created.status().ToString();
 }
 
 INSTANTIATE_TEST_SUITE_P(Transports, ServiceTest, ::testing::Values("rdesign_udp", "rdesign_shm"),

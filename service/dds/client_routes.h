@@ -1,0 +1,137 @@
+// The service's way back to each client: per client id, a Publisher in the client's reply
+// partition (dds::ClientPartition) holding that client's reply writers (one per kind, made on
+// first use) and its progress writer. A reply is then sent only to the readers of its
+// requester's partition, not to every client (issue 4).
+//
+// Bounded: at most `capacity` routes are kept. Over capacity, and after `idle_timeout` without
+// use, a route is evicted (its writers and publisher deleted) only when no request of its
+// client holds it and every sample its writers wrote has been acknowledged by every matched
+// reader (wait_for_acknowledgments with zero timeout) and no reply is held (below), so
+// eviction never loses a reply. A
+// route that cannot be evicted yet stays, over capacity, until a later Sweep() can: the
+// excess is bounded by the requests in flight and by the participant lease of clients that
+// vanished without acknowledging.
+//
+// The lost-reply race (a reply written before the writer has matched the requester's reply
+// reader is lost on a VOLATILE writer) is likelier with a writer per client, which is often
+// brand new. The service waits, bounded, for the match (DesignService::Reply); a reply whose
+// wait timed out is held here, not written into the void, and FlushHeld() writes it as soon
+// as the writer has matched a reader of the requesting participant (within `hold_ttl`; after
+// that the client's retry is answered from the result cache).
+#pragma once
+
+#include <chrono>
+#include <cstddef>
+#include <list>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "dds/endpoints.h"
+#include "dds/participant.h"
+#include "rdesign.h"
+
+namespace rdesign::dds {
+
+class ClientRoute {
+ public:
+  ~ClientRoute();
+  ClientRoute(const ClientRoute&) = delete;
+  ClientRoute& operator=(const ClientRoute&) = delete;
+
+  // This client's reply writer of kind `kind` (an index into the service's endpoints), made
+  // with `endpoint` on first use; nullptr (logged) if Fast DDS refuses it.
+  ReplyWriter* Reply(std::size_t kind, ServerEndpoint& endpoint);
+  // Writes a progress sample (best effort; false if refused or there is no progress writer).
+  bool WriteProgress(idl::Progress& progress);
+  // Keeps a reply that could not be written yet because the writer of `kind` has not matched
+  // any reader of the participant `requester` (see the file comment).
+  void Hold(std::size_t kind, const eprosima::fastrtps::rtps::GuidPrefix_t& requester,
+            const idl::ReplyHeader& header, const nlohmann::json* result,
+            const eprosima::fastrtps::rtps::SampleIdentity& related);
+  // Writes the held replies whose requester is matched now, drops those held longer than
+  // `ttl` (logged); returns how many it wrote.
+  int FlushHeld(std::chrono::steady_clock::duration ttl);
+  std::size_t held() const;
+  // True when every sample of every writer of this route is acknowledged by every matched
+  // reader (no wait).
+  bool AllAcknowledged();
+  // Waits for the acknowledgments, at most until `deadline`.
+  void WaitForAcknowledgments(std::chrono::steady_clock::time_point deadline);
+  const std::string& client_id() const { return client_id_; }
+  eprosima::fastdds::dds::Publisher* publisher() const { return publisher_; }
+
+ private:
+  friend class ClientRoutes;
+  ClientRoute(Participant& participant, std::string client_id,
+              eprosima::fastdds::dds::Publisher* publisher,
+              eprosima::fastdds::dds::Topic* progress_topic);
+
+  Participant& participant_;
+  const std::string client_id_;
+  eprosima::fastdds::dds::Publisher* publisher_;
+  struct HeldReply {
+    std::size_t kind;
+    eprosima::fastrtps::rtps::GuidPrefix_t requester;
+    idl::ReplyHeader header;
+    std::optional<nlohmann::json> result;
+    eprosima::fastrtps::rtps::SampleIdentity related;
+    std::chrono::steady_clock::time_point since;
+  };
+
+  mutable std::mutex mutex_;                           // writers_, held_
+  std::vector<std::unique_ptr<ReplyWriter>> writers_;  // index = kind; null until first use
+  std::vector<HeldReply> held_;
+  eprosima::fastdds::dds::DataWriter* progress_writer_ = nullptr;
+};
+
+class ClientRoutes {
+ public:
+  // `capacity` >= 1 routes kept, evicted after `idle_timeout` unused, held replies kept for
+  // `hold_ttl` (see the file comment); `progress_topic` may be null.
+  ClientRoutes(Participant& participant, std::size_t capacity,
+               std::chrono::steady_clock::duration idle_timeout,
+               std::chrono::steady_clock::duration hold_ttl,
+               eprosima::fastdds::dds::Topic* progress_topic);
+  ~ClientRoutes();
+
+  // The route of `client_id` (a valid id, dds::ValidateClientId), made on first use. The
+  // caller holds it while it may still reply; held routes are never evicted.
+  StatusOr<std::shared_ptr<ClientRoute>> Get(const std::string& client_id);
+  // Evicts what may be evicted: over capacity the least recently used first, and every route
+  // idle for longer than the idle timeout.
+  void Sweep();
+  // FlushHeld on every route with held replies; returns how many replies it wrote.
+  int FlushHeld();
+  // Waits (at most until `deadline` in all) until every route's samples are acknowledged.
+  void WaitForAcknowledgments(std::chrono::steady_clock::time_point deadline);
+
+  std::size_t size() const;
+  std::uint64_t created() const;
+  std::uint64_t evicted() const;
+
+ private:
+  struct Entry {
+    std::shared_ptr<ClientRoute> route;
+    std::chrono::steady_clock::time_point last_used;
+    std::list<std::string>::iterator order;
+  };
+  // Removes evictable routes (with mutex_) into `out`; deleted by the caller without the lock.
+  void CollectEvictable(std::vector<std::shared_ptr<ClientRoute>>* out);
+
+  Participant& participant_;
+  const std::size_t capacity_;
+  const std::chrono::steady_clock::duration idle_timeout_;
+  const std::chrono::steady_clock::duration hold_ttl_;
+  eprosima::fastdds::dds::Topic* progress_topic_;
+  mutable std::mutex mutex_;
+  std::list<std::string> order_;  // most recently used first
+  std::unordered_map<std::string, Entry> routes_;
+  std::uint64_t created_ = 0, evicted_ = 0;
+};
+
+}  // namespace rdesign::dds
