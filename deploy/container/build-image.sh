@@ -16,6 +16,8 @@
 #   ISOLATION        buildah isolation for RUN steps (default chroot: no user namespaces needed)
 #   APT_SOURCES      apt sources for the base image (default this host's debian.sources)
 #   REBUILD_BASE=1   make the base image again even if it exists
+#   RUNTIME          OCI runtime for the check (default runc when installed; see below)
+#   RUN_FLAGS        podman run flags for the check (default: rlimits within the hard limits)
 set -euo pipefail
 
 repo=$(git -C "$(dirname "$0")" rev-parse --show-toplevel)
@@ -56,7 +58,18 @@ git -C "$repo" archive HEAD | tar -x -C "$work/context"
   -f "$work/context/deploy/container/Containerfile" -t "$IMAGE" "$work/context"
 
 echo "build-image: checking the image"
-"${podman[@]}" run --rm "$IMAGE" --help >"$work/help.txt"
+# Where podman cannot raise the container's rlimits above the sandbox's hard limits (its
+# defaults are 1048576 files) or crun refuses a hybrid cgroup hierarchy, runc with limits at or
+# below the hard ones works: `apt-get install runc`.
+RUN_FLAGS=${RUN_FLAGS:---ulimit nofile=$(ulimit -Hn):$(ulimit -Hn) --ulimit nproc=4096:4096}
+runner=("${podman[@]}")
+if [[ -n ${RUNTIME:-} ]]; then
+  runner+=(--runtime "$RUNTIME")
+elif command -v runc >/dev/null; then
+  runner+=(--runtime runc)
+fi
+# shellcheck disable=SC2086 # RUN_FLAGS is a list of flags
+"${runner[@]}" run --rm $RUN_FLAGS "$IMAGE" --help >"$work/help.txt"
 grep -q -- '--data-dir' "$work/help.txt" || {
   echo "build-image: rdesignd --help in $IMAGE does not look right:" >&2
   cat "$work/help.txt" >&2
