@@ -31,7 +31,8 @@ set_tests_properties(scaleout_two_hosts_netns PROPERTIES LABELS "netns;scaleout"
   SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
 
 # Throughput of two one-worker instances against one, CPU-bound requests: asserted by default
-# (RDESIGN_SCALEOUT_MIN_RATIO, default 1.5); about 90 s; SKIP on fewer than 2 cores.
+# (RDESIGN_SCALEOUT_MIN_RATIO, default 1.6); about 70 s; SKIP on fewer than 2 cores, and
+# INCONCLUSIVE (SKIP) when processes outside the test took the CPU the instances needed.
 add_test(NAME scaleout_scaling_ratio_netns
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scaling_ratio_test.sh ${PROJECT_BINARY_DIR}/bin
           ${PROJECT_BINARY_DIR}/tests ${PROJECT_SOURCE_DIR})

@@ -15,13 +15,20 @@
 # matches the instances is a small part). They are measured in RDESIGN_SCALING_ROUNDS (3)
 # interleaved rounds, alternating which goes first, so that a change of the machine's load during
 # the test hits both; the ratio is median(two) / median(one) and must exceed
-# RDESIGN_SCALEOUT_MIN_RATIO (default 1.5; docs/testing.md has the measured distributions).
+# RDESIGN_SCALEOUT_MIN_RATIO (default 1.6, i.e. 80 % parallel efficiency; measured 1.81-1.91 with
+# nothing else running, docs/testing.md has the distributions).
 #
-# Every run also reads the CPU time each rdesignd consumed (/proc/<pid>/stat) and the machine's
-# (/proc/stat: busy, steal) to report how much of a core each instance got, the parallel
-# efficiency (ratio / 2), and how much CPU went to everything else (client, discovery servers,
-# other processes): on a 2-core machine the two instances need both cores, so whatever else
-# runs is taken from them, and that figure tells a busy machine from a scaling problem.
+# Every run also reads the CPU time each rdesignd consumed (/proc/<pid>/stat), the client's
+# (bash `times`), the discovery servers' and the machine's (/proc/stat: busy, steal) to report how
+# much of a core each instance got, the parallel efficiency (ratio / 2), and how much CPU went to
+# processes outside the test ("outside" = machine busy - instances - client - servers): on a
+# 2-core machine the two instances need both cores, so whatever else runs is taken from them.
+# That figure tells a busy machine from a scaling problem: when the ratio misses the threshold
+# while processes outside the test used more than RDESIGN_SCALING_MAX_OUTSIDE_CORES (median over
+# the "two" runs, default 0.25 of a core: with 2 - 0.25 cores minus the client's ~0.1 left to the
+# instances, 1.6 is about what is left to measure) the result is INCONCLUSIVE,
+# reported and exit 77 (SKIP), not a pass; RDESIGN_SCALING_STRICT=1 makes it a failure. CPU that
+# the client or the servers burn counts against the test, never as "outside".
 # Each run must also be answered exactly once (ok = sent, 0 lost, 0 duplicated), "one" only by
 # svc1 and "two" by both.
 #
@@ -49,16 +56,18 @@ done
 command -v fast-discovery-server >/dev/null || { echo "SKIP: fast-discovery-server missing"; exit 77; }
 command -v jq >/dev/null || { echo "SKIP: jq missing"; exit 77; }
 
-MIN_RATIO=${RDESIGN_SCALEOUT_MIN_RATIO:-1.5}
+MIN_RATIO=${RDESIGN_SCALEOUT_MIN_RATIO:-1.6}
 ROUNDS=${RDESIGN_SCALING_ROUNDS:-3}
 RUN_S=${RDESIGN_SCALING_SECONDS:-8}
 CLIENTS=${RDESIGN_SCALING_CLIENTS:-6}
 SPIN_MS=${RDESIGN_SCALING_SPIN_MS:-100}
+MAX_OUTSIDE=${RDESIGN_SCALING_MAX_OUTSIDE_CORES:-0.25}
 TICK=$(getconf CLK_TCK)
 
 WORK=$(mktemp -d)
 NETNS_MULTICAST=0 netns_make_hosts ds1 ds2 svc1 svc2 cli
-trap 'netns_cleanup; [[ -n "${KEEP_WORK:-}" ]] || rm -rf "$WORK"' EXIT
+SAMPLER=""
+trap '[[ -n $SAMPLER ]] && kill "$SAMPLER" 2>/dev/null; netns_cleanup; [[ -n "${KEEP_WORK:-}" ]] || rm -rf "$WORK"' EXIT
 XML=$WORK/discovery.xml
 RDESIGN_DS_PRIMARY=$(netns_addr ds1):11811 RDESIGN_DS_BACKUP=$(netns_addr ds2):11811 \
   RDESIGN_DDS_LEASE_S=3 bash "$SRC/deploy/multi-host/render-profiles.sh" "$XML" /dev/null >/dev/null
@@ -92,6 +101,20 @@ cpu_ticks() {  # pid -> utime+stime in clock ticks (fields 14, 15 after the "(co
 machine_ticks() {  # -> "busy steal total" over all cores (/proc/stat)
   awk '/^cpu / {busy = $2 + $3 + $4 + $7 + $8 + $9; print busy, $9, busy + $5 + $6}' /proc/stat
 }
+host_ticks() {  # host... -> CPU ticks of every process now on those hosts
+  local host pid total=0 t
+  for host in "$@"; do
+    for pid in $(ip netns pids "$(netns_name "$host")" 2>/dev/null); do
+      t=$(cpu_ticks "$pid")
+      total=$((total + ${t:-0}))
+    done
+  done
+  echo "$total"
+}
+# CPU seconds (user + sys) of this shell's finished children, from `times` redirected to a file
+# (in a pipe or $(...) it would run in a subshell, whose children's times are empty).
+children_seconds() { times >"$WORK/times"; }
+SECONDS_AWK='{ s = 0; for (i = 1; i <= 2; ++i) { split($i, p, "m"); sub("s", "", p[2]); s += p[1] * 60 + p[2] }; print s }'
 field() { jq -r "$2" "$WORK/$1.json" 2>/dev/null; }
 
 echo "{\"spin_ms\": $SPIN_MS, \"seed\": 11}" >"$WORK/spin.json"
@@ -114,15 +137,22 @@ echo "warm-up: by instance $(field warmup .by_instance | jq -c .)"
 
 declare -a T_ONE T_TWO PAIR
 run() {  # config round : one timed closed-loop run, its figures appended to the arrays
-  local config=$1 round=$2 name="$1-$2" instance=() c1a c2a c1b c2b ma mb
+  local config=$1 round=$2 name="$1-$2" instance=() c1a c2a c1b c2b
   [[ $config == one ]] && instance=(--instance svc1)
   c1a=$(cpu_ticks "$PID1") c2a=$(cpu_ticks "$PID2")
-  read -r -a ma <<<"$(machine_ticks)"
+  local dsa dsb cla clb
+  children_seconds
+  cla=$(tail -1 "$WORK/times" | awk "$SECONDS_AWK")
+  dsa=$(host_ticks ds1 ds2)
   netns_exec cli timeout $((RUN_S + 60)) "$LOAD" "${instance[@]}" --clients "$CLIENTS" \
     --duration "$RUN_S" --failover-timeout 20 --timeout 30 --request "test_spin=$WORK/spin.json" \
     --output "$WORK/$name.json" >/dev/null 2>"$WORK/$name.err"
   c1b=$(cpu_ticks "$PID1") c2b=$(cpu_ticks "$PID2")
-  read -r -a mb <<<"$(machine_ticks)"
+  children_seconds
+  clb=$(tail -1 "$WORK/times" | awk "$SECONDS_AWK")
+  dsb=$(host_ticks ds1 ds2)
+  local t_exit
+  t_exit=$(date +%s.%N)
   local sent okc lost dup s1 s2 tput wall
   sent=$(field "$name" .requests) okc=$(field "$name" .ok) lost=$(field "$name" .lost)
   dup=$(field "$name" .duplicated) tput=$(field "$name" .throughput_rps) wall=$(field "$name" .duration_s)
@@ -134,26 +164,45 @@ run() {  # config round : one timed closed-loop run, its figures appended to the
   fi
   if [[ $config == one ]] && ((s2 != 0)); then bad "$name: svc2 served $s2 although not addressed"; fi
   if [[ $config == two ]] && ! ((s1 > 0 && s2 > 0)); then bad "$name: not shared (svc1=$s1 svc2=$s2)"; fi
-  # Cores used over the run's wall time (the machine ticks cover the client's start-up too, so
-  # "others" is an upper bound of what the run itself left to the instances).
+  # Cores over the timed part: the client's clock (duration_s) ends ~0.35 s before it exits
+  # (it waits 300 ms for late duplicates); the machine's busy ticks over that window come from the
+  # sampler. The test's own processes are counted over the whole run (the instances are idle
+  # outside the window; the client's start-up CPU is charged to the window, so "outside" errs low).
+  local window
+  window=$(awk -v end="$t_exit" -v w="$wall" 'BEGIN { end -= 0.35 }
+    { ts = $1 } ts <= end - w { b0 = $2; s0 = $3; a0 = $4; t0 = ts }
+    ts <= end { b1 = $2; s1 = $3; a1 = $4; t1 = ts }
+    END { if (t0 > 0 && t1 > t0 && a1 > a0) print b1 - b0, s1 - s0, a1 - a0; else print "0 0 0" }' \
+    "$WORK/machine.samples")
   local figures
   figures=$(awk -v t="$TICK" -v w="$wall" -v a1="$c1a" -v b1="$c1b" -v a2="$c2a" -v b2="$c2b" \
-    -v mab="${ma[0]}" -v mbb="${mb[0]}" -v mas="${ma[1]}" -v mbs="${mb[1]}" \
-    -v mat="${ma[2]}" -v mbt="${mb[2]}" -v cores="$CORES" 'BEGIN {
-      span = (mbt - mat) / cores / t;               # seconds the machine ticks cover
+    -v cores="$CORES" -v dsa="$dsa" -v dsb="$dsb" -v cla="$cla" -v clb="$clb" \
+    -v window="$window" 'BEGIN {
+      split(window, m, " ");
+      span = m[3] / cores / t;                      # seconds the sampled window covers
+      if (span <= 0) span = w;
       svc1 = (b1 - a1) / t / w; svc2 = (b2 - a2) / t / w;
-      busy = (mbb - mab) / t / span; steal = (mbs - mas) / t / span;
-      printf "%.3f %.3f %.3f %.3f %.3f", svc1, svc2, busy, busy - svc1 - svc2, steal }')
-  local f1 f2 busy others steal
-  read -r f1 f2 busy others steal <<<"$figures"
+      busy = m[1] / t / span; steal = m[2] / t / span;
+      client = (clb - cla) / span; servers = (dsb - dsa) / t / span;
+      outside = busy - svc1 - svc2 - servers - client;
+      if (outside < 0) outside = 0;
+      printf "%.3f %.3f %.3f %.3f %.3f %.3f %.3f", svc1, svc2, client, servers, busy, outside, steal }')
+  local f1 f2 client servers busy outside steal
+  read -r f1 f2 client servers busy outside steal <<<"$figures"
   echo "scaling: run=$name throughput_rps=$tput requests=$sent svc1=$s1 svc2=$s2" \
-    "svc1_cores=$f1 svc2_cores=$f2 machine_busy_cores=$busy other_cores=$others steal_cores=$steal"
-  RUNS+=("{\"run\": \"$name\", \"throughput_rps\": $tput, \"requests\": ${sent:-0}, \"svc1\": $s1, \"svc2\": $s2, \"svc1_cores\": $f1, \"svc2_cores\": $f2, \"machine_busy_cores\": $busy, \"other_cores\": $others, \"steal_cores\": $steal}")
+    "svc1_cores=$f1 svc2_cores=$f2 client_cores=$client servers_cores=$servers" \
+    "machine_busy_cores=$busy outside_cores=$outside steal_cores=$steal"
+  RUNS+=("{\"run\": \"$name\", \"throughput_rps\": $tput, \"requests\": ${sent:-0}, \"svc1\": $s1, \"svc2\": $s2, \"svc1_cores\": $f1, \"svc2_cores\": $f2, \"client_cores\": $client, \"servers_cores\": $servers, \"machine_busy_cores\": $busy, \"outside_cores\": $outside, \"steal_cores\": $steal}")
+  [[ $config == two ]] && OUTSIDE+=("$outside")
   if [[ $config == one ]]; then T_ONE+=("$tput"); else T_TWO+=("$tput"); fi
 }
 median() { printf '%s\n' "$@" | sort -g | awk '{v[NR] = $1} END {print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2}'; }
 
 RUNS=()
+OUTSIDE=()   # outside_cores of the "two" runs (when the instances need both cores)
+# The machine's CPU counters every 0.2 s, for the timed windows.
+(while :; do echo "$(date +%s.%N) $(machine_ticks)"; sleep 0.2; done) >"$WORK/machine.samples" &
+SAMPLER=$!
 for round in $(seq "$ROUNDS"); do
   if ((round % 2)); then run one "$round"; run two "$round"; else run two "$round"; run one "$round"; fi
   PAIR+=("$(jq -n "${T_TWO[-1]} / ([${T_ONE[-1]}, 1e-9] | max) * 1000 | round / 1000")")
@@ -172,13 +221,21 @@ report round_ratios "[$(IFS=,; echo "${PAIR[*]}")]"
 report scaling_ratio "$ratio"
 report parallel_efficiency "$efficiency"
 report min_ratio "$MIN_RATIO"
+outside=$(median "${OUTSIDE[@]}")
+report outside_cores_two_median "$outside"
 REPORT+=("\"runs\": [$(IFS=,; echo "${RUNS[*]}")]")
 echo "two one-worker instances / one: median $m2 / $m1 req/s = $ratio (rounds: ${PAIR[*]})"
+INCONCLUSIVE=0
 if jq -e -n "$ratio > $MIN_RATIO" >/dev/null; then
   ok "scaling ratio $ratio > $MIN_RATIO (parallel efficiency $efficiency)"
+elif jq -e -n "$outside > $MAX_OUTSIDE" >/dev/null && [[ ${RDESIGN_SCALING_STRICT:-0} != 1 ]]; then
+  echo "INCONCLUSIVE: scaling ratio $ratio <= $MIN_RATIO, but processes outside the test used" \
+    "$outside cores (median over the 'two' runs; > $MAX_OUTSIDE): the two instances could not have" \
+    "both cores. Run it on an otherwise idle machine (RDESIGN_SCALING_STRICT=1 makes this a failure)."
+  INCONCLUSIVE=1
 else
-  bad "scaling ratio $ratio <= $MIN_RATIO (parallel efficiency $efficiency); see other_cores and" \
-    "steal_cores above: CPU taken by other processes or the hypervisor is taken from the instances"
+  bad "scaling ratio $ratio <= $MIN_RATIO (parallel efficiency $efficiency) with only $outside" \
+    "cores used outside the test (client_cores, servers_cores, svc*_cores above say where it went)"
 fi
 if [[ -n ${RDESIGN_SCALEOUT_REPORT:-} ]]; then
   (IFS=,; echo "{${REPORT[*]}}") | jq . >"$RDESIGN_SCALEOUT_REPORT"
@@ -187,5 +244,9 @@ if ((FAILURES > 0)); then
   for f in "$WORK"/svc*.log; do echo "== $f"; tail -20 "$f"; done
   echo "scaling_ratio_test: $FAILURES failure(s)"
   exit 1
+fi
+if ((INCONCLUSIVE)); then
+  echo "SKIP: scaling ratio inconclusive on a busy machine (every other check passed)"
+  exit 77
 fi
 echo "scaling_ratio_test: all checks passed"
