@@ -9,6 +9,8 @@
 #include <filesystem>
 #include <fstream>
 #include <future>
+#include <regex>
+#include <set>
 #include <thread>
 
 #include "common/service_client.h"
@@ -52,7 +54,8 @@ class RestartJournalTest : public ::testing::Test {
     std::vector<std::string> argv = {kTestDaemon, "--instance-id",      instance_id, "--state-dir",
                                      state_dir_,  "--status-period-ms", "200"};
     argv.insert(argv.end(), args.begin(), args.end());
-    return Process(argv, Env(), (work_ / (instance_id + ".log")).string());
+    return Process(argv, Env(),
+                   (work_ / (instance_id + "-" + std::to_string(++daemons_) + ".log")).string());
   }
   // A client of one instance, with a fixed client id: a retry after the restart is the same
   // (client id, request id) as the first send.
@@ -90,6 +93,7 @@ class RestartJournalTest : public ::testing::Test {
 
   fs::path work_;
   std::string state_dir_;
+  int daemons_ = 0;
 };
 
 TEST_F(RestartJournalTest, RetryAfterSigkillAndRestartIsAnsweredFromTheJournalComputingNothing) {
@@ -128,6 +132,62 @@ TEST_F(RestartJournalTest, RetryAfterSigkillAndRestartIsAnsweredFromTheJournalCo
   ASSERT_TRUE(fresh.status.ok()) << fresh.status.ToString();
   EXPECT_FALSE(fresh.header.from_cache());
   EXPECT_EQ(fresh.result["doubled"], 8.0);
+}
+
+// (client, request) of every reply the instance computed (not from its cache), from its log.
+std::set<std::string> ComputedReplies(const std::string& log) {
+  static const std::regex line(
+      R"(event=reply kind=\S+ client=(\S+) request=(\d+) .* cached=false)");
+  std::set<std::string> out;
+  for (auto it = std::sregex_iterator(log.begin(), log.end(), line); it != std::sregex_iterator();
+       ++it) {
+    out.insert((*it)[1].str() + "#" + (*it)[2].str());
+  }
+  return out;
+}
+
+TEST_F(RestartJournalTest, SigkillMidRunNeverComputesAgainARequestWhoseReplyWasWritten) {
+  Process daemon = StartDaemon("svc", {"--workers", "2"});
+  const std::string request = (work_ / "sleep.request.json").string();
+  std::ofstream(request) << Sleep(0.5, 30).dump();
+  const std::string report_path = (work_ / "report.json").string();
+  Process load({std::string(RDESIGN_BINARY_DIR) + "/bin/rdesign-load", "--clients", "4",
+                "--requests", "30", "--request", "test_sleep=" + request, "--verify", "--timeout",
+                "90", "--failover-timeout", "60", "--output", report_path},
+               Env(), (work_ / "load.log").string());
+  const auto end = std::chrono::steady_clock::now() + 30s;
+  while (ComputedReplies(daemon.Log()).size() < 20 && std::chrono::steady_clock::now() < end) {
+    std::this_thread::sleep_for(5ms);
+  }
+  ASSERT_TRUE(load.running()) << "the load finished before the kill; the test would prove nothing";
+  Kill(daemon);
+  // A reply's log line follows its write, which follows its journal record (write-ahead).
+  const std::set<std::string> before = ComputedReplies(daemon.Log());
+  ASSERT_GE(before.size(), 20u);
+  Process restarted = StartDaemon("svc", {"--workers", "2"});
+  const std::optional<int> exit_code = load.Wait(150s);
+  ASSERT_TRUE(exit_code) << "rdesign-load did not finish";
+  std::ifstream in(report_path);
+  ASSERT_TRUE(in) << load.Log();
+  const json report = json::parse(in);
+  EXPECT_EQ(*exit_code, 0) << report.dump(2);
+  EXPECT_EQ(report["ok"], 120) << report.dump(2);
+  EXPECT_EQ(report["lost"], 0);
+  EXPECT_EQ(report["duplicated"], 0);
+  EXPECT_EQ(report["mismatched_results"], 0);
+  const std::set<std::string> after = ComputedReplies(restarted.Log());
+  for (const std::string& key : before) {
+    EXPECT_EQ(after.count(key), 0u) << key << " was computed by both instances";
+  }
+  EXPECT_GE(before.size() + after.size(), 120u);
+  // Replayed: at least every reply the first instance wrote (a record whose reply was not yet
+  // written at the kill may be there too).
+  std::smatch replayed;
+  const std::string log = restarted.Log();
+  ASSERT_TRUE(
+      std::regex_search(log, replayed, std::regex(R"(event=journal_replayed \S+ records=(\d+))")))
+      << log;
+  EXPECT_GE(std::stoul(replayed[1].str()), before.size());
 }
 
 TEST_F(RestartJournalTest, ResourceExhaustedIsNotJournaledAndIsComputedAfterTheRestart) {
