@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <future>
@@ -12,6 +13,7 @@
 #include <thread>
 
 #include "common/service_client.h"
+#include "dds/client_routes.h"
 #include "dds/take_next_valid.h"
 #include "design_service.h"
 #include "rdesign/io/design_registry.h"
@@ -826,6 +828,145 @@ TEST(ClientId, ServiceClientRefusesAWildcardClientId) {
   EXPECT_EQ(created.status().field_path(), "client_id");
   EXPECT_NE(created.status().message().find("wildcards"), std::string::npos)
       << created.status().ToString();
+}
+
+// The route table's bounds (no daemon: the routes of this process's participant). A route is
+// evicted beyond the cap, least recently used first, only when nobody holds it and nothing is
+// held or unacknowledged in it; idle routes go after the idle timeout under the same rule.
+TEST(ClientRoutes, EvictOnlyUnheldAcknowledgedRoutesLeastRecentlyUsedFirst) {
+  dds::DdsOptions options;
+  options.domain = TestDomain();
+  options.profile = "rdesign_udp";
+  options.profiles_file = std::string(RDESIGN_SOURCE_DIR) + "/deploy/rdesign-dds-profiles.xml";
+  auto participant = dds::Participant::Create(options, "routes");
+  ASSERT_TRUE(participant.ok()) << participant.status().ToString();
+  auto endpoint = dds::MakeServerEndpoint(**participant, "test_sleep", "routes-test", [] {});
+  ASSERT_TRUE(endpoint.ok()) << endpoint.status().ToString();
+  {
+    dds::ClientRoutes routes(**participant, 2, std::chrono::hours(1), std::chrono::hours(1),
+                             nullptr);
+    auto c1 = routes.Get("c1");
+    ASSERT_TRUE(c1.ok());
+    ASSERT_NE((*c1)->Reply(0, **endpoint), nullptr);  // a reply writer in partition c1
+    c1->reset();
+    auto c2 = routes.Get("c2");
+    auto c3 = routes.Get("c3");  // over the cap: c1 (unheld, nothing written) goes
+    EXPECT_EQ(routes.size(), 2u);
+    EXPECT_EQ(routes.evicted(), 1u);
+    auto c4 = routes.Get("c4");  // c2 and c3 are held: over the cap until released
+    EXPECT_EQ(routes.size(), 3u);
+    c2->reset();
+    routes.Sweep();
+    EXPECT_EQ(routes.size(), 2u);  // c2, the least recently used, went
+    // A reply held for a requester that never matched keeps its route.
+    ASSERT_NE((*c3)->Reply(0, **endpoint), nullptr);
+    idl::ReplyHeader header;
+    header.client_id("c3");
+    header.request_id(9);
+    (*c3)->Hold(0, eprosima::fastrtps::rtps::GuidPrefix_t(), header, nullptr, {});
+    EXPECT_EQ((*c3)->held(), 1u);
+    EXPECT_FALSE((*c3)->AllAcknowledged());
+    c3->reset();
+    c4->reset();
+    auto c5 = routes.Get("c5");  // over the cap: c3 is the LRU but holds a reply, so c4 goes
+    EXPECT_EQ(routes.size(), 2u);
+    EXPECT_EQ(routes.evicted(), 3u);
+    auto again = routes.Get("c3");
+    ASSERT_TRUE(again.ok());
+    EXPECT_EQ((*again)->held(), 1u);  // the same route, the reply still held
+    EXPECT_EQ(routes.created(), 5u);
+    const Status bad = routes.Get("c*").status();
+    EXPECT_EQ(bad.code(), StatusCode::kInvalidArgument);
+    EXPECT_EQ(bad.field_path(), "client_id");
+  }
+  {
+    dds::ClientRoutes routes(**participant, 8, std::chrono::milliseconds(0),
+                             std::chrono::milliseconds(0), nullptr);
+    for (const char* id : {"i1", "i2", "i3"}) ASSERT_TRUE(routes.Get(id).ok());
+    auto i3 = routes.Get("i3");
+    ASSERT_NE((*i3)->Reply(0, **endpoint), nullptr);
+    (*i3)->Hold(0, eprosima::fastrtps::rtps::GuidPrefix_t(), idl::ReplyHeader(), nullptr, {});
+    i3->reset();
+    std::this_thread::sleep_for(5ms);
+    routes.Sweep();  // idle: i1 and i2 go, i3 holds a reply
+    EXPECT_EQ(routes.size(), 1u);
+    EXPECT_EQ(routes.FlushHeld(), 0);  // never matched: dropped after the (zero) hold TTL
+    routes.Sweep();
+    EXPECT_EQ(routes.size(), 0u);
+  }
+  endpoint->reset();
+}
+
+// A keyed type that writes fixed bytes as the whole serialized sample, registered under a real
+// type's name: how a malformed sample of that type looks on the wire.
+class RawBytesType : public eprosima::fastdds::dds::TopicDataType {
+ public:
+  RawBytesType(const std::string& name, std::vector<unsigned char> bytes)
+      : bytes_(std::move(bytes)) {
+    setName(name.c_str());
+    m_typeSize = static_cast<uint32_t>(bytes_.size() + 8);
+    m_isGetKeyDefined = true;
+  }
+  bool serialize(void*, eprosima::fastrtps::rtps::SerializedPayload_t* payload) override {
+    if (bytes_.size() > payload->max_size) return false;
+    std::memcpy(payload->data, bytes_.data(), bytes_.size());
+    payload->length = static_cast<uint32_t>(bytes_.size());
+    return true;
+  }
+  bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t*, void*) override { return false; }
+  std::function<uint32_t()> getSerializedSizeProvider(void*) override {
+    const auto size = static_cast<uint32_t>(bytes_.size());
+    return [size] { return size; };
+  }
+  void* createData() override { return new char; }
+  void deleteData(void* data) override { delete static_cast<char*>(data); }
+  bool getKey(void*, eprosima::fastrtps::rtps::InstanceHandle_t* handle, bool) override {
+    for (int i = 0; i < 16; ++i) handle->value[i] = 0x5a;
+    return true;
+  }
+
+ private:
+  std::vector<unsigned char> bytes_;
+};
+
+// fastddsgen 2.3's deserialize() throws on a bad encapsulation header (the fuzzer's find): a
+// malformed sample on rdesign/status (no content filter on that reader) must be dropped by the
+// client's status reader (dds/take_next_valid.h), not terminate the client from a listener.
+TEST_P(ServiceTest, MalformedStatusSampleIsDroppedAndTheClientKeepsWorking) {
+  std::ifstream corpus(
+      std::string(RDESIGN_SOURCE_DIR) + "/tests/fuzz/corpus/idl/bad_encapsulation_weighting.cdr",
+      std::ios::binary);
+  std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(corpus)),
+                                   std::istreambuf_iterator<char>());
+  ASSERT_GT(bytes.size(), 1u);
+  bytes.erase(bytes.begin());  // the fuzzer's selector byte; the rest is the payload
+  Process daemon = StartDaemon(kTestDaemon, "svc");
+  auto client = Client();
+  ASSERT_TRUE(client->WaitForInstance("test_sleep", 15s));
+
+  dds::DdsOptions options;
+  options.domain = TestDomain();
+  options.profile = profile();
+  options.profiles_file = std::string(RDESIGN_SOURCE_DIR) + "/deploy/rdesign-dds-profiles.xml";
+  auto rogue = dds::Participant::Create(options, "malformed-status");
+  ASSERT_TRUE(rogue.ok()) << rogue.status().ToString();
+  auto* topic =
+      (*rogue)->GetTopic(dds::kStatusTopic, eprosima::fastdds::dds::TypeSupport(new RawBytesType(
+                                                idl::ServiceStatusPubSubType().getName(), bytes)));
+  dds::WriterMatchListener matched;
+  auto* writer = (*rogue)->CreateWriter(topic, "rdesign_status_writer", &matched);
+  ASSERT_NE(writer, nullptr);
+  // Matched the client's status reader (and the watcher's below): the samples do reach it.
+  ASSERT_TRUE(WaitUntil([&] { return matched.tracker.count() >= 1; }, 10s));
+  char unused = 0;
+  for (int i = 0; i < 3; ++i) ASSERT_TRUE(writer->write(&unused));
+  ASSERT_EQ(writer->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(5, 0)),
+            ReturnCode_t::RETCODE_OK);
+  // Still alive, still seeing the instance, still served.
+  ASSERT_TRUE(StatusOf(*client, "svc"));
+  const client::CallResult reply = client->Call("test_sleep", Sleep(2, 0));
+  EXPECT_TRUE(reply.status.ok()) << reply.status.ToString();
+  (*rogue)->DeleteWriter(writer);
 }
 
 INSTANTIATE_TEST_SUITE_P(Transports, ServiceTest, ::testing::Values("rdesign_udp", "rdesign_shm"),
