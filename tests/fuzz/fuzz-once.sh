@@ -32,8 +32,9 @@ ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:allocator_may_return_null=1} \
 UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1} \
   "$FUZZER" "$CORPUS" "$SEEDS/$KIND" "$SRC/tests/fuzz/corpus/$KIND" "${dict[@]}" \
   -max_total_time="$SECONDS_BUDGET" -timeout=10 -rss_limit_mb=2048 -detect_leaks=1 \
-  -max_len=65536 -print_final_stats=1 -artifact_prefix="$ARTIFACTS/" 2>"$LOG"
-rc=$?
+  -max_len=65536 -print_final_stats=1 -artifact_prefix="$ARTIFACTS/" \
+  -error_exitcode=1 -timeout_exitcode=2 2>"$LOG"
+rc=$?   # libFuzzer's default error exit code is 77, ctest's SKIP code: set to 1 above
 execs=$(awk '/^stat::number_of_executed_units/ {print $2}' "$LOG")
 rate=$(awk '/^stat::average_exec_per_sec/ {print $2}' "$LOG")
 corpus=$(find "$CORPUS" -type f | wc -l)
