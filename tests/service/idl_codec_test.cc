@@ -5,6 +5,7 @@
 #include <malloc.h>
 
 #include <atomic>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -375,6 +376,17 @@ TEST(IdlCodec, EveryDiagnoseExampleAndResultTravelsTypedAndExactThroughCdr) {
     for (const auto& channel : body.plot_data().channels()) {
       for (const auto& group : channel.groups()) null_amplitudes += group.amplitude().is_null();
     }
+    // Typed fields are compact next to the same result as a value tree (GenericReply).
+    idl::DiagnoseReply typed;
+    Encode(*result, typed.result(), typed.envelope());
+    idl::GenericReply tree;
+    NoBody none;
+    Encode(*result, none, tree.envelope());
+    const uint32_t typed_bytes = idl::DiagnoseReplyPubSubType().getSerializedSizeProvider(&typed)();
+    const uint32_t tree_bytes = idl::GenericReplyPubSubType().getSerializedSizeProvider(&tree)();
+    std::printf("%s: result %zu B of JSON, %u B typed CDR, %u B as a value tree\n", name.c_str(),
+                result->dump().size(), typed_bytes, tree_bytes);
+    EXPECT_LT(2 * typed_bytes, tree_bytes);
     ++checked;
   }
   std::filesystem::current_path(cwd);
