@@ -5,10 +5,11 @@
 #    and fuzz_idl_requests_libfuzzer_bounded (label fuzz, RDESIGN_FUZZ_SECONDS each, default 60).
 #    libFuzzer needs clang, so the fuzzers live in a second build dir, RDESIGN_FUZZ_BUILD_DIR
 #    (default <this build dir>-fuzz, i.e. build-fuzz for build/), made by tests/fuzz/run-fuzz.sh
-#    with -fsanitize=fuzzer-no-link,address,undefined; the fixture test fuzz_libfuzzer_build
-#    brings it up to date (scripts/run-tests.sh builds it before ctest, so there it is a no-op).
-#    Without clang or libFuzzer the three tests SKIP (77) with the reason, unless
-#    RDESIGN_FUZZ_REQUIRED=1 (set by scripts/run-tests.sh, i.e. in CI) makes that a failure.
+#    with -fsanitize=fuzzer-no-link,address,undefined; scripts/run-tests.sh builds it before
+#    ctest, and the fixture test fuzz_libfuzzer_build brings an existing one up to date.
+#    Without clang or libFuzzer, or without that build, the three tests SKIP (77) with the
+#    reason and the command, unless RDESIGN_FUZZ_REQUIRED=1 (set by scripts/run-tests.sh, i.e.
+#    in CI) makes that a failure (and lets the fixture make the build).
 #  - RDESIGN_BUILD_FUZZERS=ON (only in that clang build dir) builds json_request_fuzzer and
 #    idl_request_fuzzer themselves, and the same two tests run them in place.
 option(RDESIGN_BUILD_FUZZERS "Build the libFuzzer targets (needs clang)" OFF)
@@ -40,7 +41,7 @@ if(NOT RDESIGN_BUILD_FUZZERS)
       "Build dir of the clang libFuzzer build that the bounded fuzz tests use")
   add_test(NAME fuzz_libfuzzer_build
     COMMAND ${CMAKE_COMMAND} -E env BUILD_DIR=${RDESIGN_FUZZ_BUILD_DIR}
-            bash ${CMAKE_CURRENT_SOURCE_DIR}/run-fuzz.sh --build-only)
+            bash ${CMAKE_CURRENT_SOURCE_DIR}/run-fuzz.sh --update)
   set_tests_properties(fuzz_libfuzzer_build PROPERTIES LABELS "fuzz" TIMEOUT 1800
     SKIP_RETURN_CODE 77 FIXTURES_SETUP fuzz_libfuzzer)
   foreach(kind json idl)
