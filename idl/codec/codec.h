@@ -6,6 +6,10 @@
 // JSON pointer. Decode rebuilds exactly the JSON that was encoded (`Decode(Encode(j)) == j`, the
 // same number types included), so the service validates and computes on the very document the
 // client read, and the client writes the very result the service computed.
+//
+// A JSON oneOf (diagnose's nominal, uncertainty, measured and its sources) is a struct with a
+// discriminator and one member per variant, only the named member filled; a value the format may
+// write as null is a Nullable<T> struct {is_null, value}.
 #pragma once
 
 #include <cstddef>
