@@ -105,6 +105,29 @@ Status DesignService::Start() {
   if (status_writer_ == nullptr || progress_topic == nullptr || cancel_reader_ == nullptr) {
     return Unavailable("cannot create the status/progress/cancel endpoints");
   }
+  // A client's reply reader is discovered before its first request (it is made when the client
+  // starts): making its route then lets the writer match both ways in advance, so the first
+  // reply does not wait for the client to discover a brand-new writer.
+  std::map<std::string, std::size_t> reply_topics;
+  for (std::size_t k = 0; k < kinds_.size(); ++k)
+    reply_topics[dds::ReplyTopicName(kinds_[k].name)] = k;
+  participant_->SetReaderDiscovered(
+      [this, reply_topics](const std::string& topic, const std::vector<std::string>& partitions) {
+        auto kind = reply_topics.find(topic);
+        if (kind == reply_topics.end()) return;
+        const std::string prefix = dds::kClientPartitionPrefix;
+        bool added = false;
+        {
+          std::lock_guard<std::mutex> lock(intake_mutex_);
+          for (const auto& partition : partitions) {
+            if (partition.rfind(prefix, 0) != 0 || routes_to_prepare_.size() >= 1024) continue;
+            routes_to_prepare_.emplace_back(kind->second, partition.substr(prefix.size()));
+            added = true;
+          }
+          intake_pending_ = intake_pending_ || added;
+        }
+        if (added) intake_wakeup_.notify_one();
+      });
   admission_ = ClientAdmission(options_.queue_capacity, options_.EffectiveMaxQueuedPerClient());
   started_ = Clock::now();
   accepting_ = true;
@@ -135,6 +158,7 @@ void DesignService::IntakeLoop() {
       intake_pending_ = false;
     }
     TakeCancels();
+    PrepareRoutes();
     for (std::size_t k = 0; k < endpoints_.size(); ++k) {
       dds::ReceivedRequest request;
       while (endpoints_[k]->TakeRequest(&request)) {
@@ -142,6 +166,22 @@ void DesignService::IntakeLoop() {
         request = dds::ReceivedRequest();
       }
     }
+  }
+}
+
+void DesignService::PrepareRoutes() {
+  std::vector<std::pair<std::size_t, std::string>> prepare;
+  {
+    std::lock_guard<std::mutex> lock(intake_mutex_);
+    prepare.swap(routes_to_prepare_);
+  }
+  for (const auto& [kind, client_id] : prepare) {
+    auto route = routes_->Get(client_id);
+    if (!route.ok()) {
+      spdlog::debug("event=route_not_prepared client={} {}", client_id, route.status().ToString());
+      continue;
+    }
+    (*route)->Reply(kind, *endpoints_[kind]);
   }
 }
 
@@ -542,6 +582,7 @@ void DesignService::Stop() {
       queue_.clear();
       in_flight_.clear();
     }
+    participant_->SetReaderDiscovered(nullptr);
     routes_.reset();
     endpoints_.clear();
     if (cancel_reader_ != nullptr) participant_->DeleteReader(cancel_reader_);

@@ -157,6 +157,8 @@ class DesignService {
   void StatusLoop();
   void Admit(std::size_t kind, dds::ReceivedRequest request);
   void TakeCancels();
+  // Makes the routes (and reply writers) of clients whose reply readers were discovered.
+  void PrepareRoutes();
   void RunJob(const std::shared_ptr<Job>& job);
   // Writes the reply once the reply writer has matched the requester (bounded wait).
   void Reply(std::size_t kind, const idl::RequestHeader& request,
@@ -188,7 +190,9 @@ class DesignService {
   std::mutex intake_mutex_;
   std::condition_variable intake_wakeup_;
   bool intake_pending_ = false;
-  std::condition_variable status_wakeup_;  // with intake_mutex_
+  // (kind, client id) of discovered reply readers whose route is to be made (intake thread).
+  std::vector<std::pair<std::size_t, std::string>> routes_to_prepare_;  // with intake_mutex_
+  std::condition_variable status_wakeup_;                               // with intake_mutex_
 
   std::unique_ptr<ResultCache> cache_;  // own mutex; Admit looks up with mutex_ held
   std::mutex mutex_;                    // queue_, in_flight_, echo_results_

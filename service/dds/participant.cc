@@ -53,6 +53,14 @@ StatusOr<std::unique_ptr<Participant>> Participant::Create(const DdsOptions& opt
   return self;
 }
 
+void ParticipantEventLogger::on_subscriber_discovery(
+    fdds::DomainParticipant*, eprosima::fastrtps::rtps::ReaderDiscoveryInfo&& info) {
+  if (info.status != eprosima::fastrtps::rtps::ReaderDiscoveryInfo::DISCOVERED_READER) return;
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!reader_discovered_) return;
+  reader_discovered_(info.info.topicName().to_string(), info.info.m_qos.m_partition.names());
+}
+
 #if HAVE_SECURITY
 void ParticipantEventLogger::onParticipantAuthentication(
     fdds::DomainParticipant* participant,

@@ -12,6 +12,7 @@
 #include <fastdds/dds/topic/ContentFilteredTopic.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -29,14 +30,30 @@ namespace rdesign::dds {
 //   info     "event=participant_auth authorized participant guid=<GUID>"
 // (tests/security/secure_service_test.sh greps rdesignd's log for the first). Attached with an
 // empty status mask, so it never takes data callbacks away from the readers' listeners.
+//
+// It also reports remote readers as they are discovered (topic, partitions, participant), for
+// the service to make a client's reply route before that client's first request.
 class ParticipantEventLogger final : public eprosima::fastdds::dds::DomainParticipantListener {
  public:
+  using ReaderDiscovered =
+      std::function<void(const std::string& topic, const std::vector<std::string>& partitions)>;
+  void on_subscriber_discovery(eprosima::fastdds::dds::DomainParticipant* participant,
+                               eprosima::fastrtps::rtps::ReaderDiscoveryInfo&& info) override;
+  void SetReaderDiscovered(ReaderDiscovered callback) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    reader_discovered_ = std::move(callback);
+  }
+
 #if HAVE_SECURITY
   // Fast DDS 2.9's name (later versions call it on_participant_authentication).
   void onParticipantAuthentication(
       eprosima::fastdds::dds::DomainParticipant* participant,
       eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) override;
 #endif
+
+ private:
+  std::mutex mutex_;
+  ReaderDiscovered reader_discovered_;
 };
 
 class Participant {
@@ -83,6 +100,11 @@ class Participant {
   // Hex GUID prefix, as announced in ServiceStatus.participant_guid_prefix.
   std::string GuidPrefixString() const;
   const DdsOptions& options() const { return options_; }
+  // Called on a Fast DDS thread for every newly discovered remote reader (keep it short; no
+  // DDS entity creation in it). Unset it before the callee goes.
+  void SetReaderDiscovered(ParticipantEventLogger::ReaderDiscovered callback) {
+    event_logger_.SetReaderDiscovered(std::move(callback));
+  }
 
  private:
   explicit Participant(DdsOptions options) : options_(std::move(options)) {}

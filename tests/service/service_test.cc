@@ -691,7 +691,11 @@ TEST_P(ServiceTest, RepliesGoOnTheWireOnlyToTheRequestersPartition) {
   ReplySpy spy_b(**spy_participant, "test_sleep", dds::ClientPartition(b->client_id()));
   ReplySpy spy_default(**spy_participant, "test_sleep", "");
 
-  // The first requests make each client's route; the spies then match its writer.
+  // The service made each client's route when it discovered the client's reply reader, before
+  // any request: the writers are matched in advance (the first reply does not wait for that).
+  EXPECT_TRUE(WaitUntil([&] { return a->MatchedReplyWriters("test_sleep").size() == 1; }, 10s));
+  EXPECT_TRUE(WaitUntil([&] { return b->MatchedReplyWriters("test_sleep").size() == 1; }, 10s));
+  // The spies match the same writers (their partitions are A's and B's).
   ASSERT_TRUE(a->Call("test_sleep", Sleep(0, 0)).status.ok());
   const client::CallResult b_first = b->Call("test_sleep", Sleep(0, 0));
   ASSERT_TRUE(b_first.status.ok()) << b_first.status.ToString();
