@@ -240,6 +240,8 @@ Status ResultCache::OpenJournal() {
   const std::string path = journal_path();
   journal_fd_ = open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0640);
   if (journal_fd_ < 0) return StateDirError(dir, "cannot open " + path + ": " + Errno());
+  // A journal just created must not vanish with its directory entry in a power loss.
+  if (!SyncDirectory(dir)) return StateDirError(dir, "cannot fsync the directory: " + Errno());
   // A compaction that died before its rename leaves its temporary file: the journal is intact.
   fs::remove(fs::path(dir) / kCompactName, error);
   RDESIGN_RETURN_IF_ERROR(Replay());
@@ -459,7 +461,10 @@ Status ResultCache::Compact() {
     unlink(temporary.c_str());
     return Status(StatusCode::kUnavailable, "journal compaction failed: " + error);
   }
-  SyncDirectory(options_.state_dir);
+  if (!SyncDirectory(options_.state_dir)) {
+    // The rename is done; only its durability in a power loss is in doubt.
+    spdlog::warn("event=journal_dir_fsync_failed path={} error=\"{}\"", path, Errno());
+  }
   const std::uint64_t before = journal_records_;
   close(journal_fd_);
   journal_fd_ = fd;
