@@ -8,15 +8,16 @@
 #   one: the clients address svc1 only (rdesign-load --instance svc1); svc2 stays idle,
 #   two: the clients share the requests over both instances by themselves (the normal choice on
 #        the announced load, no --instance),
-# each a closed loop of RDESIGN_SCALING_CLIENTS (6: enough that neither worker waits for work
-# although the clients choose on a status that is up to a period old) sending test_spin requests
+# each a closed loop of RDESIGN_SCALING_CLIENTS (4: two per worker, so that neither waits for
+# work although the clients choose on a status up to a period old; 6 gave no higher ratio and
+# cost the client twice the CPU, which on 2 cores is taken from the instances) sending test_spin requests
 # of RDESIGN_SCALING_SPIN_MS (100 ms of the worker thread's own CPU time: the DDS round trip,
 # ~0.2 ms, is noise) for RDESIGN_SCALING_SECONDS (8 s, so that the ~0.5 s in which a new client
 # matches the instances is a small part). They are measured in RDESIGN_SCALING_ROUNDS (3)
 # interleaved rounds, alternating which goes first, so that a change of the machine's load during
 # the test hits both; the ratio is median(two) / median(one) and must exceed
-# RDESIGN_SCALEOUT_MIN_RATIO (default 1.6, i.e. 80 % parallel efficiency; measured 1.81-1.91 with
-# nothing else running, docs/testing.md has the distributions).
+# RDESIGN_SCALEOUT_MIN_RATIO (default 1.6, i.e. 80 % parallel efficiency; measured 1.89-1.92
+# with the CPU available, docs/testing.md has the distributions).
 #
 # Every run also reads the CPU time each rdesignd consumed (/proc/<pid>/stat), the client's
 # (bash `times`), the discovery servers' and the machine's (/proc/stat: busy, steal) to report how
@@ -59,7 +60,7 @@ command -v jq >/dev/null || { echo "SKIP: jq missing"; exit 77; }
 MIN_RATIO=${RDESIGN_SCALEOUT_MIN_RATIO:-1.6}
 ROUNDS=${RDESIGN_SCALING_ROUNDS:-3}
 RUN_S=${RDESIGN_SCALING_SECONDS:-8}
-CLIENTS=${RDESIGN_SCALING_CLIENTS:-6}
+CLIENTS=${RDESIGN_SCALING_CLIENTS:-4}
 SPIN_MS=${RDESIGN_SCALING_SPIN_MS:-100}
 MAX_OUTSIDE=${RDESIGN_SCALING_MAX_OUTSIDE_CORES:-0.25}
 TICK=$(getconf CLK_TCK)
