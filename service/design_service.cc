@@ -226,6 +226,22 @@ void DesignService::Admit(std::size_t kind, dds::ReceivedRequest request) {
     }
     cached = cache_->Find(key);
   }
+  const std::uint64_t fingerprint =
+      request.document.ok() ? RequestFingerprint(kinds_[kind].name, *request.document) : 0;
+  if (cached && cached->request_fingerprint != 0 && fingerprint != 0 &&
+      cached->request_fingerprint != fingerprint) {
+    // Not a retry: the request id was used before for another request. Not remembered.
+    ++served_error_;
+    spdlog::warn("event=request_id_reused kind={} client={} request={} attempt={}",
+                 kinds_[kind].name, header.client_id(), header.request_id(), header.attempt());
+    Reply(kind, header, request.identity,
+          InvalidArgument("$.header.request_id",
+                          "request id " + std::to_string(header.request_id()) + " of client " +
+                              header.client_id() +
+                              " was answered before for a different request; use a new id"),
+          nullptr, 0, 0, received, false);
+    return;
+  }
   if (cached) {
     // A retry of an answered request (by this instance, or by the one before it when the
     // journal is on): the same reply again, not a second computation.
@@ -239,7 +255,7 @@ void DesignService::Admit(std::size_t kind, dds::ReceivedRequest request) {
     return;
   }
   auto reject = [&](const Status& status, bool remember) {
-    if (remember) Remember(key, status, 0, 0, nullptr);
+    if (remember) Remember(key, status, 0, 0, nullptr, fingerprint);
     Reply(kind, header, request.identity, status, nullptr, 0, 0, received, false);
   };
   if (!request.document.ok()) {
@@ -278,6 +294,7 @@ void DesignService::Admit(std::size_t kind, dds::ReceivedRequest request) {
   auto job = std::make_shared<Job>();
   job->kind = kind;
   job->header = header;
+  job->fingerprint = fingerprint;
   job->document = std::move(*request.document);
   job->identity = request.identity;
   job->received = received;
@@ -406,7 +423,7 @@ void DesignService::RunJob(const std::shared_ptr<Job>& job) {
   // Write-ahead: remembered (journaled) before the reply, so that a reply a client may have
   // seen is never computed again, even across a crash. SHUTTING_DOWN is not remembered
   // (IsRememberedStatus): the next instance computes the retry.
-  Remember(Key(job->header), status, queue_ms, run_ms, body);
+  Remember(Key(job->header), status, queue_ms, run_ms, body, job->fingerprint);
   Reply(job->kind, job->header, job->identity, status, body, queue_ms, run_ms, job->received,
         false);
 }
@@ -475,8 +492,10 @@ void DesignService::Finished(Job& job) {
 }
 
 void DesignService::Remember(const std::string& key, const Status& status, double queue_ms,
-                             double run_ms, const nlohmann::json* result) {
-  if (Status written = cache_->Remember(key, status, queue_ms, run_ms, result); !written.ok()) {
+                             double run_ms, const nlohmann::json* result,
+                             std::uint64_t request_fingerprint) {
+  if (Status written = cache_->Remember(key, status, queue_ms, run_ms, result, request_fingerprint);
+      !written.ok()) {
     // The reply still goes out and stays remembered in memory; only a restart would forget it.
     spdlog::error("event=journal_error key={} {}", key, written.ToString());
   }

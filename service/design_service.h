@@ -149,6 +149,7 @@ class DesignService {
     std::atomic<bool> cancel{false};
     std::atomic<bool> shutdown{false};        // cancelled by Stop(), not by the client
     bool counted = false;                     // in admission_ (with mutex_)
+    std::uint64_t fingerprint = 0;            // RequestFingerprint, remembered with the reply
     std::shared_ptr<dds::ClientRoute> route;  // held until answered: never evicted before
   };
 
@@ -173,7 +174,7 @@ class DesignService {
   // Remembers a reply for retries (cache_ decides which statuses; see IsRememberedStatus);
   // a journal error is logged, the reply is still sent.
   void Remember(const std::string& key, const Status& status, double queue_ms, double run_ms,
-                const nlohmann::json* result);
+                const nlohmann::json* result, std::uint64_t request_fingerprint);
   void PublishStatus();
   static std::string Key(const idl::RequestHeader& header);
 

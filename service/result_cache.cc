@@ -128,6 +128,10 @@ std::optional<RememberedReply> DecodeBody(const std::string& payload, const Reco
   reply.remembered_at = SystemClock::time_point(std::chrono::milliseconds(key.unix_ms));
   if (reply.status.ok() != (r != nullptr)) return std::nullopt;
   if (r != nullptr) reply.result = *r;
+  if (const nlohmann::json* h = field("h"); h != nullptr) {
+    if (!h->is_number_unsigned()) return std::nullopt;
+    reply.request_fingerprint = h->get<std::uint64_t>();
+  }
   return reply;
 }
 
@@ -158,6 +162,7 @@ std::string EncodeRecord(const std::string& key, const RememberedReply& reply) {
                         {"q", reply.queue_ms},
                         {"x", reply.run_ms}};
   if (reply.result) doc["r"] = *reply.result;
+  if (reply.request_fingerprint != 0) doc["h"] = reply.request_fingerprint;
   const std::vector<std::uint8_t> body = nlohmann::json::to_cbor(doc);
   const std::size_t payload_size = 12 + key.size() + body.size();
   std::string record(kHeaderBytes + payload_size, '\0');
@@ -175,6 +180,17 @@ std::string EncodeRecord(const std::string& key, const RememberedReply& reply) {
 }
 
 }  // namespace internal
+
+std::uint64_t RequestFingerprint(const std::string& kind, const nlohmann::json& document) {
+  std::uint64_t hash = 0xcbf29ce484222325ull;
+  auto add = [&hash](const std::string& text) {
+    for (const unsigned char c : text) hash = (hash ^ c) * 0x100000001b3ull;
+  };
+  add(kind);
+  add(std::string(1, '\0'));
+  add(document.dump());
+  return hash == 0 ? 1 : hash;
+}
 
 bool IsRememberedStatus(StatusCode code) {
   return code != StatusCode::kShuttingDown && code != StatusCode::kResourceExhausted;
@@ -384,12 +400,14 @@ std::optional<RememberedReply> ResultCache::Find(const std::string& key) {
 }
 
 Status ResultCache::Remember(const std::string& key, const Status& status, double queue_ms,
-                             double run_ms, const nlohmann::json* result) {
+                             double run_ms, const nlohmann::json* result,
+                             std::uint64_t request_fingerprint) {
   if (options_.capacity == 0 || !IsRememberedStatus(status.code())) return Status::Ok();
   RememberedReply reply;
   reply.status = status;
   reply.queue_ms = queue_ms;
   reply.run_ms = run_ms;
+  reply.request_fingerprint = request_fingerprint;
   if (status.ok() && result != nullptr) reply.result = *result;
   if (status.ok() && result == nullptr) reply.result = nlohmann::json();  // OK always has one
   std::lock_guard<std::mutex> lock(mutex_);

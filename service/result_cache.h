@@ -9,7 +9,8 @@
 // (little-endian), the payload
 //
 //   u32 key length | key | i64 unix ms remembered | CBOR map {s: status code, m: message,
-//   f: field path, q: queue ms, x: run ms, r: result JSON (absent unless OK)}
+//   f: field path, q: queue ms, x: run ms, r: result JSON (absent unless OK), h: request
+//   fingerprint (absent if unknown)}
 //
 // CBOR, not JSON text: it keeps every double bit for bit (NaN and infinities too), so the reply
 // a restarted service sends is byte-identical in its result to the first one. The key before
@@ -92,7 +93,14 @@ struct RememberedReply {
   double run_ms = 0;
   std::optional<nlohmann::json> result;  // set iff status is OK
   std::chrono::system_clock::time_point remembered_at;
+  // RequestFingerprint() of the request answered (0: unknown, e.g. an undecodable request): a
+  // retry must carry the same request, or it is a reused request id, not a retry.
+  std::uint64_t request_fingerprint = 0;
 };
+
+// A fingerprint of a request (its kind and decoded document; FNV-1a 64 of the kind and the
+// JSON text, stable across processes and restarts); never 0.
+std::uint64_t RequestFingerprint(const std::string& kind, const nlohmann::json& document);
 
 // Replies the service must never remember: a retry of them must be computed again.
 // SHUTTING_DOWN (this instance stopped; the next one should compute) and RESOURCE_EXHAUSTED
@@ -129,7 +137,7 @@ class ResultCache {
   // journals it first (when there is a state dir), then keeps it in memory. A journal write
   // error is returned (and logged by the caller); the entry is still kept in memory.
   Status Remember(const std::string& key, const Status& status, double queue_ms, double run_ms,
-                  const nlohmann::json* result);
+                  const nlohmann::json* result, std::uint64_t request_fingerprint = 0);
 
   // Introspection (tests, the start log line).
   std::size_t size() const;

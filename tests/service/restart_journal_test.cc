@@ -127,6 +127,11 @@ TEST_F(RestartJournalTest, RetryAfterSigkillAndRestartIsAnsweredFromTheJournalCo
   EXPECT_EQ(status->received(), 1u);
   EXPECT_NE(restarted.Log().find("event=journal_replayed"), std::string::npos);
   EXPECT_NE(restarted.Log().find("records=1 kept=1"), std::string::npos) << restarted.Log();
+  // The same request id with another request is not a retry: refused, not the old reply.
+  const client::CallResult reused = client->Call("test_sleep", Sleep(99, 5), call);
+  EXPECT_EQ(reused.status.code(), StatusCode::kInvalidArgument) << reused.status.ToString();
+  EXPECT_EQ(reused.status.field_path(), "$.header.request_id");
+  EXPECT_FALSE(reused.header.from_cache());
   // A new request id is computed as usual.
   const client::CallResult fresh = client->Call("test_sleep", Sleep(4, 1));
   ASSERT_TRUE(fresh.status.ok()) << fresh.status.ToString();

@@ -121,6 +121,32 @@ TEST_F(ResultCacheTest, RepliesRememberedByOneInstanceAreFoundBitForBitByTheNext
   EXPECT_FALSE(cache->Find("c#4"));
 }
 
+TEST(RequestFingerprint, DiffersWithTheDocumentOrTheKindAndIsNeverZero) {
+  const json a = {{"value", 1.0}, {"sleep_ms", 5}};
+  const json same = json::parse(R"({"sleep_ms": 5, "value": 1.0})");  // key order irrelevant
+  EXPECT_EQ(RequestFingerprint("test_sleep", a), RequestFingerprint("test_sleep", same));
+  EXPECT_NE(RequestFingerprint("test_sleep", a),
+            RequestFingerprint("test_sleep", {{"value", 1.0 + 1e-15}, {"sleep_ms", 5}}));
+  EXPECT_NE(RequestFingerprint("test_sleep", a), RequestFingerprint("placement", a));
+  EXPECT_NE(RequestFingerprint("test_sleep", a), 0u);
+  // FNV-1a 64 of the empty kind, the separator and "null" (computed independently): the same
+  // in every process, so a journal's fingerprints hold after a restart.
+  EXPECT_EQ(RequestFingerprint("", json()), 0xb4d24b59678288f2ull);
+}
+
+TEST_F(ResultCacheTest, TheRequestFingerprintIsReplayedWithTheReply) {
+  const std::uint64_t fingerprint = RequestFingerprint("test_sleep", Awkward(7));
+  {
+    auto cache = Open(Options());
+    const json result = Awkward(8);
+    ASSERT_TRUE(cache->Remember("k#1", Status::Ok(), 0, 0, &result, fingerprint).ok());
+    ASSERT_TRUE(cache->Remember("k#2", Status::Ok(), 0, 0, &result).ok());
+  }
+  auto cache = Open(Options());
+  EXPECT_EQ(cache->Find("k#1")->request_fingerprint, fingerprint);
+  EXPECT_EQ(cache->Find("k#2")->request_fingerprint, 0u);
+}
+
 TEST_F(ResultCacheTest, ALaterReplyOfAKeySupersedesTheEarlierOneOnReplay) {
   {
     auto cache = Open(Options());
