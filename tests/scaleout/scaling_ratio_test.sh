@@ -16,7 +16,7 @@
 # matches the instances is a small part). They are measured in RDESIGN_SCALING_ROUNDS (3)
 # interleaved rounds, alternating which goes first, so that a change of the machine's load during
 # the test hits both; the ratio is median(two) / median(one) and must exceed
-# RDESIGN_SCALEOUT_MIN_RATIO (default 1.6, i.e. 80 % parallel efficiency; measured 1.89-1.92
+# RDESIGN_SCALEOUT_MIN_RATIO (default 1.6, i.e. 80 % parallel efficiency; measured 1.85-1.92
 # with the CPU available, docs/testing.md has the distributions).
 #
 # Every run also reads the CPU time each rdesignd consumed (/proc/<pid>/stat), the client's
