@@ -11,6 +11,9 @@ BUILD=${1:-build}
 PER_POINT=${2:-16}
 DOMAIN=${RDESIGN_BENCH_DOMAIN:-$((100 + $$ % 100))}
 export RDESIGN_DOMAIN=$DOMAIN
+# Ports left in /dev/shm by SIGKILLed participants can make new ones deaf over shared memory
+# (docs/service.md, Limits): clear them first.
+if command -v fastdds >/dev/null; then timeout 120 fastdds shm clean >/dev/null 2>&1 || true; fi
 declare -A REQUESTS=(
   [placement]=examples/placement_modal_min_gain.request.json
   [weighting]=examples/weighting_paper.request.json
