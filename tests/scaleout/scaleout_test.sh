@@ -17,39 +17,10 @@ BIN=$1
 TBIN=$2
 SRC=$3
 HERE=$(cd "$(dirname "$0")" && pwd)
-source "$HERE/../netns/netns.sh"
-netns_require
-DAEMON=$TBIN/rdesignd-scale
-LOAD=$BIN/rdesign-load
-for exe in "$DAEMON" "$LOAD"; do
-  [[ -x $exe ]] || { echo "SKIP: $exe not built"; exit 77; }
-done
-command -v fast-discovery-server >/dev/null || { echo "SKIP: fast-discovery-server missing"; exit 77; }
-
-WORK=$(mktemp -d)
-NETNS_MULTICAST=0 netns_make_hosts ds1 ds2 svc1 svc2 cli
-trap 'netns_cleanup; [[ -n "${KEEP_WORK:-}" ]] || rm -rf "$WORK"' EXIT
-XML=$WORK/discovery.xml
-RDESIGN_DS_PRIMARY=$(netns_addr ds1):11811 RDESIGN_DS_BACKUP=$(netns_addr ds2):11811 \
-  RDESIGN_DDS_LEASE_S=3 bash "$SRC/deploy/multi-host/render-profiles.sh" "$XML" /dev/null >/dev/null
-export FASTRTPS_DEFAULT_PROFILES_FILE=$XML
-export RDESIGN_DDS_PROFILE=rdesign_ds_client
-export RDESIGN_DOMAIN=0
-FAILURES=0
-ok() { echo "ok: $*"; }
-bad() { echo "FAIL: $*"; FAILURES=$((FAILURES + 1)); }
-report() { echo "scaleout: $1=$2"; REPORT+=("\"$1\": $2"); }
-REPORT=()
-
-start_server() {  # host profile; the BACKUP server's database file lives in WORK/<host>/
-  mkdir -p "$WORK/$1"
-  (cd "$WORK/$1" && exec ip netns exec "$(netns_name "$1")" fast-discovery-server -x "$2@$XML") \
-    >>"$WORK/$1.log" 2>&1 &
-}
-start_service() {  # host
-  netns_exec "$1" "$DAEMON" --instance-id "$1" --workers 1 --queue-capacity 256 \
-    --status-period-ms 250 --log-level info >>"$WORK/$1.log" 2>&1 &
-}
+REPORT_PREFIX=scaleout
+source "$HERE/scaleout_hosts.sh"
+scaleout_require
+scaleout_make_hosts
 load() {  # name args... : rdesign-load on the client host, report in $WORK/name.json
   local name=$1
   shift
@@ -74,8 +45,8 @@ echo '{"spin_ms": 60, "seed": 3}' >"$WORK/spin60.json"
 start_server ds1 rdesign_ds_primary
 start_server ds2 rdesign_ds_backup
 sleep 0.5
-start_service svc1
-start_service svc2
+start_service svc1 250 info
+start_service svc2 250 info
 sleep 2
 
 # A. Sharing.
@@ -111,7 +82,7 @@ report kill_answered_svc1 "$k1"
 report kill_answered_svc2 "$k2"
 report kill_resends "$resends"
 report kill_lost "$(field kill .lost)"
-start_service svc1
+start_service svc1 250 info
 sleep 3
 
 # D. Both discovery servers die mid-run; the primary comes back.

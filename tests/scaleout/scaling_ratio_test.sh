@@ -47,14 +47,9 @@ if ((CORES < 2)); then
     "two one-worker instances cannot run in parallel on one core"
   exit 77
 fi
-source "$HERE/../netns/netns.sh"
-netns_require
-DAEMON=$TBIN/rdesignd-scale
-LOAD=$BIN/rdesign-load
-for exe in "$DAEMON" "$LOAD"; do
-  [[ -x $exe ]] || { echo "SKIP: $exe not built"; exit 77; }
-done
-command -v fast-discovery-server >/dev/null || { echo "SKIP: fast-discovery-server missing"; exit 77; }
+REPORT_PREFIX=scaling
+source "$HERE/scaleout_hosts.sh"
+scaleout_require
 command -v jq >/dev/null || { echo "SKIP: jq missing"; exit 77; }
 
 MIN_RATIO=${RDESIGN_SCALEOUT_MIN_RATIO:-1.6}
@@ -65,31 +60,10 @@ SPIN_MS=${RDESIGN_SCALING_SPIN_MS:-100}
 MAX_OUTSIDE=${RDESIGN_SCALING_MAX_OUTSIDE_CORES:-0.25}
 TICK=$(getconf CLK_TCK)
 
-WORK=$(mktemp -d)
-NETNS_MULTICAST=0 netns_make_hosts ds1 ds2 svc1 svc2 cli
 SAMPLER=""
-trap '[[ -n $SAMPLER ]] && kill "$SAMPLER" 2>/dev/null; netns_cleanup; [[ -n "${KEEP_WORK:-}" ]] || rm -rf "$WORK"' EXIT
-XML=$WORK/discovery.xml
-RDESIGN_DS_PRIMARY=$(netns_addr ds1):11811 RDESIGN_DS_BACKUP=$(netns_addr ds2):11811 \
-  RDESIGN_DDS_LEASE_S=3 bash "$SRC/deploy/multi-host/render-profiles.sh" "$XML" /dev/null >/dev/null
-export FASTRTPS_DEFAULT_PROFILES_FILE=$XML
-export RDESIGN_DDS_PROFILE=rdesign_ds_client
-export RDESIGN_DOMAIN=0
-FAILURES=0
-ok() { echo "ok: $*"; }
-bad() { echo "FAIL: $*"; FAILURES=$((FAILURES + 1)); }
-REPORT=()
-report() { echo "scaling: $1=$2"; REPORT+=("\"$1\": $2"); }
+SCALEOUT_EXIT_HOOK='[[ -n $SAMPLER ]] && kill "$SAMPLER" 2>/dev/null'
+scaleout_make_hosts
 
-start_server() {  # host profile
-  mkdir -p "$WORK/$1"
-  (cd "$WORK/$1" && exec ip netns exec "$(netns_name "$1")" fast-discovery-server -x "$2@$XML") \
-    >>"$WORK/$1.log" 2>&1 &
-}
-start_service() {  # host
-  netns_exec "$1" "$DAEMON" --instance-id "$1" --workers 1 --queue-capacity 256 \
-    --status-period-ms 100 --log-level warn >>"$WORK/$1.log" 2>&1 &
-}
 daemon_pid() {  # host -> pid of its rdesignd-scale
   local pid
   for pid in $(ip netns pids "$(netns_name "$1")" 2>/dev/null); do
@@ -122,8 +96,8 @@ echo "{\"spin_ms\": $SPIN_MS, \"seed\": 11}" >"$WORK/spin.json"
 start_server ds1 rdesign_ds_primary
 start_server ds2 rdesign_ds_backup
 sleep 0.5
-start_service svc1
-start_service svc2
+start_service svc1 100 warn
+start_service svc2 100 warn
 sleep 2
 PID1=$(daemon_pid svc1) PID2=$(daemon_pid svc2)
 if [[ -z $PID1 || -z $PID2 ]]; then
