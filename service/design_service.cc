@@ -42,9 +42,6 @@ Status ServiceOptions::Validate() const {
   if (drain_timeout_s < 0) return InvalidArgument("--drain-timeout", "must be >= 0");
   if (max_client_routes < 1) return InvalidArgument("--max-client-routes", "must be >= 1");
   if (client_route_idle_s < 0) return InvalidArgument("--client-route-idle-s", "must be >= 0");
-  if (reply_match_timeout_s < 0) {
-    return InvalidArgument("--reply-match-timeout-s", "must be >= 0");
-  }
   if (held_reply_ttl_s < 0) return InvalidArgument("held_reply_ttl_s", "must be >= 0");
   if (instance_id.find('\'') != std::string::npos) {
     return InvalidArgument("--instance-id", "must not contain a quote");
@@ -432,25 +429,14 @@ void DesignService::Reply(std::size_t kind, const idl::RequestHeader& request,
                           const eprosima::fastrtps::rtps::SampleIdentity& identity,
                           const Status& status, const nlohmann::json* result, double queue_ms,
                           double run_ms, Clock::time_point received, bool from_cache) {
-  // This client's own reply writer of this kind, in its reply partition.
+  // This client's own route: its reply writer of this kind, in its reply partition.
   StatusOr<std::shared_ptr<dds::ClientRoute>> route = routes_->Get(request.client_id());
-  dds::ReplyWriter* writer = route.ok() ? (*route)->Reply(kind, *endpoints_[kind]) : nullptr;
-  if (writer == nullptr) {
-    spdlog::error("event=reply_lost kind={} client={} request={} reason=\"no reply writer{}\"",
+  if (!route.ok()) {
+    spdlog::error("event=reply_lost kind={} client={} request={} reason=\"no reply route: {}\"",
                   kinds_[kind].name, request.client_id(), request.request_id(),
-                  route.ok() ? "" : ": " + route.status().ToString());
+                  route.status().ToString());
     return;
   }
-  const auto& prefix = identity.writer_guid().guidPrefix;
-  // The lost-reply race, likelier with a writer per client (often brand new): wait until the
-  // writer has matched a reader of the requester. Should the wait time out, the reply is held
-  // by the route and written once the writer matches (ClientRoutes::FlushHeld, status loop);
-  // the writer is VOLATILE, so a reply written unmatched would be lost to this requester.
-  const bool matched =
-      writer->matches().HasPrefix(prefix) ||
-      writer->matches().WaitForPrefix(
-          prefix,
-          std::chrono::milliseconds(static_cast<long>(options_.reply_match_timeout_s * 1e3)));
   idl::ReplyHeader header;
   header.client_id(request.client_id());
   header.request_id(request.request_id());
@@ -462,22 +448,33 @@ void DesignService::Reply(std::size_t kind, const idl::RequestHeader& request,
   header.timings().run_ms(run_ms);
   header.timings().total_ms(MsBetween(received, Clock::now()));
   header.from_cache(from_cache);
-  if (!matched) {
-    spdlog::warn(
-        "event=reply_held kind={} client={} request={} status={} reason=\"the reply writer has "
-        "not matched the requester's reply reader within {} s\"",
-        kinds_[kind].name, request.client_id(), request.request_id(), StatusCodeName(status.code()),
-        options_.reply_match_timeout_s);
-    (*route)->Hold(kind, prefix, header, result, identity);
-    return;
+  // The lost-reply race: the writer is VOLATILE, so a reply written before it has matched a
+  // reader of the requesting participant would be lost to it. Not matched yet: the route
+  // holds the reply and writes it on the match (its flusher); this thread goes on at once.
+  const dds::ClientRoute::Delivery delivery = (*route)->WriteOrHold(
+      kind, *endpoints_[kind], identity.writer_guid().guidPrefix, header, result, identity);
+  switch (delivery) {
+    case dds::ClientRoute::Delivery::kNoWriter:
+      spdlog::error("event=reply_lost kind={} client={} request={} reason=\"no reply writer\"",
+                    kinds_[kind].name, request.client_id(), request.request_id());
+      return;
+    case dds::ClientRoute::Delivery::kHeld:
+      spdlog::info(
+          "event=reply_held kind={} client={} request={} status={} reason=\"the reply writer has "
+          "not matched the requester's reply reader yet; written on the match\"",
+          kinds_[kind].name, request.client_id(), request.request_id(),
+          StatusCodeName(status.code()));
+      return;
+    case dds::ClientRoute::Delivery::kWritten:
+    case dds::ClientRoute::Delivery::kRefused:
+      break;
   }
-  const bool written = writer->WriteReply(header, result, identity);
   spdlog::info(
       "event=reply kind={} client={} request={} attempt={} status={} field_path={} queue_ms={:.2f} "
       "run_ms={:.2f} total_ms={:.2f} cached={} written={}",
       kinds_[kind].name, request.client_id(), request.request_id(), request.attempt(),
       StatusCodeName(status.code()), status.field_path(), queue_ms, run_ms,
-      header.timings().total_ms(), from_cache, written);
+      header.timings().total_ms(), from_cache, delivery == dds::ClientRoute::Delivery::kWritten);
 }
 
 void DesignService::ReleaseAdmission(Job& job) {
@@ -529,7 +526,7 @@ void DesignService::StatusLoop() {
   const auto period = std::chrono::microseconds(static_cast<long>(options_.status_period_ms * 1e3));
   while (!stopping_threads_) {
     PublishStatus();
-    routes_->FlushHeld();  // replies held for requesters not matched in time
+    routes_->FlushHeld();  // backstop of the flusher (held replies go on the match) and TTL
     routes_->Sweep();      // idle or over-capacity routes whose replies are acknowledged
     std::unique_lock<std::mutex> lock(intake_mutex_);
     status_wakeup_.wait_for(lock, period, [this] { return stopping_threads_.load(); });
@@ -581,7 +578,7 @@ void DesignService::Stop() {
     if (intake_thread_.joinable()) intake_thread_.join();
     if (status_thread_.joinable()) status_thread_.join();
     PublishStatus();
-    routes_->FlushHeld();
+    routes_->FlushHeld("stop");
     routes_->WaitForAcknowledgments(Clock::now() + std::chrono::seconds(2));
     // Leaving: readers see the instance disposed at once, not after the lease.
     idl::ServiceStatus key;

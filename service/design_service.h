@@ -6,6 +6,7 @@
 //                                    |  bounded queue (full -> RESOURCE_EXHAUSTED)
 //                               worker threads: kind.run(request, RunControl) -> reply, cache
 //   status thread: ServiceStatus every period (asserts the MANUAL_BY_TOPIC liveliness)
+//   routes' flusher thread: replies held for requesters not matched yet, on each match
 //
 // Stop() rejects what is queued and what arrives with SHUTTING_DOWN, lets running requests
 // finish for `drain_timeout_s`, then cancels them (their reply: SHUTTING_DOWN). Never silence.
@@ -60,11 +61,11 @@ struct ServiceOptions {
   double status_period_ms = 500;
   // How long Stop() lets running requests finish before cancelling them.
   double drain_timeout_s = 10;
-  // How long a reply waits for the reply writer to match the requester's reply reader; after
-  // it the reply is held and written when the match comes (dds/client_routes.h). Default 5 s.
-  double reply_match_timeout_s = 5;
-  // How long such a held reply is kept; a retry after it is answered from the cache.
-  // Default 120 s (twice the client's default resend interval).
+  // How long a reply is held whose writer has not matched the requester's reply reader yet
+  // (it is written the moment the match comes, dds/client_routes.h; no thread waits for it);
+  // a retry after it is answered from the cache. Default 120 s (twice the client's default
+  // resend interval). (The worker's bounded wait for the match, --reply-match-timeout-s, is
+  // gone: a client that never listened held a worker for it.)
   double held_reply_ttl_s = 120;
   // Client reply routes kept (a Publisher in the client's reply partition with its reply and
   // progress writers, dds/client_routes.h); beyond it the least recently used route whose
@@ -161,7 +162,8 @@ class DesignService {
   // Makes the routes (and reply writers) of clients whose reply readers were discovered.
   void PrepareRoutes();
   void RunJob(const std::shared_ptr<Job>& job);
-  // Writes the reply once the reply writer has matched the requester (bounded wait).
+  // Writes the reply now if the requester's reply reader is matched, else has its route hold
+  // it until the match (dds/client_routes.h). Never waits.
   void Reply(std::size_t kind, const idl::RequestHeader& request,
              const eprosima::fastrtps::rtps::SampleIdentity& identity, const Status& status,
              const nlohmann::json* result, double queue_ms, double run_ms,

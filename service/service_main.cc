@@ -8,6 +8,7 @@
 #include <CLI/CLI.hpp>
 #include <csignal>
 #include <iostream>
+#include <string>
 
 #include "design_service.h"
 
@@ -59,10 +60,14 @@ int ServiceMain(int argc, char** argv, std::vector<io::DesignKind> kinds) {
   app.add_option("--drain-timeout", options.drain_timeout_s,
                  "seconds running requests may finish after SIGTERM")
       ->capture_default_str();
-  app.add_option("--reply-match-timeout-s", options.reply_match_timeout_s,
-                 "seconds a reply waits for its writer to match the requester, then it is held "
-                 "until the match")
-      ->capture_default_str();
+  // Removed: a worker waited up to this long for the requester's reader to match. A reply is
+  // now held at once and written on the match, so there is nothing to set; a value given is
+  // refused rather than ignored.
+  std::string removed_reply_match_timeout;
+  CLI::Option* removed_flag =
+      app.add_option("--reply-match-timeout-s", removed_reply_match_timeout,
+                     "REMOVED (refused if given): replies whose requester has not matched yet are "
+                     "held at once and written on the match; no worker waits");
   app.add_option("--max-client-routes", options.max_client_routes,
                  "clients whose reply writers (one partition each) are kept; beyond it the "
                  "least recently used route with every reply acknowledged is deleted")
@@ -80,6 +85,14 @@ int ServiceMain(int argc, char** argv, std::vector<io::DesignKind> kinds) {
                  "if it resolves inside it); default: none, such requests are refused")
       ->check(CLI::ExistingDirectory);
   CLI11_PARSE(app, argc, argv);
+  if (removed_flag->count() > 0) {
+    const Status removed = InvalidArgument(
+        "--reply-match-timeout-s",
+        "was removed: no worker waits for the requester to match any more (a reply is held at "
+        "once and written on the match, docs/service.md); drop the flag");
+    std::cerr << "rdesignd: " << removed.ToString() << "\n";
+    return 1 + static_cast<int>(removed.code());
+  }
   options.cache.sync = journal_sync == "none" ? JournalSync::kNone : JournalSync::kEveryRecord;
 
   auto logger = spdlog::stderr_logger_mt("rdesignd");

@@ -23,8 +23,12 @@ eprosima::fastrtps::Duration_t Until(Clock::time_point deadline) {
 }  // namespace
 
 ClientRoute::ClientRoute(Participant& participant, std::string client_id,
-                         fdds::Publisher* publisher, fdds::Topic* progress_topic)
-    : participant_(participant), client_id_(std::move(client_id)), publisher_(publisher) {
+                         fdds::Publisher* publisher, fdds::Topic* progress_topic,
+                         std::function<void()> on_reader_matched)
+    : participant_(participant),
+      client_id_(std::move(client_id)),
+      publisher_(publisher),
+      on_reader_matched_(std::move(on_reader_matched)) {
   if (progress_topic != nullptr) {
     progress_writer_ =
         participant_.CreateWriter(progress_topic, "rdesign_progress_writer", nullptr, publisher_);
@@ -41,7 +45,7 @@ ReplyWriter* ClientRoute::Reply(std::size_t kind, ServerEndpoint& endpoint) {
   std::lock_guard<std::mutex> lock(mutex_);
   if (writers_.size() <= kind) writers_.resize(kind + 1);
   if (writers_[kind] == nullptr) {
-    auto writer = endpoint.CreateReplyWriter(publisher_);
+    auto writer = endpoint.CreateReplyWriter(publisher_, on_reader_matched_);
     if (!writer.ok()) {
       spdlog::error("event=reply_writer_refused client={} {}", client_id_,
                     writer.status().ToString());
@@ -52,6 +56,20 @@ ReplyWriter* ClientRoute::Reply(std::size_t kind, ServerEndpoint& endpoint) {
   return writers_[kind].get();
 }
 
+ClientRoute::Delivery ClientRoute::WriteOrHold(
+    std::size_t kind, ServerEndpoint& endpoint,
+    const eprosima::fastrtps::rtps::GuidPrefix_t& requester, const idl::ReplyHeader& header,
+    const nlohmann::json* result, const eprosima::fastrtps::rtps::SampleIdentity& related) {
+  ReplyWriter* writer = Reply(kind, endpoint);
+  if (writer == nullptr) return Delivery::kNoWriter;
+  // Written outside the lock: replies to one client from several workers do not queue here.
+  if (writer->matches().HasPrefix(requester)) {
+    return writer->WriteReply(header, result, related) ? Delivery::kWritten : Delivery::kRefused;
+  }
+  Hold(kind, requester, header, result, related);
+  return Delivery::kHeld;
+}
+
 bool ClientRoute::WriteProgress(idl::Progress& progress) {
   return progress_writer_ != nullptr && progress_writer_->write(&progress);
 }
@@ -59,13 +77,21 @@ bool ClientRoute::WriteProgress(idl::Progress& progress) {
 void ClientRoute::Hold(std::size_t kind, const eprosima::fastrtps::rtps::GuidPrefix_t& requester,
                        const idl::ReplyHeader& header, const nlohmann::json* result,
                        const eprosima::fastrtps::rtps::SampleIdentity& related) {
-  std::lock_guard<std::mutex> lock(mutex_);
-  held_.push_back(HeldReply{kind, requester, header,
-                            result ? std::optional<nlohmann::json>(*result) : std::nullopt, related,
-                            Clock::now()});
+  bool matched_meanwhile = false;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    held_.push_back(HeldReply{kind, requester, header,
+                              result ? std::optional<nlohmann::json>(*result) : std::nullopt,
+                              related, Clock::now()});
+    ReplyWriter* writer = kind < writers_.size() ? writers_[kind].get() : nullptr;
+    matched_meanwhile = writer != nullptr && writer->matches().HasPrefix(requester);
+  }
+  // The match came after the caller looked and its flush may have run before the push: the
+  // listener updates matches() before it signals, so looking again after the push closes it.
+  if (matched_meanwhile && on_reader_matched_) on_reader_matched_();
 }
 
-int ClientRoute::FlushHeld(Clock::duration ttl) {
+int ClientRoute::FlushHeld(Clock::duration ttl, std::string_view trigger) {
   std::lock_guard<std::mutex> lock(mutex_);
   int written = 0;
   for (auto it = held_.begin(); it != held_.end();) {
@@ -73,9 +99,10 @@ int ClientRoute::FlushHeld(Clock::duration ttl) {
     if (writer != nullptr && writer->matches().HasPrefix(it->requester)) {
       const bool ok =
           writer->WriteReply(it->header, it->result ? &*it->result : nullptr, it->related);
-      spdlog::info("event=held_reply_written client={} request={} held_ms={:.0f} written={}",
-                   client_id_, it->header.request_id(),
-                   std::chrono::duration<double, std::milli>(Clock::now() - it->since).count(), ok);
+      spdlog::info(
+          "event=held_reply_written client={} request={} trigger={} held_ms={:.1f} written={}",
+          client_id_, it->header.request_id(), trigger,
+          std::chrono::duration<double, std::milli>(Clock::now() - it->since).count(), ok);
       written += ok ? 1 : 0;
       it = held_.erase(it);
     } else if (Clock::now() - it->since > ttl) {
@@ -120,9 +147,17 @@ ClientRoutes::ClientRoutes(Participant& participant, std::size_t capacity,
       capacity_(std::max<std::size_t>(1, capacity)),
       idle_timeout_(idle_timeout),
       hold_ttl_(hold_ttl),
-      progress_topic_(progress_topic) {}
+      progress_topic_(progress_topic) {
+  flusher_ = std::thread([this] { FlusherLoop(); });
+}
 
 ClientRoutes::~ClientRoutes() {
+  {
+    std::lock_guard<std::mutex> lock(match_signal_->mutex);
+    match_signal_->stopping = true;
+  }
+  match_signal_->raised.notify_all();
+  flusher_.join();
   std::lock_guard<std::mutex> lock(mutex_);
   routes_.clear();  // the routes' writers and publishers, before the participant goes
   order_.clear();
@@ -143,7 +178,8 @@ StatusOr<std::shared_ptr<ClientRoute>> ClientRoutes::Get(const std::string& clie
     if (publisher == nullptr) {
       return Unavailable("cannot create the reply publisher of client " + client_id);
     }
-    route.reset(new ClientRoute(participant_, client_id, publisher, progress_topic_));
+    route.reset(new ClientRoute(participant_, client_id, publisher, progress_topic_,
+                                [signal = match_signal_] { signal->Raise(); }));
     order_.push_front(client_id);
     routes_.emplace(client_id, Entry{route, Clock::now(), order_.begin()});
     ++created_;
@@ -187,7 +223,20 @@ void ClientRoutes::Sweep() {
   // `evicted` is released after the lock: declared before it.
 }
 
-int ClientRoutes::FlushHeld() {
+void ClientRoutes::FlusherLoop() {
+  MatchSignal& signal = *match_signal_;
+  while (true) {
+    {
+      std::unique_lock<std::mutex> lock(signal.mutex);
+      signal.raised.wait(lock, [&] { return signal.pending || signal.stopping; });
+      if (signal.stopping) return;
+      signal.pending = false;  // a match during the flush below raises it again
+    }
+    FlushHeld("match");
+  }
+}
+
+int ClientRoutes::FlushHeld(std::string_view trigger) {
   std::vector<std::shared_ptr<ClientRoute>> routes;
   {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -196,7 +245,7 @@ int ClientRoutes::FlushHeld() {
     }
   }
   int written = 0;
-  for (auto& route : routes) written += route->FlushHeld(hold_ttl_);
+  for (auto& route : routes) written += route->FlushHeld(hold_ttl_, trigger);
   return written;
 }
 

@@ -12,22 +12,32 @@
 // excess is bounded by the requests in flight and by the participant lease of clients that
 // vanished without acknowledging.
 //
-// The lost-reply race (a reply written before the writer has matched the requester's reply
-// reader is lost on a VOLATILE writer) is likelier with a writer per client, which is often
-// brand new. The service waits, bounded, for the match (DesignService::Reply); a reply whose
-// wait timed out is held here, not written into the void, and FlushHeld() writes it as soon
-// as the writer has matched a reader of the requesting participant (within `hold_ttl`; after
-// that the client's retry is answered from the result cache).
+// The lost-reply race: a reply written before the writer has matched the requester's reply
+// reader is lost on a VOLATILE writer, and a writer per client is often brand new. So a reply
+// is written at once only if its writer has matched a reader of the requesting participant
+// (ClientRoute::WriteOrHold); otherwise it is held here at once (no thread waits for
+// discovery) and written the moment the writer matches such a reader: each reply writer's
+// on_publication_matched wakes this table's flusher thread, which writes the held replies
+// whose requester is matched now. Fast DDS calls that listener on its discovery threads, and
+// also from inside create_datawriter when a reader of this process matches at once (with the
+// route's lock held by the creator), so the listener only raises a flag; writing happens on
+// the flusher. FlushHeld() from the status loop is a backstop (and drops replies held longer
+// than `hold_ttl`; the client's retry is then answered from the result cache). A held reply
+// is written once: every flush takes it out under the route's lock.
 #pragma once
 
 #include <chrono>
+#include <condition_variable>
 #include <cstddef>
+#include <functional>
 #include <list>
 #include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <string_view>
+#include <thread>
 #include <unordered_map>
 #include <vector>
 
@@ -46,16 +56,30 @@ class ClientRoute {
   // This client's reply writer of kind `kind` (an index into the service's endpoints), made
   // with `endpoint` on first use; nullptr (logged) if Fast DDS refuses it.
   ReplyWriter* Reply(std::size_t kind, ServerEndpoint& endpoint);
+  enum class Delivery {
+    kWritten,   // the writer had matched the requester: written now
+    kRefused,   // the writer had matched, but refused the sample
+    kHeld,      // not matched yet: held, written on the match (file comment)
+    kNoWriter,  // Fast DDS refused to make the writer (logged): the reply is lost
+  };
+  // Writes the reply now if the writer of `kind` has matched a reader of the participant
+  // `requester`, else holds it. Never waits for discovery.
+  Delivery WriteOrHold(std::size_t kind, ServerEndpoint& endpoint,
+                       const eprosima::fastrtps::rtps::GuidPrefix_t& requester,
+                       const idl::ReplyHeader& header, const nlohmann::json* result,
+                       const eprosima::fastrtps::rtps::SampleIdentity& related);
   // Writes a progress sample (best effort; false if refused or there is no progress writer).
   bool WriteProgress(idl::Progress& progress);
-  // Keeps a reply that could not be written yet because the writer of `kind` has not matched
-  // any reader of the participant `requester` (see the file comment).
+  // Keeps a reply that cannot be written yet because the writer of `kind` has not matched
+  // any reader of the participant `requester` (see the file comment). Should the match have
+  // come just before, the flusher is woken again, so no match event is missed.
   void Hold(std::size_t kind, const eprosima::fastrtps::rtps::GuidPrefix_t& requester,
             const idl::ReplyHeader& header, const nlohmann::json* result,
             const eprosima::fastrtps::rtps::SampleIdentity& related);
   // Writes the held replies whose requester is matched now, drops those held longer than
-  // `ttl` (logged); returns how many it wrote.
-  int FlushHeld(std::chrono::steady_clock::duration ttl);
+  // `ttl` (logged); returns how many it wrote. `trigger` ("match", "backstop", "stop") is
+  // logged with each reply written.
+  int FlushHeld(std::chrono::steady_clock::duration ttl, std::string_view trigger);
   std::size_t held() const;
   // True when every sample of every writer of this route is acknowledged by every matched
   // reader (no wait).
@@ -67,13 +91,16 @@ class ClientRoute {
 
  private:
   friend class ClientRoutes;
+  // `on_reader_matched`: given to every reply writer it makes (ServerEndpoint::CreateReplyWriter).
   ClientRoute(Participant& participant, std::string client_id,
               eprosima::fastdds::dds::Publisher* publisher,
-              eprosima::fastdds::dds::Topic* progress_topic);
+              eprosima::fastdds::dds::Topic* progress_topic,
+              std::function<void()> on_reader_matched);
 
   Participant& participant_;
   const std::string client_id_;
   eprosima::fastdds::dds::Publisher* publisher_;
+  const std::function<void()> on_reader_matched_;
   struct HeldReply {
     std::size_t kind;
     eprosima::fastrtps::rtps::GuidPrefix_t requester;
@@ -105,8 +132,10 @@ class ClientRoutes {
   // Evicts what may be evicted: over capacity the least recently used first, and every route
   // idle for longer than the idle timeout.
   void Sweep();
-  // FlushHeld on every route with held replies; returns how many replies it wrote.
-  int FlushHeld();
+  // FlushHeld on every route with held replies; returns how many replies it wrote. The
+  // flusher thread calls it on every match; the status loop calls it as a backstop (and for
+  // the hold TTL).
+  int FlushHeld(std::string_view trigger = "backstop");
   // Waits (at most until `deadline` in all) until every route's samples are acknowledged.
   void WaitForAcknowledgments(std::chrono::steady_clock::time_point deadline);
 
@@ -122,6 +151,24 @@ class ClientRoutes {
   };
   // Removes evictable routes (with mutex_) into `out`; deleted by the caller without the lock.
   void CollectEvictable(std::vector<std::shared_ptr<ClientRoute>>* out);
+  void FlusherLoop();
+
+  // Raised by the reply writers' match listeners (any thread, even inside Fast DDS calls of
+  // this table's own threads), waited for by the flusher. Shared with the listeners so that
+  // a late callback never touches a destroyed table.
+  struct MatchSignal {
+    std::mutex mutex;
+    std::condition_variable raised;
+    bool pending = false;   // with mutex
+    bool stopping = false;  // with mutex
+    void Raise() {
+      {
+        std::lock_guard<std::mutex> lock(mutex);
+        pending = true;
+      }
+      raised.notify_one();
+    }
+  };
 
   Participant& participant_;
   const std::size_t capacity_;
@@ -132,6 +179,8 @@ class ClientRoutes {
   std::list<std::string> order_;  // most recently used first
   std::unordered_map<std::string, Entry> routes_;
   std::uint64_t created_ = 0, evicted_ = 0;
+  const std::shared_ptr<MatchSignal> match_signal_ = std::make_shared<MatchSignal>();
+  std::thread flusher_;  // last: starts after every member above exists
 };
 
 }  // namespace rdesign::dds

@@ -59,6 +59,17 @@ struct GenericWire {
   }
 };
 
+// A WriterMatchListener that also calls `on_reader_matched` after each new match.
+class ReplyWriterListener final : public WriterMatchListener {
+ public:
+  void on_publication_matched(fdds::DataWriter* writer,
+                              const fdds::PublicationMatchedStatus& info) override {
+    WriterMatchListener::on_publication_matched(writer, info);  // matches() first
+    if (info.current_count_change > 0 && on_reader_matched) on_reader_matched();
+  }
+  std::function<void()> on_reader_matched;  // set before the writer is created
+};
+
 // One client's reply writer of one kind, in that client's reply partition.
 template <typename Wire>
 class TypedReplyWriter final : public ReplyWriter {
@@ -66,7 +77,9 @@ class TypedReplyWriter final : public ReplyWriter {
   explicit TypedReplyWriter(Participant& participant) : participant_(participant) {}
   ~TypedReplyWriter() override { participant_.DeleteWriter(writer_); }
 
-  Status Init(fdds::Topic* reply_topic, fdds::Publisher* publisher) {
+  Status Init(fdds::Topic* reply_topic, fdds::Publisher* publisher,
+              std::function<void()> on_reader_matched) {
+    listener_.on_reader_matched = std::move(on_reader_matched);
     writer_ = participant_.CreateWriter(reply_topic, "rdesign_reply_writer", &listener_, publisher);
     if (writer_ == nullptr) {
       return Unavailable("cannot create the reply writer on " + reply_topic->get_name());
@@ -89,7 +102,7 @@ class TypedReplyWriter final : public ReplyWriter {
  private:
   Participant& participant_;
   fdds::DataWriter* writer_ = nullptr;
-  WriterMatchListener listener_;
+  ReplyWriterListener listener_;
 };
 
 template <typename Wire>
@@ -132,9 +145,10 @@ class TypedServerEndpoint final : public ServerEndpoint {
     return true;
   }
 
-  StatusOr<std::unique_ptr<ReplyWriter>> CreateReplyWriter(fdds::Publisher* publisher) override {
+  StatusOr<std::unique_ptr<ReplyWriter>> CreateReplyWriter(
+      fdds::Publisher* publisher, std::function<void()> on_reader_matched) override {
     auto writer = std::make_unique<TypedReplyWriter<Wire>>(participant_);
-    RDESIGN_RETURN_IF_ERROR(writer->Init(reply_topic_, publisher));
+    RDESIGN_RETURN_IF_ERROR(writer->Init(reply_topic_, publisher, std::move(on_reader_matched)));
     return std::unique_ptr<ReplyWriter>(std::move(writer));
   }
 

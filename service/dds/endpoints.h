@@ -12,6 +12,7 @@
 
 #include <fastdds/rtps/common/SampleIdentity.h>
 
+#include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -61,9 +62,13 @@ class ServerEndpoint {
   virtual ~ServerEndpoint() = default;
   // Takes one request; false when none is left.
   virtual bool TakeRequest(ReceivedRequest* out) = 0;
-  // A reply writer of this kind in `publisher` (a client's reply partition).
+  // A reply writer of this kind in `publisher` (a client's reply partition). `on_reader_matched`
+  // (optional) is called each time the writer matches a reader, after matches() has it. It
+  // runs inside Fast DDS: on a discovery thread, or on the creating thread from within this
+  // call (a reader of this process), so it must only signal, never write or take a lock the
+  // caller may hold (ClientRoutes wakes its flusher thread).
   virtual StatusOr<std::unique_ptr<ReplyWriter>> CreateReplyWriter(
-      eprosima::fastdds::dds::Publisher* publisher) = 0;
+      eprosima::fastdds::dds::Publisher* publisher, std::function<void()> on_reader_matched) = 0;
 };
 
 // The request reader only sees requests addressed to `instance_id` (or to any instance);

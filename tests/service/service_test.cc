@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -57,10 +58,20 @@ class ServiceTest : public ::testing::TestWithParam<std::string> {
     std::filesystem::create_directories(dir);
     return dir + "/" + name;
   }
+  dds::DdsOptions TestDds() const {
+    dds::DdsOptions options;
+    options.domain = TestDomain();
+    options.profile = profile();
+    options.profiles_file = std::string(RDESIGN_SOURCE_DIR) + "/deploy/rdesign-dds-profiles.xml";
+    return options;
+  }
+  // A status period of 200 ms unless `args` sets one.
   Process StartDaemon(const std::string& binary, const std::string& instance_id,
                       std::vector<std::string> args = {}) {
-    std::vector<std::string> argv = {binary, "--instance-id", instance_id, "--status-period-ms",
-                                     "200"};
+    std::vector<std::string> argv = {binary, "--instance-id", instance_id};
+    if (std::find(args.begin(), args.end(), "--status-period-ms") == args.end()) {
+      argv.insert(argv.end(), {"--status-period-ms", "200"});
+    }
     argv.insert(argv.end(), args.begin(), args.end());
     return Process(argv, Env(), TempPath(instance_id + "-" + std::to_string(++daemons_) + ".log"));
   }
@@ -92,6 +103,16 @@ class ServiceTest : public ::testing::TestWithParam<std::string> {
       std::this_thread::sleep_for(20ms);
     }
     return std::nullopt;
+  }
+  // The participant GUID prefix the instance announces (waits until it has been seen).
+  std::optional<eprosima::fastrtps::rtps::GuidPrefix_t> ServicePrefix(client::ServiceClient& c,
+                                                                      const std::string& id) {
+    auto status = StatusOf(c, id);
+    eprosima::fastrtps::rtps::GuidPrefix_t prefix;
+    if (!status || !dds::PrefixFromString(status->participant_guid_prefix(), &prefix)) {
+      return std::nullopt;
+    }
+    return prefix;
   }
   json LoadReport(const RunResult& run) {
     EXPECT_FALSE(run.out.empty()) << run.err;
@@ -751,50 +772,108 @@ TEST_P(ServiceTest, RepliesGoOnTheWireOnlyToTheRequestersPartition) {
   EXPECT_NE(a_writers[0], b_writers[0]);
 }
 
+// A requester whose reply reader is not there (yet): it sends from a participant whose only
+// reply reader lives in another client's partition ("elsewhere"), so the service's reply writer
+// for the client ids it sends as matches nothing of it until Listen() creates a reply reader in
+// that client's partition. Models the lost-reply race (the reader matches after the reply is
+// ready) and a client that sent its requests and vanished or never listened.
+class LateRequester {
+ public:
+  using Clock = std::chrono::steady_clock;
+  LateRequester(const dds::DdsOptions& options, std::string target_instance)
+      : target_instance_(std::move(target_instance)) {
+    auto participant = dds::Participant::Create(options, "late");
+    EXPECT_TRUE(participant.ok()) << participant.status().ToString();
+    if (!participant.ok()) return;
+    participant_ = std::move(*participant);
+    elsewhere_ = participant_->CreateSubscriber(dds::ClientPartition("elsewhere"));
+    auto sender =
+        dds::MakeClientEndpoint(*participant_, "test_sleep", "elsewhere", elsewhere_, [] {});
+    EXPECT_TRUE(sender.ok()) << sender.status().ToString();
+    if (sender.ok()) sender_ = std::move(*sender);
+  }
+  ~LateRequester() {
+    receiver_.reset();
+    sender_.reset();
+    if (participant_ == nullptr) return;
+    if (mine_ != nullptr) participant_->DeleteSubscriber(mine_);
+    participant_->DeleteSubscriber(elsewhere_);
+  }
+  // True once its request writer has matched the service participant `service_prefix`.
+  bool WaitForService(const eprosima::fastrtps::rtps::GuidPrefix_t& service_prefix) {
+    return sender_ != nullptr &&
+           WaitUntil([&] { return sender_->request_matches().HasPrefix(service_prefix); }, 10s);
+  }
+  bool Send(const std::string& client_id, std::uint64_t request_id, const json& request) {
+    idl::RequestHeader header;
+    header.client_id(client_id);
+    header.request_id(request_id);
+    header.target_instance(target_instance_);
+    header.kind("test_sleep");
+    header.attempt(1);
+    return sender_ != nullptr && sender_->SendRequest(header, request).ok();
+  }
+  // Creates the reply reader in `client_id`'s partition (once); returns when it began.
+  Clock::time_point Listen(const std::string& client_id) {
+    const Clock::time_point began = Clock::now();
+    mine_ = participant_->CreateSubscriber(dds::ClientPartition(client_id));
+    auto receiver = dds::MakeClientEndpoint(*participant_, "test_sleep", client_id, mine_, [this] {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (!first_reply_at_) first_reply_at_ = Clock::now();
+    });
+    EXPECT_TRUE(receiver.ok()) << receiver.status().ToString();
+    if (receiver.ok()) receiver_ = std::move(*receiver);
+    return began;
+  }
+  bool TakeReply(dds::ReceivedReply* reply, std::chrono::milliseconds timeout) {
+    return receiver_ != nullptr && WaitUntil([&] { return receiver_->TakeReply(reply); }, timeout);
+  }
+  // When the first reply reached the reader (its listener), if one did.
+  std::optional<Clock::time_point> first_reply_at() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return first_reply_at_;
+  }
+
+ private:
+  std::string target_instance_;
+  std::unique_ptr<dds::Participant> participant_;
+  eprosima::fastdds::dds::Subscriber* elsewhere_ = nullptr;
+  eprosima::fastdds::dds::Subscriber* mine_ = nullptr;
+  std::unique_ptr<dds::ClientEndpoint> sender_;
+  std::unique_ptr<dds::ClientEndpoint> receiver_;
+  mutable std::mutex mutex_;
+  std::optional<Clock::time_point> first_reply_at_;
+};
+
+std::size_t Occurrences(const std::string& text, const std::string& needle) {
+  std::size_t count = 0;
+  for (auto at = text.find(needle); at != std::string::npos; at = text.find(needle, at + 1)) {
+    ++count;
+  }
+  return count;
+}
+
 // The lost-reply race with a per-client writer: the requester's reply reader matches only after
-// the reply is ready (here: the reader is created a second after the request, well past the
-// service's --reply-match-timeout-s 0.2). The reply is held and delivered once it matches.
+// the reply is ready (here: the reader is created half a second after the reply was held). The
+// reply is held, not written into the void, and delivered once, when the reader matches.
 TEST_P(ServiceTest, ReplyReadyBeforeTheRequesterMatchedIsHeldAndDeliveredOnMatch) {
-  Process daemon = StartDaemon(kTestDaemon, "svc", {"--reply-match-timeout-s", "0.2"});
-  dds::DdsOptions options;
-  options.domain = TestDomain();
-  options.profile = profile();
-  options.profiles_file = std::string(RDESIGN_SOURCE_DIR) + "/deploy/rdesign-dds-profiles.xml";
-  auto participant = dds::Participant::Create(options, "late");
-  ASSERT_TRUE(participant.ok()) << participant.status().ToString();
-  const std::string client_id = "late-" + std::to_string(getpid());
-  // Sends with an endpoint whose reply reader is in another client's partition: nothing of
-  // client_id's can reach this participant yet.
-  auto* elsewhere = (*participant)->CreateSubscriber(dds::ClientPartition("elsewhere"));
-  auto sender = dds::MakeClientEndpoint(**participant, "test_sleep", "elsewhere", elsewhere, [] {});
-  ASSERT_TRUE(sender.ok()) << sender.status().ToString();
+  Process daemon = StartDaemon(kTestDaemon, "svc");
   auto watcher = Client();
-  auto status = StatusOf(*watcher, "svc");
-  ASSERT_TRUE(status);
-  eprosima::fastrtps::rtps::GuidPrefix_t service_prefix;
-  ASSERT_TRUE(dds::PrefixFromString(status->participant_guid_prefix(), &service_prefix));
-  ASSERT_TRUE(
-      WaitUntil([&] { return (*sender)->request_matches().HasPrefix(service_prefix); }, 10s));
-  idl::RequestHeader header;
-  header.client_id(client_id);
-  header.request_id(42);
-  header.target_instance("svc");
-  header.kind("test_sleep");
-  header.attempt(1);
-  ASSERT_TRUE((*sender)->SendRequest(header, Sleep(3, 0)).ok());
+  const auto service_prefix = ServicePrefix(*watcher, "svc");
+  ASSERT_TRUE(service_prefix);
+  LateRequester late(TestDds(), "svc");
+  ASSERT_TRUE(late.WaitForService(*service_prefix));
+  const std::string client_id = "late-" + std::to_string(getpid());
+  ASSERT_TRUE(late.Send(client_id, 42, Sleep(3, 0)));
   ASSERT_TRUE(
       WaitUntil([&] { return daemon.Log().find("event=reply_held") != std::string::npos; }, 10s))
       << daemon.Log();
   std::this_thread::sleep_for(500ms);
 
   // Now the requester's reply reader (same participant, client_id's partition) appears.
-  auto* mine = (*participant)->CreateSubscriber(dds::ClientPartition(client_id));
-  std::atomic<int> arrived{0};
-  auto receiver =
-      dds::MakeClientEndpoint(**participant, "test_sleep", client_id, mine, [&] { ++arrived; });
-  ASSERT_TRUE(receiver.ok()) << receiver.status().ToString();
+  late.Listen(client_id);
   dds::ReceivedReply reply;
-  ASSERT_TRUE(WaitUntil([&] { return (*receiver)->TakeReply(&reply); }, 10s)) << daemon.Log();
+  ASSERT_TRUE(late.TakeReply(&reply, 10s)) << daemon.Log();
   EXPECT_EQ(reply.header.request_id(), 42u);
   EXPECT_EQ(reply.header.client_id(), client_id);
   ASSERT_EQ(reply.header.status(), idl::STATUS_OK) << reply.header.message();
@@ -802,10 +881,99 @@ TEST_P(ServiceTest, ReplyReadyBeforeTheRequesterMatchedIsHeldAndDeliveredOnMatch
   EXPECT_EQ(WithoutTimings(*reply.result).dump(),
             WithoutTimings(*TestSleepKind().run(Sleep(3, 0), RunControl())).dump());
   EXPECT_NE(daemon.Log().find("event=held_reply_written client=" + client_id), std::string::npos);
-  receiver->reset();
-  sender->reset();
-  (*participant)->DeleteSubscriber(mine);
-  (*participant)->DeleteSubscriber(elsewhere);
+  // One reply per request: the held one is not written again (by the backstop, say).
+  std::this_thread::sleep_for(600ms);  // past two status ticks (200 ms)
+  EXPECT_FALSE(late.TakeReply(&reply, 0ms));
+  EXPECT_EQ(Occurrences(daemon.Log(), "event=held_reply_written client=" + client_id), 1u);
+}
+
+// A held reply is written by its writer's match event (the routes' flusher thread), not by the
+// status loop's backstop: with the longest status period (1.5 s) it reaches the requester's
+// new reader well within a period, and the log names the match as what wrote it. Three
+// requesters, so that a backstop tick cannot pass the test by chance.
+TEST_P(ServiceTest, HeldReplyIsWrittenTheMomentTheRequesterMatchesNotAtTheNextStatusTick) {
+  Process daemon = StartDaemon(kTestDaemon, "svc", {"--status-period-ms", "1500"});
+  auto watcher = Client();
+  const auto service_prefix = ServicePrefix(*watcher, "svc");
+  ASSERT_TRUE(service_prefix);
+  for (int i = 0; i < 3; ++i) {
+    SCOPED_TRACE(i);
+    LateRequester late(TestDds(), "svc");
+    ASSERT_TRUE(late.WaitForService(*service_prefix));
+    const std::string client_id = "prompt-" + std::to_string(getpid()) + "-" + std::to_string(i);
+    ASSERT_TRUE(late.Send(client_id, 50 + i, Sleep(i, 0)));
+    ASSERT_TRUE(WaitUntil(
+        [&] {
+          return daemon.Log().find("event=reply_held kind=test_sleep client=" + client_id) !=
+                 std::string::npos;
+        },
+        10s))
+        << daemon.Log();
+    const auto listening = late.Listen(client_id);
+    dds::ReceivedReply reply;
+    ASSERT_TRUE(late.TakeReply(&reply, 10s)) << daemon.Log();
+    EXPECT_EQ(reply.header.request_id(), static_cast<std::uint64_t>(50 + i));
+    ASSERT_TRUE(late.first_reply_at());
+    const auto delay = *late.first_reply_at() - listening;
+    RecordProperty("delay_ms_" + std::to_string(i),
+                   std::to_string(std::chrono::duration<double, std::milli>(delay).count()));
+    EXPECT_LT(delay, 500ms) << std::chrono::duration<double, std::milli>(delay).count() << " ms";
+    EXPECT_NE(daemon.Log().find("event=held_reply_written client=" + client_id +
+                                " request=" + std::to_string(50 + i) + " trigger=match"),
+              std::string::npos)
+        << daemon.Log();
+  }
+}
+
+// A client that sends requests and never listens (its reply reader never matches the writer)
+// costs no worker more than computing them: with one worker, three such requests do not delay
+// a healthy client's request queued behind them. (Before, each held the worker for the 5 s
+// match wait: >= 15 s.)
+TEST_P(ServiceTest, RequestsWhoseRequesterNeverMatchesDoNotDelayAnotherClientsReply) {
+  Process daemon = StartDaemon(kTestDaemon, "svc", {"--workers", "1"});
+  auto healthy = Client();
+  ASSERT_TRUE(healthy->WaitForInstance("test_sleep", 15s));
+  ASSERT_TRUE(healthy->Call("test_sleep", Sleep(1, 0)).status.ok());  // its route is matched
+  const auto service_prefix = ServicePrefix(*healthy, "svc");
+  ASSERT_TRUE(service_prefix);
+  LateRequester orphans(TestDds(), "svc");
+  ASSERT_TRUE(orphans.WaitForService(*service_prefix));
+  constexpr int kOrphans = 3;
+  const auto start = std::chrono::steady_clock::now();
+  for (int i = 0; i < kOrphans; ++i) {
+    ASSERT_TRUE(orphans.Send("orphan-" + std::to_string(getpid()) + "-" + std::to_string(i),
+                             100 + i, Sleep(i, 0)));
+  }
+  // All orphaned requests are in before the healthy one, so it queues behind them.
+  ASSERT_TRUE(
+      StatusOf(*healthy, "svc", [](const auto& s) { return s.received() >= 1 + kOrphans; }));
+  const client::CallResult reply = healthy->Call("test_sleep", Sleep(7, 0));
+  const auto elapsed = std::chrono::steady_clock::now() - start;
+  RecordProperty("elapsed_ms",
+                 std::to_string(std::chrono::duration<double, std::milli>(elapsed).count()));
+  ASSERT_TRUE(reply.status.ok()) << reply.status.ToString();
+  EXPECT_EQ(reply.result["doubled"], 14.0);
+  EXPECT_LT(elapsed, 2s) << std::chrono::duration<double>(elapsed).count() << " s";
+  // The orphans were computed and their replies held, none written into the void.
+  EXPECT_TRUE(WaitUntil(
+      [&] {
+        return Occurrences(daemon.Log(), "event=reply_held kind=test_sleep client=orphan-") ==
+               static_cast<std::size_t>(kOrphans);
+      },
+      5s))
+      << daemon.Log();
+  EXPECT_EQ(daemon.Log().find("event=held_reply_written client=orphan-"), std::string::npos);
+}
+
+// --reply-match-timeout-s (a worker's wait for the match) is gone: giving it is an error that
+// names it, not a value silently ignored.
+TEST(RdesigndFlags, TheRemovedReplyMatchTimeoutIsRefusedNamingTheFlag) {
+  const RunResult run =
+      rdesign::testing::Run({kTestDaemon, "--reply-match-timeout-s", "5"},
+                            {{"RDESIGN_DOMAIN", std::to_string(TestDomain())}}, 10s);
+  EXPECT_NE(run.exit_code, 0);
+  EXPECT_NE(run.err.find("--reply-match-timeout-s"), std::string::npos) << run.err;
+  EXPECT_NE(run.err.find("removed"), std::string::npos) << run.err;
 }
 
 TEST(ClientId, OnlyPartitionSafeCharactersAreAccepted) {
