@@ -136,3 +136,69 @@ netns_kill_host() {
 netns_link() {
   ip -n "$(netns_name "$1")" link set "${NETNS_IF[$1]}" "$2"
 }
+
+# netns_udp_peers_profile PROFILE HOST... : prints a Fast DDS profiles document whose participant
+# PROFILE uses UDP only and discovers the HOSTs by initial peers. UDP only, because the namespaces
+# share /dev/shm: with the builtin shared-memory transport an exchange between two "hosts" could
+# bypass their link (and a capture of it).
+netns_udp_peers_profile() {
+  local profile=$1 host
+  shift
+  cat <<XML
+<?xml version="1.0" encoding="UTF-8"?>
+<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"><profiles>
+  <transport_descriptors><transport_descriptor>
+    <transport_id>netns_udp</transport_id><type>UDPv4</type>
+  </transport_descriptor></transport_descriptors>
+  <participant profile_name="$profile"><rtps>
+    <userTransports><transport_id>netns_udp</transport_id></userTransports>
+    <useBuiltinTransports>false</useBuiltinTransports>
+    <builtin><initialPeersList>
+$(for host in "$@"; do echo "      <locator><udpv4><address>$(netns_addr "$host")</address></udpv4></locator>"; done)
+    </initialPeersList></builtin>
+  </rtps></participant>
+</profiles></dds>
+XML
+}
+
+# Packet captures of a host's link (tcpdump). In libpcap's immediate mode: without it, packets
+# wait in the kernel's ring buffer until a block fills or times out, and those still there when
+# tcpdump stops are never written (seen: "0 packets captured, 94 packets received by filter"
+# for a short exchange, so a secured capture held 0 packets in a CI run).
+#
+# netns_capture_start HOST PCAP : starts capturing HOST's link into PCAP and returns once tcpdump
+# says it is listening (non-zero, with tcpdump's message on stderr, if it does not within 10 s).
+netns_capture_start() {
+  local host=$1 pcap=$2 tries
+  # Not through netns_exec in a subshell: $! must be tcpdump itself (ip netns exec execs it),
+  # so that netns_capture_stop's signal reaches it and its wait returns.
+  ip netns exec "$(netns_name "$host")" tcpdump -i "$(netns_if "$host")" --immediate-mode -U -s 0 \
+    -w "$pcap" 2>"$pcap.err" &
+  NETNS_CAPTURE_PID=$!
+  for ((tries = 0; tries < 200; tries++)); do
+    grep -q "listening on" "$pcap.err" 2>/dev/null && return 0
+    kill -0 "$NETNS_CAPTURE_PID" 2>/dev/null || break
+    sleep 0.05
+  done
+  netns_log "tcpdump did not start listening on $host: $(tr '\n' ' ' <"$pcap.err")"
+  return 1
+}
+
+# netns_capture_stop PCAP : stops the capture and prints tcpdump's summary; non-zero when tcpdump
+# did not write every packet its filter received (an incomplete capture proves nothing).
+netns_capture_stop() {
+  local pcap=$1 captured received
+  sleep 0.5
+  kill -TERM "$NETNS_CAPTURE_PID" 2>/dev/null
+  wait "$NETNS_CAPTURE_PID" 2>/dev/null
+  captured=$(sed -n 's/^\([0-9]*\) packets\? captured.*/\1/p' "$pcap.err")
+  received=$(sed -n 's/^\([0-9]*\) packets\? received by filter.*/\1/p' "$pcap.err")
+  echo "capture $(basename "$pcap"): ${captured:-?} packets written, ${received:-?} received by the filter"
+  [[ -n $captured && $captured == "$received" ]]
+}
+
+# netns_capture_udp_packets PCAP HOST HOST : the UDP datagrams between the two hosts in PCAP (ARP
+# and IPv6 chatter are not the exchange).
+netns_capture_udp_packets() {
+  tcpdump -n -r "$1" "udp and host $(netns_addr "$2") and host $(netns_addr "$3")" 2>/dev/null | wc -l
+}

@@ -55,31 +55,15 @@ run_pair() {
   SUB_RC=$?
 }
 
-capture_start() {  # file
-  netns_exec cli tcpdump -i "$(netns_if cli)" -U -s 0 -w "$1" 2>/dev/null &
-  CAPTURE_PID=$!
-  sleep 1
-}
-capture_stop() {
-  sleep 0.5
-  kill "$CAPTURE_PID" 2>/dev/null
-  wait "$CAPTURE_PID" 2>/dev/null
-}
+capture_start() { netns_capture_start cli "$1" || fail "no capture: tcpdump did not start"; }
+capture_stop() { netns_capture_stop "$1" || fail "incomplete capture $(basename "$1")"; }
 
 # 1. Control: without security the plaintext is visible on the wire (the unsecured pair also
 # discovers by initial peers: deploy/multi-host/single-host.xml-like peers list, written here).
-cat >"$WORK/plain.xml" <<XML
-<?xml version="1.0" encoding="UTF-8"?>
-<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"><profiles>
-  <participant profile_name="plain_peers"><rtps><builtin><initialPeersList>
-    <locator><udpv4><address>$(netns_addr svc)</address></udpv4></locator>
-    <locator><udpv4><address>$(netns_addr cli)</address></udpv4></locator>
-  </initialPeersList></builtin></rtps></participant>
-</profiles></dds>
-XML
+netns_udp_peers_profile plain_peers svc cli >"$WORK/plain.xml"
 capture_start "$WORK/plain.pcap"
 run_pair plain --xml "$WORK/plain.xml" --profile plain_peers -- --xml "$WORK/plain.xml" --profile plain_peers
-capture_stop
+capture_stop "$WORK/plain.pcap"
 if [[ $SUB_RC -eq 0 && $PUB_RC -eq 0 ]] && grep -a -q "$SECRET" "$WORK/plain.pcap"; then
   pass "control: unsecured exchange delivered, plaintext visible in the capture"
 else
@@ -90,8 +74,8 @@ fi
 capture_start "$WORK/secure.pcap"
 run_pair secure --xml "$PKI/secure-service.xml" --profile rdesign_secure_service -- \
   --xml "$PKI/secure-client.xml" --profile rdesign_secure_client
-capture_stop
-packets=$(tcpdump -r "$WORK/secure.pcap" 2>/dev/null | wc -l)
+capture_stop "$WORK/secure.pcap"
+packets=$(netns_capture_udp_packets "$WORK/secure.pcap" svc cli)
 if [[ $SUB_RC -eq 0 && $PUB_RC -eq 0 ]]; then
   pass "secured client reaches the secured service"
 else

@@ -28,16 +28,8 @@ trap 'netns_cleanup; rm -rf "$WORK"' EXIT
 PKI=$WORK/pki
 RDESIGN_SEC_PEERS="$(netns_addr svc) $(netns_addr cli)" \
   bash "$SRC/deploy/security/make-pki.sh" "$PKI" --with-test-identities >/dev/null || exit 1
-# Unsecured control profile with the same initial peers.
-cat >"$WORK/plain.xml" <<XML
-<?xml version="1.0" encoding="UTF-8"?>
-<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"><profiles>
-  <participant profile_name="plain_peers"><rtps><builtin><initialPeersList>
-    <locator><udpv4><address>$(netns_addr svc)</address></udpv4></locator>
-    <locator><udpv4><address>$(netns_addr cli)</address></udpv4></locator>
-  </initialPeersList></builtin></rtps></participant>
-</profiles></dds>
-XML
+# Unsecured control profile: the same initial peers, UDP only like the secured profiles.
+netns_udp_peers_profile plain_peers svc cli >"$WORK/plain.xml"
 export RDESIGN_DOMAIN=0
 FAILURES=0
 ok() { echo "ok: $*"; }
@@ -58,50 +50,40 @@ client_load() {  # name profile-xml profile [extra]
     --clients 1 --requests 5 --request "test_spin=$WORK/spin.json" --output "$WORK/$name.json" "$@" \
     >"$WORK/$name.out" 2>"$WORK/$name.err"
 }
-capture_start() {
-  netns_exec cli tcpdump -i "$(netns_if cli)" -U -s 0 -w "$1" 2>/dev/null &
-  CAPTURE_PID=$!
-  sleep 1
-}
-capture_stop() { sleep 0.5; kill "$CAPTURE_PID" 2>/dev/null; wait "$CAPTURE_PID" 2>/dev/null; }
+capture_start() { netns_capture_start cli "$1" || bad "no capture: tcpdump did not start"; }
+capture_stop() { netns_capture_stop "$1" || bad "incomplete capture $(basename "$1")"; }
+capture_udp_packets() { netns_capture_udp_packets "$1" svc cli; }
 
 # Control: the same exchange without security shows the plaintext.
 start_service plain "$WORK/plain.xml" plain_peers
 capture_start "$WORK/plain.pcap"
 client_load plain "$WORK/plain.xml" plain_peers --failover-timeout 15
-capture_stop
+capture_stop "$WORK/plain.pcap"
 stop_service
-# When the control capture holds no packet at all, the exchange did not cross the captured link
-# (seen on a machine whose /dev/shm held thousands of stale Fast DDS segments): the capture checks
-# are then inconclusive, and say so, instead of claiming anything about the wire.
-plain_packets=$(tcpdump -r "$WORK/plain.pcap" 2>/dev/null | wc -l)
-CAPTURE_CONCLUSIVE=1
+# Both ends are UDP only and on different hosts, so an answered exchange crossed the captured
+# link: a control capture without the plaintext is a failure of the capture, not inconclusive.
+plain_packets=$(capture_udp_packets "$WORK/plain.pcap")
 if [[ $(jq -r .ok "$WORK/plain.json" 2>/dev/null) != 5 ]]; then
   bad "control run: $(cat "$WORK/plain.json" 2>/dev/null) / not answered"
-elif ((plain_packets == 0)); then
-  CAPTURE_CONCLUSIVE=0
-  echo "INCONCLUSIVE: control run answered but its capture on $(netns_if cli) holds 0 packets; capture checks skipped"
 elif grep -a -q "test_spin" "$WORK/plain.pcap"; then
-  ok "control: unsecured run answered, \"test_spin\" readable in its capture"
+  ok "control: unsecured run answered, \"test_spin\" readable in its capture ($plain_packets UDP packets)"
 else
-  bad "control run: $plain_packets packets captured but plaintext not found"
+  bad "control run: $plain_packets UDP packets captured but plaintext not found"
 fi
 
 # 1. Secured service, secured client.
 start_service secure "$PKI/secure-service.xml" rdesign_secure_service
 capture_start "$WORK/secure.pcap"
 client_load secure "$PKI/secure-client.xml" rdesign_secure_client --failover-timeout 20
-capture_stop
+capture_stop "$WORK/secure.pcap"
 okc=$(jq -r .ok "$WORK/secure.json" 2>/dev/null)
 [[ $okc == 5 ]] && ok "secured client answered by the secured service (5/5)" \
   || { bad "secured client: $(cat "$WORK/secure.json" "$WORK/secure.err" 2>/dev/null | tail -5)"; }
-packets=$(tcpdump -r "$WORK/secure.pcap" 2>/dev/null | wc -l)
-if ((CAPTURE_CONCLUSIVE == 0)); then
-  echo "INCONCLUSIVE: secured capture not checked ($packets packets)"
-elif ((packets > 20)) && ! grep -a -q "test_spin" "$WORK/secure.pcap"; then
-  ok "secured capture: $packets packets, no \"test_spin\" plaintext"
+packets=$(capture_udp_packets "$WORK/secure.pcap")
+if ((packets > 20)) && ! grep -a -q "test_spin" "$WORK/secure.pcap"; then
+  ok "secured capture: $packets UDP packets between the hosts, no \"test_spin\" plaintext"
 else
-  bad "secured capture: $packets packets, plaintext present or nothing captured"
+  bad "secured capture: $packets UDP packets, plaintext present or nothing captured"
 fi
 if [[ -f $SRC/examples/weighting_paper.request.json ]]; then
   FASTRTPS_DEFAULT_PROFILES_FILE=$PKI/secure-client.xml netns_exec cli timeout 180 "$CLI" weighting \
