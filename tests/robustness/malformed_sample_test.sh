@@ -7,15 +7,10 @@
 set -uo pipefail
 BIN=$1 TBIN=$2 SRC=$3
 DAEMON=$TBIN/rdesignd-scale PROBE=$TBIN/dds_probe LOAD=$BIN/rdesign-load
-for exe in "$DAEMON" "$PROBE" "$LOAD"; do [[ -x $exe ]] || { echo "SKIP: $exe not built"; exit 77; }; done
-WORK=$(mktemp -d)
+source "$(dirname "$0")/../lib/checks.sh"
+checks_require_executables "$DAEMON" "$PROBE" "$LOAD"
+checks_local_work
 export RDESIGN_DOMAIN=$((20 + $$ % 50))
-DAEMON_PID=""
-cleanup() { [[ -n $DAEMON_PID ]] && kill -KILL "$DAEMON_PID" 2>/dev/null; rm -rf "$WORK"; }
-trap cleanup EXIT
-FAILURES=0
-ok() { echo "ok: $*"; }
-bad() { echo "FAIL: $*"; FAILURES=$((FAILURES + 1)); }
 "$DAEMON" --instance-id wire --workers 1 --log-level info >"$WORK/daemon.log" 2>&1 &
 DAEMON_PID=$!
 sleep 1.5
@@ -38,5 +33,4 @@ timeout 60 "$LOAD" --clients 1 --requests 3 --timeout 20 --request "test_spin=$W
   --output "$WORK/after.json" >/dev/null 2>"$WORK/load.err"
 [[ $(jq -r .ok "$WORK/after.json" 2>/dev/null) == 3 ]] && ok "still serving: 3/3 well-formed requests OK" \
   || bad "after the malformed samples: $(cat "$WORK/after.json" "$WORK/load.err" 2>/dev/null | tail -3)"
-((FAILURES == 0)) || { tail "$WORK/daemon.log"; echo "malformed_sample_test: $FAILURES failure(s)"; exit 1; }
-echo "malformed_sample_test: all checks passed"
+checks_finish malformed_sample_test tail "$WORK/daemon.log"

@@ -10,9 +10,7 @@ PROBE=$2
 RDESIGND=${3:-}
 WORK=$(mktemp -d)
 trap 'rm -rf "$WORK"' EXIT
-FAILURES=0
-ok() { echo "ok: $*"; }
-bad() { echo "FAIL: $*"; FAILURES=$((FAILURES + 1)); }
+source "$(dirname "$0")/../lib/checks.sh"
 
 # systemd unit (ExecStart pointed at a binary that exists here, the rest verbatim).
 if command -v systemd-analyze >/dev/null; then
@@ -85,5 +83,4 @@ while read -r -a words; do
 done < <(sed -e ':a' -e '/\\$/N; s/\\\n//; ta' "$CF" | grep '^COPY ')
 ((missing == 0)) && ok "Containerfile COPY sources exist" || bad "Containerfile COPY sources"
 
-((FAILURES == 0)) || { echo "deploy_files_test: $FAILURES failure(s)"; exit 1; }
-echo "deploy_files_test: all checks passed"
+checks_finish deploy_files_test

@@ -11,15 +11,10 @@ set -uo pipefail
 BIN=$1 TBIN=$2
 DAEMON=$TBIN/rdesignd-scale
 LOAD=$BIN/rdesign-load
-for exe in "$DAEMON" "$LOAD"; do [[ -x $exe ]] || { echo "SKIP: $exe not built"; exit 77; }; done
-WORK=$(mktemp -d)
+source "$(dirname "$0")/../lib/checks.sh"
+checks_require_executables "$DAEMON" "$LOAD"
+checks_local_work
 export RDESIGN_DOMAIN=$((80 + $$ % 60))
-DAEMON_PID=""
-cleanup() { [[ -n $DAEMON_PID ]] && kill -KILL "$DAEMON_PID" 2>/dev/null; rm -rf "$WORK"; }
-trap cleanup EXIT
-FAILURES=0
-ok() { echo "ok: $*"; }
-bad() { echo "FAIL: $*"; FAILURES=$((FAILURES + 1)); }
 "$DAEMON" --instance-id flood --workers 1 --queue-capacity 4 --log-level warn ${RDESIGN_FLOOD_DAEMON_ARGS:-} \
   >"$WORK/daemon.log" 2>&1 &
 DAEMON_PID=$!
@@ -51,5 +46,5 @@ elif [[ ${RDESIGN_FLOOD_STRICT:-1} == 1 ]]; then
 else
   echo "NOT MET: the polite client was served $pok/$ps during the flood: rdesignd has one FIFO queue, no per-client admission (notes/requests-from-issue6.md #7); RDESIGN_FLOOD_STRICT=1 makes this a failure"
 fi
-((FAILURES == 0)) || { cat "$WORK/flood.err" "$WORK/polite.err"; tail "$WORK/daemon.log"; echo "flood_test: $FAILURES failure(s)"; exit 1; }
-echo "flood_test: all checks passed"
+flood_logs() { cat "$WORK/flood.err" "$WORK/polite.err"; tail "$WORK/daemon.log"; }
+checks_finish flood_test flood_logs

@@ -1,7 +1,8 @@
 # Sourced by the scale-out tests (scaleout_test.sh, scaling_ratio_test.sh): the five hosts they
 # share (a primary and a backup discovery server ds1/ds2, service hosts svc1/svc2, a client host
 # cli; network namespaces from tests/netns/netns.sh, multicast off), the discovery-server client
-# profile, and the pass/fail/report helpers. Expects BIN, TBIN, SRC and HERE to be set.
+# profile, and the report helper (ok/bad come from tests/lib/checks.sh). Expects BIN, TBIN, SRC
+# and HERE to be set.
 # REPORT_PREFIX names the "prefix: key=value" lines; SCALEOUT_EXIT_HOOK runs first on exit.
 
 source "$HERE/../netns/netns.sh"
@@ -32,10 +33,8 @@ scaleout_make_hosts() {
   export RDESIGN_DOMAIN=0
 }
 
-FAILURES=0
+source "$HERE/../lib/checks.sh"
 REPORT=()
-ok() { echo "ok: $*"; }
-bad() { echo "FAIL: $*"; FAILURES=$((FAILURES + 1)); }
 report() { echo "$REPORT_PREFIX: $1=$2"; REPORT+=("\"$1\": $2"); }
 
 start_server() {  # host profile; the BACKUP server's database file lives in WORK/<host>/

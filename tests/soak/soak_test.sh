@@ -11,17 +11,12 @@ set -uo pipefail
 BIN=$1 TBIN=$2 SRC=$3
 DAEMON=$TBIN/rdesignd-scale
 LOAD=$BIN/rdesign-load
-for exe in "$DAEMON" "$LOAD"; do [[ -x $exe ]] || { echo "SKIP: $exe not built"; exit 77; }; done
+source "$(dirname "$0")/../lib/checks.sh"
+checks_require_executables "$DAEMON" "$LOAD"
 SECONDS_TOTAL=${RDESIGN_SOAK_SECONDS:-45}
 MAX_GROWTH_MB=${RDESIGN_SOAK_MAX_GROWTH_MB:-24}
-WORK=$(mktemp -d)
+checks_local_work
 export RDESIGN_DOMAIN=$((150 + $$ % 80))   # away from the other tests' domains
-DAEMON_PID=""
-cleanup() { [[ -n $DAEMON_PID ]] && kill -KILL "$DAEMON_PID" 2>/dev/null; rm -rf "$WORK"; }
-trap cleanup EXIT
-FAILURES=0
-ok() { echo "ok: $*"; }
-bad() { echo "FAIL: $*"; FAILURES=$((FAILURES + 1)); }
 
 "$DAEMON" --instance-id soak --workers 2 --queue-capacity 256 --log-level warn >"$WORK/daemon.log" 2>&1 &
 DAEMON_PID=$!
@@ -82,5 +77,4 @@ if ((n < 4)); then bad "too few RSS samples ($n)"; else
   ((growth_kb < MAX_GROWTH_MB * 1024)) && ok "resident memory flat after warm-up (+$((growth_kb / 1024)) MiB < $MAX_GROWTH_MB MiB)" \
     || bad "resident memory grew $((growth_kb / 1024)) MiB after warm-up"
 fi
-((FAILURES == 0)) || { tail -20 "$WORK/daemon.log"; echo "soak_test: $FAILURES failure(s)"; exit 1; }
-echo "soak_test: all checks passed"
+checks_finish soak_test tail -20 "$WORK/daemon.log"
