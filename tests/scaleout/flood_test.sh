@@ -34,9 +34,9 @@ echo "flood: polite requests=$ps ok=$pok resource_exhausted=$pre lost=$plost"
 ((fre > 0)) && ok "the flooder got RESOURCE_EXHAUSTED ($fre of $fs)" || bad "the flooder never got RESOURCE_EXHAUSTED"
 [[ $flost == 0 && $plost == 0 ]] && ok "no request lost (every refusal is a reply)" || bad "lost: flooder $flost, polite $plost"
 kill -0 "$DAEMON_PID" 2>/dev/null && ok "rdesignd alive after the flood" || bad "rdesignd died"
-# The polite client is always answered (OK or RESOURCE_EXHAUSTED, never silence). Being
-# *served* while the flood lasts needs per-client admission in rdesignd (one FIFO queue today):
-# checked with RDESIGN_FLOOD_STRICT=1, reported otherwise.
+# The polite client is always answered (OK or RESOURCE_EXHAUSTED, never silence), and served
+# while the flood lasts, thanks to rdesignd's per-client admission (a client may have at most
+# --max-queued-per-client requests queued or running, default a quarter of the queue). RDESIGN_FLOOD_STRICT=0 reports a miss instead of failing.
 ((pok + pre == ps)) && ok "the polite client got a reply to each request ($pok OK, $pre RESOURCE_EXHAUSTED)" \
   || bad "polite client: $pok OK + $pre RESOURCE_EXHAUSTED != $ps"
 if [[ $pok == "$ps" ]]; then
@@ -44,7 +44,7 @@ if [[ $pok == "$ps" ]]; then
 elif [[ ${RDESIGN_FLOOD_STRICT:-1} == 1 ]]; then
   bad "the polite client was not fully served during the flood ($pok/$ps OK)"
 else
-  echo "NOT MET: the polite client was served $pok/$ps during the flood: rdesignd has one FIFO queue, no per-client admission (notes/requests-from-issue6.md #7); RDESIGN_FLOOD_STRICT=1 makes this a failure"
+  echo "NOT MET: the polite client was served $pok/$ps during the flood (RDESIGN_FLOOD_STRICT=0)"
 fi
 flood_logs() { cat "$WORK/flood.err" "$WORK/polite.err"; tail "$WORK/daemon.log"; }
 checks_finish flood_test flood_logs
