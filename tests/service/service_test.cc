@@ -1069,6 +1069,94 @@ TEST(ClientRoutes, EvictOnlyUnheldAcknowledgedRoutesLeastRecentlyUsedFirst) {
   endpoint->reset();
 }
 
+// The routes' flusher in one process, no daemon: a reply held for a requester is written as
+// soon as the writer matches that requester's reader (the match event; no status loop runs
+// here), and exactly once. And a writer made while the requester's reader is already known
+// matches from inside create_datawriter, under the route's lock: the listener only signals,
+// so this neither deadlocks nor loses the reply.
+TEST(ClientRoutes, HeldReplyIsWrittenByTheFlusherTheMomentTheWriterMatchesTheRequester) {
+  dds::DdsOptions options;
+  options.domain = TestDomain();
+  options.profile = "rdesign_udp";
+  options.profiles_file = std::string(RDESIGN_SOURCE_DIR) + "/deploy/rdesign-dds-profiles.xml";
+  auto service = dds::Participant::Create(options, "routes-service");
+  auto requester = dds::Participant::Create(options, "routes-requester");
+  ASSERT_TRUE(service.ok() && requester.ok());
+  std::mutex discovered_mutex;
+  std::set<std::string> discovered;  // reply partitions of readers the service discovered
+  (*service)->SetReaderDiscovered(
+      [&](const std::string&, const std::vector<std::string>& partitions) {
+        std::lock_guard<std::mutex> lock(discovered_mutex);
+        discovered.insert(partitions.begin(), partitions.end());
+      });
+  auto endpoint = dds::MakeServerEndpoint(**service, "test_sleep", "routes-flusher", [] {});
+  ASSERT_TRUE(endpoint.ok()) << endpoint.status().ToString();
+  const auto requester_prefix = (*requester)->get()->guid().guidPrefix;
+  std::vector<eprosima::fastdds::dds::Subscriber*> subscribers;
+  auto reader_for = [&](const std::string& client_id) {
+    subscribers.push_back((*requester)->CreateSubscriber(dds::ClientPartition(client_id)));
+    auto reader =
+        dds::MakeClientEndpoint(**requester, "test_sleep", client_id, subscribers.back(), [] {});
+    EXPECT_TRUE(reader.ok()) << reader.status().ToString();
+    return reader.ok() ? std::move(*reader) : nullptr;
+  };
+  auto header_for = [](const std::string& client_id, std::uint64_t request_id) {
+    idl::ReplyHeader header;
+    header.client_id(client_id);
+    header.request_id(request_id);
+    header.status(idl::STATUS_OK);
+    return header;
+  };
+  const json result = *TestSleepKind().run(Sleep(5, 0), RunControl());
+  {
+    dds::ClientRoutes routes(**service, 8, std::chrono::hours(1), std::chrono::hours(1), nullptr);
+    // 1. The writer exists, the requester's reader does not: held, then written on the match.
+    auto late = routes.Get("late");
+    ASSERT_TRUE(late.ok());
+    EXPECT_EQ(
+        (*late)->WriteOrHold(0, **endpoint, requester_prefix, header_for("late", 1), &result, {}),
+        dds::ClientRoute::Delivery::kHeld);
+    EXPECT_EQ((*late)->held(), 1u);
+    std::this_thread::sleep_for(300ms);
+    EXPECT_EQ((*late)->held(), 1u);  // nothing matched, nothing written into the void
+    auto late_reader = reader_for("late");
+    ASSERT_NE(late_reader, nullptr);
+    dds::ReceivedReply reply;
+    ASSERT_TRUE(WaitUntil([&] { return late_reader->TakeReply(&reply); }, 10s));
+    EXPECT_EQ(reply.header.request_id(), 1u);
+    ASSERT_TRUE(reply.result.ok()) << reply.result.status().ToString();
+    EXPECT_EQ(reply.result->dump(), result.dump());
+    EXPECT_EQ((*late)->held(), 0u);
+    // 2. The reader is known before the writer is made: the writer matches it while it is
+    // being created; the reply goes out (written at once, or held and flushed), once.
+    auto early_reader = reader_for("early");
+    ASSERT_NE(early_reader, nullptr);
+    ASSERT_TRUE(WaitUntil(
+        [&] {
+          std::lock_guard<std::mutex> lock(discovered_mutex);
+          return discovered.count(dds::ClientPartition("early")) > 0;
+        },
+        10s));
+    auto early = routes.Get("early");
+    ASSERT_TRUE(early.ok());
+    const auto delivery =
+        (*early)->WriteOrHold(0, **endpoint, requester_prefix, header_for("early", 2), &result, {});
+    EXPECT_TRUE(delivery == dds::ClientRoute::Delivery::kWritten ||
+                delivery == dds::ClientRoute::Delivery::kHeld);
+    ASSERT_TRUE(WaitUntil([&] { return early_reader->TakeReply(&reply); }, 10s));
+    EXPECT_EQ(reply.header.request_id(), 2u);
+    // Exactly one reply each: nothing more arrives.
+    std::this_thread::sleep_for(300ms);
+    EXPECT_FALSE(late_reader->TakeReply(&reply));
+    EXPECT_FALSE(early_reader->TakeReply(&reply));
+    late_reader.reset();
+    early_reader.reset();
+  }
+  for (auto* subscriber : subscribers) (*requester)->DeleteSubscriber(subscriber);
+  (*service)->SetReaderDiscovered(nullptr);
+  endpoint->reset();
+}
+
 // A keyed type that writes fixed bytes as the whole serialized sample, registered under a real
 // type's name: how a malformed sample of that type looks on the wire.
 class RawBytesType : public eprosima::fastdds::dds::TopicDataType {
