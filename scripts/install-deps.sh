@@ -13,6 +13,8 @@ PACKAGES=(
   openssl iproute2 procps
   tcpdump
   jq
+  # xmllint: tests/security/make_pki_test.sh reads the signed DDS Security grants.
+  libxml2-utils
   # The bounded libFuzzer runs (tests/fuzz): clang and its sanitizer/libFuzzer runtimes, which
   # clang-14 only recommends (so --no-install-recommends would leave them out).
   clang-14 libclang-rt-14-dev

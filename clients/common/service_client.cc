@@ -78,6 +78,19 @@ StatusOr<std::unique_ptr<ServiceClient>> ServiceClient::Create(ClientOptions opt
   self->progress_reader_ =
       self->participant_->CreateReader(self->progress_filter_, "rdesign_progress_reader",
                                        &self->progress_listener_, self->reply_subscriber_);
+  if (self->progress_reader_ == nullptr && self->progress_filter_ != nullptr) {
+    // The first reader in this client's reply partition. Under DDS Security, Access-Permissions
+    // refuses it when the partition is not in this certificate's subscribe grant (logged by Fast
+    // DDS as "... partition not found in rule"): say which setting to change, instead of
+    // running on without replies.
+    return InvalidArgument(
+        "client_id",
+        "Fast DDS refused this client's reader in its reply partition " +
+            dds::ClientPartition(options.client_id) +
+            "; with DDS Security that means this certificate's grant does not cover the "
+            "partition: a client certificate with CN=NAME may use the client ids NAME and "
+            "NAME-... only, and a non-client identity none (docs/security.md)");
+  }
   self->cancel_writer_ =
       self->participant_->CreateWriter(cancel_topic, "rdesign_cancel_writer", nullptr);
   if (self->status_reader_ == nullptr || self->progress_reader_ == nullptr ||

@@ -32,7 +32,11 @@ struct ClientOptions {
   dds::DdsOptions dds = dds::DdsOptions::FromEnvironment();
   // Unique per client process; names the DDS partition of this client's replies and progress
   // ("rdesign.client.<client_id>"), so it may hold only letters, digits and "-_.:@+"
-  // (dds::ValidateClientId). Default: "<host>-<pid>-<random>".
+  // (dds::ValidateClientId). Default ("" here): "<host>-<pid>-<random>". Under DDS Security a
+  // certificate may read only its own partitions (deploy/security/make-pki.sh: id NAME or
+  // NAME-*, NAME its CN), so secured clients must set it (rdesign --client-id, rdesign-load
+  // --client-id-prefix); an id outside the grant fails Create() with INVALID_ARGUMENT at
+  // field path "client_id" (Fast DDS refuses the reply-partition readers).
   std::string client_id;
   // Only this instance ("" = the least loaded live one).
   std::string target_instance;

@@ -97,6 +97,11 @@ int main(int argc, char** argv) {
   app.add_option("--profile", client_options.dds.profile, "participant profile");
   app.add_option("--profiles-file", client_options.dds.profiles_file, "XML profiles");
   app.add_option("--instance", client_options.target_instance, "only this instance");
+  std::string client_id_prefix;
+  app.add_option("--client-id-prefix", client_id_prefix,
+                 "client ids PREFIX-0 .. PREFIX-<clients-1> (default: each its own "
+                 "<host>-<pid>-<random>); with DDS Security the certificate's CN")
+      ->envname("RDESIGN_CLIENT_ID_PREFIX");
   app.add_option("--failover-timeout", client_options.failover_timeout_s,
                  "seconds to wait for a live instance")
       ->capture_default_str();
@@ -109,6 +114,19 @@ int main(int argc, char** argv) {
   if (clients < 1) {
     std::cerr << "rdesign-load: --clients must be >= 1\n";
     return 2;
+  }
+  auto client_id = [&](int c) {
+    return client_id_prefix.empty() ? std::string() : client_id_prefix + "-" + std::to_string(c);
+  };
+  const std::string client_id_option = "--client-id-prefix (env RDESIGN_CLIENT_ID_PREFIX)";
+  if (!client_id_prefix.empty()) {
+    // The longest id checked up front by the service's rule, so a bad prefix fails before any
+    // participant exists.
+    if (rdesign::Status s = rdesign::dds::ValidateClientId(client_id(clients - 1)); !s.ok()) {
+      std::cerr << "rdesign-load: "
+                << rdesign::InvalidArgument(client_id_option, s.message()).ToString() << "\n";
+      return 2;
+    }
   }
 
   std::vector<MixEntry> mix;
@@ -146,10 +164,17 @@ int main(int argc, char** argv) {
   for (int c = 0; c < clients; ++c) {
     rdesign::client::ClientOptions options = client_options;
     options.kinds = kinds;
+    options.client_id = client_id(c);
     auto service = rdesign::client::ServiceClient::Create(options);
     if (!service.ok()) {
-      std::cerr << "rdesign-load: " << service.status().ToString() << "\n";
-      return 1 + static_cast<int>(service.status().code());
+      rdesign::Status status = service.status();
+      if (status.field_path() == "client_id") {
+        // Refused by DDS Security's grant (or the id rule): name the option.
+        status = rdesign::InvalidArgument(client_id_option,
+                                          "client " + std::to_string(c) + ": " + status.message());
+      }
+      std::cerr << "rdesign-load: " << status.ToString() << "\n";
+      return 1 + static_cast<int>(status.code());
     }
     services.push_back(std::move(*service));
   }

@@ -45,7 +45,15 @@ rdesign::StatusOr<nlohmann::json> RunRemote(const rdesign::io::DesignKind& kind,
   rdesign::client::ClientOptions client = options.client;
   client.kinds = {kind.name};
   auto service = rdesign::client::ServiceClient::Create(client);
-  if (!service.ok()) return service.status();
+  if (!service.ok()) {
+    // The id is checked (dds::ValidateClientId, and by DDS Security against the certificate's
+    // grant) inside Create: name the option that set it.
+    if (service.status().field_path() == "client_id") {
+      return rdesign::InvalidArgument("--client-id (env RDESIGN_CLIENT_ID)",
+                                      service.status().message());
+    }
+    return service.status();
+  }
   const bool show_progress = !options.no_progress && (options.progress || isatty(2));
   std::mutex print_mutex;
   bool printed = false;
@@ -173,6 +181,11 @@ int main(int argc, char** argv) {
                     "DDS XML profiles (env RDESIGN_DDS_PROFILES_FILE)");
     sub->add_option("--instance", options.client.target_instance,
                     "send to this rdesignd instance only (default: the least loaded)");
+    sub->add_option("--client-id", options.client.client_id,
+                    "this client's id, naming its reply partition (default: "
+                    "<host>-<pid>-<random>); with DDS Security NAME or NAME-..., NAME the "
+                    "certificate's CN")
+        ->envname("RDESIGN_CLIENT_ID");
     sub->add_option("--timeout", options.timeout_s, "give up after this many seconds (0: never)");
     sub->add_option("--deadline-ms", options.deadline_ms,
                     "deadline the service enforces for this request (0: none)");

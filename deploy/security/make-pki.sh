@@ -1,23 +1,48 @@
 #!/usr/bin/env bash
 # Creates the DDS Security set-up for rdesign in OUT_DIR (no prompts; safe to run in CI):
 #   ca.cert.pem / ca.key.pem          the identity and permissions CA (ECDSA P-256, self-signed)
-#   <id>.cert.pem / <id>.key.pem      identities signed by that CA: service, client, limited
+#   <id>.cert.pem / <id>.key.pem      identities signed by that CA: service, limited, and one per
+#                                     client name (--client NAME, repeatable; default: "client")
 #   governance.xml / governance.p7s   domain rules, S/MIME-signed by the CA
 #   permissions.xml / permissions.p7s grants per identity, S/MIME-signed by the CA
 #   secure-<id>.xml                   a Fast DDS participant profile "rdesign_secure_<id>" with the
 #                                     builtin PKI-DH, Access-Permissions and AES-GCM-GMAC plugins
 # With --with-test-identities also:
-#   rogue.cert.pem / rogue.key.pem    an identity signed by a *different* CA (rogue-ca.*)
+#   rogue.cert.pem / rogue.key.pem    an identity signed by a *different* CA (rogue-ca.*), with the
+#                                     CN of the first client
 #
-# Who may do what (permissions.xml; everything not allowed is denied):
-#   service  publishes replies, progress, status;  subscribes to requests, cancel
-#   client   publishes requests, cancel;           subscribes to replies, progress, status
+# Usage: make-pki.sh OUT_DIR [--client NAME]... [--with-test-identities]
+#   A client NAME is 1-64 letters, digits or '_' (no '-': it separates the name from the rest of
+#   a client id, below); not service, limited, rogue or ca. Its certificate has CN=NAME.
+#
+# Who may do what (permissions.xml; default DENY in every grant, so everything not allowed is
+# denied). Every grant has one allow_rule per partition set, because Fast DDS 2.9 (Permissions.cpp)
+# decides a topic by the FIRST allow_rule whose topics match it and then accepts any partition
+# listed anywhere in that rule (all its <publish> or all its <subscribe> criteria together), so
+# topics with different partition sets must not share a rule. Partitions are matched as fnmatch
+# patterns (StringMatching::matchPattern, FNM_NOESCAPE): "*" also matches the default (empty)
+# partition, "rdesign.client.*" every client reply partition.
+#   service  rule 1: publishes replies, progress  in partitions rdesign.client.*  (every client's)
+#            rule 2: publishes status             in *
+#                    subscribes to requests, cancel in *
+#   client NAME (one grant each, subject CN=NAME)
+#            rule 1: subscribes to replies, progress in partitions rdesign.client.NAME and
+#                    rdesign.client.NAME-* only: its own reply partitions. A client with this
+#                    certificate must use client id NAME or NAME-<anything> (rdesign --client-id,
+#                    rdesign-load --client-id-prefix); a reader in another client's partition is
+#                    refused by Access-Permissions (locally when it is created, and by the service
+#                    when it would match: check_remote_datareader applies the same grant).
+#            rule 2: publishes requests, cancel  in *
+#                    subscribes to status        in *
 #   limited  subscribes to status only (a monitoring identity; the tests use it to show that a
 #            client whose permissions do not cover the request topic is refused)
 #
 # Topic names: the defaults below are the service's (service/, idl/); override with the
 # environment (space-separated lists, fnmatch patterns allowed) if they change:
-#   RDESIGN_TOPICS_CLIENT_WRITES, RDESIGN_TOPICS_SERVICE_WRITES
+#   RDESIGN_TOPICS_CLIENT_WRITES   requests and cancel       (default "rdesign/*/request rdesign/cancel")
+#   RDESIGN_TOPICS_CLIENT_REPLIES  written into the client partitions (default
+#                                  "rdesign/*/reply rdesign/progress")
+#   RDESIGN_TOPICS_STATUS          the service's status (default "rdesign/status")
 # Other knobs: RDESIGN_SEC_DOMAIN_MAX (domain ids 0..max covered, default 232),
 #   RDESIGN_SEC_PEERS (space-separated host addresses: the secure-*.xml profiles then use simple
 #   discovery with these initial peers and no multicast, for networks without multicast),
@@ -25,25 +50,56 @@
 #   default ENCRYPT), RDESIGN_SEC_ORG (subject O=, default rdesign).
 set -euo pipefail
 
-usage() { echo "usage: $0 OUT_DIR [--with-test-identities]" >&2; exit 2; }
+usage() { echo "usage: $0 OUT_DIR [--client NAME]... [--with-test-identities]" >&2; exit 2; }
 [[ $# -ge 1 ]] || usage
 OUT=$1
 shift
 WITH_TEST=0
-for arg in "$@"; do
-  case "$arg" in
+CLIENTS=()
+while [[ $# -gt 0 ]]; do
+  case "$1" in
     --with-test-identities) WITH_TEST=1 ;;
+    --client)
+      [[ $# -ge 2 ]] || usage
+      CLIENTS+=("$2")
+      shift
+      ;;
     *) usage ;;
   esac
+  shift
 done
+((${#CLIENTS[@]} > 0)) || CLIENTS=(client)
+for name in "${CLIENTS[@]}"; do
+  # No '-' (the separator of the client-id namespace NAME-*: with "a" and "a-b" both allowed,
+  # a's namespace would cover b's) and no fnmatch or XML metacharacters.
+  if [[ ! $name =~ ^[A-Za-z0-9_]{1,64}$ ]]; then
+    echo "make-pki: --client \"$name\": a client name is 1-64 letters, digits or '_'" >&2
+    exit 2
+  fi
+  case "$name" in service | limited | rogue | ca)
+    echo "make-pki: --client $name: the name is taken by another identity" >&2; exit 2 ;;
+  esac
+done
+if [[ $(printf '%s\n' "${CLIENTS[@]}" | sort | uniq -d) ]]; then
+  echo "make-pki: --client given twice with the same name" >&2
+  exit 2
+fi
+if [[ -n "${RDESIGN_TOPICS_SERVICE_WRITES:-}" ]]; then
+  # Split since the per-client grants: say so instead of silently ignoring the old knob.
+  echo "make-pki: RDESIGN_TOPICS_SERVICE_WRITES is replaced by RDESIGN_TOPICS_CLIENT_REPLIES and RDESIGN_TOPICS_STATUS" >&2
+  exit 2
+fi
 
 command -v openssl >/dev/null || { echo "make-pki: openssl not found (scripts/install-deps.sh)" >&2; exit 1; }
 
 # service/dds/endpoints.h: rdesign/<kind>/request, rdesign/<kind>/reply, rdesign/status,
 # rdesign/progress, rdesign/cancel (content-filtered topics are checked as their related topic).
 CLIENT_WRITES=${RDESIGN_TOPICS_CLIENT_WRITES:-"rdesign/*/request rdesign/cancel"}
-SERVICE_WRITES=${RDESIGN_TOPICS_SERVICE_WRITES:-"rdesign/*/reply rdesign/progress rdesign/status"}
+CLIENT_REPLIES=${RDESIGN_TOPICS_CLIENT_REPLIES:-"rdesign/*/reply rdesign/progress"}
 STATUS_TOPICS=${RDESIGN_TOPICS_STATUS:-"rdesign/status"}
+# service/dds/endpoints.h kClientPartitionPrefix: a client's replies and progress travel in
+# partition "rdesign.client.<client_id>".
+CLIENT_PARTITION_PREFIX=rdesign.client.
 DOMAIN_MAX=${RDESIGN_SEC_DOMAIN_MAX:-232}
 DAYS=${RDESIGN_SEC_DAYS:-3650}
 PROTECTION=${RDESIGN_SEC_PROTECTION:-ENCRYPT}
@@ -83,18 +139,19 @@ EXT
   openssl verify -CAfile "$OUT/$ca.cert.pem" "$OUT/$name.cert.pem" >/dev/null
 }
 
-topic_list() {  # words -> <topic> lines
-  local t
+topic_list() {  # words -> <topic> lines (patterns stay patterns: no globbing here)
+  local - t
+  set -f
   for t in $1; do printf '              <topic>%s</topic>\n' "$t"; done
 }
 
 make_ca ca "rdesign CA"
 make_identity service rdesignd ca
-make_identity client rdesign-client ca
+for name in "${CLIENTS[@]}"; do make_identity "$name" "$name" ca; done
 make_identity limited rdesign-monitor ca
 if ((WITH_TEST)); then
   make_ca rogue-ca "rogue CA"
-  make_identity rogue rdesign-client rogue-ca   # same CN as the real client, wrong CA
+  make_identity rogue "${CLIENTS[0]}" rogue-ca   # same CN as the first client, wrong CA
 fi
 
 # A day of slack for hosts whose clocks disagree a little.
@@ -134,40 +191,48 @@ cat >"$OUT/governance.xml" <<EOF2
 </dds>
 EOF2
 
-grant() {  # name cert publish-topics subscribe-topics
-  local name=$1 cert=$2 pub=$3 sub=$4
+partition_list() {  # words -> <partition> lines
+  local - p
+  set -f
+  for p in $1; do printf '            <partition>%s</partition>\n' "$p"; done
+}
+
+# criteria publish|subscribe topics partitions
+criteria() {
+  [[ -n "$2" ]] || return 0
   cat <<EOF2
-    <grant name="$name">
-      <subject_name>$(subject_rfc2253 "$cert")</subject_name>
+        <$1>
+          <topics>
+$(topic_list "$2")
+          </topics>
+          <partitions>
+$(partition_list "$3")
+          </partitions>
+        </$1>
+EOF2
+}
+
+# allow_rule [publish-topics publish-partitions subscribe-topics subscribe-partitions]
+allow_rule() {
+  echo "      <allow_rule>"
+  echo "        <domains><id_range><min>0</min><max>$DOMAIN_MAX</max></id_range></domains>"
+  criteria publish "$1" "$2"
+  criteria subscribe "$3" "$4"
+  echo "      </allow_rule>"
+}
+
+grant_open() {  # name cert
+  cat <<EOF2
+    <grant name="$1">
+      <subject_name>$(subject_rfc2253 "$2")</subject_name>
       <validity>
         <not_before>$NOT_BEFORE</not_before>
         <not_after>$NOT_AFTER</not_after>
       </validity>
-      <allow_rule>
-        <domains><id_range><min>0</min><max>$DOMAIN_MAX</max></id_range></domains>
 EOF2
-  if [[ -n "$pub" ]]; then
-    cat <<EOF2
-        <publish>
-          <topics>
-$(topic_list "$pub")
-          </topics>
-          <partitions><partition>*</partition></partitions>
-        </publish>
-EOF2
-  fi
-  if [[ -n "$sub" ]]; then
-    cat <<EOF2
-        <subscribe>
-          <topics>
-$(topic_list "$sub")
-          </topics>
-          <partitions><partition>*</partition></partitions>
-        </subscribe>
-EOF2
-  fi
+}
+grant_close() {
   cat <<EOF2
-      </allow_rule>
       <default>DENY</default>
     </grant>
 EOF2
@@ -176,15 +241,28 @@ EOF2
 {
   cat <<EOF2
 <?xml version="1.0" encoding="UTF-8"?>
-<!-- rdesign permissions: clients write requests and cancels and read replies, progress and
-     status; only the service does the reverse. Anything not allowed is denied. -->
+<!-- rdesign permissions: clients write requests and cancels, read status, and read replies and
+     progress only in their own partitions (rdesign.client.NAME, rdesign.client.NAME-*); only the
+     service does the reverse, into every client partition. Anything not allowed is denied.
+     deploy/security/make-pki.sh explains the rule layout. -->
 <dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
      xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_permissions.xsd">
   <permissions>
 EOF2
-  grant rdesign_service "$OUT/service.cert.pem" "$SERVICE_WRITES" "$CLIENT_WRITES"
-  grant rdesign_client "$OUT/client.cert.pem" "$CLIENT_WRITES" "$SERVICE_WRITES"
-  grant rdesign_limited "$OUT/limited.cert.pem" "" "$STATUS_TOPICS"
+  # The order of the rules matters (file header): the per-client-partition topics first.
+  grant_open rdesign_service "$OUT/service.cert.pem"
+  allow_rule "$CLIENT_REPLIES" "${CLIENT_PARTITION_PREFIX}*" "" ""
+  allow_rule "$STATUS_TOPICS" "*" "$CLIENT_WRITES" "*"
+  grant_close
+  for name in "${CLIENTS[@]}"; do
+    grant_open "rdesign_client_$name" "$OUT/$name.cert.pem"
+    allow_rule "" "" "$CLIENT_REPLIES" "${CLIENT_PARTITION_PREFIX}$name ${CLIENT_PARTITION_PREFIX}$name-*"
+    allow_rule "$CLIENT_WRITES" "*" "$STATUS_TOPICS" "*"
+    grant_close
+  done
+  grant_open rdesign_limited "$OUT/limited.cert.pem"
+  allow_rule "" "" "$STATUS_TOPICS" "*"
+  grant_close
   cat <<EOF2
   </permissions>
 </dds>
@@ -203,7 +281,7 @@ if ((WITH_TEST)); then
   # The rogue is self-consistent (its own CA signed its identity, governance and permissions, the
   # same rules), so it starts; only the real participants' refusal keeps it out.
   cp "$OUT/governance.xml" "$OUT/rogue-governance.xml"
-  sed "s#$(subject_rfc2253 "$OUT/client.cert.pem")#$(subject_rfc2253 "$OUT/rogue.cert.pem")#" \
+  sed "s#$(subject_rfc2253 "$OUT/${CLIENTS[0]}.cert.pem")#$(subject_rfc2253 "$OUT/rogue.cert.pem")#" \
     "$OUT/permissions.xml" >"$OUT/rogue-permissions.xml"
   sign rogue-governance rogue-ca
   sign rogue-permissions rogue-ca
@@ -263,7 +341,7 @@ $(peers_xml)
 </dds>
 EOF2
 }
-for id in service client limited; do secure_profile "$id"; done
+for id in service "${CLIENTS[@]}" limited; do secure_profile "$id"; done
 if ((WITH_TEST)); then secure_profile rogue rogue-ca rogue-governance rogue-permissions; fi
 
 # Public material readable by the service account; keys stay 0600.

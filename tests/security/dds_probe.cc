@@ -7,7 +7,9 @@
 //   dds_probe pub --xml F --profile P --topic T --text S [--count N] [--wait-match-s W]
 //   dds_probe sub --xml F --profile P --topic T --expect S [--timeout-s W]
 //   (--type-name N registers the type under another name; --raw-hex HEX sends HEX as the whole
-//   serialized payload: a malformed sample for the robustness test)
+//   serialized payload: a malformed sample for the robustness test; --partition P, repeatable,
+//   puts the writer or reader in partition P instead of the default one: the security tests
+//   use it to try another client's reply partition)
 //
 // Exit codes: 0 success; 3 no match / expected text not received in time; 4 the writer or reader
 // could not be created (permissions refused it); 5 the participant could not be created (bad
@@ -156,6 +158,7 @@ struct Args {
   std::string topic = "rdesign_probe/text";
   std::string type_name = "rdesign_probe::Text";
   std::string raw_hex;
+  std::vector<std::string> partitions;
   std::string text = "hello";
   std::string expect;
   int count = 5;
@@ -183,6 +186,8 @@ bool ParseArgs(int argc, char** argv, Args* args) {
       args->type_name = value;
     else if (flag == "--raw-hex")
       args->raw_hex = value;
+    else if (flag == "--partition")
+      args->partitions.push_back(value);
     else if (flag == "--text")
       args->text = value;
     else if (flag == "--expect")
@@ -204,9 +209,10 @@ bool ParseArgs(int argc, char** argv, Args* args) {
 int main(int argc, char** argv) {
   Args args;
   if (!ParseArgs(argc, argv, &args)) {
-    std::cerr << "usage: dds_probe pub|sub [--xml F]... [--profile P] [--domain N] [--topic T] "
-                 "[--text S] [--expect S] [--count N] [--wait-match-s W] [--timeout-s W] [--type-name N] "
-                 "[--raw-hex HEX]\n";
+    std::cerr
+        << "usage: dds_probe pub|sub [--xml F]... [--profile P] [--domain N] [--topic T] "
+           "[--text S] [--expect S] [--count N] [--wait-match-s W] [--timeout-s W] [--type-name N] "
+           "[--raw-hex HEX] [--partition P]...\n";
     return 2;
   }
   auto* factory = fdds::DomainParticipantFactory::get_instance();
@@ -251,7 +257,11 @@ int main(int argc, char** argv) {
            std::chrono::milliseconds(static_cast<int64_t>(seconds * 1000));
   };
   if (args.mode == "pub") {
-    fdds::Publisher* publisher = participant->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+    fdds::PublisherQos publisher_qos = participant->get_default_publisher_qos();
+    for (const auto& partition : args.partitions) {
+      publisher_qos.partition().push_back(partition.c_str());
+    }
+    fdds::Publisher* publisher = participant->create_publisher(publisher_qos);
     fdds::DataWriterQos qos = fdds::DATAWRITER_QOS_DEFAULT;
     qos.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
     qos.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
@@ -280,7 +290,11 @@ int main(int argc, char** argv) {
       }
     }
   } else {
-    fdds::Subscriber* subscriber = participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+    fdds::SubscriberQos subscriber_qos = participant->get_default_subscriber_qos();
+    for (const auto& partition : args.partitions) {
+      subscriber_qos.partition().push_back(partition.c_str());
+    }
+    fdds::Subscriber* subscriber = participant->create_subscriber(subscriber_qos);
     fdds::DataReaderQos qos = fdds::DATAREADER_QOS_DEFAULT;
     qos.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
     qos.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;

@@ -9,8 +9,14 @@
 #   2. a client with a certificate from another CA gets nothing (no instance found), and the
 #      service logs "refused participant" with its GUID (and "authorized participant" for the
 #      secured client);
-#   3. a client whose permissions do not cover the request topic is refused (no request sent);
-#   4. the service started with a permissions file changed after signing does not start.
+#   3. a client whose permissions do not cover the client topics is refused (no request sent);
+#   4. the service started with a permissions file changed after signing does not start;
+#   5. each client certificate reads only its own reply partitions (make-pki.sh's grants): while
+#      client "client" is served, the certificate "client2" is refused a reader (dds_probe) on the
+#      reply and progress topics in client's partition rdesign.client.client-0 (and allowed one
+#      in its own), the real client with client2's certificate and client's ids fails at once
+#      naming --client-id-prefix, the CLI with the default id fails naming --client-id, and
+#      client2 with its own ids (client2-0, client2-1) is answered.
 # Usage: secure_service_test.sh BIN_DIR TESTS_BIN_DIR SOURCE_DIR   (exit 77 = SKIP)
 set -uo pipefail
 BIN=$1 TBIN=$2 SRC=$3
@@ -20,14 +26,16 @@ netns_require
 DAEMON=$TBIN/rdesignd-scale
 LOAD=$BIN/rdesign-load
 CLI=$BIN/rdesign
-for exe in "$DAEMON" "$LOAD" "$CLI"; do [[ -x $exe ]] || { echo "SKIP: $exe not built"; exit 77; }; done
+PROBE=$TBIN/dds_probe
+for exe in "$DAEMON" "$LOAD" "$CLI" "$PROBE"; do [[ -x $exe ]] || { echo "SKIP: $exe not built"; exit 77; }; done
 command -v tcpdump >/dev/null || { echo "SKIP: tcpdump missing"; exit 77; }
 WORK=$(mktemp -d)
 NETNS_MULTICAST=0 netns_make_hosts svc cli
 trap 'netns_cleanup; rm -rf "$WORK"' EXIT
 PKI=$WORK/pki
 RDESIGN_SEC_PEERS="$(netns_addr svc) $(netns_addr cli)" \
-  bash "$SRC/deploy/security/make-pki.sh" "$PKI" --with-test-identities >/dev/null || exit 1
+  bash "$SRC/deploy/security/make-pki.sh" "$PKI" --client client --client client2 \
+  --with-test-identities >/dev/null || exit 1
 # Unsecured control profile: the same initial peers, UDP only like the secured profiles.
 netns_udp_peers_profile plain_peers svc cli >"$WORK/plain.xml"
 export RDESIGN_DOMAIN=0
@@ -74,7 +82,8 @@ fi
 # 1. Secured service, secured client.
 start_service secure "$PKI/secure-service.xml" rdesign_secure_service
 capture_start "$WORK/secure.pcap"
-client_load secure "$PKI/secure-client.xml" rdesign_secure_client --failover-timeout 20
+client_load secure "$PKI/secure-client.xml" rdesign_secure_client --failover-timeout 20 \
+  --client-id-prefix client
 capture_stop "$WORK/secure.pcap"
 okc=$(jq -r .ok "$WORK/secure.json" 2>/dev/null)
 [[ $okc == 5 ]] && ok "secured client answered by the secured service (5/5)" \
@@ -88,6 +97,7 @@ fi
 if [[ -f $SRC/examples/weighting_paper.request.json ]]; then
   FASTRTPS_DEFAULT_PROFILES_FILE=$PKI/secure-client.xml netns_exec cli timeout 180 "$CLI" weighting \
     "$SRC/examples/weighting_paper.request.json" --profile rdesign_secure_client --no-artifacts \
+    --client-id client-cli \
     --no-progress --timeout 150 --output "$WORK/weighting.json" >"$WORK/cli.out" 2>&1
   rc=$?
   if [[ $rc -eq 0 ]] && jq -e '.schema == "rdesign/weighting-result/1" and (.d | length) > 0' "$WORK/weighting.json" >/dev/null; then
@@ -98,7 +108,9 @@ if [[ -f $SRC/examples/weighting_paper.request.json ]]; then
 fi
 
 # 2. Rogue certificate (another CA): nothing, and the service says so.
-client_load rogue "$PKI/secure-rogue.xml" rdesign_secure_rogue --failover-timeout 6
+# Its ids are in its (rogue-signed) grant, so only the authentication keeps it out.
+client_load rogue "$PKI/secure-rogue.xml" rdesign_secure_rogue --failover-timeout 6 \
+  --client-id-prefix client
 rc=$?
 if [[ $rc -ne 0 ]] && ! jq -e '.ok > 0' "$WORK/rogue.json" >/dev/null 2>&1; then
   ok "rogue certificate: no instance found, nothing answered (exit $rc)"
@@ -122,11 +134,79 @@ fi
 # 3. Permissions that do not cover the request topic.
 client_load limited "$PKI/secure-limited.xml" rdesign_secure_limited --failover-timeout 6
 rc=$?
-if [[ $rc -ne 0 ]] && ! jq -e '.ok > 0' "$WORK/limited.json" >/dev/null 2>&1; then
-  ok "limited identity refused (exit $rc): $(grep -a -m1 -o "topic not found in allow rule\|cannot create[^.]*" "$WORK/limited.err" | head -1)"
+# It has no grant on the reply topics at all, so its first reply-partition reader is refused
+# (Fast DDS logs on stdout), before any request is sent.
+if [[ $rc -ne 0 ]] && ! jq -e '.ok > 0' "$WORK/limited.json" >/dev/null 2>&1 \
+  && grep -a -q "rdesign/progress topic not found in allow rule" "$WORK/limited.out"; then
+  ok "limited identity refused (exit $rc): rdesign/progress topic not found in allow rule"
 else
   bad "limited identity was served"
 fi
+
+# 5. Each client certificate reads only its own reply partitions.
+echo '{"spin_ms": 400, "seed": 5}' >"$WORK/slow.json"
+FASTRTPS_DEFAULT_PROFILES_FILE=$PKI/secure-client.xml netns_exec cli timeout 120 "$LOAD" \
+  --profile rdesign_secure_client --client-id-prefix client --clients 1 --requests 10 \
+  --request "test_spin=$WORK/slow.json" --failover-timeout 20 --output "$WORK/served.json" \
+  >"$WORK/served.out" 2>"$WORK/served.err" &
+served_pid=$!
+sleep 3  # the load client is up: its reply reader sits in rdesign.client.client-0
+probe_reader() {  # name topic partition: dds_probe with client2's certificate, on the cli host
+  netns_exec cli timeout 30 "$PROBE" sub --xml "$PKI/secure-client2.xml" \
+    --profile rdesign_secure_client2 --topic "$2" --partition "$3" --timeout-s 2 \
+    >"$WORK/$1.log" 2>&1
+}
+for topic in rdesign/test_spin/reply rdesign/progress; do
+  name=steal-${topic##*/}
+  probe_reader "$name" "$topic" rdesign.client.client-0
+  rc=$?
+  if [[ $rc -eq 4 ]] && grep -q "rdesign.client.client-0 partition not found in rule" "$WORK/$name.log"; then
+    ok "client2's certificate refused a reader on $topic in client's partition (exit 4: $(grep -o -m1 "rdesign.client.client-0 partition not found in rule" "$WORK/$name.log"))"
+  else
+    bad "client2 reader on $topic in rdesign.client.client-0: exit $rc $(tail -3 "$WORK/$name.log")"
+  fi
+done
+# The control: the same reader in client2's own partition is created (3: made, nothing came).
+probe_reader own rdesign/test_spin/reply rdesign.client.client2-probe
+rc=$?
+if [[ $rc -eq 3 ]]; then
+  ok "client2's certificate may read rdesign/test_spin/reply in its own partition rdesign.client.client2-probe"
+else
+  bad "client2 reader in its own partition: exit $rc $(tail -3 "$WORK/own.log")"
+fi
+wait "$served_pid"
+served=$(jq -r .ok "$WORK/served.json" 2>/dev/null)
+[[ $served == 10 ]] && ok "client (ids client-0) served 10/10 meanwhile" \
+  || bad "client beside the refused readers: $(cat "$WORK/served.json" 2>/dev/null) $(tail -3 "$WORK/served.err")"
+# The real client with client2's certificate and client's ids: refused at once, naming the option.
+start_s=$SECONDS
+FASTRTPS_DEFAULT_PROFILES_FILE=$PKI/secure-client2.xml netns_exec cli timeout 60 "$LOAD" \
+  --profile rdesign_secure_client2 --client-id-prefix client --clients 1 --requests 1 \
+  --request "test_spin=$WORK/spin.json" --failover-timeout 20 >"$WORK/other-id.out" 2>"$WORK/other-id.err"
+rc=$?
+if [[ $rc -eq 2 ]] && grep -q "INVALID_ARGUMENT: --client-id-prefix.*rdesign.client.client-0" "$WORK/other-id.err"; then
+  ok "rdesign-load with client2's certificate and id client-0 fails in $((SECONDS - start_s)) s naming the option: $(grep -m1 -o "INVALID_ARGUMENT: --client-id-prefix[^;]*" "$WORK/other-id.err")"
+else
+  bad "rdesign-load with another client's id: exit $rc $(tail -3 "$WORK/other-id.err")"
+fi
+# The CLI under security with its default id (<host>-<pid>-<random>, in no grant).
+FASTRTPS_DEFAULT_PROFILES_FILE=$PKI/secure-client.xml netns_exec cli timeout 60 "$CLI" weighting \
+  "$SRC/examples/weighting_paper.request.json" --profile rdesign_secure_client --no-artifacts --no-progress \
+  --failover-timeout 20 --output "$WORK/default-id.json" >"$WORK/default-id.out" 2>&1
+rc=$?
+if [[ $rc -eq 2 ]] && grep -q "INVALID_ARGUMENT: --client-id (env RDESIGN_CLIENT_ID)" "$WORK/default-id.out"; then
+  ok "rdesign with the default client id under security fails naming --client-id (exit 2)"
+else
+  bad "rdesign with the default client id under security: exit $rc $(tail -3 "$WORK/default-id.out")"
+fi
+# client2 with ids in its own namespace is served.
+FASTRTPS_DEFAULT_PROFILES_FILE=$PKI/secure-client2.xml netns_exec cli timeout 120 "$LOAD" \
+  --profile rdesign_secure_client2 --client-id-prefix client2 --clients 2 --requests 3 \
+  --request "test_spin=$WORK/spin.json" --failover-timeout 20 --output "$WORK/client2.json" \
+  >"$WORK/client2.out" 2>"$WORK/client2.err"
+[[ $(jq -r .ok "$WORK/client2.json" 2>/dev/null) == 6 ]] \
+  && ok "client2 with its own ids (client2-0, client2-1) answered 6/6" \
+  || bad "client2 with its own ids: $(cat "$WORK/client2.json" 2>/dev/null) $(tail -3 "$WORK/client2.err")"
 stop_service
 
 # 4. Tampered permissions: the service does not start.
