@@ -20,3 +20,10 @@ add_test(NAME security_probe_netns
           ${PROJECT_SOURCE_DIR}/deploy/security/make-pki.sh $<TARGET_FILE:dds_probe>)
 set_tests_properties(security_probe_netns PROPERTIES LABELS "security;netns" TIMEOUT 120
   SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
+
+# A client that sends a request under another client's id (secure_service_test.sh, part 5).
+if(TARGET rdesign_dds)
+  add_executable(spoof_client spoof_client.cc)
+  target_link_libraries(spoof_client PRIVATE rdesign::dds rdesign::io)
+  set_target_properties(spoof_client PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
+endif()

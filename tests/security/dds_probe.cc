@@ -9,7 +9,13 @@
 //   (--type-name N registers the type under another name; --raw-hex HEX sends HEX as the whole
 //   serialized payload: a malformed sample for the robustness test; --partition P, repeatable,
 //   puts the writer or reader in partition P instead of the default one: the security tests
-//   use it to try another client's reply partition)
+//   use it to try another client's reply partition; --switch-partition P (sub only): once the
+//   reader has matched a writer (or after --wait-match-s), move the subscriber to partition P
+//   with set_qos, a change Fast DDS 2.9 does not re-check locally against the permissions, and
+//   report how many writers the reader matches and how many samples arrive in the next
+//   --timeout-s ("dds_probe: after the switch: matched=N data=M"); the test uses it to show the
+//   writer side's own check of the reader (check_remote_datareader); --durability
+//   volatile|transient_local, default transient_local)
 //
 // Exit codes: 0 success; 3 no match / expected text not received in time; 4 the writer or reader
 // could not be created (permissions refused it); 5 the participant could not be created (bad
@@ -132,7 +138,18 @@ class Listener : public fdds::DomainParticipantListener {
     matched = s.current_count;
     changed.notify_all();
   }
+  void on_subscription_matched(fdds::DataReader*,
+                               const fdds::SubscriptionMatchedStatus& s) override {
+    std::lock_guard<std::mutex> lock(mutex);
+    matched = s.current_count;
+    std::cout << "dds_probe: reader matches " << s.current_count << " writer(s)" << std::endl;
+    changed.notify_all();
+  }
   void on_data_available(fdds::DataReader* reader) override {
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      ++data_notifications;  // also for samples of another type that Text cannot decode
+    }
     Text text;
     fdds::SampleInfo info;
     while (reader->take_next_sample(&text, &info) == ReturnCode_t::RETCODE_OK) {
@@ -147,6 +164,7 @@ class Listener : public fdds::DomainParticipantListener {
   std::mutex mutex;
   std::condition_variable changed;
   int matched = 0;
+  int data_notifications = 0;
   std::vector<std::string> received;
 };
 
@@ -159,6 +177,8 @@ struct Args {
   std::string type_name = "rdesign_probe::Text";
   std::string raw_hex;
   std::vector<std::string> partitions;
+  std::string switch_partition;
+  std::string durability = "transient_local";
   std::string text = "hello";
   std::string expect;
   int count = 5;
@@ -188,6 +208,10 @@ bool ParseArgs(int argc, char** argv, Args* args) {
       args->raw_hex = value;
     else if (flag == "--partition")
       args->partitions.push_back(value);
+    else if (flag == "--switch-partition")
+      args->switch_partition = value;
+    else if (flag == "--durability")
+      args->durability = value;
     else if (flag == "--text")
       args->text = value;
     else if (flag == "--expect")
@@ -212,7 +236,7 @@ int main(int argc, char** argv) {
     std::cerr
         << "usage: dds_probe pub|sub [--xml F]... [--profile P] [--domain N] [--topic T] "
            "[--text S] [--expect S] [--count N] [--wait-match-s W] [--timeout-s W] [--type-name N] "
-           "[--raw-hex HEX] [--partition P]...\n";
+           "[--raw-hex HEX] [--partition P]... [--switch-partition P] [--durability D]\n";
     return 2;
   }
   auto* factory = fdds::DomainParticipantFactory::get_instance();
@@ -297,13 +321,40 @@ int main(int argc, char** argv) {
     fdds::Subscriber* subscriber = participant->create_subscriber(subscriber_qos);
     fdds::DataReaderQos qos = fdds::DATAREADER_QOS_DEFAULT;
     qos.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
-    qos.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
+    // Volatile to match the service's VOLATILE reply writers.
+    qos.durability().kind = args.durability == "volatile" ? fdds::VOLATILE_DURABILITY_QOS
+                                                          : fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
     qos.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
     fdds::DataReader* reader =
         subscriber ? subscriber->create_datareader(topic, qos, &listener) : nullptr;
     if (reader == nullptr) {
       std::cout << "dds_probe: reader on " << args.topic << " refused" << std::endl;
       exit_code = 4;
+    } else if (!args.switch_partition.empty()) {
+      std::unique_lock<std::mutex> lock(listener.mutex);
+      listener.changed.wait_until(lock, deadline_after(args.wait_match_s),
+                                  [&] { return listener.matched > 0; });
+      std::cout << "dds_probe: before the switch: matched=" << listener.matched
+                << " data=" << listener.data_notifications << std::endl;
+      lock.unlock();
+      subscriber_qos.partition().clear();
+      subscriber_qos.partition().push_back(args.switch_partition.c_str());
+      if (subscriber->set_qos(subscriber_qos) != ReturnCode_t::RETCODE_OK) {
+        std::cout << "dds_probe: partition switch to " << args.switch_partition << " refused"
+                  << std::endl;
+        exit_code = 4;
+      } else {
+        std::cout << "dds_probe: partition switched to " << args.switch_partition << std::endl;
+        lock.lock();
+        const int data_before = listener.data_notifications;
+        // Wait for any sample in the new partition. The reader-side match count alone proves
+        // nothing: this side accepts the service's writer (the service may publish there); data
+        // flows only if the writer's side accepts this reader too.
+        listener.changed.wait_until(lock, deadline_after(args.timeout_s),
+                                    [&] { return listener.data_notifications > data_before; });
+        std::cout << "dds_probe: after the switch: matched=" << listener.matched
+                  << " data=" << listener.data_notifications - data_before << std::endl;
+      }
     } else {
       std::unique_lock<std::mutex> lock(listener.mutex);
       const bool got = listener.changed.wait_until(lock, deadline_after(args.timeout_s), [&] {

@@ -16,7 +16,10 @@
 #      reply and progress topics in client's partition rdesign.client.client-0 (and allowed one
 #      in its own), the real client with client2's certificate and client's ids fails at once
 #      naming --client-id-prefix, the CLI with the default id fails naming --client-id, and
-#      client2 with its own ids (client2-0, client2-1) is answered.
+#      client2 with its own ids (client2-0, client2-1) is answered. Beyond the local check: a
+#      client2 reader moved into client's partition by set_qos gets nothing (the service's
+#      writers refuse it; the same move into client2's own partition gets replies), and a
+#      request client2 sends under client's id is answered to nobody (held by the service).
 # Usage: secure_service_test.sh BIN_DIR TESTS_BIN_DIR SOURCE_DIR   (exit 77 = SKIP)
 set -uo pipefail
 BIN=$1 TBIN=$2 SRC=$3
@@ -27,7 +30,8 @@ DAEMON=$TBIN/rdesignd-scale
 LOAD=$BIN/rdesign-load
 CLI=$BIN/rdesign
 PROBE=$TBIN/dds_probe
-for exe in "$DAEMON" "$LOAD" "$CLI" "$PROBE"; do [[ -x $exe ]] || { echo "SKIP: $exe not built"; exit 77; }; done
+SPOOF=$TBIN/spoof_client
+for exe in "$DAEMON" "$LOAD" "$CLI" "$PROBE" "$SPOOF"; do [[ -x $exe ]] || { echo "SKIP: $exe not built"; exit 77; }; done
 command -v tcpdump >/dev/null || { echo "SKIP: tcpdump missing"; exit 77; }
 WORK=$(mktemp -d)
 NETNS_MULTICAST=0 netns_make_hosts svc cli
@@ -146,11 +150,28 @@ fi
 # 5. Each client certificate reads only its own reply partitions.
 echo '{"spin_ms": 400, "seed": 5}' >"$WORK/slow.json"
 FASTRTPS_DEFAULT_PROFILES_FILE=$PKI/secure-client.xml netns_exec cli timeout 120 "$LOAD" \
-  --profile rdesign_secure_client --client-id-prefix client --clients 1 --requests 10 \
+  --profile rdesign_secure_client --client-id-prefix client --clients 1 --requests 20 \
   --request "test_spin=$WORK/slow.json" --failover-timeout 20 --output "$WORK/served.json" \
   >"$WORK/served.out" 2>"$WORK/served.err" &
 served_pid=$!
 sleep 3  # the load client is up: its reply reader sits in rdesign.client.client-0
+# Past the local check: a reader made in client2's own partition (allowed; the service makes a
+# reply writer there on discovering it) then moved into client's partition with set_qos, which
+# Fast DDS 2.9 does not re-check locally. The service's side must refuse it: its writers check
+# the remote reader against client2's grant (check_remote_datareader) on every rediscovery.
+netns_exec cli timeout 30 "$PROBE" sub --xml "$PKI/secure-client2.xml" --profile rdesign_secure_client2 \
+  --topic rdesign/test_spin/reply --type-name rdesign::idl::GenericReply --durability volatile \
+  --partition rdesign.client.client2-probe --switch-partition rdesign.client.client-0 \
+  --wait-match-s 5 --timeout-s 4 >"$WORK/switch.log" 2>&1 &
+switch_pid=$!
+# A request from client2 under client's id (header.client_id=client-0): the service routes the
+# reply by that id, into rdesign.client.client-0, where client2 has no reader; the route's
+# writer never matches a reader of the requesting participant, so the reply is held (and
+# dropped at the hold TTL), not written to client-0's readers either.
+FASTRTPS_DEFAULT_PROFILES_FILE=$PKI/secure-client2.xml netns_exec cli timeout 40 "$SPOOF" \
+  --profile rdesign_secure_client2 --kind test_spin --request "$WORK/spin.json" \
+  --client-id client-0 --own-id client2-spoof --instance svc --wait-s 5 >"$WORK/spoof.log" 2>&1 &
+spoof_pid=$!
 probe_reader() {  # name topic partition: dds_probe with client2's certificate, on the cli host
   netns_exec cli timeout 30 "$PROBE" sub --xml "$PKI/secure-client2.xml" \
     --profile rdesign_secure_client2 --topic "$2" --partition "$3" --timeout-s 2 \
@@ -174,9 +195,30 @@ if [[ $rc -eq 3 ]]; then
 else
   bad "client2 reader in its own partition: exit $rc $(tail -3 "$WORK/own.log")"
 fi
+wait "$switch_pid"
+switch_rc=$?
+wait "$spoof_pid"
+spoof_rc=$?
 wait "$served_pid"
+spoof_id=$(grep -o "sent request_id=[0-9]*" "$WORK/spoof.log" | cut -d= -f2)
+if [[ $spoof_rc -eq 3 && -n $spoof_id ]] \
+  && grep -a -q "event=reply_held kind=test_spin client=client-0 request=$spoof_id " "$WORK/secure.svc.log" \
+  && ! grep -a -q "event=reply kind=test_spin client=client-0 request=$spoof_id " "$WORK/secure.svc.log" \
+  && [[ $(jq -r '"\(.duplicated)/\(.uncorrelated)"' "$WORK/served.json" 2>/dev/null) == 0/0 ]]; then
+  ok "client2's request under id client-0 (request $spoof_id): no reply to client2, the service held it (not written), client-0 got no stray reply (duplicated/uncorrelated 0/0)"
+else
+  bad "spoofed client id: exit $spoof_rc $(tr '\n' ' ' <"$WORK/spoof.log" | cut -c1-300) $(grep -a "request=${spoof_id:-none} " "$WORK/secure.svc.log" | cut -c1-200)"
+fi
+if [[ $switch_rc -eq 0 ]] && grep -q "before the switch: matched=1" "$WORK/switch.log" \
+  && grep -q "partition switched to rdesign.client.client-0" "$WORK/switch.log" \
+  && grep -q "after the switch: matched=[0-9]* data=0$" "$WORK/switch.log" \
+  && grep -a -q "rdesign.client.client-0 partition not found in rule" "$WORK/secure.svc.log"; then
+  ok "client2's reader moved into client's partition (set_qos) gets no sample, the service refused it: $(grep -a -m1 -o "Error checking create remote reader[^)]*)" "$WORK/secure.svc.log")"
+else
+  bad "partition switch: exit $switch_rc $(grep "dds_probe:" "$WORK/switch.log" | tr '\n' ' ')"
+fi
 served=$(jq -r .ok "$WORK/served.json" 2>/dev/null)
-[[ $served == 10 ]] && ok "client (ids client-0) served 10/10 meanwhile" \
+[[ $served == 20 ]] && ok "client (id client-0) served 20/20 meanwhile" \
   || bad "client beside the refused readers: $(cat "$WORK/served.json" 2>/dev/null) $(tail -3 "$WORK/served.err")"
 # The real client with client2's certificate and client's ids: refused at once, naming the option.
 start_s=$SECONDS
@@ -199,14 +241,28 @@ if [[ $rc -eq 2 ]] && grep -q "INVALID_ARGUMENT: --client-id (env RDESIGN_CLIENT
 else
   bad "rdesign with the default client id under security: exit $rc $(tail -3 "$WORK/default-id.out")"
 fi
-# client2 with ids in its own namespace is served.
+# client2 with ids in its own namespace is served; meanwhile the same partition switch into
+# client2-0's partition, which client2's grant covers, does get its replies (the control: the
+# switch check above can fail).
 FASTRTPS_DEFAULT_PROFILES_FILE=$PKI/secure-client2.xml netns_exec cli timeout 120 "$LOAD" \
-  --profile rdesign_secure_client2 --client-id-prefix client2 --clients 2 --requests 3 \
-  --request "test_spin=$WORK/spin.json" --failover-timeout 20 --output "$WORK/client2.json" \
-  >"$WORK/client2.out" 2>"$WORK/client2.err"
-[[ $(jq -r .ok "$WORK/client2.json" 2>/dev/null) == 6 ]] \
-  && ok "client2 with its own ids (client2-0, client2-1) answered 6/6" \
+  --profile rdesign_secure_client2 --client-id-prefix client2 --clients 2 --requests 8 \
+  --request "test_spin=$WORK/slow.json" --failover-timeout 20 --output "$WORK/client2.json" \
+  >"$WORK/client2.out" 2>"$WORK/client2.err" &
+client2_pid=$!
+netns_exec cli timeout 30 "$PROBE" sub --xml "$PKI/secure-client2.xml" --profile rdesign_secure_client2 \
+  --topic rdesign/test_spin/reply --type-name rdesign::idl::GenericReply --durability volatile \
+  --partition rdesign.client.client2-probe2 --switch-partition rdesign.client.client2-0 \
+  --wait-match-s 5 --timeout-s 8 >"$WORK/switch-own.log" 2>&1
+switch_rc=$?
+wait "$client2_pid"
+[[ $(jq -r .ok "$WORK/client2.json" 2>/dev/null) == 16 ]] \
+  && ok "client2 with its own ids (client2-0, client2-1) answered 16/16" \
   || bad "client2 with its own ids: $(cat "$WORK/client2.json" 2>/dev/null) $(tail -3 "$WORK/client2.err")"
+if [[ $switch_rc -eq 0 ]] && grep -q "after the switch: matched=1 data=[1-9]" "$WORK/switch-own.log"; then
+  ok "control: the same switch into client2-0's partition gets its replies ($(grep -o "after the switch.*" "$WORK/switch-own.log"))"
+else
+  bad "control switch into client2-0's partition: exit $switch_rc $(grep "dds_probe:" "$WORK/switch-own.log" | tr '\n' ' ')"
+fi
 stop_service
 
 # 4. Tampered permissions: the service does not start.
