@@ -63,7 +63,21 @@ client_load() {  # name profile-xml profile [extra]
     >"$WORK/$name.out" 2>"$WORK/$name.err"
 }
 capture_start() { netns_capture_start cli "$1" || bad "no capture: tcpdump did not start"; }
-capture_stop() { netns_capture_stop "$1" || bad "incomplete capture $(basename "$1")"; }
+# The service keeps talking (status, discovery) after the exchange: a packet that arrives while
+# tcpdump is stopping, or a backlog tcpdump has not read yet on a loaded machine, is counted as
+# received by the filter but never written (seen once: 147 written, 158 received). So the
+# service host is frozen (SIGSTOP; the client has exited) while tcpdump drains and stops, and
+# the capture's input is finite when its statistics are read.
+capture_stop() {
+  local pids
+  pids=$(ip netns pids "$(netns_name svc)" 2>/dev/null)
+  # shellcheck disable=SC2086
+  [[ -n $pids ]] && kill -STOP $pids
+  sleep 0.3
+  netns_capture_stop "$1" || bad "incomplete capture $(basename "$1")"
+  # shellcheck disable=SC2086
+  [[ -n $pids ]] && kill -CONT $pids
+}
 capture_udp_packets() { netns_capture_udp_packets "$1" svc cli; }
 
 # Control: the same exchange without security shows the plaintext.
@@ -162,7 +176,7 @@ sleep 3  # the load client is up: its reply reader sits in rdesign.client.client
 netns_exec cli timeout 30 "$PROBE" sub --xml "$PKI/secure-client2.xml" --profile rdesign_secure_client2 \
   --topic rdesign/test_spin/reply --type-name rdesign::idl::GenericReply --durability volatile \
   --partition rdesign.client.client2-probe --switch-partition rdesign.client.client-0 \
-  --wait-match-s 5 --timeout-s 4 >"$WORK/switch.log" 2>&1 &
+  --wait-match-s 8 --timeout-s 4 >"$WORK/switch.log" 2>&1 &
 switch_pid=$!
 # A request from client2 under client's id (header.client_id=client-0): the service routes the
 # reply by that id, into rdesign.client.client-0, where client2 has no reader; the route's
@@ -245,18 +259,18 @@ fi
 # client2-0's partition, which client2's grant covers, does get its replies (the control: the
 # switch check above can fail).
 FASTRTPS_DEFAULT_PROFILES_FILE=$PKI/secure-client2.xml netns_exec cli timeout 120 "$LOAD" \
-  --profile rdesign_secure_client2 --client-id-prefix client2 --clients 2 --requests 8 \
+  --profile rdesign_secure_client2 --client-id-prefix client2 --clients 2 --requests 12 \
   --request "test_spin=$WORK/slow.json" --failover-timeout 20 --output "$WORK/client2.json" \
   >"$WORK/client2.out" 2>"$WORK/client2.err" &
 client2_pid=$!
 netns_exec cli timeout 30 "$PROBE" sub --xml "$PKI/secure-client2.xml" --profile rdesign_secure_client2 \
   --topic rdesign/test_spin/reply --type-name rdesign::idl::GenericReply --durability volatile \
   --partition rdesign.client.client2-probe2 --switch-partition rdesign.client.client2-0 \
-  --wait-match-s 5 --timeout-s 8 >"$WORK/switch-own.log" 2>&1
+  --wait-match-s 8 --timeout-s 8 >"$WORK/switch-own.log" 2>&1
 switch_rc=$?
 wait "$client2_pid"
-[[ $(jq -r .ok "$WORK/client2.json" 2>/dev/null) == 16 ]] \
-  && ok "client2 with its own ids (client2-0, client2-1) answered 16/16" \
+[[ $(jq -r .ok "$WORK/client2.json" 2>/dev/null) == 24 ]] \
+  && ok "client2 with its own ids (client2-0, client2-1) answered 24/24" \
   || bad "client2 with its own ids: $(cat "$WORK/client2.json" 2>/dev/null) $(tail -3 "$WORK/client2.err")"
 if [[ $switch_rc -eq 0 ]] && grep -q "after the switch: matched=1 data=[1-9]" "$WORK/switch-own.log"; then
   ok "control: the same switch into client2-0's partition gets its replies ($(grep -o "after the switch.*" "$WORK/switch-own.log"))"
