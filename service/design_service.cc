@@ -43,6 +43,7 @@ Status ServiceOptions::Validate() const {
   if (max_client_routes < 1) return InvalidArgument("--max-client-routes", "must be >= 1");
   if (client_route_idle_s < 0) return InvalidArgument("--client-route-idle-s", "must be >= 0");
   if (held_reply_ttl_s < 0) return InvalidArgument("held_reply_ttl_s", "must be >= 0");
+  if (max_held_replies < 1) return InvalidArgument("--max-held-replies", "must be >= 1");
   if (instance_id.find('\'') != std::string::npos) {
     return InvalidArgument("--instance-id", "must not contain a quote");
   }
@@ -92,7 +93,7 @@ Status DesignService::Start() {
       *participant_, static_cast<std::size_t>(options_.max_client_routes),
       std::chrono::milliseconds(static_cast<long long>(options_.client_route_idle_s * 1e3)),
       std::chrono::milliseconds(static_cast<long long>(options_.held_reply_ttl_s * 1e3)),
-      progress_topic);
+      static_cast<std::size_t>(options_.max_held_replies), progress_topic);
   cancel_filter_ = participant_->CreateFilter(
       std::string(dds::kCancelTopic) + "/for/" + options_.instance_id, cancel_topic,
       "target_instance", {dds::SqlString(options_.instance_id), dds::SqlString("")});
@@ -457,6 +458,8 @@ void DesignService::Reply(std::size_t kind, const idl::RequestHeader& request,
     case dds::ClientRoute::Delivery::kNoWriter:
       spdlog::error("event=reply_lost kind={} client={} request={} reason=\"no reply writer\"",
                     kinds_[kind].name, request.client_id(), request.request_id());
+      return;
+    case dds::ClientRoute::Delivery::kDropped:  // logged by the route
       return;
     case dds::ClientRoute::Delivery::kHeld:
       spdlog::info(

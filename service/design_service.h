@@ -67,6 +67,10 @@ struct ServiceOptions {
   // resend interval). (The worker's bounded wait for the match, --reply-match-timeout-s, is
   // gone: a client that never listened held a worker for it.)
   double held_reply_ttl_s = 120;
+  // Such held replies kept at most, over every client (--max-held-replies); beyond it a reply
+  // whose requester has not matched is dropped (logged) and its retry answered from the cache.
+  // Bounds what clients that never listen can pin for the TTL. Default 256.
+  int max_held_replies = 256;
   // Client reply routes kept (a Publisher in the client's reply partition with its reply and
   // progress writers, dds/client_routes.h); beyond it the least recently used route whose
   // replies are all acknowledged is deleted. Default 256.

@@ -68,6 +68,11 @@ int ServiceMain(int argc, char** argv, std::vector<io::DesignKind> kinds) {
       app.add_option("--reply-match-timeout-s", removed_reply_match_timeout,
                      "REMOVED (refused if given): replies whose requester has not matched yet are "
                      "held at once and written on the match; no worker waits");
+  app.add_option("--max-held-replies", options.max_held_replies,
+                 "replies held for requesters whose reader has not matched yet, over all "
+                 "clients; beyond it such a reply is dropped (its retry is answered from the "
+                 "cache)")
+      ->capture_default_str();
   app.add_option("--max-client-routes", options.max_client_routes,
                  "clients whose reply writers (one partition each) are kept; beyond it the "
                  "least recently used route with every reply acknowledged is deleted")

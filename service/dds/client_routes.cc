@@ -24,11 +24,13 @@ eprosima::fastrtps::Duration_t Until(Clock::time_point deadline) {
 
 ClientRoute::ClientRoute(Participant& participant, std::string client_id,
                          fdds::Publisher* publisher, fdds::Topic* progress_topic,
-                         std::function<void()> on_reader_matched)
+                         std::function<void()> on_reader_matched,
+                         std::shared_ptr<HeldBudget> budget)
     : participant_(participant),
       client_id_(std::move(client_id)),
       publisher_(publisher),
-      on_reader_matched_(std::move(on_reader_matched)) {
+      on_reader_matched_(std::move(on_reader_matched)),
+      budget_(std::move(budget)) {
   if (progress_topic != nullptr) {
     progress_writer_ =
         participant_.CreateWriter(progress_topic, "rdesign_progress_writer", nullptr, publisher_);
@@ -36,6 +38,7 @@ ClientRoute::ClientRoute(Participant& participant, std::string client_id,
 }
 
 ClientRoute::~ClientRoute() {
+  budget_->held -= held_.size();
   writers_.clear();
   participant_.DeleteWriter(progress_writer_);
   participant_.DeletePublisher(publisher_);
@@ -66,17 +69,24 @@ ClientRoute::Delivery ClientRoute::WriteOrHold(
   if (writer->matches().HasPrefix(requester)) {
     return writer->WriteReply(header, result, related) ? Delivery::kWritten : Delivery::kRefused;
   }
-  Hold(kind, requester, header, result, related);
-  return Delivery::kHeld;
+  return Hold(kind, requester, header, result, related) ? Delivery::kHeld : Delivery::kDropped;
 }
 
 bool ClientRoute::WriteProgress(idl::Progress& progress) {
   return progress_writer_ != nullptr && progress_writer_->write(&progress);
 }
 
-void ClientRoute::Hold(std::size_t kind, const eprosima::fastrtps::rtps::GuidPrefix_t& requester,
+bool ClientRoute::Hold(std::size_t kind, const eprosima::fastrtps::rtps::GuidPrefix_t& requester,
                        const idl::ReplyHeader& header, const nlohmann::json* result,
                        const eprosima::fastrtps::rtps::SampleIdentity& related) {
+  if (budget_->held.fetch_add(1) >= budget_->max_held) {
+    budget_->held -= 1;
+    spdlog::warn(
+        "event=held_reply_dropped client={} request={} reason=\"{} replies are held already "
+        "(requesters not matched); a retry is answered from the cache\"",
+        client_id_, header.request_id(), budget_->max_held);
+    return false;
+  }
   bool matched_meanwhile = false;
   {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -89,6 +99,7 @@ void ClientRoute::Hold(std::size_t kind, const eprosima::fastrtps::rtps::GuidPre
   // The match came after the caller looked and its flush may have run before the push: the
   // listener updates matches() before it signals, so looking again after the push closes it.
   if (matched_meanwhile && on_reader_matched_) on_reader_matched_();
+  return true;
 }
 
 int ClientRoute::FlushHeld(Clock::duration ttl, std::string_view trigger) {
@@ -105,12 +116,14 @@ int ClientRoute::FlushHeld(Clock::duration ttl, std::string_view trigger) {
           std::chrono::duration<double, std::milli>(Clock::now() - it->since).count(), ok);
       written += ok ? 1 : 0;
       it = held_.erase(it);
+      budget_->held -= 1;
     } else if (Clock::now() - it->since > ttl) {
       spdlog::warn(
           "event=held_reply_dropped client={} request={} reason=\"the requester's reply "
           "reader never matched; a retry is answered from the cache\"",
           client_id_, it->header.request_id());
       it = held_.erase(it);
+      budget_->held -= 1;
     } else {
       ++it;
     }
@@ -142,12 +155,13 @@ void ClientRoute::WaitForAcknowledgments(Clock::time_point deadline) {
 
 ClientRoutes::ClientRoutes(Participant& participant, std::size_t capacity,
                            Clock::duration idle_timeout, Clock::duration hold_ttl,
-                           fdds::Topic* progress_topic)
+                           std::size_t max_held, fdds::Topic* progress_topic)
     : participant_(participant),
       capacity_(std::max<std::size_t>(1, capacity)),
       idle_timeout_(idle_timeout),
       hold_ttl_(hold_ttl),
-      progress_topic_(progress_topic) {
+      progress_topic_(progress_topic),
+      budget_(std::make_shared<ClientRoute::HeldBudget>(max_held)) {
   flusher_ = std::thread([this] { FlusherLoop(); });
 }
 
@@ -178,8 +192,9 @@ StatusOr<std::shared_ptr<ClientRoute>> ClientRoutes::Get(const std::string& clie
     if (publisher == nullptr) {
       return Unavailable("cannot create the reply publisher of client " + client_id);
     }
-    route.reset(new ClientRoute(participant_, client_id, publisher, progress_topic_,
-                                [signal = match_signal_] { signal->Raise(); }));
+    route.reset(new ClientRoute(
+        participant_, client_id, publisher, progress_topic_,
+        [signal = match_signal_] { signal->Raise(); }, budget_));
     order_.push_front(client_id);
     routes_.emplace(client_id, Entry{route, Clock::now(), order_.begin()});
     ++created_;

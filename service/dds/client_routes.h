@@ -24,8 +24,15 @@
 // the flusher. FlushHeld() from the status loop is a backstop (and drops replies held longer
 // than `hold_ttl`; the client's retry is then answered from the result cache). A held reply
 // is written once: every flush takes it out under the route's lock.
+//
+// Held replies are bounded in all (`max_held`, over every route): since nothing waits for
+// them, a client that never listens (or sends under fresh client ids) could otherwise pin
+// replies, and the routes holding them, for the whole TTL at the rate the service answers.
+// Beyond the bound a reply that is not matched is dropped (logged), not held; the requester's
+// retry is answered from the result cache.
 #pragma once
 
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstddef>
@@ -60,6 +67,7 @@ class ClientRoute {
     kWritten,   // the writer had matched the requester: written now
     kRefused,   // the writer had matched, but refused the sample
     kHeld,      // not matched yet: held, written on the match (file comment)
+    kDropped,   // not matched yet and `max_held` replies are held already: dropped (logged)
     kNoWriter,  // Fast DDS refused to make the writer (logged): the reply is lost
   };
   // Writes the reply now if the writer of `kind` has matched a reader of the participant
@@ -72,8 +80,9 @@ class ClientRoute {
   bool WriteProgress(idl::Progress& progress);
   // Keeps a reply that cannot be written yet because the writer of `kind` has not matched
   // any reader of the participant `requester` (see the file comment). Should the match have
-  // come just before, the flusher is woken again, so no match event is missed.
-  void Hold(std::size_t kind, const eprosima::fastrtps::rtps::GuidPrefix_t& requester,
+  // come just before, the flusher is woken again, so no match event is missed. False (and
+  // logged) when the table holds `max_held` replies already: not held.
+  bool Hold(std::size_t kind, const eprosima::fastrtps::rtps::GuidPrefix_t& requester,
             const idl::ReplyHeader& header, const nlohmann::json* result,
             const eprosima::fastrtps::rtps::SampleIdentity& related);
   // Writes the held replies whose requester is matched now, drops those held longer than
@@ -91,16 +100,23 @@ class ClientRoute {
 
  private:
   friend class ClientRoutes;
+  // Replies held by all the routes of one table, against its bound.
+  struct HeldBudget {
+    explicit HeldBudget(std::size_t max) : max_held(max) {}
+    const std::size_t max_held;
+    std::atomic<std::size_t> held{0};
+  };
   // `on_reader_matched`: given to every reply writer it makes (ServerEndpoint::CreateReplyWriter).
   ClientRoute(Participant& participant, std::string client_id,
               eprosima::fastdds::dds::Publisher* publisher,
               eprosima::fastdds::dds::Topic* progress_topic,
-              std::function<void()> on_reader_matched);
+              std::function<void()> on_reader_matched, std::shared_ptr<HeldBudget> budget);
 
   Participant& participant_;
   const std::string client_id_;
   eprosima::fastdds::dds::Publisher* publisher_;
   const std::function<void()> on_reader_matched_;
+  const std::shared_ptr<HeldBudget> budget_;
   struct HeldReply {
     std::size_t kind;
     eprosima::fastrtps::rtps::GuidPrefix_t requester;
@@ -119,10 +135,11 @@ class ClientRoute {
 class ClientRoutes {
  public:
   // `capacity` >= 1 routes kept, evicted after `idle_timeout` unused, held replies kept for
-  // `hold_ttl` (see the file comment); `progress_topic` may be null.
+  // `hold_ttl`, at most `max_held` of them in all (see the file comment); `progress_topic` may
+  // be null.
   ClientRoutes(Participant& participant, std::size_t capacity,
                std::chrono::steady_clock::duration idle_timeout,
-               std::chrono::steady_clock::duration hold_ttl,
+               std::chrono::steady_clock::duration hold_ttl, std::size_t max_held,
                eprosima::fastdds::dds::Topic* progress_topic);
   ~ClientRoutes();
 
@@ -140,6 +157,8 @@ class ClientRoutes {
   void WaitForAcknowledgments(std::chrono::steady_clock::time_point deadline);
 
   std::size_t size() const;
+  // Replies held now, over every route.
+  std::size_t held() const { return budget_->held.load(); }
   std::uint64_t created() const;
   std::uint64_t evicted() const;
 
@@ -180,6 +199,7 @@ class ClientRoutes {
   std::unordered_map<std::string, Entry> routes_;
   std::uint64_t created_ = 0, evicted_ = 0;
   const std::shared_ptr<MatchSignal> match_signal_ = std::make_shared<MatchSignal>();
+  const std::shared_ptr<ClientRoute::HeldBudget> budget_;
   std::thread flusher_;  // last: starts after every member above exists
 };
 

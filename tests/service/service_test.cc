@@ -889,8 +889,7 @@ TEST_P(ServiceTest, ReplyReadyBeforeTheRequesterMatchedIsHeldAndDeliveredOnMatch
 
 // A held reply is written by its writer's match event (the routes' flusher thread), not by the
 // status loop's backstop: with the longest status period (1.5 s) it reaches the requester's
-// new reader well within a period, and the log names the match as what wrote it. Three
-// requesters, so that a backstop tick cannot pass the test by chance.
+// new reader within 1 s, and the log names the match as what wrote it. Three requesters.
 TEST_P(ServiceTest, HeldReplyIsWrittenTheMomentTheRequesterMatchesNotAtTheNextStatusTick) {
   Process daemon = StartDaemon(kTestDaemon, "svc", {"--status-period-ms", "1500"});
   auto watcher = Client();
@@ -917,7 +916,11 @@ TEST_P(ServiceTest, HeldReplyIsWrittenTheMomentTheRequesterMatchesNotAtTheNextSt
     const auto delay = *late.first_reply_at() - listening;
     RecordProperty("delay_ms_" + std::to_string(i),
                    std::to_string(std::chrono::duration<double, std::milli>(delay).count()));
-    EXPECT_LT(delay, 500ms) << std::chrono::duration<double, std::milli>(delay).count() << " ms";
+    // Usually 5 to 200 ms; up to about 0.5 s when the new reader is created before its
+    // participant has discovered the (brand-new) writer and the first sample has to be
+    // repaired. The backstop alone would take up to the whole 1.5 s period, and the trigger
+    // below tells the two apart whatever the timing.
+    EXPECT_LT(delay, 1000ms) << std::chrono::duration<double, std::milli>(delay).count() << " ms";
     EXPECT_NE(daemon.Log().find("event=held_reply_written client=" + client_id +
                                 " request=" + std::to_string(50 + i) + " trigger=match"),
               std::string::npos)
@@ -928,9 +931,10 @@ TEST_P(ServiceTest, HeldReplyIsWrittenTheMomentTheRequesterMatchesNotAtTheNextSt
 // A client that sends requests and never listens (its reply reader never matches the writer)
 // costs no worker more than computing them: with one worker, three such requests do not delay
 // a healthy client's request queued behind them. (Before, each held the worker for the 5 s
-// match wait: >= 15 s.)
+// match wait: >= 15 s.) Nor do they pin more replies than --max-held-replies (2 here): the
+// third is dropped, not held.
 TEST_P(ServiceTest, RequestsWhoseRequesterNeverMatchesDoNotDelayAnotherClientsReply) {
-  Process daemon = StartDaemon(kTestDaemon, "svc", {"--workers", "1"});
+  Process daemon = StartDaemon(kTestDaemon, "svc", {"--workers", "1", "--max-held-replies", "2"});
   auto healthy = Client();
   ASSERT_TRUE(healthy->WaitForInstance("test_sleep", 15s));
   ASSERT_TRUE(healthy->Call("test_sleep", Sleep(1, 0)).status.ok());  // its route is matched
@@ -954,11 +958,13 @@ TEST_P(ServiceTest, RequestsWhoseRequesterNeverMatchesDoNotDelayAnotherClientsRe
   ASSERT_TRUE(reply.status.ok()) << reply.status.ToString();
   EXPECT_EQ(reply.result["doubled"], 14.0);
   EXPECT_LT(elapsed, 2s) << std::chrono::duration<double>(elapsed).count() << " s";
-  // The orphans were computed and their replies held, none written into the void.
+  // The orphans were computed and two of their replies held, the third dropped at the bound;
+  // none was written into the void.
   EXPECT_TRUE(WaitUntil(
       [&] {
-        return Occurrences(daemon.Log(), "event=reply_held kind=test_sleep client=orphan-") ==
-               static_cast<std::size_t>(kOrphans);
+        const std::string log = daemon.Log();
+        return Occurrences(log, "event=reply_held kind=test_sleep client=orphan-") == 2 &&
+               Occurrences(log, "event=held_reply_dropped client=orphan-") == 1;
       },
       5s))
       << daemon.Log();
@@ -1015,7 +1021,7 @@ TEST(ClientRoutes, EvictOnlyUnheldAcknowledgedRoutesLeastRecentlyUsedFirst) {
   auto endpoint = dds::MakeServerEndpoint(**participant, "test_sleep", "routes-test", [] {});
   ASSERT_TRUE(endpoint.ok()) << endpoint.status().ToString();
   {
-    dds::ClientRoutes routes(**participant, 2, std::chrono::hours(1), std::chrono::hours(1),
+    dds::ClientRoutes routes(**participant, 2, std::chrono::hours(1), std::chrono::hours(1), 64,
                              nullptr);
     auto c1 = routes.Get("c1");
     ASSERT_TRUE(c1.ok());
@@ -1053,7 +1059,7 @@ TEST(ClientRoutes, EvictOnlyUnheldAcknowledgedRoutesLeastRecentlyUsedFirst) {
   }
   {
     dds::ClientRoutes routes(**participant, 8, std::chrono::milliseconds(0),
-                             std::chrono::milliseconds(0), nullptr);
+                             std::chrono::milliseconds(0), 64, nullptr);
     for (const char* id : {"i1", "i2", "i3"}) ASSERT_TRUE(routes.Get(id).ok());
     auto i3 = routes.Get("i3");
     ASSERT_NE((*i3)->Reply(0, **endpoint), nullptr);
@@ -1065,6 +1071,49 @@ TEST(ClientRoutes, EvictOnlyUnheldAcknowledgedRoutesLeastRecentlyUsedFirst) {
     EXPECT_EQ(routes.FlushHeld(), 0);  // never matched: dropped after the (zero) hold TTL
     routes.Sweep();
     EXPECT_EQ(routes.size(), 0u);
+  }
+  endpoint->reset();
+}
+
+// Nothing waits for a held reply, so held replies are bounded over every route together: a
+// client that never listens, even under fresh client ids, cannot pin more than `max_held`.
+// Beyond it an unmatched reply is dropped (its retry is answered from the cache); a slot comes
+// back when a held reply goes (written, or past the hold TTL).
+TEST(ClientRoutes, HeldRepliesAreBoundedOverAllRoutesAndBeyondTheBoundAreDroppedNotHeld) {
+  dds::DdsOptions options;
+  options.domain = TestDomain();
+  options.profile = "rdesign_udp";
+  options.profiles_file = std::string(RDESIGN_SOURCE_DIR) + "/deploy/rdesign-dds-profiles.xml";
+  auto participant = dds::Participant::Create(options, "routes-budget");
+  ASSERT_TRUE(participant.ok()) << participant.status().ToString();
+  auto endpoint = dds::MakeServerEndpoint(**participant, "test_sleep", "routes-budget", [] {});
+  ASSERT_TRUE(endpoint.ok()) << endpoint.status().ToString();
+  {
+    using Delivery = dds::ClientRoute::Delivery;
+    const eprosima::fastrtps::rtps::GuidPrefix_t nobody;  // matches no reader
+    auto header = [](std::uint64_t request_id) {
+      idl::ReplyHeader h;
+      h.request_id(request_id);
+      return h;
+    };
+    dds::ClientRoutes routes(**participant, 8, std::chrono::hours(1), std::chrono::milliseconds(0),
+                             /*max_held=*/2, nullptr);
+    auto a = routes.Get("budget-a");
+    auto b = routes.Get("budget-b");
+    ASSERT_TRUE(a.ok() && b.ok());
+    EXPECT_EQ((*a)->WriteOrHold(0, **endpoint, nobody, header(1), nullptr, {}), Delivery::kHeld);
+    EXPECT_EQ((*b)->WriteOrHold(0, **endpoint, nobody, header(2), nullptr, {}), Delivery::kHeld);
+    // The bound is over both routes, not per route.
+    EXPECT_EQ((*a)->WriteOrHold(0, **endpoint, nobody, header(3), nullptr, {}), Delivery::kDropped);
+    EXPECT_EQ((*b)->WriteOrHold(0, **endpoint, nobody, header(4), nullptr, {}), Delivery::kDropped);
+    EXPECT_EQ(routes.held(), 2u);
+    EXPECT_EQ((*a)->held(), 1u);
+    EXPECT_EQ((*b)->held(), 1u);
+    std::this_thread::sleep_for(5ms);
+    EXPECT_EQ(routes.FlushHeld(), 0);  // past the (zero) TTL: both dropped, none written
+    EXPECT_EQ(routes.held(), 0u);
+    EXPECT_EQ((*a)->WriteOrHold(0, **endpoint, nobody, header(5), nullptr, {}), Delivery::kHeld);
+    EXPECT_EQ(routes.held(), 1u);
   }
   endpoint->reset();
 }
@@ -1109,7 +1158,8 @@ TEST(ClientRoutes, HeldReplyIsWrittenByTheFlusherTheMomentTheWriterMatchesTheReq
   };
   const json result = *TestSleepKind().run(Sleep(5, 0), RunControl());
   {
-    dds::ClientRoutes routes(**service, 8, std::chrono::hours(1), std::chrono::hours(1), nullptr);
+    dds::ClientRoutes routes(**service, 8, std::chrono::hours(1), std::chrono::hours(1), 64,
+                             nullptr);
     // 1. The writer exists, the requester's reader does not: held, then written on the match.
     auto late = routes.Get("late");
     ASSERT_TRUE(late.ok());
@@ -1122,7 +1172,10 @@ TEST(ClientRoutes, HeldReplyIsWrittenByTheFlusherTheMomentTheWriterMatchesTheReq
     auto late_reader = reader_for("late");
     ASSERT_NE(late_reader, nullptr);
     dds::ReceivedReply reply;
-    ASSERT_TRUE(WaitUntil([&] { return late_reader->TakeReply(&reply); }, 10s));
+    ASSERT_TRUE(WaitUntil([&] { return late_reader->TakeReply(&reply); }, 10s))
+        << "writer matched " << (*late)->Reply(0, **endpoint)->matches().count()
+        << " readers, reader matched " << late_reader->reply_matches().count() << " writers, held "
+        << (*late)->held();
     EXPECT_EQ(reply.header.request_id(), 1u);
     ASSERT_TRUE(reply.result.ok()) << reply.result.status().ToString();
     EXPECT_EQ(reply.result->dump(), result.dump());
