@@ -17,6 +17,7 @@ if(TARGET rdesign_dds)
   target_compile_definitions(rdesign PRIVATE RDESIGN_HAVE_SERVICE=1)
 
   add_executable(rdesign-load rdesign-load/main.cc)
+  # rdesign::designs: the data files of a request are embedded by each kind's own reader.
   target_link_libraries(rdesign-load PRIVATE rdesign::service_client rdesign::cli_common
-                        rdesign::io CLI11::CLI11)
+                        rdesign::designs rdesign::io CLI11::CLI11)
 endif()

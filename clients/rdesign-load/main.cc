@@ -12,6 +12,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <iostream>
 #include <map>
@@ -21,6 +22,7 @@
 #include <thread>
 
 #include "common/service_client.h"
+#include "rdesign/io/design_registry.h"
 #include "rdesign/io/json_cursor.h"
 
 namespace {
@@ -140,7 +142,15 @@ int main(int argc, char** argv) {
     entry.kind = spec.substr(0, eq);
     entry.path = spec.substr(eq + 1);
     if (const auto at = entry.path.rfind('@'); at != std::string::npos) {
-      entry.weight = std::stod(entry.path.substr(at + 1));
+      const std::string text = entry.path.substr(at + 1);
+      char* end = nullptr;
+      entry.weight = std::strtod(text.c_str(), &end);
+      if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(entry.weight) ||
+          entry.weight <= 0) {
+        std::cerr << "rdesign-load: --request " << spec
+                  << ": the weight after '@' must be a finite number > 0, got '" << text << "'\n";
+        return 2;
+      }
       entry.path = entry.path.substr(0, at);
     }
     auto request = rdesign::io::ReadJsonFile(entry.path);
@@ -149,6 +159,19 @@ int main(int argc, char** argv) {
       return 2;
     }
     entry.request = *request;
+    // The service reads no file a request names (docs/security.md): as the rdesign CLI does, the
+    // data files are read here and travel inside the request. Kinds the registry does not know
+    // (the test kinds of rdesignd-scale) are sent as they are.
+    if (const rdesign::io::DesignKind* kind = rdesign::io::FindDesignKind(entry.kind);
+        kind != nullptr && kind->embed_data_files) {
+      auto embedded = kind->embed_data_files(entry.request, rdesign::DataFileAccess::AnyPath());
+      if (!embedded.ok()) {
+        std::cerr << "rdesign-load: " << entry.path << ": " << embedded.status().ToString()
+                  << "\n";
+        return 2;
+      }
+      entry.request = *std::move(embedded);
+    }
     mix.push_back(std::move(entry));
   }
   std::vector<double> weights;
