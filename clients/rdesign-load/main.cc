@@ -109,6 +109,24 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--output", output, "also write the JSON report here");
   CLI11_PARSE(app, argc, argv);
+  // A wrong value is refused naming its option, never replaced by a default.
+  const auto refuse = [](const char* option, const char* rule, double value) {
+    std::cerr << "rdesign-load: " << option << " must be " << rule << ", got " << value << "\n";
+    return 2;
+  };
+  if (requests_per_client < 0) return refuse("--requests", ">= 1", requests_per_client);
+  if (!(duration_s >= 0) || !std::isfinite(duration_s))
+    return refuse("--duration", "a finite number of seconds > 0", duration_s);
+  if (!(rate >= 0) || !std::isfinite(rate))
+    return refuse("--rate", "a finite rate >= 0 (0: closed loop)", rate);
+  if (max_outstanding < 1) return refuse("--max-outstanding", ">= 1", max_outstanding);
+  if (!(timeout_s > 0) || !std::isfinite(timeout_s))
+    return refuse("--timeout", "a finite number of seconds > 0", timeout_s);
+  if (!(deadline_ms >= 0) || !std::isfinite(deadline_ms))
+    return refuse("--deadline-ms", "a finite number >= 0 (0: none)", deadline_ms);
+  if (!(client_options.failover_timeout_s >= 0) || !std::isfinite(client_options.failover_timeout_s))
+    return refuse("--failover-timeout", "a finite number of seconds >= 0",
+                  client_options.failover_timeout_s);
   if ((requests_per_client > 0) == (duration_s > 0)) {
     std::cerr << "rdesign-load: give exactly one of --requests and --duration\n";
     return 2;

@@ -2,8 +2,8 @@
 # rdesign-load's request mix, as a user writes it: a request naming a data file is sent with the
 # file's bytes embedded (rdesignd, started without --data-dir, reads no file and would refuse the
 # reference), and its result equals the --local one; a bad mix entry (weight, missing file, a
-# data file that is not there) is refused before anything is sent, naming what is wrong, with
-# exit 2 and no crash. One host, own DDS domain.
+# data file that is not there) and a wrong option value are refused before anything is sent,
+# naming what is wrong, with exit 2 and no crash. One host, own DDS domain.
 # Usage: load_mix_test.sh BIN_DIR SOURCE_DIR
 set -uo pipefail
 BIN=$1 SRC=$2
@@ -36,14 +36,15 @@ else
   bad "remote and --local results differ or are missing"
 fi
 
-refused() {  # name expected-text mix-entry
-  local out
-  out=$("$LOAD" --clients 1 --requests 1 --timeout 5 --request "$3" 2>&1 >/dev/null)
+refused() {  # name expected-text mix-entry [option...]
+  local name=$1 expected=$2 entry=$3 out
+  shift 3
+  out=$("$LOAD" --clients 1 --requests 1 --request "$entry" "$@" 2>&1 >/dev/null)
   local code=$?
-  if [[ $code -eq 2 ]] && grep -q -- "$2" <<<"$out"; then
-    ok "$1 refused (exit 2): $(head -1 <<<"$out" | cut -c1-160)"
+  if [[ $code -eq 2 ]] && grep -q -- "$expected" <<<"$out"; then
+    ok "$name refused (exit 2): $(head -1 <<<"$out" | cut -c1-160)"
   else
-    bad "$1: exit $code, '$(head -1 <<<"$out")'"
+    bad "$name: exit $code, '$(head -1 <<<"$out")'"
   fi
 }
 refused "a weight that is not a number" "finite number > 0, got 'x'" "diagnose=$REQUEST@x"
@@ -54,5 +55,11 @@ jq '.measured.file = "/nonexistent/data.csv"' "$REQUEST" >"$WORK/bad_file.json" 
 if grep -q '/nonexistent/data.csv' "$WORK/bad_file.json"; then
   refused "a data file that is not there" '\$.measured.file' "diagnose=$WORK/bad_file.json"
 fi
+# Options with wrong values are refused naming the option, not replaced by a default.
+refused "a negative rate" "--rate must be" "diagnose=$REQUEST" --rate -5
+refused "an infinite rate" "--rate must be" "diagnose=$REQUEST" --rate inf
+refused "no outstanding request allowed" "--max-outstanding must be" "diagnose=$REQUEST" --max-outstanding 0
+refused "a NaN timeout" "--timeout must be" "diagnose=$REQUEST" --timeout nan
+refused "a negative deadline" "--deadline-ms must be" "diagnose=$REQUEST" --deadline-ms -2
 kill -0 "$DAEMON_PID" 2>/dev/null && ok "rdesignd alive" || bad "rdesignd died"
 checks_finish load_mix_test tail "$WORK/daemon.log"
