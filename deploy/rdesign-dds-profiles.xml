@@ -127,11 +127,12 @@
       client_routes.h), so a reply goes on the wire only to its requester, not to every client.
       The known lost-reply race (a reply written before the writer has matched the requester's
       reply reader; likelier here, as a client's writer is made on its first request) is closed
-      three ways: the service waits (bounded, reply_match_timeout_s) until the writer has
-      matched a reader of the requesting participant (the GUID prefix of the request's sample
-      identity); a reply whose wait timed out is held by the service and written when the
-      match comes (ClientRoutes::FlushHeld, up to held_reply_ttl_s); and the client retries
-      with the same request id (answered from the service's result cache, not recomputed).
+      two ways, and no worker waits for discovery: a reply whose writer has not matched a
+      reader of the requesting participant (the GUID prefix of the request's sample identity)
+      is held by the service and written the moment the writer matches (the writer's match
+      event wakes the routes' flusher; up to held_reply_ttl_s and max_held_replies); and the
+      client retries with the same request id (answered from the service's result cache, not
+      recomputed).
       Why not TRANSIENT_LOCAL, the other guard for late joiners: a reader that loses and
       regains its match (lease expiry, discovery servers restarted) would be sent the writer's
       last N replies again (duplicates), and the writer would keep N replies per client and

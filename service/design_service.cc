@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 
 #include "codec/codec.h"
@@ -34,15 +35,26 @@ Status ServiceOptions::Validate() const {
   if (max_queued_per_client < 0) {
     return InvalidArgument("--max-queued-per-client", "must be >= 0 (0: max(1, queue / 4))");
   }
+  RDESIGN_RETURN_IF_ERROR(dds.Validate());
   RDESIGN_RETURN_IF_ERROR(cache.Validate());
-  if (status_period_ms < 10 || status_period_ms > 1500) {
+  if (!(default_deadline_ms >= 0) || !std::isfinite(default_deadline_ms)) {
+    return InvalidArgument("--default-deadline-ms", "must be a finite number >= 0 (0: none)");
+  }
+  if (!(status_period_ms >= 10 && status_period_ms <= 1500)) {
     return InvalidArgument("--status-period-ms",
                            "must be in [10, 1500] (the status liveliness lease is 2 s)");
   }
-  if (drain_timeout_s < 0) return InvalidArgument("--drain-timeout", "must be >= 0");
+  // Written !(x >= 0) so that NaN is refused too.
+  if (!(drain_timeout_s >= 0) || !std::isfinite(drain_timeout_s)) {
+    return InvalidArgument("--drain-timeout", "must be a finite number >= 0");
+  }
   if (max_client_routes < 1) return InvalidArgument("--max-client-routes", "must be >= 1");
-  if (client_route_idle_s < 0) return InvalidArgument("--client-route-idle-s", "must be >= 0");
-  if (held_reply_ttl_s < 0) return InvalidArgument("held_reply_ttl_s", "must be >= 0");
+  if (!(client_route_idle_s >= 0) || !std::isfinite(client_route_idle_s)) {
+    return InvalidArgument("--client-route-idle-s", "must be a finite number >= 0");
+  }
+  if (!(held_reply_ttl_s >= 0) || !std::isfinite(held_reply_ttl_s)) {
+    return InvalidArgument("held_reply_ttl_s", "must be a finite number >= 0");
+  }
   if (max_held_replies < 1) return InvalidArgument("--max-held-replies", "must be >= 1");
   if (instance_id.find('\'') != std::string::npos) {
     return InvalidArgument("--instance-id", "must not contain a quote");

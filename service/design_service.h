@@ -55,7 +55,7 @@ struct ServiceOptions {
   // and the optional journal that keeps them across a restart (--state-dir; default none:
   // in memory only). service/result_cache.h.
   ResultCacheOptions cache;
-  // Deadline applied when a request sets none (<= 0: none). Default 0.
+  // Deadline applied when a request sets none (0: none; must be finite and >= 0). Default 0.
   double default_deadline_ms = 0;
   // Period of ServiceStatus samples (each asserts liveliness; lease 2 s in the profiles).
   double status_period_ms = 500;

@@ -19,7 +19,8 @@ int ServiceMain(int argc, char** argv, std::vector<io::DesignKind> kinds) {
   options.dds = dds::DdsOptions::FromEnvironment();
   std::string log_level = "info";
   CLI::App app{"rdesignd: the rdesign design service (Fast DDS)"};
-  app.add_option("--domain", options.dds.domain, "DDS domain id (env RDESIGN_DOMAIN)");
+  app.add_option("--domain", options.dds.domain, "DDS domain id (env RDESIGN_DOMAIN)")
+      ->each([&](const std::string&) { options.dds.invalid_domain_text.clear(); });
   app.add_option("--profile", options.dds.profile,
                  "participant profile: rdesign_default, rdesign_udp, rdesign_shm "
                  "(env RDESIGN_DDS_PROFILE)");

@@ -5,9 +5,11 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <functional>
 #include <random>
+#include <sstream>
 
 #include "codec/codec.h"
 #include "dds/take_next_valid.h"
@@ -39,7 +41,46 @@ Clock::duration Seconds(double s) {
 
 }  // namespace
 
+namespace {
+// Finite and >= 0 (NaN fails both comparisons).
+bool IsFiniteNonNegative(double value) { return value >= 0 && std::isfinite(value); }
+bool IsFinitePositive(double value) { return value > 0 && std::isfinite(value); }
+std::string Number(double value) {
+  std::ostringstream text;
+  text << value;
+  return text.str();
+}
+}  // namespace
+
+Status ClientOptions::Validate() const {
+  RDESIGN_RETURN_IF_ERROR(dds.Validate());
+  if (!IsFiniteNonNegative(failover_timeout_s)) {
+    return InvalidArgument("--failover-timeout", "must be a finite number of seconds >= 0, got " +
+                                                     Number(failover_timeout_s));
+  }
+  if (!IsFinitePositive(resend_interval_s)) {
+    return InvalidArgument("resend_interval_s", "must be a finite number of seconds > 0");
+  }
+  if (!IsFinitePositive(instance_timeout_s)) {
+    return InvalidArgument("instance_timeout_s", "must be a finite number of seconds > 0");
+  }
+  return Status::Ok();
+}
+
+Status CallOptions::Validate() const {
+  if (!IsFiniteNonNegative(deadline_ms)) {
+    return InvalidArgument("--deadline-ms",
+                           "must be a finite number >= 0 (0: none), got " + Number(deadline_ms));
+  }
+  if (!IsFiniteNonNegative(timeout_s)) {
+    return InvalidArgument("--timeout", "must be a finite number of seconds >= 0 (0: never), got " +
+                                            Number(timeout_s));
+  }
+  return Status::Ok();
+}
+
 StatusOr<std::unique_ptr<ServiceClient>> ServiceClient::Create(ClientOptions options) {
+  RDESIGN_RETURN_IF_ERROR(options.Validate());
   if (options.client_id.empty()) options.client_id = DefaultClientId();
   RDESIGN_RETURN_IF_ERROR(dds::ValidateClientId(options.client_id));
   std::unique_ptr<ServiceClient> self(new ServiceClient(options));
@@ -279,6 +320,10 @@ void ServiceClient::SendCancel(const std::string& instance, std::uint64_t reques
 CallResult ServiceClient::Call(const std::string& kind, const nlohmann::json& request,
                                const CallOptions& call) {
   CallResult out;
+  if (Status valid = call.Validate(); !valid.ok()) {
+    out.status = valid;
+    return out;
+  }
   out.request_id = call.request_id != 0 ? call.request_id : NewRequestId();
   auto endpoint_or = Endpoint(kind);
   if (!endpoint_or.ok()) {

@@ -49,12 +49,17 @@ struct ClientOptions {
   double instance_timeout_s = 2.5;
   // Kinds whose endpoints are created up front (others on first use).
   std::vector<std::string> kinds;
+
+  // INVALID_ARGUMENT naming the option (the CLIs' flag names) for a bad domain, a negative or
+  // non-finite failover timeout, or a non-positive resend interval or instance timeout.
+  // client_id is checked by Create() (dds::ValidateClientId). Create() calls this.
+  Status Validate() const;
 };
 
 struct CallOptions {
-  // Relative deadline the service enforces (<= 0: none).
+  // Relative deadline the service enforces (0: none).
   double deadline_ms = 0;
-  // The client gives up after this long (<= 0: never) with DEADLINE_EXCEEDED.
+  // The client gives up after this long (0: never) with DEADLINE_EXCEEDED.
   double timeout_s = 0;
   // Re-send to another (or the restarted) instance after a SHUTTING_DOWN reply.
   bool retry_shutting_down = true;
@@ -64,6 +69,10 @@ struct CallOptions {
   std::function<void(double, const std::string&)> on_progress;
   // Fixed request id (0: a new one).
   std::uint64_t request_id = 0;
+
+  // INVALID_ARGUMENT at "--deadline-ms" / "--timeout" unless each is finite and >= 0. Call()
+  // returns it without sending.
+  Status Validate() const;
 };
 
 struct CallResult {

@@ -95,7 +95,8 @@ int main(int argc, char** argv) {
   app.add_option("--deadline-ms", deadline_ms, "deadline the service enforces (0: none)");
   app.add_flag("--verify", verify,
                "check every OK result equals the first one for the same request file");
-  app.add_option("--domain", client_options.dds.domain, "DDS domain (env RDESIGN_DOMAIN)");
+  app.add_option("--domain", client_options.dds.domain, "DDS domain (env RDESIGN_DOMAIN)")
+      ->each([&](const std::string&) { client_options.dds.invalid_domain_text.clear(); });
   app.add_option("--profile", client_options.dds.profile, "participant profile");
   app.add_option("--profiles-file", client_options.dds.profiles_file, "XML profiles");
   app.add_option("--instance", client_options.target_instance, "only this instance");
@@ -122,11 +123,16 @@ int main(int argc, char** argv) {
   if (max_outstanding < 1) return refuse("--max-outstanding", ">= 1", max_outstanding);
   if (!(timeout_s > 0) || !std::isfinite(timeout_s))
     return refuse("--timeout", "a finite number of seconds > 0", timeout_s);
-  if (!(deadline_ms >= 0) || !std::isfinite(deadline_ms))
-    return refuse("--deadline-ms", "a finite number >= 0 (0: none)", deadline_ms);
-  if (!(client_options.failover_timeout_s >= 0) || !std::isfinite(client_options.failover_timeout_s))
-    return refuse("--failover-timeout", "a finite number of seconds >= 0",
-                  client_options.failover_timeout_s);
+  // The service client's own options (domain, failover timeout, deadline), checked as
+  // ServiceClient checks them, before any participant exists.
+  rdesign::client::CallOptions call_check;
+  call_check.deadline_ms = deadline_ms;
+  for (const rdesign::Status& s : {client_options.Validate(), call_check.Validate()}) {
+    if (!s.ok()) {
+      std::cerr << "rdesign-load: " << s.ToString() << "\n";
+      return 2;
+    }
+  }
   if ((requests_per_client > 0) == (duration_s > 0)) {
     std::cerr << "rdesign-load: give exactly one of --requests and --duration\n";
     return 2;

@@ -174,7 +174,8 @@ int main(int argc, char** argv) {
                     "where plots and exports go (default: beside the result)");
     sub->add_flag("--no-artifacts", options.no_artifacts, "write the result JSON only");
 #ifdef RDESIGN_HAVE_SERVICE
-    sub->add_option("--domain", options.client.dds.domain, "DDS domain id (env RDESIGN_DOMAIN)");
+    sub->add_option("--domain", options.client.dds.domain, "DDS domain id (env RDESIGN_DOMAIN)")
+        ->each([&](const std::string&) { options.client.dds.invalid_domain_text.clear(); });
     sub->add_option("--profile", options.client.dds.profile,
                     "DDS participant profile (env RDESIGN_DDS_PROFILE)");
     sub->add_option("--profiles-file", options.client.dds.profiles_file,

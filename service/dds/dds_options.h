@@ -5,6 +5,8 @@
 
 #include <string>
 
+#include "rdesign/core/status.h"
+
 namespace rdesign::dds {
 
 struct DdsOptions {
@@ -17,9 +19,20 @@ struct DdsOptions {
   // The XML profiles. Env RDESIGN_DDS_PROFILES_FILE; default deploy/rdesign-dds-profiles.xml
   // of the source tree this binary was built from.
   std::string profiles_file;
+  // The text of RDESIGN_DOMAIN when it is not an integer (FromEnvironment keeps it for
+  // Validate rather than falling back to a default); empty otherwise. A --domain flag, which
+  // overrides the environment, clears it.
+  std::string invalid_domain_text;
+
+  // Largest domain id Fast DDS's default port mapping allows: 7400 + 250 * domain plus the
+  // per-participant offsets must stay below 65536.
+  static constexpr int kMaxDomain = 232;
 
   // Defaults overridden by the environment.
   static DdsOptions FromEnvironment();
+  // INVALID_ARGUMENT at "--domain" (naming RDESIGN_DOMAIN when it came from there) unless the
+  // domain is an integer in [0, kMaxDomain].
+  Status Validate() const;
 };
 
 }  // namespace rdesign::dds

@@ -17,6 +17,10 @@ rdesign_add_test(service_test service_test.cc
   LABELS service TIMEOUT 300)
 add_dependencies(service_test rdesignd-test rdesignd rdesign rdesign-load)
 
+# The options rdesignd and its clients share, refused naming their flags (no DDS traffic).
+rdesign_add_test(client_options_test client_options_test.cc
+  LIBS rdesign::service rdesign::service_client LABELS service)
+
 rdesign_add_test(idl_codec_test idl_codec_test.cc LIBS rdesign::idl_codec rdesign::designs LABELS service)
 
 # The result journal of rdesignd (service/result_cache.h), without DDS.
