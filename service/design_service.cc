@@ -202,6 +202,19 @@ void DesignService::TakeCancels() {
     const std::string key = cancel.client_id() + "#" + std::to_string(cancel.request_id());
     std::lock_guard<std::mutex> lock(mutex_);
     if (auto it = in_flight_.find(key); it != in_flight_.end()) {
+      // Only the participant that sent the request may cancel it: a client id and a request id
+      // are no secret (under DDS Security another certificate may write cancels too), and a
+      // client's cancel writer lives in the participant its requests come from.
+      const auto& requester = it->second->identity.writer_guid().guidPrefix;
+      const auto& sender = info.sample_identity.writer_guid().guidPrefix;
+      if (sender != requester) {
+        spdlog::warn(
+            "event=cancel_refused client={} request={} reason=\"the cancel comes from "
+            "participant {}, the request from {}\"",
+            cancel.client_id(), cancel.request_id(), dds::PrefixToString(sender),
+            dds::PrefixToString(requester));
+        continue;
+      }
       it->second->cancel = true;
       spdlog::info("event=cancel_requested client={} request={}", cancel.client_id(),
                    cancel.request_id());

@@ -577,6 +577,39 @@ TEST_P(ServiceTest, RetriedRequestIdIsAnsweredFromTheCacheWithTheSameResult) {
   EXPECT_EQ(status->served_ok(), 1u);
 }
 
+TEST_P(ServiceTest, ACancelFromAnotherParticipantUnderTheSameIdsDoesNotCancelTheRequest) {
+  Process daemon = StartDaemon(kTestDaemon, "svc", {"--log-level", "info"});
+  auto owner = Client();
+  ASSERT_TRUE(owner->WaitForInstance("test_sleep", 15s));
+  client::CallOptions call;
+  call.request_id = 737373;
+  client::CallResult owned;
+  std::thread owner_call([&] { owned = owner->Call("test_sleep", Sleep(4, 1500), call); });
+  std::this_thread::sleep_for(400ms);  // the owner's request is running
+  // Another participant that knows the owner's client id and request id sends the same
+  // request (a retry of a running request: answered with nothing) and cancels it at once.
+  client::ClientOptions other_options;
+  other_options.dds = TestDds();
+  other_options.client_id = owner->client_id();
+  other_options.kinds = {"test_sleep"};
+  auto other = client::ServiceClient::Create(other_options);
+  ASSERT_TRUE(other.ok()) << other.status().ToString();
+  ASSERT_TRUE((*other)->WaitForInstance("test_sleep", 15s));
+  std::atomic<bool> cancel{true};
+  client::CallOptions intruder = call;
+  intruder.cancel = &cancel;
+  intruder.timeout_s = 3;
+  (*other)->Call("test_sleep", Sleep(4, 1500), intruder);
+  owner_call.join();
+  EXPECT_TRUE(owned.status.ok()) << owned.status.ToString();
+  EXPECT_EQ(owned.result.value("value", 0.0), 4.0);
+  const std::string log = daemon.Log();
+  EXPECT_NE(log.find("event=cancel_refused client=" + owner->client_id() + " request=737373"),
+            std::string::npos)
+      << log;
+  EXPECT_EQ(log.find("event=cancel_requested"), std::string::npos) << log;
+}
+
 TEST_P(ServiceTest, RequestsAddressedToOneInstanceAreComputedOnlyThere) {
   Process a = StartDaemon(kTestDaemon, "alpha");
   Process b = StartDaemon(kTestDaemon, "beta");
