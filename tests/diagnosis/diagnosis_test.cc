@@ -327,7 +327,9 @@ TEST_P(GeneratedEffect, IsDiagnosedAsSuch) {
   auto result = RunDiagnoseRequest(generated->request, RunControl{});
   ASSERT_TRUE(result.ok()) << result.status().ToString();
   EXPECT_EQ((*result)["verdict"]["effect"], c.effect) << (*result)["verdict"].dump();
-  if (c.effect != "none") EXPECT_GE((*result)["verdict"]["shrink_pct"].get<double>(), 50.0);
+  if (c.effect != "none") {
+    EXPECT_GE((*result)["verdict"]["shrink_pct"].get<double>(), 50.0);
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(

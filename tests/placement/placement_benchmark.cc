@@ -2,8 +2,8 @@
 // the Ipopt design, the Monte Carlo verification, and the pole accuracy as r grows (reported
 // as counters: the worst relative error of the state matrix's eigenvalues).
 //
-//   build-placement/bench/placement_benchmark --benchmark_repetitions=5 \
-//       --benchmark_report_aggregates_only=true
+//   build-placement/bench/placement_benchmark --benchmark_repetitions=5
+//       --benchmark_report_aggregates_only=true   (one command line)
 #include <benchmark/benchmark.h>
 
 #include "lab_arm.h"

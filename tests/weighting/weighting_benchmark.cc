@@ -4,8 +4,8 @@
 // eq. (10) grid (31 kp values, infeasible on the paper example). The fit stage alone is timed
 // too, since it does not depend on the number of models.
 //
-//   build-weighting/bench/weighting_benchmark --benchmark_repetitions=3 \
-//       --benchmark_report_aggregates_only=true
+//   build-weighting/bench/weighting_benchmark --benchmark_repetitions=3
+//       --benchmark_report_aggregates_only=true   (one command line)
 #include <benchmark/benchmark.h>
 
 #include "rdesign/core/frequency.h"
