@@ -165,6 +165,7 @@ XML
 # wait in the kernel's ring buffer until a block fills or times out, and those still there when
 # tcpdump stops are never written (seen: "0 packets captured, 94 packets received by filter"
 # for a short exchange, so a secured capture held 0 packets in a CI run).
+# Use: netns_capture_start HOST PCAP; run the exchange; netns_capture_stop PCAP.
 #
 # netns_capture_start HOST PCAP : starts capturing HOST's link into PCAP and returns once tcpdump
 # says it is listening (non-zero, with tcpdump's message on stderr, if it does not within 10 s).
@@ -184,17 +185,31 @@ netns_capture_start() {
   return 1
 }
 
-# netns_capture_stop PCAP : stops the capture and prints tcpdump's summary; non-zero when tcpdump
-# did not write every packet its filter received (an incomplete capture proves nothing).
+# netns_capture_stop PCAP : ends a capture whose exchange has just finished. tcpdump writes
+# packets in the order they arrive, so once the file holds a packet that arrived after this call
+# (the hosts keep some traffic going: status, heartbeats, discovery), every packet of the
+# exchange before it is in the file. Waits up to 10 s for one, stops tcpdump, prints its
+# summary, and returns non-zero when none came: the capture may then be incomplete. (tcpdump's
+# own "received by the filter" count is no such proof: it also counts packets that arrive while
+# tcpdump stops, which are never written.)
 netns_capture_stop() {
-  local pcap=$1 captured received
-  sleep 0.5
+  local pcap=$1 since tries last="" after=0 captured received
+  since=$(date +%s.%N)
+  for ((tries = 0; tries < 200; tries++)); do
+    last=$(tcpdump -tt -n -r "$pcap" 2>/dev/null | tail -1 | cut -d' ' -f1)
+    if [[ -n $last ]] && awk -v a="$last" -v b="$since" 'BEGIN { exit !(a > b) }'; then
+      after=1
+      break
+    fi
+    sleep 0.05
+  done
   kill -TERM "$NETNS_CAPTURE_PID" 2>/dev/null
   wait "$NETNS_CAPTURE_PID" 2>/dev/null
   captured=$(sed -n 's/^\([0-9]*\) packets\? captured.*/\1/p' "$pcap.err")
   received=$(sed -n 's/^\([0-9]*\) packets\? received by filter.*/\1/p' "$pcap.err")
-  echo "capture $(basename "$pcap"): ${captured:-?} packets written, ${received:-?} received by the filter"
-  [[ -n $captured && $captured == "$received" ]]
+  echo "capture $(basename "$pcap"): ${captured:-?} packets written (${received:-?} received by" \
+    "the filter), the last at ${last:-none}, the exchange ended at $since"
+  ((after == 1))
 }
 
 # netns_capture_udp_packets PCAP HOST HOST : the UDP datagrams between the two hosts in PCAP (ARP

@@ -63,21 +63,7 @@ client_load() {  # name profile-xml profile [extra]
     >"$WORK/$name.out" 2>"$WORK/$name.err"
 }
 capture_start() { netns_capture_start cli "$1" || bad "no capture: tcpdump did not start"; }
-# The service keeps talking (status, discovery) after the exchange: a packet that arrives while
-# tcpdump is stopping, or a backlog tcpdump has not read yet on a loaded machine, is counted as
-# received by the filter but never written (seen once: 147 written, 158 received). So the
-# service host is frozen (SIGSTOP; the client has exited) while tcpdump drains and stops, and
-# the capture's input is finite when its statistics are read.
-capture_stop() {
-  local pids
-  pids=$(ip netns pids "$(netns_name svc)" 2>/dev/null)
-  # shellcheck disable=SC2086
-  [[ -n $pids ]] && kill -STOP $pids
-  sleep 0.3
-  netns_capture_stop "$1" || bad "incomplete capture $(basename "$1")"
-  # shellcheck disable=SC2086
-  [[ -n $pids ]] && kill -CONT $pids
-}
+capture_stop() { netns_capture_stop "$1" || bad "incomplete capture $(basename "$1")"; }
 capture_udp_packets() { netns_capture_udp_packets "$1" svc cli; }
 
 # Control: the same exchange without security shows the plaintext.
