@@ -34,6 +34,15 @@ const std::string kTestDaemon = std::string(RDESIGN_BINARY_DIR) + "/tests/rdesig
 
 int TestDomain() { return 10 + static_cast<int>(getpid() % 200); }
 
+// The DDS options of the in-process route tests (no daemon): loopback UDP on the test's domain.
+dds::DdsOptions InProcessUdpDds() {
+  dds::DdsOptions options;
+  options.domain = TestDomain();
+  options.profile = "rdesign_udp";
+  options.profiles_file = std::string(RDESIGN_SOURCE_DIR) + "/deploy/rdesign-dds-profiles.xml";
+  return options;
+}
+
 json WithoutTimings(json value) {
   if (value.is_object()) {
     value.erase("timing_ms");
@@ -1045,10 +1054,7 @@ TEST(ClientId, ServiceClientRefusesAWildcardClientId) {
 // evicted beyond the cap, least recently used first, only when nobody holds it and nothing is
 // held or unacknowledged in it; idle routes go after the idle timeout under the same rule.
 TEST(ClientRoutes, EvictOnlyUnheldAcknowledgedRoutesLeastRecentlyUsedFirst) {
-  dds::DdsOptions options;
-  options.domain = TestDomain();
-  options.profile = "rdesign_udp";
-  options.profiles_file = std::string(RDESIGN_SOURCE_DIR) + "/deploy/rdesign-dds-profiles.xml";
+  const dds::DdsOptions options = InProcessUdpDds();
   auto participant = dds::Participant::Create(options, "routes");
   ASSERT_TRUE(participant.ok()) << participant.status().ToString();
   auto endpoint = dds::MakeServerEndpoint(**participant, "test_sleep", "routes-test", [] {});
@@ -1113,10 +1119,7 @@ TEST(ClientRoutes, EvictOnlyUnheldAcknowledgedRoutesLeastRecentlyUsedFirst) {
 // Beyond it an unmatched reply is dropped (its retry is answered from the cache); a slot comes
 // back when a held reply goes (written, or past the hold TTL).
 TEST(ClientRoutes, HeldRepliesAreBoundedOverAllRoutesAndBeyondTheBoundAreDroppedNotHeld) {
-  dds::DdsOptions options;
-  options.domain = TestDomain();
-  options.profile = "rdesign_udp";
-  options.profiles_file = std::string(RDESIGN_SOURCE_DIR) + "/deploy/rdesign-dds-profiles.xml";
+  const dds::DdsOptions options = InProcessUdpDds();
   auto participant = dds::Participant::Create(options, "routes-budget");
   ASSERT_TRUE(participant.ok()) << participant.status().ToString();
   auto endpoint = dds::MakeServerEndpoint(**participant, "test_sleep", "routes-budget", [] {});
@@ -1157,10 +1160,7 @@ TEST(ClientRoutes, HeldRepliesAreBoundedOverAllRoutesAndBeyondTheBoundAreDropped
 // matches from inside create_datawriter, under the route's lock: the listener only signals,
 // so this neither deadlocks nor loses the reply.
 TEST(ClientRoutes, HeldReplyIsWrittenByTheFlusherTheMomentTheWriterMatchesTheRequester) {
-  dds::DdsOptions options;
-  options.domain = TestDomain();
-  options.profile = "rdesign_udp";
-  options.profiles_file = std::string(RDESIGN_SOURCE_DIR) + "/deploy/rdesign-dds-profiles.xml";
+  const dds::DdsOptions options = InProcessUdpDds();
   auto service = dds::Participant::Create(options, "routes-service");
   auto requester = dds::Participant::Create(options, "routes-requester");
   ASSERT_TRUE(service.ok() && requester.ok());
