@@ -11,7 +11,7 @@ if(TARGET rdesign_dds)
   add_library(rdesign_service_client STATIC common/service_client.cc)
   add_library(rdesign::service_client ALIAS rdesign_service_client)
   target_include_directories(rdesign_service_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(rdesign_service_client PUBLIC rdesign::dds)
+  target_link_libraries(rdesign_service_client PUBLIC rdesign::dds PRIVATE rdesign::io)
 
   target_link_libraries(rdesign PRIVATE rdesign::service_client)
   target_compile_definitions(rdesign PRIVATE RDESIGN_HAVE_SERVICE=1)

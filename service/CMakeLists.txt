@@ -16,7 +16,7 @@ add_library(rdesign_result_cache STATIC result_cache.cc)
 add_library(rdesign::result_cache ALIAS rdesign_result_cache)
 target_include_directories(rdesign_result_cache PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(rdesign_result_cache PUBLIC rdesign::core nlohmann_json::nlohmann_json
-  PRIVATE spdlog::spdlog)
+  PRIVATE rdesign::io spdlog::spdlog)
 
 # The service itself, as a library so that a test build can add test-only kinds.
 add_library(rdesign_service STATIC design_service.cc service_main.cc)

@@ -4,11 +4,11 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <cmath>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 
 #include "codec/codec.h"
 #include "dds/take_next_valid.h"
+#include "rdesign/io/json_cursor.h"
 #include "rdesignPubSubTypes.h"
 
 namespace rdesign::service {
@@ -37,24 +37,19 @@ Status ServiceOptions::Validate() const {
   }
   RDESIGN_RETURN_IF_ERROR(dds.Validate());
   RDESIGN_RETURN_IF_ERROR(cache.Validate());
-  if (!(default_deadline_ms >= 0) || !std::isfinite(default_deadline_ms)) {
-    return InvalidArgument("--default-deadline-ms", "must be a finite number >= 0 (0: none)");
-  }
+  RDESIGN_RETURN_IF_ERROR(
+      io::CheckNumber("--default-deadline-ms", default_deadline_ms, io::NumberRule::NonNegative()));
   if (!(status_period_ms >= 10 && status_period_ms <= 1500)) {
     return InvalidArgument("--status-period-ms",
                            "must be in [10, 1500] (the status liveliness lease is 2 s)");
   }
-  // Written !(x >= 0) so that NaN is refused too.
-  if (!(drain_timeout_s >= 0) || !std::isfinite(drain_timeout_s)) {
-    return InvalidArgument("--drain-timeout", "must be a finite number >= 0");
-  }
+  RDESIGN_RETURN_IF_ERROR(
+      io::CheckNumber("--drain-timeout", drain_timeout_s, io::NumberRule::NonNegative()));
   if (max_client_routes < 1) return InvalidArgument("--max-client-routes", "must be >= 1");
-  if (!(client_route_idle_s >= 0) || !std::isfinite(client_route_idle_s)) {
-    return InvalidArgument("--client-route-idle-s", "must be a finite number >= 0");
-  }
-  if (!(held_reply_ttl_s >= 0) || !std::isfinite(held_reply_ttl_s)) {
-    return InvalidArgument("held_reply_ttl_s", "must be a finite number >= 0");
-  }
+  RDESIGN_RETURN_IF_ERROR(
+      io::CheckNumber("--client-route-idle-s", client_route_idle_s, io::NumberRule::NonNegative()));
+  RDESIGN_RETURN_IF_ERROR(
+      io::CheckNumber("held_reply_ttl_s", held_reply_ttl_s, io::NumberRule::NonNegative()));
   if (max_held_replies < 1) return InvalidArgument("--max-held-replies", "must be >= 1");
   if (instance_id.find('\'') != std::string::npos) {
     return InvalidArgument("--instance-id", "must not contain a quote");

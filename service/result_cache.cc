@@ -9,9 +9,10 @@
 #include <algorithm>
 #include <array>
 #include <cerrno>
-#include <cmath>
 #include <cstring>
 #include <filesystem>
+
+#include "rdesign/io/json_cursor.h"
 
 namespace rdesign::service {
 namespace {
@@ -198,12 +199,11 @@ bool IsRememberedStatus(StatusCode code) {
 
 Status ResultCacheOptions::Validate() const {
   if (capacity < 0) return InvalidArgument("--cache", "must be >= 0");
-  if (!(ttl_s >= 0) || !std::isfinite(ttl_s)) {
-    return InvalidArgument("--cache-ttl-s", "must be a finite number >= 0 (0: never expire)");
-  }
-  if (!(compact_ratio >= 1.5) || !std::isfinite(compact_ratio)) {
-    return InvalidArgument("--journal-compact-ratio", "must be >= 1.5");
-  }
+  RDESIGN_RETURN_IF_ERROR(io::CheckNumber("--cache-ttl-s", ttl_s, io::NumberRule::NonNegative()));
+  io::NumberRule at_least_one_and_a_half;
+  at_least_one_and_a_half.at_least = 1.5;
+  RDESIGN_RETURN_IF_ERROR(
+      io::CheckNumber("--journal-compact-ratio", compact_ratio, at_least_one_and_a_half));
   if (compact_min_records < 1) return InvalidArgument("--journal-compact-min", "must be >= 1");
   if (max_record_bytes < 64) return InvalidArgument("max_record_bytes", "must be >= 64");
   return Status::Ok();

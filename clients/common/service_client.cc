@@ -5,14 +5,13 @@
 
 #include <algorithm>
 #include <cctype>
-#include <cmath>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <functional>
 #include <random>
-#include <sstream>
 
 #include "codec/codec.h"
 #include "dds/take_next_valid.h"
+#include "rdesign/io/json_cursor.h"
 #include "rdesignPubSubTypes.h"
 
 namespace rdesign::client {
@@ -41,42 +40,19 @@ Clock::duration Seconds(double s) {
 
 }  // namespace
 
-namespace {
-// Finite and >= 0 (NaN fails both comparisons).
-bool IsFiniteNonNegative(double value) { return value >= 0 && std::isfinite(value); }
-bool IsFinitePositive(double value) { return value > 0 && std::isfinite(value); }
-std::string Number(double value) {
-  std::ostringstream text;
-  text << value;
-  return text.str();
-}
-}  // namespace
-
 Status ClientOptions::Validate() const {
   RDESIGN_RETURN_IF_ERROR(dds.Validate());
-  if (!IsFiniteNonNegative(failover_timeout_s)) {
-    return InvalidArgument("--failover-timeout", "must be a finite number of seconds >= 0, got " +
-                                                     Number(failover_timeout_s));
-  }
-  if (!IsFinitePositive(resend_interval_s)) {
-    return InvalidArgument("resend_interval_s", "must be a finite number of seconds > 0");
-  }
-  if (!IsFinitePositive(instance_timeout_s)) {
-    return InvalidArgument("instance_timeout_s", "must be a finite number of seconds > 0");
-  }
-  return Status::Ok();
+  RDESIGN_RETURN_IF_ERROR(
+      io::CheckNumber("--failover-timeout", failover_timeout_s, io::NumberRule::NonNegative()));
+  RDESIGN_RETURN_IF_ERROR(
+      io::CheckNumber("resend_interval_s", resend_interval_s, io::NumberRule::Positive()));
+  return io::CheckNumber("instance_timeout_s", instance_timeout_s, io::NumberRule::Positive());
 }
 
 Status CallOptions::Validate() const {
-  if (!IsFiniteNonNegative(deadline_ms)) {
-    return InvalidArgument("--deadline-ms",
-                           "must be a finite number >= 0 (0: none), got " + Number(deadline_ms));
-  }
-  if (!IsFiniteNonNegative(timeout_s)) {
-    return InvalidArgument("--timeout", "must be a finite number of seconds >= 0 (0: never), got " +
-                                            Number(timeout_s));
-  }
-  return Status::Ok();
+  RDESIGN_RETURN_IF_ERROR(
+      io::CheckNumber("--deadline-ms", deadline_ms, io::NumberRule::NonNegative()));
+  return io::CheckNumber("--timeout", timeout_s, io::NumberRule::NonNegative());
 }
 
 StatusOr<std::unique_ptr<ServiceClient>> ServiceClient::Create(ClientOptions options) {

@@ -110,27 +110,28 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--output", output, "also write the JSON report here");
   CLI11_PARSE(app, argc, argv);
-  // A wrong value is refused naming its option, never replaced by a default.
-  const auto refuse = [](const char* option, const char* rule, double value) {
-    std::cerr << "rdesign-load: " << option << " must be " << rule << ", got " << value << "\n";
-    return 2;
-  };
-  if (requests_per_client < 0) return refuse("--requests", ">= 1", requests_per_client);
-  if (!(duration_s >= 0) || !std::isfinite(duration_s))
-    return refuse("--duration", "a finite number of seconds > 0", duration_s);
-  if (!(rate >= 0) || !std::isfinite(rate))
-    return refuse("--rate", "a finite rate >= 0 (0: closed loop)", rate);
-  if (max_outstanding < 1) return refuse("--max-outstanding", ">= 1", max_outstanding);
-  if (!(timeout_s > 0) || !std::isfinite(timeout_s))
-    return refuse("--timeout", "a finite number of seconds > 0", timeout_s);
-  // The service client's own options (domain, failover timeout, deadline), checked as
-  // ServiceClient checks them, before any participant exists.
-  rdesign::client::CallOptions call_check;
-  call_check.deadline_ms = deadline_ms;
-  for (const rdesign::Status& s : {client_options.Validate(), call_check.Validate()}) {
-    if (!s.ok()) {
-      std::cerr << "rdesign-load: " << s.ToString() << "\n";
-      return 2;
+  // A wrong value is refused naming its option, never replaced by a default: by the number
+  // rules requests use (io::CheckNumber), then the service client's own options (domain,
+  // failover timeout, deadline) as ServiceClient checks them, before any participant exists.
+  {
+    namespace io = rdesign::io;
+    io::NumberRule at_least_one;
+    at_least_one.at_least = 1;
+    rdesign::client::CallOptions call_check;
+    call_check.deadline_ms = deadline_ms;
+    const rdesign::Status checks[] = {
+        io::CheckNumber("--requests", requests_per_client, io::NumberRule::NonNegative()),
+        io::CheckNumber("--duration", duration_s, io::NumberRule::NonNegative()),
+        io::CheckNumber("--rate", rate, io::NumberRule::NonNegative()),  // 0: closed loop
+        io::CheckNumber("--max-outstanding", max_outstanding, at_least_one),
+        io::CheckNumber("--timeout", timeout_s, io::NumberRule::Positive()),
+        client_options.Validate(),
+        call_check.Validate()};
+    for (const rdesign::Status& s : checks) {
+      if (!s.ok()) {
+        std::cerr << "rdesign-load: " << s.ToString() << "\n";
+        return 2;
+      }
     }
   }
   if ((requests_per_client > 0) == (duration_s > 0)) {

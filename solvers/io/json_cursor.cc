@@ -131,26 +131,43 @@ JsonCursor JsonCursor::Element(size_t index) const {
   return JsonCursor(&(*value_)[index], child, sink_);
 }
 
+namespace {
+// What is wrong with `v` under `rule`, or nothing.
+std::optional<std::string> NumberRuleViolation(double v, const NumberRule& rule) {
+  if (!std::isfinite(v)) return "must be a finite number, got " + FormatNumber(v);
+  const std::string got = " (got " + FormatNumber(v) + ")";
+  if (rule.greater_than && !(v > *rule.greater_than)) {
+    return "must be > " + FormatNumber(*rule.greater_than) + got;
+  }
+  if (rule.at_least && !(v >= *rule.at_least)) {
+    return "must be >= " + FormatNumber(*rule.at_least) + got;
+  }
+  if (rule.less_than && !(v < *rule.less_than)) {
+    return "must be < " + FormatNumber(*rule.less_than) + got;
+  }
+  if (rule.at_most && !(v <= *rule.at_most)) {
+    return "must be <= " + FormatNumber(*rule.at_most) + got;
+  }
+  if (rule.nonzero && v == 0.0) return "must be nonzero";
+  return std::nullopt;
+}
+}  // namespace
+
 double JsonCursor::AsNumber(const NumberRule& rule) const {
   if (!CheckType(value_ != nullptr && value_->is_number(), "a number")) return 0.0;
   const double v = value_->get<double>();
-  if (!std::isfinite(v)) {
-    Fail("must be a finite number, got " + FormatNumber(v));
+  if (std::optional<std::string> violation = NumberRuleViolation(v, rule)) {
+    Fail(*std::move(violation));
     return 0.0;
   }
-  const std::string got = " (got " + FormatNumber(v) + ")";
-  if (rule.greater_than && !(v > *rule.greater_than)) {
-    Fail("must be > " + FormatNumber(*rule.greater_than) + got);
-  } else if (rule.at_least && !(v >= *rule.at_least)) {
-    Fail("must be >= " + FormatNumber(*rule.at_least) + got);
-  } else if (rule.less_than && !(v < *rule.less_than)) {
-    Fail("must be < " + FormatNumber(*rule.less_than) + got);
-  } else if (rule.at_most && !(v <= *rule.at_most)) {
-    Fail("must be <= " + FormatNumber(*rule.at_most) + got);
-  } else if (rule.nonzero && v == 0.0) {
-    Fail("must be nonzero");
-  }
   return ok() ? v : 0.0;
+}
+
+Status CheckNumber(std::string field_path, double value, const NumberRule& rule) {
+  if (std::optional<std::string> violation = NumberRuleViolation(value, rule)) {
+    return InvalidArgument(std::move(field_path), *std::move(violation));
+  }
+  return Status::Ok();
 }
 
 int64_t JsonCursor::AsInteger(int64_t min, int64_t max) const {

@@ -59,6 +59,22 @@ TEST(JsonCursor, RejectsNonFiniteNumbersCarriedInADocument) {
   EXPECT_EQ(b.status().message(), "must be a finite number, got inf");
 }
 
+TEST(CheckNumber, AnOptionValueGetsTheRuleAndTheMessageOfAJsonNumberAtItsOwnFieldPath) {
+  const json doc = {{"x", -1.0}};
+  const JsonCursor cursor = JsonCursor::Root(doc);
+  cursor.Member("x").AsNumber(NumberRule::NonNegative());
+  const Status from_option = CheckNumber("--drain-timeout", -1.0, NumberRule::NonNegative());
+  EXPECT_EQ(from_option.code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(from_option.field_path(), "--drain-timeout");
+  EXPECT_EQ(from_option.message(), "must be >= 0 (got -1)");
+  EXPECT_EQ(from_option.message(), cursor.status().message());
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(CheckNumber("--t", nan, NumberRule::Any()).message(),
+            "must be a finite number, got NaN");
+  EXPECT_EQ(CheckNumber("--t", 0.0, NumberRule::Positive()).message(), "must be > 0 (got 0)");
+  EXPECT_TRUE(CheckNumber("--t", 0.0, NumberRule::NonNegative()).ok());
+}
+
 TEST(JsonCursor, IntegersRejectFractionsAndOutOfRange) {
   const json doc = json::parse(R"({"a": 3.0, "b": 3.5, "c": 0})");
   const JsonCursor root = JsonCursor::Root(doc);

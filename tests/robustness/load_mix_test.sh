@@ -56,10 +56,10 @@ if grep -q '/nonexistent/data.csv' "$WORK/bad_file.json"; then
   refused "a data file that is not there" '\$.measured.file' "diagnose=$WORK/bad_file.json"
 fi
 # Options with wrong values are refused naming the option, not replaced by a default.
-refused "a negative rate" "--rate must be" "diagnose=$REQUEST" --rate -5
-refused "an infinite rate" "--rate must be" "diagnose=$REQUEST" --rate inf
-refused "no outstanding request allowed" "--max-outstanding must be" "diagnose=$REQUEST" --max-outstanding 0
-refused "a NaN timeout" "--timeout must be" "diagnose=$REQUEST" --timeout nan
+refused "a negative rate" "--rate: must be" "diagnose=$REQUEST" --rate -5
+refused "an infinite rate" "--rate: must be" "diagnose=$REQUEST" --rate inf
+refused "no outstanding request allowed" "--max-outstanding: must be" "diagnose=$REQUEST" --max-outstanding 0
+refused "a NaN timeout" "--timeout: must be" "diagnose=$REQUEST" --timeout nan
 refused "a negative deadline" "--deadline-ms: must be" "diagnose=$REQUEST" --deadline-ms -2
 kill -0 "$DAEMON_PID" 2>/dev/null && ok "rdesignd alive" || bad "rdesignd died"
 checks_finish load_mix_test tail "$WORK/daemon.log"

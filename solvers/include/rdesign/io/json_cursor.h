@@ -132,6 +132,11 @@ class JsonCursor {
 // Formats a number for messages: shortest round-trip form.
 std::string FormatNumber(double value);
 
+// The check JsonCursor::AsNumber applies, for a number that comes from elsewhere (a command-line
+// option, with its flag as `field_path`): OK when `value` is finite and obeys `rule`, else
+// INVALID_ARGUMENT at `field_path` with AsNumber's message ("must be >= 0 (got -1)").
+Status CheckNumber(std::string field_path, double value, const NumberRule& rule);
+
 // The shared `frequencies_rad_s` form: an explicit strictly increasing array of positive
 // numbers, or {"min", "max", "count", "spacing": "log"|"linear"}.
 std::vector<double> ReadFrequencyGrid(const JsonCursor& cursor, size_t min_count = 2);
