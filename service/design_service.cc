@@ -450,7 +450,9 @@ void DesignService::Reply(std::size_t kind, const idl::RequestHeader& request,
                           const eprosima::fastrtps::rtps::SampleIdentity& identity,
                           const Status& status, const nlohmann::json* result, double queue_ms,
                           double run_ms, Clock::time_point received, bool from_cache) {
-  // This client's own route: its reply writer of this kind, in its reply partition.
+  // This client's own route: its reply writer of this kind, in its reply partition. Looked up
+  // again (not the job's copy) because the lookup marks the route used: its idle time then
+  // counts from the reply, not from the request.
   StatusOr<std::shared_ptr<dds::ClientRoute>> route = routes_->Get(request.client_id());
   if (!route.ok()) {
     spdlog::error("event=reply_lost kind={} client={} request={} reason=\"no reply route: {}\"",

@@ -395,9 +395,9 @@ CallResult ServiceClient::Call(const std::string& kind, const nlohmann::json& re
                     current->status.instance_id());
       dds::PrefixFromString(current->status.participant_guid_prefix(), &prefix);
       // Send only once the request writer has matched this instance (no lost request). The
-      // reply direction cannot be awaited here: the instance makes this client's reply writer
-      // (in this client's partition) when the first request arrives, and waits itself until
-      // that writer has matched this client's reply reader before replying.
+      // reply direction cannot be awaited here: the instance may make this client's reply
+      // writer (in this client's partition) only when the first request arrives, and holds a
+      // reply until that writer has matched this client's reply reader (dds/client_routes.h).
       const Clock::time_point failover_end = lost_since + Seconds(options_.failover_timeout_s);
       const Clock::time_point match_end =
           std::min({Clock::now() + std::chrono::seconds(5), give_up, failover_end});
