@@ -187,9 +187,9 @@ int main(int argc, char** argv) {
     // The service reads no file a request names (docs/security.md): as the rdesign CLI does, the
     // data files are read here and travel inside the request. Kinds the registry does not know
     // (the test kinds of rdesignd-scale) are sent as they are.
-    if (const rdesign::io::DesignKind* kind = rdesign::io::FindDesignKind(entry.kind);
-        kind != nullptr && kind->embed_data_files) {
-      auto embedded = kind->embed_data_files(entry.request, rdesign::DataFileAccess::AnyPath());
+    if (const rdesign::io::DesignKind* kind = rdesign::io::FindDesignKind(entry.kind)) {
+      auto embedded =
+          rdesign::io::EmbedDataFiles(*kind, entry.request, rdesign::DataFileAccess::AnyPath());
       if (!embedded.ok()) {
         std::cerr << "rdesign-load: " << entry.path << ": " << embedded.status().ToString()
                   << "\n";

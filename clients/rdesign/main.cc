@@ -106,15 +106,8 @@ int RunKind(const rdesign::io::DesignKind& kind, const Options& options) {
 #ifdef RDESIGN_HAVE_SERVICE
     // The service reads no file a request names (docs/security.md): the data files are read
     // here, by the reader --local uses, and travel inside the request.
-    StatusOr<nlohmann::json> to_send = *request;
-    if (kind.embed_data_files) {
-      to_send = kind.embed_data_files(*request, rdesign::DataFileAccess::AnyPath());
-      if (!to_send.ok()) {
-        // A request can be wrong before its files are read: report the error --local reports.
-        const Status first = kind.validate(*request);
-        if (!first.ok()) to_send = first;
-      }
-    }
+    StatusOr<nlohmann::json> to_send =
+        rdesign::io::EmbedDataFiles(kind, *request, rdesign::DataFileAccess::AnyPath());
     result = to_send.ok() ? RunRemote(kind, *to_send, options) : to_send.status();
 #else
     result = rdesign::Status(rdesign::StatusCode::kUnavailable,

@@ -44,6 +44,16 @@ Status ValidateDesign(const DesignKind& kind, const nlohmann::json& request,
   return kind.validate(request);
 }
 
+StatusOr<nlohmann::json> EmbedDataFiles(const DesignKind& kind, const nlohmann::json& request,
+                                        const DataFileAccess& access) {
+  if (!kind.embed_data_files) return request;
+  StatusOr<nlohmann::json> embedded = kind.embed_data_files(request, access);
+  if (!embedded.ok()) {
+    if (Status first = ValidateDesign(kind, request, access); !first.ok()) return first;
+  }
+  return embedded;
+}
+
 DesignKind WithDataFileAccess(DesignKind kind, DataFileAccess access) {
   if (kind.validate_with_access) {
     kind.validate = [validate = kind.validate_with_access, access](const nlohmann::json& request) {

@@ -54,6 +54,16 @@ jq '.measured.file = "/nonexistent/data.csv"' "$REQUEST" >"$WORK/bad_file.json" 
   || jq '.' "$REQUEST" >"$WORK/bad_file.json"
 if grep -q '/nonexistent/data.csv' "$WORK/bad_file.json"; then
   refused "a data file that is not there" '\$.measured.file' "diagnose=$WORK/bad_file.json"
+  # Wrong before its data file is read: the first error, the one --local reports.
+  jq '.unexpected_key = 1' "$WORK/bad_file.json" >"$WORK/bad_key_and_file.json"
+  local_error=$("$CLI" diagnose "$WORK/bad_key_and_file.json" --local --no-artifacts \
+    --output "$WORK/unused.json" 2>&1 | sed -n 's/^rdesign: //p')
+  if [[ $local_error == *'$.unexpected_key'* ]]; then
+    refused "a bad key and a missing file (the --local error: $local_error)" "$local_error" \
+      "diagnose=$WORK/bad_key_and_file.json"
+  else
+    bad "--local did not report the bad key first: '$local_error'"
+  fi
 fi
 # Options with wrong values are refused naming the option, not replaced by a default.
 refused "a negative rate" "--rate: must be" "diagnose=$REQUEST" --rate -5

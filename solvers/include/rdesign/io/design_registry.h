@@ -56,6 +56,13 @@ Status ValidateDesign(std::string_view kind_name, const nlohmann::json& request)
 Status ValidateDesign(const DesignKind& kind, const nlohmann::json& request,
                       const DataFileAccess& access);
 
+// `request` as a client sends it to a service, which reads no file: the bytes of every data
+// file it names embedded (kind.embed_data_files, files read under `access`). When that fails,
+// the error the kind's validation reports first is returned (the one --local reports: a request
+// can be wrong before its files are read). A kind that names no files: `request` as it is.
+StatusOr<nlohmann::json> EmbedDataFiles(const DesignKind& kind, const nlohmann::json& request,
+                                        const DataFileAccess& access);
+
 // `kind` with its `validate` and `run` reading data files under `access`, whatever their caller
 // passes: how a service imposes its policy (rdesignd's --data-dir) on the one validation.
 DesignKind WithDataFileAccess(DesignKind kind, DataFileAccess access);
