@@ -20,8 +20,7 @@ function(rdesign_add_test NAME SOURCE)
   target_include_directories(${NAME} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_compile_definitions(${NAME} PRIVATE
     RDESIGN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    RDESIGN_BINARY_DIR="${PROJECT_BINARY_DIR}"
-    RDESIGN_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+    RDESIGN_BINARY_DIR="${PROJECT_BINARY_DIR}")
   set_target_properties(${NAME} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 300)

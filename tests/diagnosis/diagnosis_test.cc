@@ -356,7 +356,7 @@ TEST(QuanserFlexLink, TheRealDataGapIsAttributedWithoutClaimsInTheNoise) {
   ASSERT_TRUE(request.ok());
   // The example's path is relative to the repository root; here it is made absolute.
   (*request)["measured"]["file"] =
-      std::string(RDESIGN_SHARED_DIR) + "/data/real/quanser_flexlink_frd_2025-04-11.csv";
+      root + "/examples/data/quanser_flexlink_frd_2025-04-11.csv";
   auto result = RunDiagnoseRequest(*request, RunControl{});
   ASSERT_TRUE(result.ok()) << result.status().ToString();
   const json& verdict = (*result)["verdict"];
