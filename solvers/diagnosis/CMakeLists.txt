@@ -1,6 +1,7 @@
-# Sim-to-real gap diagnosis: gap localisation, effect library, Ceres fits, held-out scoring.
+# Sim-to-real gap diagnosis: gap localisation, the effect library as terms, Ceres fits, the
+# search for the combination, the verdict.
 rdesign_add_library(NAME diagnosis
-  SOURCES nominal.cc effect_models.cc diagnosis.cc
+  SOURCES nominal.cc terms.cc model.cc search.cc gap.cc verdict.cc diagnosis.cc
   PUBLIC rdesign::core Eigen3::Eigen
   PRIVATE Ceres::ceres)
 

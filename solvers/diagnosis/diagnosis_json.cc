@@ -420,7 +420,8 @@ DiagnosisOptions ReadOptions(const JsonCursor& root) {
   if (!o) return options;
   o->ExpectOnlyKeys({"effects", "split", "gap_threshold_sigma", "min_band_points",
                      "assumed_noise_relative", "noise_floor_fraction", "huber_scale_sigma",
-                     "min_shrink_pct", "ambiguity_delta_bic", "max_iterations", "min_snr"});
+                     "min_shrink_pct", "ambiguity_delta_bic", "max_iterations", "min_snr",
+                     "max_effects"});
   if (auto e = o->OptionalMember("effects")) {
     const std::vector<std::string> names = e->AsStringArray(1, 32);
     for (size_t k = 0; k < names.size() && root.ok(); ++k) {
@@ -439,13 +440,17 @@ DiagnosisOptions ReadOptions(const JsonCursor& root) {
     }
   }
   if (auto s = o->OptionalMember("split")) {
-    s->ExpectOnlyKeys({"method", "holdout_fraction", "seed"});
+    s->ExpectOnlyKeys({"method", "holdout_fraction", "seed", "cv_folds"});
     if (auto m = s->OptionalMember("method")) {
-      options.split = m->AsEnum({"interleaved", "random"}) == "random" ? SplitMethod::kRandom
-                                                                       : SplitMethod::kInterleaved;
+      const std::string method = m->AsEnum({"interleaved", "random", "block"});
+      options.split = method == "random"  ? SplitMethod::kRandom
+                      : method == "block" ? SplitMethod::kBlock
+                                          : SplitMethod::kInterleaved;
     }
     if (auto f = s->OptionalMember("holdout_fraction"))
       options.holdout_fraction = f->AsNumber(NumberRule::Between(0.1, 0.5));
+    if (auto k = s->OptionalMember("cv_folds"))
+      options.cv_folds = static_cast<int>(k->AsInteger(2, 10));
     if (auto seed = s->OptionalMember("seed"))
       options.seed = static_cast<uint64_t>(seed->AsInteger(0, int64_t{1} << 53));
   }
@@ -470,6 +475,8 @@ DiagnosisOptions ReadOptions(const JsonCursor& root) {
     options.min_snr = v->AsNumber(NumberRule::NonNegative());
   if (auto v = o->OptionalMember("max_iterations"))
     options.max_iterations = static_cast<int>(v->AsInteger(1, 10000));
+  if (auto v = o->OptionalMember("max_effects"))
+    options.max_effects = static_cast<int>(v->AsInteger(1, 3));
   if (root.ok()) {
     if (Status s = options.Validate(); !s.ok()) o->Member(s.field_path()).Fail(s.message());
   }
@@ -487,6 +494,47 @@ json ComplexArrays(const std::vector<Eigen::MatrixXcd>& values, int r, int c) {
 }
 
 json Finite(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+json ParametersToJson(const std::vector<FittedParameter>& parameters) {
+  json out = json::array();
+  for (const auto& p : parameters) {
+    out.push_back({{"name", p.name},
+                   {"unit", p.unit},
+                   {"value", Finite(p.value)},
+                   {"std_error", Finite(p.std_error)}});
+  }
+  return out;
+}
+
+json EffectsToJson(const std::vector<VerdictEffect>& effects) {
+  json out = json::array();
+  for (const auto& e : effects) {
+    out.push_back({{"effect", e.effect},
+                   {"variant", e.variant},
+                   {"where", e.where},
+                   {"parameters", ParametersToJson(e.parameters)},
+                   {"shrink_pct", e.shrink_pct}});
+  }
+  return out;
+}
+
+json VerdictToJson(const Verdict& v) {
+  json out;
+  out["status"] = std::string(VerdictStatusName(v.status));
+  out["effect"] = v.effect;
+  out["where"] = v.where;
+  out["effects"] = EffectsToJson(v.effects);
+  json alternatives = json::array();
+  for (const auto& a : v.alternatives) alternatives.push_back(EffectsToJson(a));
+  out["alternatives"] = alternatives;
+  out["shrink_pct"] = v.shrink_pct;
+  out["block_split_shrink_pct"] = v.block_shrink_pct;
+  out["confidence"] = v.confidence;
+  out["contenders"] = v.contenders;
+  out["reason"] = v.reason;
+  out["search_notes"] = v.search_notes;
+  return out;
+}
 
 }  // namespace
 
@@ -779,14 +827,7 @@ nlohmann::json DiagnosisResultToJson(const DiagnosisResult& result,
     }
     item["variant"] = f.variant;
     item["where"] = f.where;
-    json params = json::array();
-    for (const auto& p : f.parameters) {
-      params.push_back({{"name", p.name},
-                        {"unit", p.unit},
-                        {"value", Finite(p.value)},
-                        {"std_error", Finite(p.std_error)}});
-    }
-    item["parameters"] = params;
+    item["parameters"] = ParametersToJson(f.parameters);
     item["num_parameters"] = f.num_parameters;
     item["heldout_error_before"] = f.heldout_before;
     item["heldout_error_after"] = f.heldout_after;
@@ -794,27 +835,25 @@ nlohmann::json DiagnosisResultToJson(const DiagnosisResult& result,
     item["bic"] = f.bic;
     item["aic"] = f.aic;
     item["training_chi2"] = f.training_cost;
+    item["validation_chi2"] = f.validation_cost;
     item["converged"] = f.converged;
-    item["fit_internal"] = f.internal;
-    item["target_output"] = f.target_output;
-    item["reference_amplitude"] = f.reference_amplitude;
-    item["band_rad_s"] = {f.band_lo_rad_s, f.band_hi_rad_s};
     ranking.push_back(item);
   }
   out["ranking"] = ranking;
-  json verdict;
-  verdict["effect"] = result.verdict.effect;
-  verdict["where"] = result.verdict.where;
-  verdict["shrink_pct"] = result.verdict.shrink_pct;
-  verdict["confidence"] = result.verdict.confidence;
-  verdict["contenders"] = result.verdict.contenders;
-  verdict["reason"] = result.verdict.reason;
-  out["verdict"] = verdict;
+  out["verdict"] = VerdictToJson(result.verdict);
   out["interpretation"] = result.interpretation;
   // Plot data (artefacts are drawn from the result alone).
   json plot;
   plot["frequencies_rad_s"] = result.frequencies_rad_s;
-  plot["heldout"] = result.heldout;
+  json heldout = json::array();
+  json folds = json::array();
+  for (int f : result.fold) {
+    heldout.push_back(f < 0);
+    folds.push_back(f < 0 ? std::string("test") : "cv" + std::to_string(f + 1));
+  }
+  plot["heldout"] = heldout;
+  plot["fold"] = folds;
+  plot["step_labels"] = result.step_labels;
   json per_channel = json::array();
   for (const auto& ch : result.gap.channels) {
     json c;
@@ -827,8 +866,14 @@ nlohmann::json DiagnosisResultToJson(const DiagnosisResult& result,
       json grp;
       grp["amplitude"] = Finite(result.group_amplitudes[g]);
       grp["measured"] = ComplexArrays(result.measured[g], ch.output, ch.input);
-      if (g < result.augmented.size())
-        grp["augmented"] = ComplexArrays(result.augmented[g], ch.output, ch.input);
+      if (!result.steps.empty()) {
+        grp["augmented"] = ComplexArrays(result.steps.back()[g], ch.output, ch.input);
+        json steps = json::array();
+        for (const auto& step : result.steps) {
+          steps.push_back(ComplexArrays(step[g], ch.output, ch.input));
+        }
+        grp["steps"] = steps;
+      }
       groups.push_back(grp);
     }
     c["groups"] = groups;
@@ -889,6 +934,9 @@ StatusOr<std::vector<std::filesystem::path>> WriteDiagnosisArtifacts(
       }
       return out;
     };
+    const std::vector<std::string> labels =
+        plot.value("step_labels", std::vector<std::string>{});
+    static const char* kStepColours[] = {"#9467bd", "#ff7f0e", "#17becf"};
     io::Figure gap_map;
     gap_map.title = "Gap map: excess over the model set in noise standard deviations";
     gap_map.height_px_per_panel = 220;
@@ -896,8 +944,7 @@ StatusOr<std::vector<std::filesystem::path>> WriteDiagnosisArtifacts(
       const std::string name =
           ch.at("output").get<std::string>() + "/" + ch.at("input").get<std::string>();
       io::Figure bode;
-      bode.title = "Bode " + name +
-                   " (verdict: " + result.at("verdict").at("effect").get<std::string>() + ")";
+      bode.title = "Bode " + name + " (" + result.at("summary").get<std::string>() + ")";
       io::Panel mag{"magnitude", "omega [rad/s]", "|H|", true, true, {}, {}, {}, false};
       io::Panel pha{"phase", "omega [rad/s]", "phase [deg]", true, false, {}, {}, {}, false};
       int g_index = 0;
@@ -907,13 +954,19 @@ StatusOr<std::vector<std::filesystem::path>> WriteDiagnosisArtifacts(
           label += " a=" + io::FormatNumber(g.at("amplitude").get<double>());
         mag.series.push_back({label, w, magnitude(g.at("measured")), "points", "", 1});
         pha.series.push_back({label, w, phase_deg(g.at("measured")), "points", "", 1});
-        if (g.contains("augmented")) {
-          mag.series.push_back(
-              {"augmented" + (g_index > 0 ? " " + std::to_string(g_index) : std::string()), w,
-               magnitude(g.at("augmented")), "lines", "#2ca02c", 2});
-          pha.series.push_back(
-              {"augmented" + (g_index > 0 ? " " + std::to_string(g_index) : std::string()), w,
-               phase_deg(g.at("augmented")), "lines", "#2ca02c", 2});
+        // Each step of the search (the last is the verdict's combination), first group only
+        // for the intermediate steps so that the plot stays readable.
+        if (g.contains("steps")) {
+          const auto& steps = g.at("steps");
+          for (size_t k = 0; k < steps.size(); ++k) {
+            const bool last = k + 1 == steps.size();
+            if (!last && g_index > 0) continue;
+            std::string step = k < labels.size() ? labels[k] : "augmented";
+            if (g_index > 0) step += " (a=" + io::FormatNumber(g.at("amplitude").get<double>()) + ")";
+            const char* colour = last ? "#2ca02c" : kStepColours[k % 3];
+            mag.series.push_back({step, w, magnitude(steps[k]), "lines", colour, last ? 2 : 1});
+            pha.series.push_back({step, w, phase_deg(steps[k]), "lines", colour, last ? 2 : 1});
+          }
         }
         ++g_index;
       }

@@ -1,5 +1,7 @@
 #include "rdesign/diagnosis/nominal.h"
 
+#include "diagnosis/small_matrix.h"
+
 #include <Eigen/Dense>
 #include <cmath>
 #include <complex>
@@ -132,52 +134,85 @@ StatusOr<NominalModel> SelectChannels(const NominalModel& nominal,
     };
   }
   for (auto& variation : selected.variations) {
-    auto varied = variation.response;
-    variation.response = [varied, pick](double omega, const double* p) -> Eigen::MatrixXcd {
-      return pick(varied(omega, p));
+    auto prepare = variation.prepare;
+    variation.prepare = [prepare, pick](const double* p) {
+      std::function<Eigen::MatrixXcd(double)> varied = prepare(p);
+      if (!varied) return varied;
+      return std::function<Eigen::MatrixXcd(double)>(
+          [varied, pick](double omega) -> Eigen::MatrixXcd { return pick(varied(omega)); });
     };
   }
   return selected;
 }
 
-Eigen::VectorXcd FrictionColumnResponse(const Eigen::MatrixXcd& nominal, int column,
+Eigen::VectorXcd FrictionColumnResponse(const Eigen::MatrixXcd& plant, int column,
+                                        double amplitude, const std::vector<double>& levels) {
+  internal::SmallReals small_levels(levels.size());
+  for (size_t c = 0; c < levels.size(); ++c) small_levels(c) = levels[c];
+  return internal::FrictionColumn(plant, column, amplitude, small_levels);
+}
+
+Eigen::VectorXcd FrictionColumnResponse(const Eigen::MatrixXcd& plant, int column,
                                         double amplitude, double friction) {
-  const int n_out = static_cast<int>(nominal.rows());
-  const int n_in = static_cast<int>(nominal.cols());
-  const Eigen::VectorXcd linear = nominal.col(column) * amplitude;
-  if (friction <= 0.0) return nominal.col(column);
-  // The friction force at input c is F sign(v_c), v_c the velocity of output c; its describing
-  // function on the velocity amplitude V_c = omega Y_c is 4F / (pi V_c), so
-  // f_c = j (4F / (pi Y_c)) y_c and y = N (u - f).
-  const double kappa = 4.0 * friction / kPi;
+  return FrictionColumnResponse(plant, column, amplitude,
+                                std::vector<double>(plant.cols(), friction));
+}
+
+namespace internal {
+
+SmallVector FrictionColumn(const SmallMatrix& plant, int column, double amplitude,
+                           const SmallReals& levels) {
+  const int n_out = static_cast<int>(plant.rows());
+  const int n_in = static_cast<int>(plant.cols());
+  bool any = false;
+  for (int c = 0; c < n_in && c < n_out; ++c) any = any || levels(c) > 0.0;
+  if (!any || !(amplitude > 0.0)) return plant.col(column);
+  // The friction force at input c is F_c sign(v_c), v_c the velocity of output c; its describing
+  // function on the velocity amplitude V_c = omega Y_c is 4 F_c / (pi V_c), so
+  // f_c = j (4 F_c / (pi Y_c)) y_c and y = P (u - f).
   if (n_in == 1) {
-    // |Y + j kappa N_0| = a |N_0| solved for Y > 0; sticking (no real root) gives no motion.
-    const std::complex<double> p = nominal(0, 0);
+    // |Y + j kappa P_0| = a |P_0| solved for Y > 0; sticking (no real root) gives no motion.
+    const double kappa = 4.0 * levels(0) / kPi;
+    const cd p = plant(0, 0);
     const double disc = amplitude * amplitude * std::norm(p) - kappa * kappa * p.real() * p.real();
     const double y = disc > 0.0 ? kappa * p.imag() + std::sqrt(disc) : 0.0;
-    if (y <= 0.0) return Eigen::VectorXcd::Zero(n_out);
-    const std::complex<double> y0 =
-        amplitude * p / (1.0 + std::complex<double>(0.0, kappa) * p / y);
-    const std::complex<double> force = std::complex<double>(0.0, kappa / y) * y0;
-    return nominal.col(0) * (amplitude - force) / amplitude;
+    if (y <= 0.0) return SmallVector::Zero(n_out);
+    const cd y0 = amplitude * p / (1.0 + cd(0.0, kappa) * p / y);
+    const cd force = cd(0.0, kappa / y) * y0;
+    return plant.col(0) * ((amplitude - force) / amplitude);
   }
-  Eigen::VectorXd amplitudes = linear.head(n_in).cwiseAbs();
-  const double floor = 1e-9 * std::max(linear.cwiseAbs().maxCoeff(), 1e-300);
-  Eigen::VectorXcd y = linear;
-  for (int iteration = 0; iteration < 200; ++iteration) {
-    Eigen::MatrixXcd system = Eigen::MatrixXcd::Identity(n_out, n_out);
+  // Several inputs: a relaxed fixed point on the amplitudes of the outputs at the frictions.
+  // Near sticking it converges slowly; 80 steps bound the cost and are deterministic, so the
+  // fits' numeric derivatives stay consistent.
+  const SmallVector linear = plant.col(column) * amplitude;
+  SmallReals amplitudes(n_in);
+  for (int c = 0; c < n_in; ++c) amplitudes(c) = Magnitude(linear(c));
+  double peak = 0.0;
+  for (int r = 0; r < n_out; ++r) peak = std::max(peak, Magnitude(linear(r)));
+  const double floor = 1e-9 * std::max(peak, 1e-300);
+  SmallVector y = linear;
+  for (int iteration = 0; iteration < 80; ++iteration) {
+    SmallMatrix system = SmallMatrix::Identity(n_out, n_out);
     for (int c = 0; c < n_in; ++c) {
-      system.col(c) +=
-          nominal.col(c) * std::complex<double>(0.0, kappa / std::max(amplitudes(c), floor));
+      if (!(levels(c) > 0.0)) continue;
+      const double kappa = 4.0 * levels(c) / kPi;
+      system.col(c) += plant.col(c) * cd(0.0, kappa / std::max(amplitudes(c), floor));
     }
     y = system.partialPivLu().solve(linear);
-    const Eigen::VectorXd next = y.head(n_in).cwiseAbs();
-    const double change = (next - amplitudes).norm() / std::max(amplitudes.norm(), floor);
-    amplitudes = 0.5 * (amplitudes + next);
-    if (change < 1e-12) break;
+    double change = 0.0;
+    double size = 0.0;
+    for (int c = 0; c < n_in; ++c) {
+      const double next = Magnitude(y(c));
+      change += (next - amplitudes(c)) * (next - amplitudes(c));
+      size += amplitudes(c) * amplitudes(c);
+      amplitudes(c) = 0.2 * amplitudes(c) + 0.8 * next;
+    }
+    if (change <= 1e-20 * std::max(size, floor * floor)) break;
   }
   return y / amplitude;
 }
+
+}  // namespace internal
 
 std::complex<double> BacklashDescribingFunction(double amplitude, double half_width) {
   if (half_width <= 0.0) return 1.0;

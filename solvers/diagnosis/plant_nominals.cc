@@ -3,7 +3,6 @@
 #include <cmath>
 #include <limits>
 #include <memory>
-#include <mutex>
 
 namespace rdesign::diagnosis {
 
@@ -48,34 +47,16 @@ struct ArmEvaluator {
   }
 };
 
-// Caches the state space of the last parameter value (the fit evaluates one parameter vector
-// at every frequency before it moves on).
-class CachedVariation {
- public:
-  explicit CachedVariation(std::function<StatusOr<arm::ArmModel>(const double*)> build, int size)
-      : build_(std::move(build)), size_(size) {}
-  Eigen::MatrixXcd At(double w, const double* p) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    bool same = !last_.empty();
-    for (int k = 0; same && k < size_; ++k) same = last_[k] == p[k];
-    if (!same) {
-      last_.assign(p, p + size_);
-      auto model = build_(p);
-      valid_ = model.ok();
-      if (valid_) evaluator_.ss = arm::LinearStateSpace(*model);
-    }
-    if (!valid_) return Eigen::MatrixXcd::Constant(2, 1, std::numeric_limits<double>::quiet_NaN());
-    return evaluator_.At(w);
-  }
-
- private:
-  std::function<StatusOr<arm::ArmModel>(const double*)> build_;
-  int size_;
-  std::mutex mutex_;
-  std::vector<double> last_;
-  bool valid_ = false;
-  ArmEvaluator evaluator_;
-};
+// The variation's `prepare`: the arm built for the parameters, once, then evaluated anywhere.
+std::function<std::function<Eigen::MatrixXcd(double)>(const double*)> Preparer(
+    std::function<StatusOr<arm::ArmModel>(const double*)> build) {
+  return [build](const double* p) -> std::function<Eigen::MatrixXcd(double)> {
+    auto model = build(p);
+    if (!model.ok()) return {};
+    auto evaluator = std::make_shared<const ArmEvaluator>(ArmEvaluator{arm::LinearStateSpace(*model)});
+    return [evaluator](double w) { return evaluator->At(w); };
+  };
+}
 
 }  // namespace
 
@@ -116,7 +97,8 @@ StatusOr<NominalModel> MakeArmNominal(const arm::ArmParameters& arm, int modes,
   {
     const double omega_next = std::sqrt(extended.modal.A.back());
     const double mass_next = extended.modal.M.empty() ? 1.0 : extended.modal.M.back();
-    auto cache = std::make_shared<CachedVariation>(
+    NominalVariation v;
+    v.prepare = Preparer(
         [extended, omega_next, mass_next](const double* p) -> StatusOr<arm::ArmModel> {
           arm::ArmModel m = extended;
           const int j = m.modes();
@@ -124,17 +106,14 @@ StatusOr<NominalModel> MakeArmNominal(const arm::ArmParameters& arm, int modes,
           m.stiffness[j] = mass_next * omega_next * omega_next * f * f;
           m.damping[j] = 2.0 * std::exp(p[1]) * omega_next * f * mass_next;
           return m;
-        },
-        2);
-    NominalVariation v;
+        });
     v.effect = Effect::kTruncatedMode;
-    v.parameter_names = {"mode_frequency", "mode_damping_ratio"};
+    v.parameter_names = {"natural_frequency", "damping_ratio"};
     v.parameter_units = {"rad/s", ""};
     v.starts = {{0.0, std::log(0.02)},
                 {0.0, std::log(0.1)},
                 {std::log(0.9), std::log(0.03)},
                 {std::log(1.1), std::log(0.03)}};
-    v.response = [cache](double w, const double* p) { return cache->At(w, p); };
     v.physical = [omega_next](const double* p, std::vector<double>* value,
                               std::vector<double>* slope) {
       value->assign({omega_next * std::exp(p[0]), std::exp(p[1])});
@@ -147,20 +126,17 @@ StatusOr<NominalModel> MakeArmNominal(const arm::ArmParameters& arm, int modes,
   // payload_mismatch: tip mass = reference * exp(p0).
   {
     const double reference = std::max(arm.tip_mass, 0.05 * arm.rho_a * arm.length);
-    auto cache = std::make_shared<CachedVariation>(
-        [arm, modes, reference](const double* p) -> StatusOr<arm::ArmModel> {
-          arm::ArmParameters changed = arm;
-          changed.tip_mass = reference * std::exp(p[0]);
-          return arm::BuildArmModel(changed, modes);
-        },
-        1);
     NominalVariation v;
+    v.prepare = Preparer([arm, modes, reference](const double* p) -> StatusOr<arm::ArmModel> {
+      arm::ArmParameters changed = arm;
+      changed.tip_mass = reference * std::exp(p[0]);
+      return arm::BuildArmModel(changed, modes);
+    });
     v.effect = Effect::kPayloadMismatch;
     v.parameter_names = {"tip_mass"};
     v.parameter_units = {"kg"};
     const double start = std::log(std::max(arm.tip_mass, 1e-9) / reference);
     v.starts = {{start + std::log(0.5)}, {start + std::log(1.5)}, {start + std::log(3.0)}};
-    v.response = [cache](double w, const double* p) { return cache->At(w, p); };
     v.physical = [reference](const double* p, std::vector<double>* value,
                              std::vector<double>* slope) {
       value->assign({reference * std::exp(p[0])});

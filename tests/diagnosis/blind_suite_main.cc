@@ -122,14 +122,23 @@ int Score(const fs::path& dir) {
       std::cerr << result.status().ToString() << "\n";
       return 2;
     }
-    const std::string verdict = (*result)["verdict"]["effect"];
-    const double shrink = (*result)["verdict"]["shrink_pct"];
+    // The verdict as one word: the status, and for an explained one its effects (each label
+    // here is one effect, so a right verdict is that effect alone).
+    const json& v = (*result)["verdict"];
+    const std::string status = v["status"];
+    std::string effects;
+    for (const auto& e : v["effects"]) {
+      effects += (effects.empty() ? "" : "+") + e["effect"].get<std::string>();
+    }
+    const std::string verdict =
+        status == "explained" ? effects : effects.empty() ? status : status + ":" + effects;
+    const double shrink = v["shrink_pct"];
     confusion[truth][verdict] += 1;
     verdict_names.insert(verdict);
     ++total;
     const bool ok = verdict == truth;
     if (ok) ++right;
-    if (truth == "none" && verdict != "none") ++none_claimed;
+    if (truth == "none" && !v["effects"].empty()) ++none_claimed;
     if (!ok) {
       failures.push_back({{"id", id},
                           {"plant", label.at("plant")},
@@ -143,8 +152,8 @@ int Score(const fs::path& dir) {
       for (const auto& [true_name, fit_name] : TruthToFit(truth)) {
         if (!label.at("truth").contains(true_name)) continue;
         const double true_value = label.at("truth").at(true_name);
-        for (const auto& f : (*result)["ranking"]) {
-          if (f["effect"] != truth || !f.contains("parameters")) continue;
+        for (const auto& f : v["effects"]) {
+          if (f["effect"] != truth) continue;
           for (const auto& p : f["parameters"]) {
             const std::string name = p["name"];
             if (name.rfind(fit_name, 0) != 0 || p["value"].is_null()) continue;

@@ -1,15 +1,18 @@
 // Sim-to-real gap diagnosis: where measured frequency responses leave the model set, which
-// unmodelled effect explains the gap, and how far the gap shrinks on held-out data.
+// combination of unmodelled effects explains the gap and where each sits, and how far the gap
+// shrinks on data that nothing else touched.
 //
 //   DiagnosisOptions options;                 // documented defaults
 //   DiagnosisResult result = Diagnose(nominal, measured, options, control);
 //   if (!result.is_success()) ... result.status
 //
 // Method (docs/diagnosis.md): experiments are grouped by excitation amplitude; within a group
-// the repeats give a per-channel medoid (robust to outliers) and a noise floor (pooled median
-// spread). The gap is the distance of the medoid from the nominal beyond the model-set
-// allowance, in units of the noise. Each candidate effect is fitted with Ceres (Huber loss)
-// on the training frequencies and scored on the held-out ones.
+// the repeats give a per-channel medoid (robust to outliers) and a noise floor (median spread).
+// The gap is the distance of the medoid from the nominal beyond the model-set allowance, in
+// noise units. The frequencies are split into a test fold and training frequencies: terms (an
+// effect in a variant at a location) are fitted with Ceres (Huber loss) on the training
+// frequencies, the combination is chosen by greedy forward selection with a backward step on
+// cross-validation folds of them, and the shrink is reported on the test fold.
 #pragma once
 
 #include <Eigen/Core>
@@ -24,18 +27,27 @@
 
 namespace rdesign::diagnosis {
 
+// Most inputs and most outputs a diagnosed plant may have (the fits keep every per-frequency
+// matrix on the stack).
+constexpr int kMaxChannels = 6;
+
 enum class SplitMethod {
-  kInterleaved,  // every k-th frequency is held out (k = round(1 / holdout_fraction))
-  kRandom,       // a seeded random subset of the frequencies is held out
+  kInterleaved,  // test frequencies spread evenly over the band
+  kRandom,       // a seeded random choice of them
+  kBlock,        // contiguous blocks of frequencies (extrapolation across whole ranges)
 };
 
 struct DiagnosisOptions {
   // Effects to consider; empty: every effect that applies to the nominal and the data.
   std::vector<Effect> effects;
-  // Split of the frequencies into training and held-out; default interleaved.
+  // How the test frequencies are chosen; default interleaved. The result reports the chosen
+  // combination's test shrink under the block split too.
   SplitMethod split = SplitMethod::kInterleaved;
-  // Fraction of the frequencies held out, in [0.1, 0.5]; default 1/3.
-  double holdout_fraction = 1.0 / 3.0;
+  // Fraction of the frequencies held out as the test fold, in [0.1, 0.5]; default 0.25.
+  double holdout_fraction = 0.25;
+  // Cross-validation folds over the other frequencies (the choice of the combination), 2..10;
+  // default 4.
+  int cv_folds = 4;
   // Seed of the random split; default 1.
   uint64_t seed = 1;
   // A frequency is in a gap when its excess over the model set exceeds this many noise
@@ -55,12 +67,18 @@ struct DiagnosisOptions {
   double min_snr = 3.0;
   // Huber loss scale, in noise standard deviations; default 3.
   double huber_scale_sigma = 3.0;
-  // An effect explains the gap when its held-out shrink is at least this (percent); default 50.
-  double min_shrink_pct = 50.0;
-  // Effects whose BIC lies within this of the best are contenders (ambiguous); default 6.
+  // An effect is added only when it lowers the cross-validation criterion (robust chi^2) by at
+  // least this percent of it (and by 8 at least); default 10.
+  double min_shrink_pct = 10.0;
+  // Combinations within this training BIC of the chosen one whose cross-validation criteria
+  // differ by less than an addition must bring are indistinguishable (ambiguous); default 6.
   double ambiguity_delta_bic = 6.0;
-  // Ceres iterations per start; default 60.
+  // Most effects in one combination, 1..3; default 3.
+  int max_effects = 3;
+  // Ceres iterations per fit; default 60.
   int max_iterations = 60;
+  // Threads for the fits; 0: the machine's cores (at most 4); default 0.
+  int threads = 0;
 
   // OK, or INVALID_ARGUMENT naming the field ("holdout_fraction", ...).
   Status Validate() const;
@@ -84,7 +102,7 @@ struct ChannelGap {
   std::vector<double> noise_relative;  // noise / |H| per frequency
   std::vector<bool> at_noise_floor;    // |H| < min_snr x noise (in every amplitude group)
   std::vector<GapBand> bands;
-  // Bands that remain with the verdict's effect added (empty for none / unexplained).
+  // Bands that remain with the verdict's combination added (empty when no effect is claimed).
   std::vector<GapBand> residual_bands;
 };
 
@@ -108,6 +126,8 @@ struct FittedParameter {
   double std_error = 0.0;  // from the Gauss-Newton covariance at the optimum
 };
 
+// One effect alone on the nominal, at its best location and variant (the first step of the
+// search): the ranking.
 struct EffectFit {
   Effect effect = Effect::kDelay;
   bool applicable = false;
@@ -116,28 +136,51 @@ struct EffectFit {
   std::string where;           // e.g. "output y1"
   std::vector<FittedParameter> parameters;
   int num_parameters = 0;
-  double training_cost = 0.0;   // robust chi^2 on the training data (2 x Ceres cost)
-  double heldout_before = 0.0;  // RMS excess on held-out data, noise units, nominal
+  double training_cost = 0.0;   // robust chi^2 on the training frequencies
+  double validation_cost = 0.0; // cross-validation robust chi^2
+  double heldout_before = 0.0;  // RMS |H - N| / noise on the test fold
   double heldout_after = 0.0;   // the same with this effect
   double shrink_pct = 0.0;      // 100 (1 - after / before)
   double bic = 0.0;             // training chi^2 + k ln n
   double aic = 0.0;             // training chi^2 + 2 k
   int ceres_iterations = 0;
   bool converged = false;
-  std::vector<double> internal;    // fitted internal coordinates (for the augmented response)
-  int target_output = -1;          // resonance: the output it sits on
-  double reference_amplitude = 0;  // backlash: bound of the half-width (smallest amplitude)
-  double band_lo_rad_s = 0;        // resonance: the measured band (frequencies bounded to
-  double band_hi_rad_s = 0;        // [lo / 2, 2 hi])
 };
 
-struct Verdict {
-  std::string effect = "unexplained";  // effect name, "none", "ambiguous", "unexplained"
+// One effect of the verdict's combination.
+struct VerdictEffect {
+  std::string effect;
+  std::string variant;
   std::string where;
+  std::vector<FittedParameter> parameters;  // from the joint fit of the whole combination
+  // Test-fold shrink this effect adds to those before it (their sum is the total).
   double shrink_pct = 0.0;
-  double confidence = 0.0;  // BIC weight of the winner among the effects that explain
-  std::vector<std::string> contenders;
+};
+
+enum class VerdictStatus {
+  kNone,         // the data lie within the model set and the noise
+  kExplained,    // a combination of library effects leaves no structured gap
+  kPartial,      // the best combination leaves a structured gap (residual bands)
+  kUnexplained,  // there is a gap and no library effect pays in cross-validation
+  kAmbiguous,    // two combinations explain it equally well (both listed)
+};
+std::string_view VerdictStatusName(VerdictStatus status);
+
+struct Verdict {
+  VerdictStatus status = VerdictStatus::kUnexplained;
+  // The first effect's name, or "none" / "unexplained" (and "ambiguous" for an ambiguous
+  // first effect).
+  std::string effect = "unexplained";
+  std::string where;
+  std::vector<VerdictEffect> effects;  // in the order they were added
+  // Other combinations the data cannot tell from `effects` (status ambiguous).
+  std::vector<std::vector<VerdictEffect>> alternatives;
+  std::vector<std::string> contenders;  // effect names of the alternatives' differing effects
+  double shrink_pct = 0.0;        // total test-fold shrink of the combination
+  double block_shrink_pct = 0.0;  // the same with a contiguous-block split (extrapolation)
+  double confidence = 0.0;        // probability that the verdict is right (calibrated)
   std::string reason;
+  std::vector<std::string> search_notes;
 };
 
 struct DiagnosisResult {
@@ -148,13 +191,14 @@ struct DiagnosisResult {
   Verdict verdict;
   std::vector<std::string> interpretation;
   // For plots: frequencies, amplitude of each group, the medoid per group, the nominal and the
-  // winner's augmented response per group (empty when no winner).
+  // model after each step of the search per group (empty when no effect is claimed).
   std::vector<double> frequencies_rad_s;
   std::vector<double> group_amplitudes;  // NaN: not stated
   std::vector<std::vector<Eigen::MatrixXcd>> measured;
   std::vector<Eigen::MatrixXcd> nominal;
-  std::vector<std::vector<Eigen::MatrixXcd>> augmented;
-  std::vector<bool> heldout;  // per frequency
+  std::vector<std::string> step_labels;                          // "+ resonance at output y", ...
+  std::vector<std::vector<std::vector<Eigen::MatrixXcd>>> steps;  // [step][group][frequency]
+  std::vector<int> fold;  // per frequency: -1 test, else its cross-validation fold
 
   bool is_success() const { return status.ok(); }
 };
@@ -165,10 +209,5 @@ Status CheckMeasuredData(const NominalModel& nominal, const FrequencyResponseDat
 
 DiagnosisResult Diagnose(const NominalModel& nominal, const FrequencyResponseData& measured,
                          const DiagnosisOptions& options, const RunControl& control);
-
-// The response of `nominal` augmented by `fit` (as fitted by Diagnose) at omega and amplitude
-// (NaN for none), for plots and for the rig-free checks in tests.
-Eigen::MatrixXcd AugmentedResponse(const NominalModel& nominal, const EffectFit& fit,
-                                   double omega_rad_s, double amplitude);
 
 }  // namespace rdesign::diagnosis

@@ -20,13 +20,13 @@ namespace rdesign::diagnosis {
 
 // The effect library. The names (EffectName) are fixed by the interface; more may be added.
 enum class Effect {
-  kDelay,            // transport delay e^{-sT} in the drive or measurement
-  kActuatorLag,      // first-order drive / current-loop bandwidth 1/(tau s + 1) on every input
-  kResonance,        // an unmodelled lightly damped mode on one output (optionally with its zero)
-  kGainError,        // a static gain per output beyond the stated uncertainty
-  kCrossCoupling,    // (I + C) N with C off-diagonal: coupling the nominal lacks or gets wrong
-  kCoulombFriction,  // Coulomb friction at each input (describing function; amplitude-dependent)
-  kBacklash,         // backlash (play) at each input (describing function; amplitude-dependent)
+  kDelay,            // transport delay e^{-sT} in a drive, a sensor or the whole loop
+  kActuatorLag,      // drive dynamics: first order, or well damped second order (damping >= 0.5)
+  kResonance,        // an unmodelled lightly damped mode (optionally with its anti-resonance)
+  kGainError,        // a static gain of a drive or a sensor beyond the stated uncertainty
+  kCrossCoupling,    // (I + C) N or N (I + C), C off-diagonal: coupling the nominal lacks
+  kCoulombFriction,  // Coulomb friction at a drive (describing function; amplitude-dependent)
+  kBacklash,         // backlash (play) at a drive (describing function; amplitude-dependent)
   kTruncatedMode,    // flexible arm: the next beam mode beyond the modelled r
   kPayloadMismatch,  // flexible arm: tip mass other than the nominal
 };
@@ -42,11 +42,12 @@ bool IsAmplitudeDependent(Effect effect);
 // through exp, to physical values); `starts` are the initial points tried by the fit.
 struct NominalVariation {
   Effect effect = Effect::kTruncatedMode;
-  std::vector<std::string> parameter_names;  // physical names, e.g. "tip_mass_kg"
+  std::vector<std::string> parameter_names;  // physical names, e.g. "tip_mass"
   std::vector<std::string> parameter_units;
   std::vector<std::vector<double>> starts;  // internal coordinates
-  // The varied response at omega for internal parameters `p` (size = parameter_names.size()).
-  std::function<Eigen::MatrixXcd(double omega_rad_s, const double* p)> response;
+  // The varied plant for internal parameters `p` (size = parameter_names.size()), built once
+  // and then evaluated at any frequency; an empty function when `p` gives no valid plant.
+  std::function<std::function<Eigen::MatrixXcd(double omega_rad_s)>(const double* p)> prepare;
   // Physical value of each parameter and d(physical)/d(internal), for the reported uncertainty.
   std::function<void(const double* p, std::vector<double>* value, std::vector<double>* slope)>
       physical;
@@ -84,10 +85,14 @@ StatusOr<NominalModel> SelectChannels(const NominalModel& nominal,
                                       const std::vector<std::string>& inputs);
 
 // Coulomb friction describing function solved for the response amplitude: the first-harmonic
-// response of y = N (u - f), f_c = F sign(dy_c/dt) at input c (acting on the velocity of
-// output c; inputs <= outputs), to u = amplitude * e_column. Closed form for one input,
-// fixed-point iteration on the output amplitudes otherwise.
-Eigen::VectorXcd FrictionColumnResponse(const Eigen::MatrixXcd& nominal, int column,
+// response of y = P (u - f), f_c = F_c sign(dy_c/dt) at input c (acting on the velocity of
+// output c; inputs <= outputs), to u = amplitude * e_column, divided by the amplitude.
+// `levels[c]` is the friction at input c (0: none). Closed form for one input, fixed-point
+// iteration on the output amplitudes otherwise.
+Eigen::VectorXcd FrictionColumnResponse(const Eigen::MatrixXcd& plant, int column,
+                                        double amplitude, const std::vector<double>& levels);
+// The same level at every input.
+Eigen::VectorXcd FrictionColumnResponse(const Eigen::MatrixXcd& plant, int column,
                                         double amplitude, double friction);
 
 // Describing function of backlash with half-width b (input amplitude a): 0 when a <= b.

@@ -1,0 +1,251 @@
+#include "diagnosis/model.h"
+
+#include <ceres/ceres.h>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+
+namespace rdesign::diagnosis::internal {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// Huber on the squared norm s of one point's residual vector: s below c^2, 2 c sqrt(s) - c^2
+// above. Scaling the residual by sqrt(rho(s) / s) makes the sum of squares the robust cost,
+// so one residual block over all points can be robust per point.
+double HuberScale(double squared_norm, double c) {
+  if (squared_norm <= c * c || squared_norm <= 0.0) return 1.0;
+  const double norm = std::sqrt(squared_norm);
+  return std::sqrt((2.0 * c * norm - c * c) / squared_norm);
+}
+
+// Residuals of every point (2 per channel), Huber-scaled per point when `robust`.
+bool PointResiduals(const Model& model, const Dataset& data, const std::vector<Point>& points,
+                    const double* theta, bool robust, double* residuals) {
+  std::vector<SmallMatrix> values;
+  if (!model.Evaluate(theta, points, &values)) return false;
+  const int per_point = 2 * data.rows * data.cols;
+  const double c = data.huber_scale_sigma * std::sqrt(static_cast<double>(data.rows * data.cols));
+  for (size_t k = 0; k < points.size(); ++k) {
+    const Point& p = points[k];
+    double* r = residuals + k * per_point;
+    int q = 0;
+    for (int row = 0; row < data.rows; ++row) {
+      for (int col = 0; col < data.cols; ++col, q += 2) {
+        FitResidual(data.measured[p.group][p.frequency](row, col), values[k](row, col),
+                    data.allowance[p.frequency](row, col),
+                    data.noise[p.group][p.frequency](row, col), data.min_snr, r + q);
+      }
+    }
+    if (!robust) continue;
+    double s = 0.0;
+    for (int i = 0; i < per_point; ++i) s += r[i] * r[i];
+    const double scale = HuberScale(s, c);
+    for (int i = 0; i < per_point; ++i) r[i] *= scale;
+  }
+  return true;
+}
+
+// The fit's residual block: every point at once (a kPlant term is rebuilt once per parameter
+// vector, not once per frequency), only the free parameters exposed to Ceres.
+struct FreeParameterResiduals {
+  const Model* model;
+  const Dataset* data;
+  const std::vector<Point>* points;
+  std::vector<double> fixed;
+  std::vector<int> free_index;
+
+  bool operator()(double const* const* parameters, double* residuals) const {
+    std::vector<double> theta = fixed;
+    for (size_t k = 0; k < free_index.size(); ++k) theta[free_index[k]] = parameters[0][k];
+    if (!PointResiduals(*model, *data, *points, theta.data(), true, residuals)) return false;
+    const int n = static_cast<int>(points->size()) * 2 * data->rows * data->cols;
+    for (int i = 0; i < n; ++i) {
+      if (!std::isfinite(residuals[i])) return false;
+    }
+    return true;
+  }
+};
+
+Eigen::MatrixXd Dense(const ceres::CRSMatrix& m) {
+  Eigen::MatrixXd out = Eigen::MatrixXd::Zero(m.num_rows, m.num_cols);
+  for (int row = 0; row < m.num_rows; ++row) {
+    for (int i = m.rows[row]; i < m.rows[row + 1]; ++i) out(row, m.cols[i]) = m.values[i];
+  }
+  return out;
+}
+
+}  // namespace
+
+void ExcessResidual(cd measured, cd model, double allowance, double noise, double min_snr,
+                    double* residual) {
+  const double magnitude = Magnitude(measured);
+  if (magnitude < min_snr * noise) {
+    residual[0] = std::max(0.0, Magnitude(model) - magnitude - allowance) / noise;
+    residual[1] = 0.0;
+    return;
+  }
+  const cd d = measured - model;
+  const double distance = Magnitude(d);
+  const double kept = distance > allowance ? 1.0 - allowance / distance : 0.0;
+  residual[0] = d.real() * kept / noise;
+  residual[1] = d.imag() * kept / noise;
+}
+
+void FitResidual(cd measured, cd model, double allowance, double noise, double min_snr,
+                 double* residual) {
+  const double magnitude = Magnitude(measured);
+  const double widened = std::sqrt(noise * noise + 0.25 * allowance * allowance);
+  if (magnitude < min_snr * noise) {
+    residual[0] = std::max(0.0, Magnitude(model) - magnitude) / widened;
+    residual[1] = 0.0;
+    return;
+  }
+  const cd d = (measured - model) / widened;
+  residual[0] = d.real();
+  residual[1] = d.imag();
+}
+
+Model::Model(const Dataset* data, std::vector<TermPtr> terms)
+    : data_(data), terms_(std::move(terms)) {
+  for (const auto& t : terms_) {
+    offsets_.push_back(num_parameters_);
+    num_parameters_ += t->num_parameters();
+  }
+}
+
+SmallMatrix Model::Compose(const double* theta, const SmallMatrix& plant, double omega,
+                           double amplitude) const {
+  Composition c(data_->rows, data_->cols);
+  for (size_t k = 0; k < terms_.size(); ++k) terms_[k]->Apply(theta + offsets_[k], omega, &c);
+  SmallMatrix p = plant;
+  const bool nonlinear = (c.friction.array() > 0.0).any() || (c.half_width.array() > 0.0).any();
+  if (nonlinear && std::isfinite(amplitude)) {
+    SmallMatrix driven = p;
+    for (int j = 0; j < data_->cols; ++j) {
+      const double a = amplitude * Magnitude(c.input_factor(j));
+      driven.col(j) *= BacklashDescribingFunction(a, c.half_width(j));
+    }
+    for (int j = 0; j < data_->cols; ++j) {
+      const double a = amplitude * Magnitude(c.input_factor(j));
+      p.col(j) = FrictionColumn(driven, j, a, c.friction);
+    }
+  }
+  for (int j = 0; j < data_->cols; ++j) p.col(j) *= c.input_factor(j);
+  for (int i = 0; i < data_->rows; ++i) p.row(i) *= c.output_factor(i);
+  return c.output_mix * p * c.input_mix;
+}
+
+bool Model::Evaluate(const double* theta, const std::vector<Point>& points,
+                     std::vector<SmallMatrix>* out) const {
+  PlantResponse varied;
+  for (size_t k = 0; k < terms_.size(); ++k) {
+    PlantResponse prepared = terms_[k]->PreparePlant(theta + offsets_[k]);
+    if (prepared) varied = std::move(prepared);
+  }
+  const bool needs_varied =
+      std::any_of(terms_.begin(), terms_.end(),
+                  [](const TermPtr& t) { return t->location().side == Side::kPlant; });
+  if (needs_varied && !varied) return false;
+  out->resize(points.size());
+  // Frequencies repeat across amplitude groups: the varied plant is computed once each.
+  int last_frequency = -1;
+  SmallMatrix plant;
+  for (size_t k = 0; k < points.size(); ++k) {
+    const Point& p = points[k];
+    if (p.frequency != last_frequency) {
+      plant = varied ? SmallMatrix(varied(data_->omega[p.frequency]))
+                     : SmallMatrix(data_->nominal_response[p.frequency]);
+      last_frequency = p.frequency;
+    }
+    (*out)[k] = Compose(theta, plant, data_->omega[p.frequency], data_->group_amplitude[p.group]);
+    if (!(*out)[k].allFinite()) return false;
+  }
+  return true;
+}
+
+FitOutcome Fit(const Model& model, const Dataset& data, const std::vector<Point>& points,
+               std::vector<double> theta, const std::vector<bool>& free,
+               const FitSettings& settings) {
+  FitOutcome outcome;
+  auto* functor = new FreeParameterResiduals{&model, &data, &points, theta, {}};
+  for (size_t k = 0; k < free.size(); ++k) {
+    if (free[k]) functor->free_index.push_back(static_cast<int>(k));
+  }
+  const int k_free = static_cast<int>(functor->free_index.size());
+  const int n_residuals = static_cast<int>(points.size()) * 2 * data.rows * data.cols;
+  std::vector<double> x;
+  for (int i : functor->free_index) x.push_back(theta[i]);
+  auto* cost = new ceres::DynamicNumericDiffCostFunction<FreeParameterResiduals, ceres::CENTRAL>(
+      functor);
+  cost->AddParameterBlock(k_free);
+  cost->SetNumResiduals(n_residuals);
+  ceres::Problem problem;
+  problem.AddResidualBlock(cost, nullptr, x.data());
+  ceres::Solver::Options options;
+  options.linear_solver_type = ceres::DENSE_QR;
+  options.max_num_iterations = settings.max_iterations;
+  options.logging_type = ceres::SILENT;
+  options.num_threads = settings.threads;
+  options.function_tolerance = 1e-10;
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, &problem, &summary);
+  if (!std::isfinite(summary.final_cost)) return outcome;
+  for (int k = 0; k < k_free; ++k) theta[functor->free_index[k]] = x[k];
+  outcome.theta = theta;
+  outcome.success = true;
+  outcome.chi2 = 2.0 * summary.final_cost;
+  outcome.residuals = n_residuals;
+  outcome.iterations = static_cast<int>(summary.iterations.size());
+  outcome.converged = summary.termination_type == ceres::CONVERGENCE;
+  ceres::CRSMatrix jacobian;
+  double unused = 0.0;
+  problem.Evaluate(ceres::Problem::EvaluateOptions(), &unused, nullptr, nullptr, &jacobian);
+  const Eigen::MatrixXd j = Dense(jacobian);
+  const double dof = std::max(1, n_residuals - k_free);
+  const double reduced = std::max(1.0, outcome.chi2 / dof);
+  Eigen::FullPivLU<Eigen::MatrixXd> lu(j.transpose() * j);
+  outcome.covariance = lu.isInvertible() ? Eigen::MatrixXd(lu.inverse() * reduced)
+                                         : Eigen::MatrixXd::Constant(k_free, k_free, kNaN);
+  return outcome;
+}
+
+Score Evaluate(const Model& model, const Dataset& data, const std::vector<Point>& points,
+               const std::vector<double>& theta) {
+  Score score;
+  score.residuals = static_cast<int>(points.size()) * 2 * data.rows * data.cols;
+  std::vector<SmallMatrix> values;
+  if (!model.Evaluate(theta.data(), points, &values)) {
+    score.robust = score.excess = score.squared = std::numeric_limits<double>::infinity();
+    return score;
+  }
+  const double c = data.huber_scale_sigma * std::sqrt(static_cast<double>(data.rows * data.cols));
+  auto robust = [c](double s) {
+    const double scale = HuberScale(s, c);
+    return s * scale * scale;
+  };
+  for (size_t k = 0; k < points.size(); ++k) {
+    const Point& p = points[k];
+    double fit = 0.0;
+    double excess = 0.0;
+    for (int row = 0; row < data.rows; ++row) {
+      for (int col = 0; col < data.cols; ++col) {
+        const cd h = data.measured[p.group][p.frequency](row, col);
+        const double a = data.allowance[p.frequency](row, col);
+        const double sigma = data.noise[p.group][p.frequency](row, col);
+        double r[2];
+        FitResidual(h, values[k](row, col), a, sigma, data.min_snr, r);
+        fit += r[0] * r[0] + r[1] * r[1];
+        ExcessResidual(h, values[k](row, col), a, sigma, data.min_snr, r);
+        excess += r[0] * r[0] + r[1] * r[1];
+      }
+    }
+    score.squared += fit;
+    score.robust += robust(fit);
+    score.excess += robust(excess);
+  }
+  return score;
+}
+
+}  // namespace rdesign::diagnosis::internal

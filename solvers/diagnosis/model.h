@@ -1,0 +1,103 @@
+// Internal: the measured data as the fits see them, a model made of terms on the nominal, and
+// the Ceres fit of such a model on one fold of the data.
+#pragma once
+
+#include <Eigen/Core>
+#include <limits>
+#include <vector>
+
+#include "diagnosis/terms.h"
+
+namespace rdesign::diagnosis::internal {
+
+// One measurement the fits use: the medoid of one amplitude group at one frequency.
+struct Point {
+  int frequency = 0;
+  int group = 0;
+};
+
+// The data of one diagnosis, immutable once prepared (shared by concurrent fits).
+struct Dataset {
+  const NominalModel* nominal = nullptr;
+  int rows = 0;
+  int cols = 0;
+  std::vector<double> omega;
+  std::vector<double> group_amplitude;                  // NaN: not stated
+  std::vector<Eigen::MatrixXcd> nominal_response;       // per frequency
+  std::vector<Eigen::MatrixXd> allowance;               // per frequency, the model set
+  std::vector<std::vector<Eigen::MatrixXcd>> measured;  // [group][frequency], the medoid
+  std::vector<std::vector<Eigen::MatrixXd>> noise;      // [group][frequency], sigma per component
+  double min_snr = 3.0;
+  double huber_scale_sigma = 3.0;
+};
+
+// The distance of a model value from a measurement beyond the model set and the noise floor,
+// as a residual vector in noise units (2 components): the part of H - M outside the allowance;
+// at a measurement below min_snr noise sigmas, only a model above it (magnitudes) counts.
+// This is the gap measure (what the model set cannot explain).
+void ExcessResidual(cd measured, cd model, double allowance, double noise, double min_snr,
+                    double* residual);
+
+// The residual the fits and the cross-validation use: H - M over the noise widened by the
+// model set, sqrt(sigma^2 + (allowance / 2)^2), so that a deviation the model set allows costs
+// little but a closer model still fits better (a dead zone would make effects that both stay
+// inside the set indistinguishable); the same noise-floor rule as ExcessResidual.
+void FitResidual(cd measured, cd model, double allowance, double noise, double min_snr,
+                 double* residual);
+
+// Nominal x terms; parameters are the terms' internal coordinates one after another.
+class Model {
+ public:
+  Model(const Dataset* data, std::vector<TermPtr> terms);
+  const std::vector<TermPtr>& terms() const { return terms_; }
+  int num_parameters() const { return num_parameters_; }
+  int offset(size_t term) const { return offsets_[term]; }
+  // The model at each point; false when it is not finite somewhere.
+  bool Evaluate(const double* theta, const std::vector<Point>& points,
+                std::vector<SmallMatrix>* out) const;
+
+ private:
+  SmallMatrix Compose(const double* theta, const SmallMatrix& plant, double omega,
+                      double amplitude) const;
+  const Dataset* data_;
+  std::vector<TermPtr> terms_;
+  std::vector<int> offsets_;
+  int num_parameters_ = 0;
+};
+
+struct FitSettings {
+  int max_iterations = 60;
+  int threads = 1;
+};
+
+struct FitOutcome {
+  std::vector<double> theta;                               // every parameter
+  double chi2 = std::numeric_limits<double>::infinity();  // robust chi^2 on the fitted points
+  int residuals = 0;
+  int iterations = 0;
+  bool converged = false;
+  Eigen::MatrixXd covariance;  // of the free parameters, in internal coordinates
+  bool success = false;        // a finite optimum was found (the nominal alone: always)
+  bool ok() const { return success; }
+};
+
+// Fits the parameters marked free (others stay at `theta`) on `points`, from `theta`; robust
+// (Huber per point) chi^2 of the excess residuals. Covariance: Gauss-Newton at the optimum,
+// scaled by max(1, reduced chi^2).
+FitOutcome Fit(const Model& model, const Dataset& data, const std::vector<Point>& points,
+               std::vector<double> theta, const std::vector<bool>& free,
+               const FitSettings& settings);
+
+// Scores of `model` at `theta` on `points`: the fit's objective (robust chi^2 of FitResidual),
+// the robust chi^2 of the gap beyond the model set (ExcessResidual: what the search's
+// cross-validation asks an effect to shrink), and the plain sum of squared fit residuals.
+struct Score {
+  double robust = 0.0;
+  double excess = 0.0;
+  double squared = 0.0;
+  int residuals = 0;
+};
+Score Evaluate(const Model& model, const Dataset& data, const std::vector<Point>& points,
+               const std::vector<double>& theta);
+
+}  // namespace rdesign::diagnosis::internal

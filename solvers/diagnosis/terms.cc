@@ -1,0 +1,467 @@
+#include "diagnosis/terms.h"
+
+#include <algorithm>
+#include <cmath>
+#include <utility>
+
+namespace rdesign::diagnosis::internal {
+namespace {
+
+double Logistic(double x) { return 1.0 / (1.0 + std::exp(-x)); }
+double Logit(double y) {
+  y = std::clamp(y, 1e-9, 1.0 - 1e-9);
+  return std::log(y / (1.0 - y));
+}
+
+std::vector<double> LogGrid(double lo, double hi, int count) {
+  std::vector<double> out;
+  if (count == 1 || hi <= lo) return {std::sqrt(lo * hi)};
+  for (int k = 0; k < count; ++k) out.push_back(lo * std::pow(hi / lo, double(k) / (count - 1)));
+  return out;
+}
+
+// A value in [lo, hi] on a log scale through a logistic map: bounded, free internal coordinate.
+struct LogBounded {
+  double log_lo = 0.0;
+  double log_hi = 1.0;
+  LogBounded(double lo, double hi) : log_lo(std::log(lo)), log_hi(std::log(hi)) {}
+  double Value(double p) const { return std::exp(log_lo + (log_hi - log_lo) * Logistic(p)); }
+  double Internal(double value) const {
+    return Logit((std::log(value) - log_lo) / (log_hi - log_lo));
+  }
+  double Slope(double p) const {
+    const double y = Logistic(p);
+    return Value(p) * (log_hi - log_lo) * y * (1.0 - y);
+  }
+};
+
+// A value in [lo, hi] on a linear scale through a logistic map.
+struct Bounded {
+  double lo = 0.0;
+  double hi = 1.0;
+  double Value(double p) const { return lo + (hi - lo) * Logistic(p); }
+  double Internal(double value) const { return Logit((value - lo) / (hi - lo)); }
+  double Slope(double p) const {
+    const double y = Logistic(p);
+    return (hi - lo) * y * (1.0 - y);
+  }
+};
+
+// Multiplies `factor` in where a scalar term sits: on one input or output, or on every
+// channel (on the input side for drive effects, on the output side for structural ones).
+void MultiplyAt(const Location& at, bool output_side_when_common, cd factor, Composition* c) {
+  switch (at.side) {
+    case Side::kInput:
+      c->input_factor[at.index] *= factor;
+      return;
+    case Side::kOutput:
+      c->output_factor[at.index] *= factor;
+      return;
+    case Side::kEveryChannel:
+      if (output_side_when_common) {
+        for (auto& f : c->output_factor) f *= factor;
+      } else {
+        for (auto& f : c->input_factor) f *= factor;
+      }
+      return;
+    default:
+      return;
+  }
+}
+
+class DelayTerm : public Term {
+ public:
+  DelayTerm(Location at, std::string where)
+      : Term(Effect::kDelay, "transport_delay", at, std::move(where), 1) {}
+  void Apply(const double* p, double omega, Composition* c) const override {
+    MultiplyAt(location(), false, std::exp(cd(0.0, -omega * std::exp(p[0]))), c);
+  }
+  std::vector<std::vector<double>> Starts(const StartContext& c) const override {
+    // Phase lags of 0.1, 0.5 and 1.5 rad at the highest measured frequency.
+    return {{std::log(0.1 / c.omega_max)}, {std::log(0.5 / c.omega_max)},
+            {std::log(1.5 / c.omega_max)}};
+  }
+  void Describe(const double* p, std::vector<FittedParameter>* out,
+                std::vector<double>* slope) const override {
+    out->push_back({"delay", "s", std::exp(p[0]), 0.0});
+    slope->push_back(std::exp(p[0]));
+  }
+};
+
+class FirstOrderLagTerm : public Term {
+ public:
+  FirstOrderLagTerm(Location at, std::string where)
+      : Term(Effect::kActuatorLag, "first_order", at, std::move(where), 1) {}
+  void Apply(const double* p, double omega, Composition* c) const override {
+    MultiplyAt(location(), false, 1.0 / cd(1.0, omega * std::exp(p[0])), c);
+  }
+  std::vector<std::vector<double>> Starts(const StartContext& c) const override {
+    std::vector<std::vector<double>> starts;
+    for (double w : LogGrid(c.omega_min, c.omega_max, 4)) starts.push_back({-std::log(w)});
+    return starts;
+  }
+  void Describe(const double* p, std::vector<FittedParameter>* out,
+                std::vector<double>* slope) const override {
+    out->push_back({"time_constant", "s", std::exp(p[0]), 0.0});
+    slope->push_back(std::exp(p[0]));
+  }
+};
+
+// A well damped second-order drive: w^2 / (s^2 + 2 z w s + w^2), z in [0.5, 2]. A lightly
+// damped one is a resonance, so the two never overlap.
+class SecondOrderLagTerm : public Term {
+ public:
+  SecondOrderLagTerm(Location at, std::string where, double omega_min, double omega_max)
+      : Term(Effect::kActuatorLag, "second_order", at, std::move(where), 2),
+        frequency_(omega_min, 4.0 * omega_max) {}
+  void Apply(const double* p, double omega, Composition* c) const override {
+    const double w = frequency_.Value(p[0]);
+    const double z = damping_.Value(p[1]);
+    const cd s(0.0, omega);
+    MultiplyAt(location(), false, w * w / (s * s + 2.0 * z * w * s + w * w), c);
+  }
+  std::vector<std::vector<double>> Starts(const StartContext& c) const override {
+    std::vector<std::vector<double>> starts;
+    for (double w : LogGrid(c.omega_min, c.omega_max, 4)) {
+      starts.push_back({frequency_.Internal(w), damping_.Internal(0.7)});
+    }
+    return starts;
+  }
+  void Describe(const double* p, std::vector<FittedParameter>* out,
+                std::vector<double>* slope) const override {
+    out->push_back({"natural_frequency", "rad/s", frequency_.Value(p[0]), 0.0});
+    out->push_back({"damping_ratio", "", damping_.Value(p[1]), 0.0});
+    slope->push_back(frequency_.Slope(p[0]));
+    slope->push_back(damping_.Slope(p[1]));
+  }
+
+ private:
+  LogBounded frequency_;
+  Bounded damping_{0.5, 2.0};
+};
+
+// A lightly damped mode (damping ratios in (0, 0.5)) inside the measured band widened by 2,
+// optionally with its anti-resonance; unit gain at DC.
+class ResonanceTerm : public Term {
+ public:
+  ResonanceTerm(bool with_zero, Location at, std::string where, double omega_min,
+                double omega_max)
+      : Term(Effect::kResonance, with_zero ? "mode_with_antiresonance" : "mode", at,
+             std::move(where), with_zero ? 4 : 2),
+        with_zero_(with_zero),
+        frequency_(omega_min / 2.0, 2.0 * omega_max) {}
+  void Apply(const double* p, double omega, Composition* c) const override {
+    const cd s(0.0, omega);
+    const double wn = frequency_.Value(p[0]);
+    const double zn = damping_.Value(p[1]);
+    cd factor = wn * wn / (s * s + 2.0 * zn * wn * s + wn * wn);
+    if (with_zero_) {
+      const double wz = frequency_.Value(p[2]);
+      const double zz = damping_.Value(p[3]);
+      factor *= (s * s + 2.0 * zz * wz * s + wz * wz) / (wz * wz);
+    }
+    MultiplyAt(location(), true, factor, c);
+  }
+  std::vector<std::vector<double>> Starts(const StartContext& c) const override {
+    std::vector<double> centres;
+    for (size_t k = 0; k < c.feature_frequencies.size() && k < 4; ++k) {
+      centres.push_back(c.feature_frequencies[k]);
+    }
+    for (double w : LogGrid(c.omega_min, c.omega_max, 3)) centres.push_back(w);
+    std::vector<std::vector<double>> starts;
+    for (double w : centres) {
+      if (!with_zero_) {
+        starts.push_back({frequency_.Internal(w), damping_.Internal(0.05)});
+        continue;
+      }
+      for (double ratio : {0.65, 1.5}) {
+        starts.push_back({frequency_.Internal(w), damping_.Internal(0.05),
+                          frequency_.Internal(w * ratio), damping_.Internal(0.05)});
+      }
+    }
+    return starts;
+  }
+  void Describe(const double* p, std::vector<FittedParameter>* out,
+                std::vector<double>* slope) const override {
+    static const char* kNames[] = {"natural_frequency", "damping_ratio",
+                                   "antiresonance_frequency", "antiresonance_damping_ratio"};
+    for (int k = 0; k < num_parameters(); ++k) {
+      const bool frequency = k % 2 == 0;
+      out->push_back({kNames[k], frequency ? "rad/s" : "",
+                      frequency ? frequency_.Value(p[k]) : damping_.Value(p[k]), 0.0});
+      slope->push_back(frequency ? frequency_.Slope(p[k]) : damping_.Slope(p[k]));
+    }
+  }
+
+ private:
+  bool with_zero_;
+  LogBounded frequency_;
+  Bounded damping_{0.0, 0.5};
+};
+
+class GainTerm : public Term {
+ public:
+  GainTerm(Location at, std::string where)
+      : Term(Effect::kGainError, "static_gain", at, std::move(where), 1) {}
+  void Apply(const double* p, double, Composition* c) const override {
+    MultiplyAt(location(), false, std::exp(p[0]), c);
+  }
+  std::vector<std::vector<double>> Starts(const StartContext&) const override {
+    return {{0.0}, {std::log(0.7)}, {std::log(1.4)}};
+  }
+  void Describe(const double* p, std::vector<FittedParameter>* out,
+                std::vector<double>* slope) const override {
+    out->push_back({"gain_factor", "", std::exp(p[0]), 0.0});
+    slope->push_back(std::exp(p[0]));
+  }
+};
+
+// (I + C) P between outputs or P (I + C) between inputs, C off-diagonal and static.
+class CouplingTerm : public Term {
+ public:
+  CouplingTerm(bool outputs, std::vector<std::string> names)
+      : Term(Effect::kCrossCoupling, outputs ? "output_coupling" : "input_coupling",
+             Location{outputs ? Side::kBetweenOutputs : Side::kBetweenInputs, -1},
+             outputs ? "between outputs" : "between inputs",
+             static_cast<int>(names.size() * (names.size() - 1))),
+        names_(std::move(names)) {}
+  void Apply(const double* p, double, Composition* c) const override {
+    SmallMatrix& mix =
+        location().side == Side::kBetweenOutputs ? c->output_mix : c->input_mix;
+    const int n = static_cast<int>(names_.size());
+    int k = 0;
+    for (int r = 0; r < n; ++r) {
+      for (int q = 0; q < n; ++q) {
+        if (r != q) mix(r, q) += p[k++];
+      }
+    }
+  }
+  std::vector<std::vector<double>> Starts(const StartContext&) const override {
+    return {std::vector<double>(num_parameters(), 0.0)};
+  }
+  void Describe(const double* p, std::vector<FittedParameter>* out,
+                std::vector<double>* slope) const override {
+    const int n = static_cast<int>(names_.size());
+    int k = 0;
+    for (int r = 0; r < n; ++r) {
+      for (int q = 0; q < n; ++q) {
+        if (r == q) continue;
+        out->push_back({"coupling[" + names_[r] + "<-" + names_[q] + "]", "", p[k++], 0.0});
+        slope->push_back(1.0);
+      }
+    }
+  }
+
+ private:
+  std::vector<std::string> names_;
+};
+
+// Coulomb friction at one input or every input (describing function in the composition).
+class FrictionTerm : public Term {
+ public:
+  FrictionTerm(Location at, std::string where)
+      : Term(Effect::kCoulombFriction, "describing_function", at, std::move(where), 1) {}
+  void Apply(const double* p, double, Composition* c) const override {
+    const double level = std::exp(p[0]);
+    if (location().side == Side::kInput) {
+      c->friction[location().index] += level;
+    } else {
+      for (auto& f : c->friction) f += level;
+    }
+  }
+  std::vector<std::vector<double>> Starts(const StartContext& c) const override {
+    return {{std::log(0.05 * c.min_amplitude)},
+            {std::log(0.2 * c.min_amplitude)},
+            {std::log(0.5 * c.min_amplitude)}};
+  }
+  void Describe(const double* p, std::vector<FittedParameter>* out,
+                std::vector<double>* slope) const override {
+    out->push_back({"friction_level", "input units", std::exp(p[0]), 0.0});
+    slope->push_back(std::exp(p[0]));
+  }
+};
+
+// Backlash (play) at one input or every input, its half-width below the smallest amplitude.
+class BacklashTerm : public Term {
+ public:
+  BacklashTerm(Location at, std::string where, double reference_amplitude)
+      : Term(Effect::kBacklash, "describing_function", at, std::move(where), 1),
+        width_{0.0, reference_amplitude} {}
+  void Apply(const double* p, double, Composition* c) const override {
+    const double b = width_.Value(p[0]);
+    if (location().side == Side::kInput) {
+      c->half_width[location().index] = std::max(c->half_width[location().index], b);
+    } else {
+      for (auto& w : c->half_width) w = std::max(w, b);
+    }
+  }
+  std::vector<std::vector<double>> Starts(const StartContext&) const override {
+    return {{width_.Internal(0.05 * width_.hi)},
+            {width_.Internal(0.2 * width_.hi)},
+            {width_.Internal(0.5 * width_.hi)}};
+  }
+  void Describe(const double* p, std::vector<FittedParameter>* out,
+                std::vector<double>* slope) const override {
+    out->push_back({"half_width", "input units", width_.Value(p[0]), 0.0});
+    slope->push_back(width_.Slope(p[0]));
+  }
+
+ private:
+  Bounded width_;
+};
+
+class PlantTerm : public Term {
+ public:
+  explicit PlantTerm(const NominalVariation& variation)
+      : Term(variation.effect, "physical", Location{Side::kPlant, -1}, variation.where,
+             static_cast<int>(variation.parameter_names.size())),
+        variation_(variation) {}
+  void Apply(const double*, double, Composition*) const override {}
+  PlantResponse PreparePlant(const double* p) const override { return variation_.prepare(p); }
+  std::vector<std::vector<double>> Starts(const StartContext&) const override {
+    return variation_.starts;
+  }
+  void Describe(const double* p, std::vector<FittedParameter>* out,
+                std::vector<double>* slope) const override {
+    std::vector<double> values;
+    std::vector<double> slopes;
+    variation_.physical(p, &values, &slopes);
+    for (int k = 0; k < num_parameters(); ++k) {
+      out->push_back(
+          {variation_.parameter_names[k], variation_.parameter_units[k], values[k], 0.0});
+      slope->push_back(slopes[k]);
+    }
+  }
+
+ private:
+  NominalVariation variation_;
+};
+
+bool Wanted(const LibraryScope& scope, Effect effect) {
+  return scope.effects.empty() ||
+         std::find(scope.effects.begin(), scope.effects.end(), effect) != scope.effects.end();
+}
+
+// Where a scalar term may sit: each input (several inputs), each output (several outputs,
+// when `outputs_too`), and every channel. With one input, "every channel" is that input.
+struct Place {
+  Location location;
+  std::string where;
+};
+std::vector<Place> ScalarPlaces(const NominalModel& n, bool inputs_too, bool outputs_too,
+                                bool common_on_output_side) {
+  std::vector<Place> places;
+  const std::string common =
+      common_on_output_side
+          ? (n.num_outputs() == 1 ? "output " + n.outputs[0] : std::string("every output"))
+          : (n.num_inputs() == 1 ? "input " + n.inputs[0] : std::string("every input"));
+  places.push_back({Location{Side::kEveryChannel, -1}, common});
+  if (inputs_too && n.num_inputs() > 1) {
+    for (int j = 0; j < n.num_inputs(); ++j) {
+      places.push_back({Location{Side::kInput, j}, "input " + n.inputs[j]});
+    }
+  }
+  if (outputs_too && n.num_outputs() > 1) {
+    for (int i = 0; i < n.num_outputs(); ++i) {
+      places.push_back({Location{Side::kOutput, i}, "output " + n.outputs[i]});
+    }
+  }
+  return places;
+}
+
+void AddNonlinearTerms(const NominalModel& n, const LibraryScope& scope, Library* library) {
+  const bool amplitudes = scope.amplitude_groups >= 2 && scope.min_amplitude > 0.0;
+  for (Effect effect : {Effect::kCoulombFriction, Effect::kBacklash}) {
+    if (!Wanted(scope, effect)) continue;
+    if (!amplitudes) {
+      library->skipped.push_back(
+          {effect, "needs experiments at two or more stated excitation amplitudes"});
+      continue;
+    }
+    if (effect == Effect::kCoulombFriction && n.num_inputs() > n.num_outputs()) {
+      library->skipped.push_back(
+          {effect, "needs inputs <= outputs (friction at input c acts on output c)"});
+      continue;
+    }
+    for (const Place& place : ScalarPlaces(n, true, false, false)) {
+      if (effect == Effect::kCoulombFriction) {
+        library->terms.push_back(std::make_shared<FrictionTerm>(place.location, place.where));
+      } else {
+        library->terms.push_back(
+            std::make_shared<BacklashTerm>(place.location, place.where, scope.min_amplitude));
+      }
+    }
+  }
+}
+
+}  // namespace
+
+Composition::Composition(int outputs, int inputs)
+    : input_factor(SmallVector::Ones(inputs)),
+      output_factor(SmallVector::Ones(outputs)),
+      input_mix(SmallMatrix::Identity(inputs, inputs)),
+      output_mix(SmallMatrix::Identity(outputs, outputs)),
+      friction(SmallReals::Zero(inputs)),
+      half_width(SmallReals::Zero(inputs)) {}
+
+Library MakeLibrary(const NominalModel& n, const LibraryScope& scope) {
+  Library library;
+  const double lo = scope.omega_min;
+  const double hi = scope.omega_max;
+  if (Wanted(scope, Effect::kDelay)) {
+    for (const Place& p : ScalarPlaces(n, true, true, false)) {
+      library.terms.push_back(std::make_shared<DelayTerm>(p.location, p.where));
+    }
+  }
+  if (Wanted(scope, Effect::kActuatorLag)) {
+    for (const Place& p : ScalarPlaces(n, true, false, false)) {
+      library.terms.push_back(std::make_shared<FirstOrderLagTerm>(p.location, p.where));
+      library.terms.push_back(std::make_shared<SecondOrderLagTerm>(p.location, p.where, lo, hi));
+    }
+  }
+  if (Wanted(scope, Effect::kResonance)) {
+    for (const Place& p : ScalarPlaces(n, true, true, true)) {
+      for (bool with_zero : {false, true}) {
+        library.terms.push_back(
+            std::make_shared<ResonanceTerm>(with_zero, p.location, p.where, lo, hi));
+      }
+    }
+  }
+  if (Wanted(scope, Effect::kGainError)) {
+    for (const Place& p : ScalarPlaces(n, true, true, false)) {
+      library.terms.push_back(std::make_shared<GainTerm>(p.location, p.where));
+    }
+  }
+  if (Wanted(scope, Effect::kCrossCoupling)) {
+    if (n.num_outputs() < 2 && n.num_inputs() < 2) {
+      library.skipped.push_back({Effect::kCrossCoupling, "needs two or more channels"});
+    }
+    if (n.num_outputs() >= 2) library.terms.push_back(std::make_shared<CouplingTerm>(true, n.outputs));
+    if (n.num_inputs() >= 2) library.terms.push_back(std::make_shared<CouplingTerm>(false, n.inputs));
+  }
+  AddNonlinearTerms(n, scope, &library);
+  for (Effect effect : {Effect::kTruncatedMode, Effect::kPayloadMismatch}) {
+    if (!Wanted(scope, effect)) continue;
+    bool found = false;
+    for (const auto& v : n.variations) {
+      if (v.effect != effect) continue;
+      library.terms.push_back(std::make_shared<PlantTerm>(v));
+      found = true;
+    }
+    if (!found) library.skipped.push_back({effect, "only for a flexible_arm nominal"});
+  }
+  return library;
+}
+
+bool Conflicts(const Term& a, const Term& b) {
+  const Side sa = a.location().side;
+  const Side sb = b.location().side;
+  if (sa == Side::kPlant && sb == Side::kPlant) return true;
+  if (a.effect() != b.effect()) return false;
+  // The same effect twice: only at two different single inputs or outputs (two drives with
+  // their own delay), never overlapping with the common location or itself.
+  if (sa == Side::kEveryChannel || sb == Side::kEveryChannel) return true;
+  return a.location() == b.location();
+}
+
+}  // namespace rdesign::diagnosis::internal

@@ -1,0 +1,124 @@
+// Internal: the effect library as terms. A term is one effect, in one variant, at one location
+// of the plant (an input, an output, every channel, between channels, the plant itself). Its
+// parameters are free internal coordinates (logarithms of positive quantities, logistic maps
+// for bounded ones), so no fit needs bounds. Terms are immutable: concurrent fits share them.
+#pragma once
+
+#include <Eigen/Core>
+#include <complex>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "diagnosis/small_matrix.h"
+#include "rdesign/diagnosis/diagnosis.h"
+#include "rdesign/diagnosis/nominal.h"
+
+namespace rdesign::diagnosis::internal {
+
+enum class Side {
+  kInput,           // one input (a drive)
+  kOutput,          // one output (a sensor)
+  kEveryChannel,    // one scalar factor on the whole plant
+  kBetweenInputs,   // P (I + C)
+  kBetweenOutputs,  // (I + C) P
+  kPlant,           // a re-parametrised nominal (arm payload, next mode)
+};
+
+struct Location {
+  Side side = Side::kEveryChannel;
+  int index = -1;  // the input or output of kInput / kOutput
+  bool operator==(const Location& other) const {
+    return side == other.side && index == other.index;
+  }
+};
+
+// What the terms contribute at one frequency; the model composes it as
+//   M = diag(output_factor) (I + C_out) P_nl diag(input_factor) (I + C_in)
+// where P_nl is the (possibly re-parametrised) plant with backlash and friction at its inputs,
+// driven at the excitation amplitude times |input_factor|.
+struct Composition {
+  explicit Composition(int outputs, int inputs);
+  SmallVector input_factor;
+  SmallVector output_factor;
+  SmallMatrix input_mix;   // I + C_in
+  SmallMatrix output_mix;  // I + C_out
+  SmallReals friction;     // Coulomb level per input (0: none)
+  SmallReals half_width;   // backlash half-width per input (0: none)
+};
+
+// The training data a term's starts are derived from.
+struct StartContext {
+  double omega_min = 1.0;
+  double omega_max = 10.0;
+  // Frequencies where the training data depart most from the current model (peaks and dips of
+  // the log-magnitude ratio, largest first).
+  std::vector<double> feature_frequencies;
+  double min_amplitude = 1.0;  // smallest stated excitation amplitude
+};
+
+// A varied plant for given parameters (kPlant terms): its response at omega.
+using PlantResponse = std::function<Eigen::MatrixXcd(double omega_rad_s)>;
+
+class Term {
+ public:
+  virtual ~Term() = default;
+  Effect effect() const { return effect_; }
+  const std::string& variant() const { return variant_; }
+  const Location& location() const { return location_; }
+  const std::string& where() const { return where_; }
+  int num_parameters() const { return num_parameters_; }
+
+  // Writes the term's action at omega into the composition (kPlant terms write nothing).
+  virtual void Apply(const double* p, double omega, Composition* composition) const = 0;
+  // kPlant terms: the varied plant for these parameters, built once per parameter vector;
+  // others: an empty function.
+  virtual PlantResponse PreparePlant(const double* p) const { return {}; }
+  virtual std::vector<std::vector<double>> Starts(const StartContext& context) const = 0;
+  // Physical names, units and values, and d(value)/d(internal) for the standard errors.
+  virtual void Describe(const double* p, std::vector<FittedParameter>* out,
+                        std::vector<double>* slope) const = 0;
+
+ protected:
+  Term(Effect effect, std::string variant, Location location, std::string where,
+       int num_parameters)
+      : effect_(effect),
+        variant_(std::move(variant)),
+        location_(location),
+        where_(std::move(where)),
+        num_parameters_(num_parameters) {}
+
+ private:
+  Effect effect_;
+  std::string variant_;
+  Location location_;
+  std::string where_;
+  int num_parameters_;
+};
+
+using TermPtr = std::shared_ptr<const Term>;
+
+// What the library may try on this nominal and data.
+struct LibraryScope {
+  std::vector<Effect> effects;  // empty: every effect
+  int amplitude_groups = 1;
+  double min_amplitude = 0.0;     // smallest stated amplitude (0: none stated)
+  double omega_min = 1.0;         // the measured band
+  double omega_max = 10.0;
+};
+
+// Every term of the library at every location that means something for this plant (linear
+// scalar factors on every input equal those on every output, so each is tried once), and, for
+// each effect that cannot apply, the reason.
+struct Library {
+  std::vector<TermPtr> terms;
+  std::vector<std::pair<Effect, std::string>> skipped;
+};
+Library MakeLibrary(const NominalModel& nominal, const LibraryScope& scope);
+
+// Two terms that may not stand in one model together (the same effect twice at overlapping
+// locations, two plant re-parametrisations, two nonlinearities at one input).
+bool Conflicts(const Term& a, const Term& b);
+
+}  // namespace rdesign::diagnosis::internal

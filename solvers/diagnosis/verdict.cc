@@ -1,0 +1,348 @@
+#include "diagnosis/verdict.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+namespace rdesign::diagnosis::internal {
+namespace {
+
+std::string FormatBand(double lo, double hi) {
+  char buffer[96];
+  std::snprintf(buffer, sizeof(buffer), "%.3g-%.3g rad/s", lo, hi);
+  return buffer;
+}
+
+std::string Percent(double value) { return std::to_string(static_cast<int>(std::lround(value))); }
+
+// RMS of |H - M| / noise per channel component over `points`: the reported held-out measure
+// (no allowance, no clipping).
+double RmsDistance(const Dataset& data, const std::vector<Point>& points, const Model& model,
+                   const std::vector<double>& theta) {
+  std::vector<SmallMatrix> values;
+  if (points.empty() || !model.Evaluate(theta.data(), points, &values)) return 0.0;
+  double sum = 0.0;
+  for (size_t k = 0; k < points.size(); ++k) {
+    const Point& p = points[k];
+    for (int r = 0; r < data.rows; ++r) {
+      for (int c = 0; c < data.cols; ++c) {
+        sum += std::norm((data.measured[p.group][p.frequency](r, c) - values[k](r, c)) /
+                         data.noise[p.group][p.frequency](r, c));
+      }
+    }
+  }
+  return std::sqrt(sum / (points.size() * data.rows * data.cols));
+}
+
+double Shrink(double before, double after) {
+  return before > 0.0 ? 100.0 * (1.0 - after / before) : 0.0;
+}
+
+std::vector<Point> AllPoints(const Dataset& data) {
+  std::vector<Point> points;
+  for (size_t g = 0; g < data.measured.size(); ++g) {
+    for (size_t i = 0; i < data.omega.size(); ++i) {
+      points.push_back({static_cast<int>(i), static_cast<int>(g)});
+    }
+  }
+  return points;
+}
+
+// The model's value at every (group, frequency).
+std::vector<std::vector<Eigen::MatrixXcd>> Curves(const Dataset& data, const FittedModel& m) {
+  const Model model(&data, m.terms);
+  std::vector<SmallMatrix> flat;
+  std::vector<std::vector<Eigen::MatrixXcd>> out(data.measured.size());
+  if (!model.Evaluate(m.fit.theta.data(), AllPoints(data), &flat)) return out;
+  const size_t n = data.omega.size();
+  for (size_t g = 0; g < out.size(); ++g) {
+    out[g].assign(flat.begin() + g * n, flat.begin() + (g + 1) * n);
+  }
+  return out;
+}
+
+std::vector<FittedParameter> PhysicalParameters(const FittedModel& m, size_t term) {
+  const Model model(nullptr, m.terms);
+  const int begin = model.offset(term);
+  std::vector<FittedParameter> out;
+  std::vector<double> slope;
+  m.terms[term]->Describe(m.fit.theta.data() + begin, &out, &slope);
+  for (size_t q = 0; q < out.size(); ++q) {
+    const int i = begin + static_cast<int>(q);
+    const double variance =
+        m.fit.covariance.rows() > i ? m.fit.covariance(i, i) : std::numeric_limits<double>::quiet_NaN();
+    out[q].std_error = std::abs(slope[q]) * std::sqrt(std::max(0.0, variance));
+  }
+  return out;
+}
+
+VerdictEffect Describe(const FittedModel& m, size_t term) {
+  VerdictEffect e;
+  e.effect = std::string(EffectName(m.terms[term]->effect()));
+  e.variant = m.terms[term]->variant();
+  e.where = m.terms[term]->where();
+  e.parameters = PhysicalParameters(m, term);
+  return e;
+}
+
+// The chosen terms' prefixes, each refitted on the training points (the last is the chosen
+// model itself).
+std::vector<FittedModel> Prefixes(const Dataset& data, const Folds& folds, const FittedModel& m,
+                                  const SearchSettings& settings) {
+  Folds train_only = folds;
+  train_only.cv.clear();
+  std::vector<FittedModel> out;
+  const Model model(nullptr, m.terms);
+  for (size_t k = 1; k < m.terms.size(); ++k) {
+    std::vector<TermPtr> terms(m.terms.begin(), m.terms.begin() + k);
+    const std::vector<double> theta(m.fit.theta.begin(), m.fit.theta.begin() + model.offset(k));
+    out.push_back(FitJointly(data, train_only, terms, theta, settings));
+  }
+  out.push_back(m);
+  return out;
+}
+
+// The ranking: each effect alone on the nominal, at its best location and variant by BIC.
+void Rank(const Dataset& data, const Folds& folds, const Library& library,
+          const SearchTrace& trace, DiagnosisResult* result) {
+  const double before = RmsDistance(data, folds.test, Model(&data, {}), {});
+  std::vector<Effect> seen;
+  if (!trace.screened.empty()) {
+    for (const auto& s : trace.screened.front()) {
+      const Effect effect = s.term->effect();
+      if (!s.model.ok() || std::find(seen.begin(), seen.end(), effect) != seen.end()) continue;
+      seen.push_back(effect);
+      EffectFit fit;
+      fit.effect = effect;
+      fit.applicable = true;
+      fit.variant = s.term->variant();
+      fit.where = s.term->where();
+      fit.parameters = PhysicalParameters(s.model, 0);
+      fit.num_parameters = s.term->num_parameters();
+      fit.training_cost = s.model.fit.chi2;
+      fit.validation_cost = s.refitted ? s.model.cv : std::numeric_limits<double>::quiet_NaN();
+      fit.bic = s.model.bic;
+      fit.aic = s.model.fit.chi2 + 2.0 * fit.num_parameters;
+      fit.ceres_iterations = s.model.fit.iterations;
+      fit.converged = s.model.fit.converged;
+      fit.heldout_before = before;
+      fit.heldout_after = RmsDistance(data, folds.test, Model(&data, s.model.terms),
+                                      s.model.fit.theta);
+      fit.shrink_pct = Shrink(before, fit.heldout_after);
+      result->ranking.push_back(std::move(fit));
+    }
+  }
+  for (const auto& [effect, reason] : library.skipped) {
+    EffectFit fit;
+    fit.effect = effect;
+    fit.skipped_reason = reason;
+    result->ranking.push_back(std::move(fit));
+  }
+  for (const auto& term : library.terms) {
+    const Effect effect = term->effect();
+    const bool listed = std::any_of(result->ranking.begin(), result->ranking.end(),
+                                    [effect](const EffectFit& f) { return f.effect == effect; });
+    if (listed) continue;
+    EffectFit fit;
+    fit.effect = effect;
+    fit.skipped_reason = trace.screened.empty() ? "not fitted: the data show no gap"
+                                                : "the fit failed from every start";
+    result->ranking.push_back(std::move(fit));
+  }
+}
+
+// What the combination leaves: per channel, the gap bands against it (all frequencies, for the
+// report), and, for the status, the out-of-fold excess at the training frequencies: the
+// largest, and whether consecutive training frequencies exceed the threshold (structure, not
+// noise). Out of fold, a term cannot hide what it fitted.
+struct Leftover {
+  double peak_sigma = 0.0;
+  bool structured = false;
+};
+Leftover ResidualGap(const Dataset& data, const std::vector<int>& fold,
+                     const std::vector<std::vector<Eigen::MatrixXcd>>& curves,
+                     const std::vector<std::vector<Eigen::MatrixXcd>>& out_of_fold,
+                     const DiagnosisOptions& options, DiagnosisResult* result) {
+  const ChannelExcess excess = ExcessOf(data, curves);
+  for (auto& channel : result->gap.channels) {
+    const int k = channel.output * data.cols + channel.input;
+    channel.residual_bands = FindBands(excess.sigma[k], excess.relative[k], data.omega,
+                                       options.gap_threshold_sigma, options.min_band_points);
+  }
+  const ChannelExcess held = ExcessOf(data, out_of_fold);
+  Leftover leftover;
+  for (const auto& channel : held.sigma) {
+    int run = 0;
+    for (size_t i = 0; i < data.omega.size(); ++i) {
+      if (fold[i] == kTestFold) continue;
+      leftover.peak_sigma = std::max(leftover.peak_sigma, channel[i]);
+      run = channel[i] > options.gap_threshold_sigma ? run + 1 : 0;
+      leftover.structured = leftover.structured || run >= std::max(2, options.min_band_points);
+    }
+  }
+  return leftover;
+}
+
+std::string GapBandsText(const NominalModel& nominal, const GapReport& gap, bool residual) {
+  std::string text;
+  for (const auto& ch : gap.channels) {
+    for (const auto& b : residual ? ch.residual_bands : ch.bands) {
+      if (!text.empty()) text += "; ";
+      text += nominal.outputs[ch.output] + "/" + nominal.inputs[ch.input] + " " +
+              FormatBand(b.omega_lo_rad_s, b.omega_hi_rad_s);
+    }
+  }
+  return text;
+}
+
+double NominalPeakSigma(const GapReport& gap) {
+  double peak = 0.0;
+  for (const auto& ch : gap.channels) {
+    for (double z : ch.excess_sigma) peak = std::max(peak, z);
+  }
+  return peak;
+}
+
+void PlotSteps(const Dataset& data, const std::vector<FittedModel>& prefixes,
+               DiagnosisResult* result) {
+  std::string label;
+  for (const auto& prefix : prefixes) {
+    const TermPtr& last = prefix.terms.back();
+    label += (label.empty() ? "+ " : " + ") + std::string(EffectName(last->effect())) + " at " +
+             last->where();
+    result->step_labels.push_back(label);
+    result->steps.push_back(Curves(data, prefix));
+  }
+}
+
+std::string CombinationText(const std::vector<VerdictEffect>& effects) {
+  std::string text;
+  for (const auto& e : effects) text += (text.empty() ? "" : " + ") + e.effect + " at " + e.where;
+  return text;
+}
+
+void Summarise(DiagnosisResult* result) {
+  const Verdict& v = result->verdict;
+  std::string s = "verdict " + std::string(VerdictStatusName(v.status));
+  if (!v.effects.empty()) s += ": " + CombinationText(v.effects);
+  if (v.status != VerdictStatus::kNone) s += ", held-out shrink " + Percent(v.shrink_pct) + " %";
+  result->summary = s;
+}
+
+}  // namespace
+
+double Confidence(const ConfidenceFeatures& f) {
+  auto logistic = [](double x) { return 1.0 / (1.0 + std::exp(-x)); };
+  switch (f.status) {
+    case VerdictStatus::kNone:
+      return logistic(3.0 - 0.5 * f.gap_peak_sigma);
+    case VerdictStatus::kUnexplained:
+    case VerdictStatus::kPartial:
+      return logistic(1.0 + 0.2 * f.residual_peak_sigma);
+    case VerdictStatus::kAmbiguous:
+      return 0.5;
+    case VerdictStatus::kExplained:
+      return logistic(1.0 + std::log(std::max(f.accept_ratio, 1e-3)) -
+                      2.0 * std::max(0.0, f.refused_ratio - 0.5));
+  }
+  return 0.5;
+}
+
+void BuildVerdict(const Dataset& data, const Folds& folds, const Folds& block_folds,
+                  const Library& library, const SearchTrace& trace,
+                  const SearchSettings& settings, const DiagnosisOptions& options,
+                  DiagnosisResult* result) {
+  Verdict& verdict = result->verdict;
+  result->frequencies_rad_s = data.omega;
+  result->nominal = data.nominal_response;
+  result->group_amplitudes = data.group_amplitude;
+  result->measured = data.measured;
+  Rank(data, folds, library, trace, result);
+  ConfidenceFeatures features;
+  features.gap_peak_sigma = NominalPeakSigma(result->gap);
+  const NominalModel& nominal = *data.nominal;
+  if (!HasGap(result->gap)) {
+    verdict.status = VerdictStatus::kNone;
+    verdict.effect = "none";
+    verdict.reason = "the data lie within the model set and the noise at every frequency";
+    features.status = verdict.status;
+    verdict.confidence = Confidence(features);
+    Summarise(result);
+    return;
+  }
+  verdict.search_notes = trace.notes;
+  const FittedModel& chosen = trace.final_model();
+  const double before = RmsDistance(data, folds.test, Model(&data, {}), {});
+  if (chosen.terms.empty()) {
+    verdict.status = VerdictStatus::kUnexplained;
+    verdict.where = GapBandsText(nominal, result->gap, false);
+    verdict.reason = "no effect of the library lowers the validation criterion enough to pay";
+    features.status = verdict.status;
+    features.residual_peak_sigma = features.gap_peak_sigma;
+    verdict.confidence = Confidence(features);
+    Summarise(result);
+    return;
+  }
+  const std::vector<FittedModel> prefixes = Prefixes(data, folds, chosen, settings);
+  double previous = 0.0;
+  for (size_t k = 0; k < chosen.terms.size(); ++k) {
+    VerdictEffect e = Describe(chosen, k);
+    const FittedModel& prefix = prefixes[k];
+    const double total =
+        Shrink(before, RmsDistance(data, folds.test, Model(&data, prefix.terms), prefix.fit.theta));
+    e.shrink_pct = total - previous;
+    previous = total;
+    verdict.effects.push_back(std::move(e));
+  }
+  verdict.shrink_pct = previous;
+  const FittedModel block =
+      FitJointly(data, block_folds, chosen.terms, chosen.fit.theta, settings);
+  if (block.ok()) {
+    verdict.block_shrink_pct =
+        Shrink(RmsDistance(data, block_folds.test, Model(&data, {}), {}),
+               RmsDistance(data, block_folds.test, Model(&data, block.terms), block.fit.theta));
+  }
+  for (const auto& alternative : trace.alternatives) {
+    std::vector<VerdictEffect> effects;
+    for (size_t k = 0; k < alternative.terms.size(); ++k) effects.push_back(Describe(alternative, k));
+    for (const auto& e : effects) {
+      const bool in_chosen = std::any_of(verdict.effects.begin(), verdict.effects.end(),
+                                         [&](const VerdictEffect& c) { return c.effect == e.effect; });
+      if (!in_chosen) verdict.contenders.push_back(e.effect);
+    }
+    verdict.alternatives.push_back(std::move(effects));
+  }
+  PlotSteps(data, prefixes, result);
+  std::vector<std::vector<Eigen::MatrixXcd>> out_of_fold;
+  for (const auto& group : OutOfFoldValues(data, folds, chosen)) {
+    out_of_fold.emplace_back(group.begin(), group.end());
+  }
+  const Leftover leftover =
+      ResidualGap(data, result->fold, result->steps.back(), out_of_fold, options, result);
+  features.accept_ratio = trace.last_accept_ratio;
+  features.refused_ratio = trace.best_refused_ratio;
+  features.residual_peak_sigma = leftover.peak_sigma;
+  features.effects = static_cast<int>(chosen.terms.size());
+  verdict.effect = verdict.effects.front().effect;
+  const std::string left = GapBandsText(nominal, result->gap, true);
+  if (!verdict.alternatives.empty()) {
+    verdict.status = VerdictStatus::kAmbiguous;
+    verdict.reason = "another combination explains the data as well: " +
+                     CombinationText(verdict.alternatives.front());
+  } else if (leftover.structured) {
+    verdict.status = VerdictStatus::kPartial;
+    verdict.reason = "a structured gap remains after " + CombinationText(verdict.effects) +
+                     (left.empty() ? std::string() : ": " + left);
+  } else {
+    verdict.status = VerdictStatus::kExplained;
+    verdict.reason = CombinationText(verdict.effects) +
+                     " leaves no structured gap out of fold";
+  }
+  verdict.where = verdict.effects.front().where;
+  if (verdict.status == VerdictStatus::kPartial && !left.empty()) verdict.where += "; left: " + left;
+  features.status = verdict.status;
+  verdict.confidence = Confidence(features);
+  Summarise(result);
+}
+
+}  // namespace rdesign::diagnosis::internal
