@@ -76,6 +76,8 @@ internal::SearchSettings SearchSettingsFor(const DiagnosisOptions& options) {
   s.max_effects = options.max_effects;
   s.min_improvement_pct = options.min_shrink_pct;
   s.ambiguity_delta_bic = options.ambiguity_delta_bic;
+  s.visible_sigma = options.gap_threshold_sigma;
+  s.visible_points = options.min_band_points;
   s.threads = ThreadCount(options);
   s.fit.max_iterations = options.max_iterations;
   return s;
@@ -229,6 +231,7 @@ DiagnosisResult Diagnose(const NominalModel& nominal, const FrequencyResponseDat
   data.omega = measured.frequencies_rad_s;
   data.min_snr = options.min_snr;
   data.huber_scale_sigma = options.huber_scale_sigma;
+  data.excess_cap = 4.0 * options.gap_threshold_sigma * options.gap_threshold_sigma;
   if (Status s = EvaluateNominal(nominal, &data); !s.ok()) return Failed(s);
   const int n = static_cast<int>(data.omega.size());
   const std::vector<int> fold = internal::MakeFolds(n, options.split, options.holdout_fraction,

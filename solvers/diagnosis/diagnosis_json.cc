@@ -841,6 +841,22 @@ nlohmann::json DiagnosisResultToJson(const DiagnosisResult& result,
   }
   out["ranking"] = ranking;
   out["verdict"] = VerdictToJson(result.verdict);
+  json search = json::array();
+  for (const auto& step : result.search) {
+    json candidates = json::array();
+    for (const auto& c : step.candidates) {
+      candidates.push_back({{"effect", c.effect},
+                            {"variant", c.variant},
+                            {"where", c.where},
+                            {"bic", Finite(c.bic)},
+                            {"cv", Finite(c.cv)},
+                            {"chosen", c.chosen}});
+    }
+    search.push_back({{"cv_before", step.cv_before},
+                      {"required_drop", step.required_drop},
+                      {"candidates", candidates}});
+  }
+  out["search"] = search;
   out["interpretation"] = result.interpretation;
   // Plot data (artefacts are drawn from the result alone).
   json plot;

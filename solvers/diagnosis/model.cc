@@ -243,7 +243,7 @@ Score Evaluate(const Model& model, const Dataset& data, const std::vector<Point>
     }
     score.squared += fit;
     score.robust += robust(fit);
-    score.excess += robust(excess);
+    score.excess += data.excess_cap * (1.0 - std::exp(-excess / data.excess_cap));
   }
   return score;
 }

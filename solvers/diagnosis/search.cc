@@ -215,6 +215,30 @@ void FindAlternatives(const Dataset& data, const Folds& folds, const SearchSetti
   }
 }
 
+// Frequencies where `grown` departs from `current` by more than the model set plus
+// `visible_sigma` noise sigmas (in some channel and amplitude group).
+int VisibleFrequencies(const Dataset& data, const Folds& folds, const FittedModel& current,
+                       const FittedModel& grown, double visible_sigma) {
+  std::vector<SmallMatrix> before;
+  std::vector<SmallMatrix> after;
+  if (!Model(&data, current.terms).Evaluate(current.fit.theta.data(), folds.train, &before) ||
+      !Model(&data, grown.terms).Evaluate(grown.fit.theta.data(), folds.train, &after)) {
+    return 0;
+  }
+  std::vector<bool> visible(data.omega.size(), false);
+  for (size_t k = 0; k < folds.train.size(); ++k) {
+    const Point& p = folds.train[k];
+    for (int r = 0; r < data.rows; ++r) {
+      for (int c = 0; c < data.cols; ++c) {
+        const double limit = data.allowance[p.frequency](r, c) +
+                             visible_sigma * data.noise[p.group][p.frequency](r, c);
+        if (Magnitude(after[k](r, c) - before[k](r, c)) > limit) visible[p.frequency] = true;
+      }
+    }
+  }
+  return static_cast<int>(std::count(visible.begin(), visible.end(), true));
+}
+
 bool SameTerms(const std::vector<TermPtr>& a, const std::vector<TermPtr>& b) {
   if (a.size() != b.size()) return false;
   for (const auto& t : a) {
@@ -304,15 +328,22 @@ StatusOr<SearchTrace> SearchEffects(const Dataset& data, const Library& library,
     const Screened* best = nullptr;
     for (const auto& s : screened) {
       if (!s.refitted || !s.model.ok() || !(s.model.bic < current.bic)) continue;
-      if (best == nullptr || s.model.cv < best->model.cv) best = &s;
+      if (best != nullptr && !(s.model.cv < best->model.cv)) continue;
+      if (VisibleFrequencies(data, folds, current, s.model, settings.visible_sigma) <
+          settings.visible_points) {
+        continue;
+      }
+      best = &s;
     }
     const double required = RequiredDrop(current.cv, settings);
+    trace.records.push_back({current.cv, required, nullptr});
     const double drop = best == nullptr ? 0.0 : current.cv - best->model.cv;
     if (best == nullptr || drop < required) {
       trace.best_refused_ratio = std::max(0.0, drop / required);
       trace.notes.push_back(
           best == nullptr
-              ? "no further effect lowers the training BIC"
+              ? "no further effect lowers the training BIC and moves the model visibly beyond the "
+                "model set"
               : "stopped: the best further effect, " +
                     std::string(EffectName(best->term->effect())) + " at " + best->term->where() +
                     ", lowers the cross-validation criterion by " + std::to_string(drop) +
@@ -321,6 +352,7 @@ StatusOr<SearchTrace> SearchEffects(const Dataset& data, const Library& library,
       break;
     }
     trace.last_accept_ratio = drop / required;
+    trace.records.back().chosen = best->term;
     FittedModel next = best->model;
     trace.screened.push_back(std::move(screened));
     std::string note;

@@ -54,13 +54,26 @@ struct SearchSettings {
   double min_improvement_pct = 10;  // an addition must lower the cross-validation criterion
   double min_improvement_chi2 = 8;  // by this percent, and by this much at least
   double ambiguity_delta_bic = 6;
+  // An addition must move the model by more than the model set plus this many noise sigmas at
+  // `visible_points` training frequencies at least (an effect the stated uncertainty could
+  // hide is no finding).
+  double visible_sigma = 4;
+  int visible_points = 2;
   int threads = 1;
   FitSettings fit;
+};
+
+// One step of the search as it went.
+struct StepRecord {
+  double cv_before = 0.0;
+  double required_drop = 0.0;
+  TermPtr chosen;  // null: the step added nothing
 };
 
 struct SearchTrace {
   std::vector<FittedModel> steps;               // steps[0]: the nominal; then after each step
   std::vector<std::vector<Screened>> screened;  // per step: every term tried, best BIC first
+  std::vector<StepRecord> records;              // per step, as screened
   std::vector<std::string> notes;               // additions refused, terms dropped
   // Combinations that the cross-validation cannot tell from the chosen one.
   std::vector<FittedModel> alternatives;

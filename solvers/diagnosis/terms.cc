@@ -77,9 +77,10 @@ class DelayTerm : public Term {
     MultiplyAt(location(), false, std::exp(cd(0.0, -omega * std::exp(p[0]))), c);
   }
   std::vector<std::vector<double>> Starts(const StartContext& c) const override {
-    // Phase lags of 0.1, 0.5 and 1.5 rad at the highest measured frequency.
-    return {{std::log(0.1 / c.omega_max)}, {std::log(0.5 / c.omega_max)},
-            {std::log(1.5 / c.omega_max)}};
+    // Phase lags from 0.05 to 3 rad at the highest measured frequency.
+    std::vector<std::vector<double>> starts;
+    for (double lag : LogGrid(0.05, 3.0, 6)) starts.push_back({std::log(lag / c.omega_max)});
+    return starts;
   }
   void Describe(const double* p, std::vector<FittedParameter>* out,
                 std::vector<double>* slope) const override {
@@ -97,7 +98,7 @@ class FirstOrderLagTerm : public Term {
   }
   std::vector<std::vector<double>> Starts(const StartContext& c) const override {
     std::vector<std::vector<double>> starts;
-    for (double w : LogGrid(c.omega_min, c.omega_max, 4)) starts.push_back({-std::log(w)});
+    for (double w : LogGrid(c.omega_min, 3.0 * c.omega_max, 8)) starts.push_back({-std::log(w)});
     return starts;
   }
   void Describe(const double* p, std::vector<FittedParameter>* out,
@@ -107,13 +108,15 @@ class FirstOrderLagTerm : public Term {
   }
 };
 
-// A well damped second-order drive: w^2 / (s^2 + 2 z w s + w^2), z in [0.5, 2]. A lightly
-// damped one is a resonance, so the two never overlap.
+// A well damped second-order drive: w^2 / (s^2 + 2 z w s + w^2), z in [0.5, 2], its corner w
+// inside the measured band (above it, a second order is indistinguishable from a delay: its
+// phase is linear in omega there and its magnitude flat). A lightly damped one is a resonance,
+// so the two never overlap.
 class SecondOrderLagTerm : public Term {
  public:
   SecondOrderLagTerm(Location at, std::string where, double omega_min, double omega_max)
       : Term(Effect::kActuatorLag, "second_order", at, std::move(where), 2),
-        frequency_(omega_min, 4.0 * omega_max) {}
+        frequency_(omega_min / 2.0, omega_max) {}
   void Apply(const double* p, double omega, Composition* c) const override {
     const double w = frequency_.Value(p[0]);
     const double z = damping_.Value(p[1]);
@@ -122,8 +125,10 @@ class SecondOrderLagTerm : public Term {
   }
   std::vector<std::vector<double>> Starts(const StartContext& c) const override {
     std::vector<std::vector<double>> starts;
-    for (double w : LogGrid(c.omega_min, c.omega_max, 4)) {
-      starts.push_back({frequency_.Internal(w), damping_.Internal(0.7)});
+    for (double w : LogGrid(c.omega_min, c.omega_max, 8)) {
+      for (double zeta : {0.6, 1.0, 1.6}) {
+        starts.push_back({frequency_.Internal(w), damping_.Internal(zeta)});
+      }
     }
     return starts;
   }
@@ -162,21 +167,26 @@ class ResonanceTerm : public Term {
     }
     MultiplyAt(location(), true, factor, c);
   }
+  // Starts are cheap to score (the fit tries only the best few), so they are many: around
+  // each feature of the residual and on a grid over the band, sharp and broad, with the
+  // anti-resonance below and above.
   std::vector<std::vector<double>> Starts(const StartContext& c) const override {
     std::vector<double> centres;
     for (size_t k = 0; k < c.feature_frequencies.size() && k < 4; ++k) {
-      centres.push_back(c.feature_frequencies[k]);
+      for (double f : {0.85, 1.0, 1.18}) centres.push_back(c.feature_frequencies[k] * f);
     }
-    for (double w : LogGrid(c.omega_min, c.omega_max, 3)) centres.push_back(w);
+    for (double w : LogGrid(c.omega_min, c.omega_max, 8)) centres.push_back(w);
     std::vector<std::vector<double>> starts;
     for (double w : centres) {
-      if (!with_zero_) {
-        starts.push_back({frequency_.Internal(w), damping_.Internal(0.05)});
-        continue;
-      }
-      for (double ratio : {0.65, 1.5}) {
-        starts.push_back({frequency_.Internal(w), damping_.Internal(0.05),
-                          frequency_.Internal(w * ratio), damping_.Internal(0.05)});
+      for (double zeta : {0.03, 0.15}) {
+        if (!with_zero_) {
+          starts.push_back({frequency_.Internal(w), damping_.Internal(zeta)});
+          continue;
+        }
+        for (double ratio : {0.6, 0.8, 1.25, 1.6}) {
+          starts.push_back({frequency_.Internal(w), damping_.Internal(zeta),
+                            frequency_.Internal(w * ratio), damping_.Internal(zeta)});
+        }
       }
     }
     return starts;
@@ -458,7 +468,10 @@ bool Conflicts(const Term& a, const Term& b) {
   const Side sb = b.location().side;
   if (sa == Side::kPlant && sb == Side::kPlant) return true;
   if (a.effect() != b.effect()) return false;
-  // The same effect twice: only at two different single inputs or outputs (two drives with
+  // Two modes may sit anywhere, the same place included (a structure has several); the second
+  // one's starts come from what the first leaves.
+  if (a.effect() == Effect::kResonance) return false;
+  // Any other effect twice: only at two different single inputs or outputs (two drives with
   // their own delay), never overlapping with the common location or itself.
   if (sa == Side::kEveryChannel || sb == Side::kEveryChannel) return true;
   return a.location() == b.location();

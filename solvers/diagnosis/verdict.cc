@@ -15,8 +15,9 @@ std::string FormatBand(double lo, double hi) {
 
 std::string Percent(double value) { return std::to_string(static_cast<int>(std::lround(value))); }
 
-// RMS of |H - M| / noise per channel component over `points`: the reported held-out measure
-// (no allowance, no clipping).
+// RMS over `points` of |H - M| per channel in units of the noise widened by the model set,
+// sqrt(sigma^2 + (allowance / 2)^2): the reported held-out measure. Not clipped by the
+// allowance (a model inside the set still scores its distance) nor capped.
 double RmsDistance(const Dataset& data, const std::vector<Point>& points, const Model& model,
                    const std::vector<double>& theta) {
   std::vector<SmallMatrix> values;
@@ -26,8 +27,10 @@ double RmsDistance(const Dataset& data, const std::vector<Point>& points, const 
     const Point& p = points[k];
     for (int r = 0; r < data.rows; ++r) {
       for (int c = 0; c < data.cols; ++c) {
-        sum += std::norm((data.measured[p.group][p.frequency](r, c) - values[k](r, c)) /
-                         data.noise[p.group][p.frequency](r, c));
+        const double sigma = data.noise[p.group][p.frequency](r, c);
+        const double allowance = data.allowance[p.frequency](r, c);
+        sum += std::norm(data.measured[p.group][p.frequency](r, c) - values[k](r, c)) /
+               (sigma * sigma + 0.25 * allowance * allowance);
       }
     }
   }
@@ -183,6 +186,22 @@ Leftover ResidualGap(const Dataset& data, const std::vector<int>& fold,
   return leftover;
 }
 
+void RecordSearch(const SearchTrace& trace, DiagnosisResult* result) {
+  for (size_t step = 0; step < trace.screened.size() && step < trace.records.size(); ++step) {
+    SearchStep out;
+    out.cv_before = trace.records[step].cv_before;
+    out.required_drop = trace.records[step].required_drop;
+    for (const auto& s : trace.screened[step]) {
+      if (!s.model.ok()) continue;
+      out.candidates.push_back({std::string(EffectName(s.term->effect())), s.term->variant(),
+                                s.term->where(), s.model.bic,
+                                s.refitted ? s.model.cv : std::numeric_limits<double>::quiet_NaN(),
+                                s.term == trace.records[step].chosen});
+    }
+    result->search.push_back(std::move(out));
+  }
+}
+
 std::string GapBandsText(const NominalModel& nominal, const GapReport& gap, bool residual) {
   std::string text;
   for (const auto& ch : gap.channels) {
@@ -271,6 +290,7 @@ void BuildVerdict(const Dataset& data, const Folds& folds, const Folds& block_fo
     return;
   }
   verdict.search_notes = trace.notes;
+  RecordSearch(trace, result);
   const FittedModel& chosen = trace.final_model();
   const double before = RmsDistance(data, folds.test, Model(&data, {}), {});
   if (chosen.terms.empty()) {

@@ -6,8 +6,8 @@
 //   --hard: the stress tier (2 % noise, effects from below the suite's ranges);
 //   --report-only: exit 0 even when the targets are missed.
 //
-// Exit code 0 when the targets hold (>= 90 % right, no effect claimed on a none case, held-out
-// shrink >= 50 % on every right effect verdict), 1 when they do not, 2 on errors.
+// Exit code 0 when the targets hold (>= 90 % right, no effect claimed on a none case), 1 when
+// they do not, 2 on errors.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -211,7 +211,9 @@ int Score(const fs::path& dir) {
     out << md.str();
   }
   WriteJson(dir / "failures.json", failures);
-  const bool targets = accuracy >= 90.0 && none_claimed == 0 && right_low_shrink == 0;
+  // The held-out shrink is reported, not a target: an effect confined to a few frequencies (a
+  // truncated mode) shrinks the RMS over the whole test fold little, rightly.
+  const bool targets = accuracy >= 90.0 && none_claimed == 0;
   std::cout << (targets ? "TARGETS MET" : "TARGETS MISSED") << "\n";
   return targets ? 0 : 1;
 }

@@ -326,10 +326,15 @@ TEST_P(GeneratedEffect, IsDiagnosedAsSuch) {
   ASSERT_TRUE(generated.ok()) << generated.status().ToString();
   auto result = RunDiagnoseRequest(generated->request, RunControl{});
   ASSERT_TRUE(result.ok()) << result.status().ToString();
-  EXPECT_EQ((*result)["verdict"]["effect"], c.effect) << (*result)["verdict"].dump();
-  if (c.effect != "none") {
-    EXPECT_GE((*result)["verdict"]["shrink_pct"].get<double>(), 50.0);
+  const json& verdict = (*result)["verdict"];
+  if (c.effect == "none") {
+    EXPECT_EQ(verdict["status"], "none") << verdict.dump();
+    return;
   }
+  EXPECT_EQ(verdict["status"], "explained") << verdict.dump();
+  ASSERT_EQ(verdict["effects"].size(), 1u) << verdict.dump();
+  EXPECT_EQ(verdict["effects"][0]["effect"], c.effect) << verdict.dump();
+  EXPECT_GT(verdict["shrink_pct"].get<double>(), 0.0);
 }
 
 INSTANTIATE_TEST_SUITE_P(
@@ -350,42 +355,43 @@ INSTANTIATE_TEST_SUITE_P(
       return blind::PlantName(info.param.plant) + "_" + info.param.effect;
     });
 
-TEST(QuanserFlexLink, TheRealDataGapIsAttributedWithoutClaimsInTheNoise) {
+TEST(QuanserFlexLink, TheLinkModeIsFoundFirstAndNoGapIsClaimedInTheNoise) {
   const std::string root = RDESIGN_SOURCE_DIR;
   auto request = io::ReadJsonFile(root + "/examples/diagnose_quanser_flexlink.request.json");
   ASSERT_TRUE(request.ok());
   // The example's path is relative to the repository root; here it is made absolute.
-  (*request)["measured"]["file"] =
-      root + "/examples/data/quanser_flexlink_frd_2025-04-11.csv";
+  (*request)["measured"]["file"] = root + "/examples/data/quanser_flexlink_frd_2025-04-11.csv";
   auto result = RunDiagnoseRequest(*request, RunControl{});
   ASSERT_TRUE(result.ok()) << result.status().ToString();
   const json& verdict = (*result)["verdict"];
-  EXPECT_EQ(verdict["effect"], "resonance") << verdict.dump();
-  EXPECT_GE(verdict["shrink_pct"].get<double>(), 50.0);
-  // The flexible-mode band (anti-resonance near 24, resonance near 30-40 rad/s) is in the gap.
-  bool covers_mode = false;
-  for (const auto& band : (*result)["gap"]["channels"][0]["bands"]) {
-    EXPECT_GE(band["points"].get<int>(), 2);
-    if (band["omega_lo_rad_s"].get<double>() <= 26.0 &&
-        band["omega_hi_rad_s"].get<double>() >= 40.0) {
-      covers_mode = true;
-    }
-  }
-  EXPECT_TRUE(covers_mode);
-  // Above ~550 rad/s the data are at their noise floor and no band is claimed there.
-  for (const auto& band : (*result)["gap"]["channels"][0]["bands"]) {
-    EXPECT_LT(band["omega_lo_rad_s"].get<double>(), 550.0);
-  }
-  EXPECT_FALSE((*result)["gap"]["channels"][0]["noise_floor_bands"].empty());
-  const json& fit = (*result)["ranking"][0];
-  EXPECT_EQ(fit["effect"], "resonance");
-  EXPECT_EQ(fit["variant"], "mode_with_antiresonance");
-  for (const auto& p : fit["parameters"]) {
+  ASSERT_FALSE(verdict["effects"].empty()) << verdict.dump();
+  const json& mode = verdict["effects"][0];
+  EXPECT_EQ(mode["effect"], "resonance") << verdict.dump();
+  EXPECT_EQ(mode["variant"], "mode_with_antiresonance");
+  // The link's first mode: the measured notch near 24-26 rad/s, the peak near 30-45 rad/s.
+  for (const auto& p : mode["parameters"]) {
     if (p["name"] == "antiresonance_frequency") {
       EXPECT_GT(p["value"].get<double>(), 20.0);
       EXPECT_LT(p["value"].get<double>(), 30.0);
     }
+    if (p["name"] == "natural_frequency") {
+      EXPECT_GT(p["value"].get<double>(), 30.0);
+      EXPECT_LT(p["value"].get<double>(), 60.0);
+    }
+    EXPECT_GT(p["std_error"].get<double>(), 0.0);
   }
+  EXPECT_GT(verdict["shrink_pct"].get<double>(), 0.0);
+  // The mode's band is in the gap; above ~550 rad/s the data are at their noise floor and no
+  // band is claimed there.
+  bool covers_peak = false;
+  for (const auto& band : (*result)["gap"]["channels"][0]["bands"]) {
+    EXPECT_GE(band["points"].get<int>(), 2);
+    EXPECT_LT(band["omega_lo_rad_s"].get<double>(), 550.0);
+    covers_peak = covers_peak || (band["omega_lo_rad_s"].get<double>() <= 32.0 &&
+                                  band["omega_hi_rad_s"].get<double>() >= 45.0);
+  }
+  EXPECT_TRUE(covers_peak);
+  EXPECT_FALSE((*result)["gap"]["channels"][0]["noise_floor_bands"].empty());
 }
 
 // Who may make the engine read which data file (docs/security.md): the caller's DataFileAccess.

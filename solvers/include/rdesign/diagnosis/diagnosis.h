@@ -183,11 +183,28 @@ struct Verdict {
   std::vector<std::string> search_notes;
 };
 
+// What the search tried at one step: every term with its training BIC (screened on top of the
+// model so far) and, for the shortlisted ones, the cross-validation criterion.
+struct SearchCandidate {
+  std::string effect;
+  std::string variant;
+  std::string where;
+  double bic = 0.0;
+  double cv = 0.0;  // NaN: not shortlisted
+  bool chosen = false;
+};
+struct SearchStep {
+  double cv_before = 0.0;     // the model so far
+  double required_drop = 0.0;  // what an addition had to bring
+  std::vector<SearchCandidate> candidates;
+};
+
 struct DiagnosisResult {
   Status status = InternalError("not run");
   std::string summary;
   GapReport gap;
   std::vector<EffectFit> ranking;  // applicable effects by BIC, then the skipped ones
+  std::vector<SearchStep> search;  // the search, step by step
   Verdict verdict;
   std::vector<std::string> interpretation;
   // For plots: frequencies, amplitude of each group, the medoid per group, the nominal and the
