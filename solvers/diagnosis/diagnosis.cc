@@ -247,7 +247,8 @@ DiagnosisResult Diagnose(const NominalModel& nominal, const FrequencyResponseDat
                                       data.omega.back()});
   const internal::SearchSettings settings = SearchSettingsFor(options);
   internal::SearchTrace trace;
-  if (internal::HasGap(result.gap)) {
+  const bool gap = internal::TrainingShowsGap(data, fold, options);
+  if (gap) {
     auto searched = internal::SearchEffects(data, library, folds, settings,
                                             internal::StartContextFor(data, folds), control);
     if (!searched.ok()) return Failed(searched.status());
@@ -256,8 +257,8 @@ DiagnosisResult Diagnose(const NominalModel& nominal, const FrequencyResponseDat
   // The extrapolation check: the chosen combination refitted with whole blocks held out.
   const auto block_fold = internal::MakeFolds(n, SplitMethod::kBlock, options.holdout_fraction,
                                               options.seed, options.cv_folds);
-  internal::BuildVerdict(data, folds, MakePoints(data, block_fold, 0), library, trace, settings,
-                         options, &result);
+  internal::BuildVerdict(data, folds, MakePoints(data, block_fold, 0), library, trace, gap,
+                         settings, options, &result);
   AddInterpretation(nominal, data, options, &result);
   result.status = Status::Ok();
   return result;

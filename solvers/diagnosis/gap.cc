@@ -127,26 +127,36 @@ void EstimateNoise(const std::vector<std::vector<std::vector<double>>>& spread,
   }
 }
 
-void FindAmplitudeDependence(const Dataset& data, const DiagnosisOptions& options,
-                             GapReport* gap) {
-  if (data.measured.size() < 2) return;
+// The fraction of (frequency, channel) pairs among `frequencies` where consecutive amplitude
+// groups differ beyond the gap threshold.
+double AmplitudeDependentFraction(const Dataset& data, const std::vector<int>& frequencies,
+                                  double threshold) {
   int flagged = 0;
   int total = 0;
   for (size_t g = 0; g + 1 < data.measured.size(); ++g) {
-    for (size_t i = 0; i < data.omega.size(); ++i) {
+    for (int i : frequencies) {
       for (int r = 0; r < data.rows; ++r) {
         for (int c = 0; c < data.cols; ++c) {
-          const double z = std::abs(data.measured[g][i](r, c) - data.measured[g + 1][i](r, c)) /
+          const double z = Magnitude(data.measured[g][i](r, c) - data.measured[g + 1][i](r, c)) /
                            std::hypot(data.noise[g][i](r, c), data.noise[g + 1][i](r, c));
-          flagged += z > options.gap_threshold_sigma ? 1 : 0;
+          flagged += z > threshold ? 1 : 0;
           ++total;
         }
       }
     }
   }
-  gap->amplitude_dependent_fraction = total > 0 ? static_cast<double>(flagged) / total : 0.0;
-  gap->amplitude_dependent = gap->amplitude_dependent_fraction >= 0.2;
+  return total > 0 ? static_cast<double>(flagged) / total : 0.0;
 }
+
+std::vector<int> Frequencies(const std::vector<int>& fold, bool training_only) {
+  std::vector<int> out;
+  for (size_t i = 0; i < fold.size(); ++i) {
+    if (!training_only || fold[i] != kTestFold) out.push_back(static_cast<int>(i));
+  }
+  return out;
+}
+
+constexpr double kAmplitudeDependentFraction = 0.2;
 
 }  // namespace
 
@@ -325,13 +335,31 @@ void LocateGap(const Dataset& data, const DiagnosisOptions& options, DiagnosisRe
   result->gap.overall_relative_error = err_den > 0.0 ? std::sqrt(err_num / err_den) : 0.0;
   result->gap.frequencies_in_gap =
       static_cast<int>(std::count(any_gap.begin(), any_gap.end(), true));
-  FindAmplitudeDependence(data, options, &result->gap);
+  if (data.measured.size() >= 2) {
+    result->gap.amplitude_dependent_fraction = AmplitudeDependentFraction(
+        data, Frequencies(std::vector<int>(n, 0), false), options.gap_threshold_sigma);
+    result->gap.amplitude_dependent =
+        result->gap.amplitude_dependent_fraction >= kAmplitudeDependentFraction;
+  }
 }
 
-bool HasGap(const GapReport& gap) {
-  if (gap.amplitude_dependent) return true;
-  for (const auto& channel : gap.channels) {
-    if (!channel.bands.empty()) return true;
+bool TrainingShowsGap(const Dataset& data, const std::vector<int>& fold,
+                      const DiagnosisOptions& options) {
+  const std::vector<int> training = Frequencies(fold, true);
+  if (data.measured.size() >= 2 &&
+      AmplitudeDependentFraction(data, training, options.gap_threshold_sigma) >=
+          kAmplitudeDependentFraction) {
+    return true;
+  }
+  const std::vector<std::vector<Eigen::MatrixXcd>> nominal(data.measured.size(),
+                                                           data.nominal_response);
+  const ChannelExcess excess = ExcessOf(data, nominal);
+  for (const auto& channel : excess.sigma) {
+    int run = 0;
+    for (int i : training) {
+      run = channel[i] > options.gap_threshold_sigma ? run + 1 : 0;
+      if (run >= options.min_band_points) return true;
+    }
   }
   return false;
 }

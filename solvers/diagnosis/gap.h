@@ -28,7 +28,11 @@ void GroupRepeats(const FrequencyResponseData& measured, const std::vector<int>&
 // The gap report (all frequencies): per channel the excess over the model set in noise units,
 // its bands, the noise-floor flags; amplitude dependence between groups.
 void LocateGap(const Dataset& data, const DiagnosisOptions& options, DiagnosisResult* result);
-bool HasGap(const GapReport& gap);
+// Whether the training frequencies alone show a gap (a band of consecutive training
+// frequencies, or amplitude dependence among them): the decision to search at all, which the
+// test fold must not inform.
+bool TrainingShowsGap(const Dataset& data, const std::vector<int>& fold,
+                      const DiagnosisOptions& options);
 
 // Runs of at least `min_points` frequencies with excess above `threshold`.
 std::vector<GapBand> FindBands(const std::vector<double>& excess, const std::vector<double>& rel,

@@ -13,6 +13,12 @@ std::string FormatBand(double lo, double hi) {
   return buffer;
 }
 
+std::string Number(double value) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof(buffer), "%.4g", value);
+  return buffer;
+}
+
 std::string Percent(double value) { return std::to_string(static_cast<int>(std::lround(value))); }
 
 // RMS over `points` of |H - M| per channel in units of the noise widened by the model set,
@@ -74,7 +80,9 @@ std::vector<FittedParameter> PhysicalParameters(const FittedModel& m, size_t ter
     const int i = begin + static_cast<int>(q);
     const double variance =
         m.fit.covariance.rows() > i ? m.fit.covariance(i, i) : std::numeric_limits<double>::quiet_NaN();
-    out[q].std_error = std::abs(slope[q]) * std::sqrt(std::max(0.0, variance));
+    // NaN (reported as null) where the fit does not determine the parameter.
+    out[q].std_error = variance >= 0.0 ? std::abs(slope[q]) * std::sqrt(variance)
+                                       : std::numeric_limits<double>::quiet_NaN();
   }
   return out;
 }
@@ -268,7 +276,7 @@ double Confidence(const ConfidenceFeatures& f) {
 }
 
 void BuildVerdict(const Dataset& data, const Folds& folds, const Folds& block_folds,
-                  const Library& library, const SearchTrace& trace,
+                  const Library& library, const SearchTrace& trace, bool gap,
                   const SearchSettings& settings, const DiagnosisOptions& options,
                   DiagnosisResult* result) {
   Verdict& verdict = result->verdict;
@@ -280,10 +288,13 @@ void BuildVerdict(const Dataset& data, const Folds& folds, const Folds& block_fo
   ConfidenceFeatures features;
   features.gap_peak_sigma = NominalPeakSigma(result->gap);
   const NominalModel& nominal = *data.nominal;
-  if (!HasGap(result->gap)) {
+  if (!gap) {
     verdict.status = VerdictStatus::kNone;
     verdict.effect = "none";
-    verdict.reason = "the data lie within the model set and the noise at every frequency";
+    verdict.reason =
+        "the training frequencies lie within the model set and the noise (no " +
+        std::to_string(options.min_band_points) + " in a row beyond " +
+        Number(options.gap_threshold_sigma) + " sigma, no amplitude dependence)";
     features.status = verdict.status;
     verdict.confidence = Confidence(features);
     Summarise(result);

@@ -8,7 +8,7 @@
 namespace rdesign::diagnosis::internal {
 
 void BuildVerdict(const Dataset& data, const Folds& folds, const Folds& block_folds,
-                  const Library& library, const SearchTrace& trace,
+                  const Library& library, const SearchTrace& trace, bool gap,
                   const SearchSettings& settings, const DiagnosisOptions& options,
                   DiagnosisResult* result);
 
