@@ -114,8 +114,9 @@ void AddInterpretation(const NominalModel& nominal, const Dataset& data,
         "one excitation amplitude: amplitude dependence (friction, backlash) cannot be assessed");
   }
   result->interpretation.push_back(
-      "held-out shrink = 100 (1 - RMS|H - M| / RMS|H - N|) in noise units over the test fold, "
-      "without the model-set allowance and unclipped (noise keeps it below 100)");
+      "held-out shrink = 100 (1 - RMS|H - M| / RMS|H - N|) over the test fold, in units of the "
+      "noise widened by the model set, sqrt(sigma^2 + (allowance/2)^2): not clipped by the "
+      "allowance nor capped (noise keeps it below 100)");
 }
 
 }  // namespace

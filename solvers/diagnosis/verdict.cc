@@ -307,7 +307,7 @@ void BuildVerdict(const Dataset& data, const Folds& folds, const Folds& block_fo
   if (chosen.terms.empty()) {
     verdict.status = VerdictStatus::kUnexplained;
     verdict.where = GapBandsText(nominal, result->gap, false);
-    verdict.reason = "no effect of the library lowers the validation criterion enough to pay";
+    verdict.reason = "no effect of the library lowers the cross-validation criterion enough to pay";
     features.status = verdict.status;
     features.residual_peak_sigma = features.gap_peak_sigma;
     verdict.confidence = Confidence(features);
