@@ -598,20 +598,45 @@ void Visit(V& v, idl::RankedEffect& x) {
   v("bic", x.bic());
   v("aic", x.aic());
   v("training_chi2", x.training_chi2());
+  v("validation_chi2", x.validation_chi2());
   v("converged", x.converged());
-  v("fit_internal", x.fit_internal());
-  v("target_output", x.target_output());
-  v("reference_amplitude", x.reference_amplitude());
-  v("band_rad_s", x.band_rad_s());
+}
+template <typename V>
+void Visit(V& v, idl::VerdictEffect& x) {
+  v("effect", x.effect());
+  v("variant", x.variant());
+  v("where", x.where());
+  v("parameters", x.parameters());
+  v("shrink_pct", x.shrink_pct());
 }
 template <typename V>
 void Visit(V& v, idl::DiagnosisVerdict& x) {
+  v("status", x.status());
   v("effect", x.effect());
   v("where", x.where());
+  v("effects", x.effects());
+  v("alternatives", x.alternatives());
   v("shrink_pct", x.shrink_pct());
+  v("block_split_shrink_pct", x.block_split_shrink_pct());
   v("confidence", x.confidence());
   v("contenders", x.contenders());
   v("reason", x.reason());
+  v("search_notes", x.search_notes());
+}
+template <typename V>
+void Visit(V& v, idl::SearchCandidate& x) {
+  v("effect", x.effect());
+  v("variant", x.variant());
+  v("where", x.where());
+  v("bic", x.bic());
+  v("cv", x.cv());
+  v("chosen", x.chosen());
+}
+template <typename V>
+void Visit(V& v, idl::SearchStep& x) {
+  v("cv_before", x.cv_before());
+  v("required_drop", x.required_drop());
+  v("candidates", x.candidates());
 }
 template <typename V>
 void Visit(V& v, idl::ComplexSeries& x) {
@@ -623,6 +648,7 @@ void Visit(V& v, idl::PlotGroup& x) {
   v("amplitude", x.amplitude());
   v("measured", x.measured());
   v("augmented", x.augmented());
+  v("steps", x.steps());
 }
 template <typename V>
 void Visit(V& v, idl::PlotChannel& x) {
@@ -636,6 +662,8 @@ template <typename V>
 void Visit(V& v, idl::DiagnosisPlotData& x) {
   v("frequencies_rad_s", x.frequencies_rad_s());
   v("heldout", x.heldout());
+  v("fold", x.fold());
+  v("step_labels", x.step_labels());
   v("channels", x.channels());
   v("gap_threshold_sigma", x.gap_threshold_sigma());
 }
@@ -650,6 +678,7 @@ void Visit(V& v, idl::DiagnoseResultBody& x) {
   v("gap", x.gap());
   v("ranking", x.ranking());
   v("verdict", x.verdict());
+  v("search", x.search());
   v("interpretation", x.interpretation());
   v("plot_data", x.plot_data());
 }
