@@ -20,3 +20,6 @@ if(RDESIGN_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
   rdesign_add_benchmark(diagnosis_benchmark diagnosis_benchmark.cc LIBS diagnosis_blind_cases)
 endif()
+
+# The independent physical blind suite (its own generator and scorer, no rdesign code).
+add_subdirectory(physical_suite)
