@@ -42,6 +42,22 @@ StateSpace ElectroMechanical::ToStateSpace() const {
   return ss;
 }
 
+Eigen::MatrixXcd ElectroMechanical::Response(double w) const {
+  const Complex jw(0.0, w);
+  Eigen::MatrixXcd dynamic = K.cast<Complex>() - w * w * M.cast<Complex>() + jw * C.cast<Complex>();
+  Eigen::MatrixXcd drive = force_input.cast<Complex>();
+  if (circuits() > 0) {
+    // i = (jw L + R)^-1 (V u - jw Ke q)
+    const Eigen::VectorXcd admittance =
+        (jw * inductance.cast<Complex>() + resistance.cast<Complex>()).cwiseInverse();
+    const Eigen::MatrixXcd T_Y = torque_per_current.cast<Complex>() * admittance.asDiagonal();
+    dynamic += jw * T_Y * back_emf.cast<Complex>();
+    drive += T_Y * voltage_input.cast<Complex>();
+  }
+  const Eigen::MatrixXcd q = dynamic.partialPivLu().solve(drive);
+  return (position_output.cast<Complex>() + jw * velocity_output.cast<Complex>()) * q;
+}
+
 namespace {
 Eigen::MatrixXd Grow(const Eigen::MatrixXd& m, int rows, int cols) {
   Eigen::MatrixXd g = Eigen::MatrixXd::Zero(rows, cols);

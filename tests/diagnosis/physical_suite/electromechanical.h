@@ -29,6 +29,9 @@ struct ElectroMechanical {
   // An empty rig with n dofs, ne circuits, m inputs and p outputs (all matrices zero).
   static ElectroMechanical Zero(int n, int ne, int m, int p);
   StateSpace ToStateSpace() const;
+  // The same response as ToStateSpace().Response(w), solved in second-order form
+  // (K - w^2 M + jw C + circuits) q = ... u, an n x n system instead of 2n + ne.
+  Eigen::MatrixXcd Response(double w) const;
   // Adds a degree of freedom (its rows and columns zero); returns its index.
   int AddDof();
 };

@@ -8,6 +8,7 @@
 
 #include "chain_effects.h"
 #include "electromechanical.h"
+#include "plant_catalogue.h"
 #include "plants.h"
 #include "rig.h"
 #include "time_domain.h"
@@ -93,6 +94,21 @@ TEST(FlexibleArmFe, ModalDampingGivesTheStatedRatioOnEveryElasticMode) {
   }
 }
 
+TEST(FlexibleArmFe, TheHubWithSixClampedModesMatchesTheFullModelUpToPastTheThirdMode) {
+  for (const ArmParameters& p : {ArmParameters{2.0, 0.6, 0.8, 0.2, 0.02, 0.02},
+                                 ArmParameters{1.3, 0.9, 1.0, 0.05, 0.006, 0.01}}) {
+    const ArmFe full = BuildArmFe(p);
+    const ElectroMechanical reduced = ReducedArm(p, 6);
+    const Eigen::VectorXd w_reduced = NaturalFrequencies(reduced.K, reduced.M);
+    for (int n = 0; n < 3; ++n) EXPECT_NEAR(w_reduced(n) / full.natural_frequencies(n), 1.0, 1e-4) << n;
+    double worst = 0.0;
+    for (double w : LogGrid(full.natural_frequencies(0) / 12, 1.6 * full.natural_frequencies(2), 200))
+      worst = std::max(worst, (reduced.Response(w) - full.rig.Response(w)).cwiseAbs().cwiseQuotient(
+                                  full.rig.Response(w).cwiseAbs()).maxCoeff());
+    EXPECT_LT(worst, 2e-3);
+  }
+}
+
 TEST(TwoMassDrive, ResonanceAndAntiresonanceAreAtTheClosedForms) {
   DcDrive d;
   d.voltage_driven = false;
@@ -127,6 +143,19 @@ TEST(DcDrive, TheRigMatchesTheHandDerivedTransferFunction) {
         EXPECT_LT(Relative(ss.Response(w)(0, 0), tf.Response(w)), 1e-10) << voltage << velocity << w;
     }
   }
+}
+
+TEST(ElectroMechanical, SecondOrderAndStateSpaceResponsesAgree) {
+  ElectroMechanical rig = BuildStewartPair(StewartPair{});
+  const int motor = SplitMotor(rig, 0, 0.004, 0.002, true);
+  Connect(rig, motor, 0, 300.0, 0.05);
+  rig.velocity_output(1, 1) = 0.3;
+  const ArmFe arm = BuildArmFe({2.0, 0.6, 0.8, 0.2, 0.02, 0.02}, 8);
+  for (const ElectroMechanical& r : {rig, arm.rig})
+    for (double w : {0.5, 80.0, 3000.0}) {
+      const Eigen::MatrixXcd a = r.Response(w), b = r.ToStateSpace().Response(w);
+      EXPECT_LT((a - b).norm() / b.norm(), 1e-9) << w;
+    }
 }
 
 TEST(StewartPair, TheRigMatchesTheMathNotesTransferMatrix) {

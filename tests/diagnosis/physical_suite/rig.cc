@@ -4,9 +4,9 @@
 
 namespace physical_suite {
 
-Eigen::MatrixXcd Rig::LinearResponse(const StateSpace& ss, double w) const {
+Eigen::MatrixXcd Rig::LinearResponse(double w) const {
   const int m = core.inputs();
-  const Eigen::MatrixXcd G = ss.Response(w);
+  const Eigen::MatrixXcd G = core.Response(w);
   Eigen::MatrixXcd H(core.outputs(), m);
   for (int j = 0; j < m; ++j) {
     Eigen::VectorXcd u = Eigen::VectorXcd::Unit(m, j);
@@ -20,7 +20,7 @@ Eigen::MatrixXcd Rig::LinearResponse(const StateSpace& ss, double w) const {
 
 namespace {
 
-Eigen::MatrixXcd DigitalResponse(const Rig& rig, const StateSpace& ss, double w) {
+Eigen::MatrixXcd DigitalResponse(const Rig& rig, double w) {
   const Rig::Digital& d = *rig.digital;
   const double ws = 2.0 * M_PI / d.sample_time;
   Eigen::MatrixXcd H = Eigen::MatrixXcd::Zero(rig.core.outputs(), rig.core.inputs());
@@ -29,7 +29,7 @@ Eigen::MatrixXcd DigitalResponse(const Rig& rig, const StateSpace& ss, double w)
     const Complex jnu(0.0, nu);
     const Complex hold = (1.0 - std::exp(-jnu * d.sample_time)) / jnu *
                          std::exp(-jnu * d.computation_delay);
-    H += rig.LinearResponse(ss, nu) * hold;
+    H += rig.LinearResponse(nu) * hold;
   }
   return H / d.sample_time;
 }
@@ -38,7 +38,6 @@ Eigen::MatrixXcd DigitalResponse(const Rig& rig, const StateSpace& ss, double w)
 
 std::vector<Eigen::MatrixXcd> Rig::Measure(const std::vector<double>& w, double amplitude) const {
   const int m = core.inputs(), p = core.outputs();
-  const StateSpace ss = core.ToStateSpace();
   std::vector<Eigen::MatrixXcd> H;
   H.reserve(w.size());
   if (digital && !linear_core())
@@ -46,16 +45,21 @@ std::vector<Eigen::MatrixXcd> Rig::Measure(const std::vector<double>& w, double 
   std::unique_ptr<RigSimulator> sim;
   if (!linear_core()) {
     std::vector<AttachedElement> attached;
-    for (const auto& e : elements) attached.push_back({MakePort(core, e.direction), e.element});
-    sim = std::make_unique<RigSimulator>(ss, std::move(attached));
+    for (const auto& e : elements) {
+      // Dofs added after an element was attached (a second split) come last: pad with zeros.
+      Eigen::VectorXd d = Eigen::VectorXd::Zero(core.dofs());
+      d.head(e.direction.size()) = e.direction;
+      attached.push_back({MakePort(core, d), e.element});
+    }
+    sim = std::make_unique<RigSimulator>(core.ToStateSpace(), std::move(attached));
   }
   for (double wk : w) {
     if (digital) {
-      H.push_back(DigitalResponse(*this, ss, wk));
+      H.push_back(DigitalResponse(*this, wk));
       continue;
     }
     Eigen::MatrixXcd G;
-    if (linear_core()) G = ss.Response(wk);
+    if (linear_core()) G = core.Response(wk);
     Eigen::MatrixXcd Hk(p, m);
     for (int j = 0; j < m; ++j) {
       Eigen::VectorXcd u = Eigen::VectorXcd::Zero(m);

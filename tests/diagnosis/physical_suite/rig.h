@@ -19,7 +19,8 @@ namespace physical_suite {
 
 struct Rig {
   ElectroMechanical core;
-  // Nonlinear elements on the core, each on the direction it acts along.
+  // Nonlinear elements on the core, each on the direction it acts along (over the dofs that
+  // existed when it was attached; later dofs are appended and not part of it).
   struct Element {
     Eigen::VectorXd direction;
     std::shared_ptr<NonlinearElement> element;
@@ -41,7 +42,7 @@ struct Rig {
   // H (outputs x inputs) at w: column j is the response to input j alone at `amplitude`.
   std::vector<Eigen::MatrixXcd> Measure(const std::vector<double>& w, double amplitude) const;
   // The continuous-time response of a linear rig (chains included) at any real w.
-  Eigen::MatrixXcd LinearResponse(const StateSpace& ss, double w) const;
+  Eigen::MatrixXcd LinearResponse(double w) const;
 };
 
 }  // namespace physical_suite

@@ -1,0 +1,52 @@
+#!/usr/bin/env bash
+# Generates the physical blind suite, diagnoses every case with the rdesign CLI (two at a
+# time; a case whose diagnosis fails is recorded in results/caseNNN.failed, never dropped)
+# and scores it.
+#   run_suite.sh BUILD_DIR SEED DIR [CASES] [--report-only]
+# The frozen seed 20261217 is reserved for one final run (README.md).
+set -euo pipefail
+
+if [[ $# -lt 3 ]]; then
+  echo "usage: $0 BUILD_DIR SEED DIR [CASES] [--report-only]" >&2
+  exit 2
+fi
+build=$1 seed=$2 dir=$3
+shift 3
+cases=312
+score_flags=()
+for arg in "$@"; do
+  case $arg in
+    --report-only) score_flags+=(--report-only) ;;
+    *[!0-9]*|'') echo "$0: CASES must be a positive integer (got '$arg')" >&2; exit 2 ;;
+    *) cases=$arg ;;
+  esac
+done
+suite=$build/bin/physical_suite
+rdesign=$build/bin/rdesign
+for exe in "$suite" "$rdesign"; do
+  [[ -x $exe ]] || { echo "$0: $exe not built" >&2; exit 2; }
+done
+
+rm -rf "$dir"
+mkdir -p "$dir/results"
+"$suite" generate --seed "$seed" --cases "$cases" --dir "$dir"
+
+diagnose_one() {  # $1 = request file
+  local stem
+  stem=$(basename "$1" .request.json)
+  if ! "$RDESIGN" diagnose "$1" --local --output "$RESULTS/$stem.result.json" \
+       > "$RESULTS/$stem.log" 2>&1; then
+    mv "$RESULTS/$stem.log" "$RESULTS/$stem.failed"
+    rm -f "$RESULTS/$stem.result.json"
+  else
+    rm -f "$RESULTS/$stem.log"
+  fi
+}
+export -f diagnose_one
+export RDESIGN=$rdesign RESULTS=$dir/results
+find "$dir/cases" -name 'case*.request.json' -print0 | sort -z |
+  xargs -0 -n 1 -P 2 bash -c 'diagnose_one "$0"'
+
+failed=$(find "$dir/results" -name '*.failed' | wc -l)
+echo "diagnosed $cases cases ($failed failed)"
+"$suite" score --dir "$dir" "${score_flags[@]}"
