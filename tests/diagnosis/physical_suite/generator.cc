@@ -249,7 +249,7 @@ struct Built {
 };
 
 void DrawAmplitudes(PlantInstance& p, const Planned& plan, Rng& rng) {
-  bool two = rng.Bernoulli(0.35);
+  bool two = rng.Bernoulli(0.5);
   for (const auto& [name, at] : plan.effects) two = two || IsAmplitudeDependent(name, at);
   p.amplitudes = {p.amplitude};
   const double ratios[3] = {2.5, 3.0, 4.0};
@@ -270,16 +270,24 @@ std::vector<Effect> DrawEffects(const PlantInstance& p, const Planned& plan, Rng
 Built BuildCase(const Planned& plan, Rng rng) {
   const bool mode3 = std::any_of(plan.effects.begin(), plan.effects.end(),
                                  [](const auto& e) { return e.first == "truncated_mode"; });
-  PlantInstance p = DrawPlant(plan.kind, mode3, rng);
-  DrawAmplitudes(p, plan, rng);
-  const Noise noise = DrawNoise(rng);
-  Rng set_rng = rng.Fork(1);
-  const ModelSet set = NominalModelSet(p, set_rng);
+  PlantInstance p;
+  Noise noise;
+  ModelSet set;
   std::vector<Effect> effects;
   Responses full;
   Visibility v;
   int attempt = 0;
   for (; attempt < 25; ++attempt) {
+    // The plant (band, noise) is redrawn too when its band decides what is visible (the
+    // third mode), and every fifth attempt otherwise.
+    if (attempt == 0 || mode3 || attempt % 5 == 0) {
+      Rng plant_rng = attempt == 0 ? rng.Fork(3) : rng.Fork(200 + attempt);
+      p = DrawPlant(plan.kind, mode3, plant_rng);
+      DrawAmplitudes(p, plan, plant_rng);
+      noise = DrawNoise(plant_rng);
+      Rng set_rng = plant_rng.Fork(1);
+      set = NominalModelSet(p, set_rng);
+    }
     Rng effect_rng = rng.Fork(100 + attempt);
     effects = DrawEffects(p, plan, effect_rng);
     full = Measure(p, effects);
