@@ -43,7 +43,7 @@ double BeamFrequency(double beta_l, const ArmParameters& p) {
   return beta_l * beta_l * std::sqrt(p.EI / (p.rho_a * std::pow(p.length, 4)));
 }
 
-TEST(FlexibleArmFe, WithAHugeHubTheModesAreThoseOfTheClampedFreeBeam) {
+TEST(PhysicalSuiteFlexibleArmFe, WithAHugeHubTheModesAreThoseOfTheClampedFreeBeam) {
   ArmParameters p{2.0, 0.6, 0.8, 0.0, 1e9, 0.02};
   const ArmFe arm = BuildArmFe(p);
   const double beta_l[3] = {1.8751041, 4.6940911, 7.8547574};
@@ -51,7 +51,7 @@ TEST(FlexibleArmFe, WithAHugeHubTheModesAreThoseOfTheClampedFreeBeam) {
     EXPECT_NEAR(arm.natural_frequencies(n) / BeamFrequency(beta_l[n], p), 1.0, 5e-5) << n;
 }
 
-TEST(FlexibleArmFe, WithoutHubInertiaTheModesAreThoseOfThePinnedFreeBeam) {
+TEST(PhysicalSuiteFlexibleArmFe, WithoutHubInertiaTheModesAreThoseOfThePinnedFreeBeam) {
   ArmParameters p{2.0, 0.6, 0.8, 0.0, 0.0, 0.02};
   const ArmFe arm = BuildArmFe(p);
   // tan(beta l) = tanh(beta l).
@@ -64,7 +64,7 @@ TEST(FlexibleArmFe, WithoutHubInertiaTheModesAreThoseOfThePinnedFreeBeam) {
     EXPECT_NEAR(arm.natural_frequencies(n) / BeamFrequency(roots[n], p), 1.0, 2e-4) << n;
 }
 
-TEST(FlexibleArmFe, ATipMassOnAClampedBeamMatchesTheFrequencyEquation) {
+TEST(PhysicalSuiteFlexibleArmFe, ATipMassOnAClampedBeamMatchesTheFrequencyEquation) {
   ArmParameters p{2.0, 0.6, 0.8, 0.2, 1e9, 0.02};
   const double mu = p.tip_mass / (p.rho_a * p.length);
   // 1 + cos x cosh x + mu x (cos x sinh x - sin x cosh x) = 0.
@@ -79,7 +79,7 @@ TEST(FlexibleArmFe, ATipMassOnAClampedBeamMatchesTheFrequencyEquation) {
     EXPECT_NEAR(arm.natural_frequencies(n) / BeamFrequency(roots[n], p), 1.0, 5e-5) << n;
 }
 
-TEST(FlexibleArmFe, ModalDampingGivesTheStatedRatioOnEveryElasticMode) {
+TEST(PhysicalSuiteFlexibleArmFe, ModalDampingGivesTheStatedRatioOnEveryElasticMode) {
   const ArmParameters p{2.0, 0.6, 0.8, 0.2, 0.02, 0.03};
   const ArmFe arm = BuildArmFe(p, 8);
   Eigen::ComplexEigenSolver<Eigen::MatrixXd> eig(arm.rig.ToStateSpace().A);
@@ -94,7 +94,7 @@ TEST(FlexibleArmFe, ModalDampingGivesTheStatedRatioOnEveryElasticMode) {
   }
 }
 
-TEST(FlexibleArmFe, TheHubWithSixClampedModesMatchesTheFullModelUpToPastTheThirdMode) {
+TEST(PhysicalSuiteFlexibleArmFe, TheHubWithSixClampedModesMatchesTheFullModelUpToPastTheThirdMode) {
   for (const ArmParameters& p : {ArmParameters{2.0, 0.6, 0.8, 0.2, 0.02, 0.02},
                                  ArmParameters{1.3, 0.9, 1.0, 0.05, 0.006, 0.01}}) {
     const ArmFe full = BuildArmFe(p);
@@ -109,7 +109,7 @@ TEST(FlexibleArmFe, TheHubWithSixClampedModesMatchesTheFullModelUpToPastTheThird
   }
 }
 
-TEST(TwoMassDrive, ResonanceAndAntiresonanceAreAtTheClosedForms) {
+TEST(PhysicalSuiteTwoMassDrive, ResonanceAndAntiresonanceAreAtTheClosedForms) {
   DcDrive d;
   d.voltage_driven = false;
   d.J = 3e-4;
@@ -133,7 +133,7 @@ TEST(TwoMassDrive, ResonanceAndAntiresonanceAreAtTheClosedForms) {
   EXPECT_NEAR(std::abs(h / rigid), 1.0 / (1.0 - std::pow(w_anti / w_res, 2)), 1e-9);
 }
 
-TEST(DcDrive, TheRigMatchesTheHandDerivedTransferFunction) {
+TEST(PhysicalSuiteDcDrive, TheRigMatchesTheHandDerivedTransferFunction) {
   for (bool voltage : {true, false}) {
     for (bool velocity : {true, false}) {
       DcDrive d{voltage, 1.7, 2.2e-3, 0.06, 0.06, 2.5e-4, 3e-5, velocity};
@@ -145,7 +145,7 @@ TEST(DcDrive, TheRigMatchesTheHandDerivedTransferFunction) {
   }
 }
 
-TEST(ElectroMechanical, SecondOrderAndStateSpaceResponsesAgree) {
+TEST(PhysicalSuiteElectroMechanical, SecondOrderAndStateSpaceResponsesAgree) {
   ElectroMechanical rig = BuildStewartPair(StewartPair{});
   const int motor = SplitMotor(rig, 0, 0.004, 0.002, true);
   Connect(rig, motor, 0, 300.0, 0.05);
@@ -158,7 +158,7 @@ TEST(ElectroMechanical, SecondOrderAndStateSpaceResponsesAgree) {
     }
 }
 
-TEST(StewartPair, TheRigMatchesTheMathNotesTransferMatrix) {
+TEST(PhysicalSuiteStewartPair, TheRigMatchesTheMathNotesTransferMatrix) {
   const StewartPair p;
   const StateSpace ss = BuildStewartPair(p).ToStateSpace();
   for (double w : {1.0, 37.0, 900.0}) {
@@ -177,7 +177,7 @@ TEST(StewartPair, TheRigMatchesTheMathNotesTransferMatrix) {
   }
 }
 
-TEST(SineDwell, ALinearRigGivesItsExactFrequencyResponse) {
+TEST(PhysicalSuiteSineDwell, ALinearRigGivesItsExactFrequencyResponse) {
   const ArmFe arm = BuildArmFe({2.0, 0.6, 0.8, 0.2, 0.02, 0.02}, 8);
   for (const ElectroMechanical& core : {arm.rig, BuildStewartPair(StewartPair{})}) {
     const StateSpace ss = core.ToStateSpace();
@@ -202,7 +202,7 @@ struct Staircase {
   }
 };
 
-TEST(SampledDataHold, TheSimulatedStaircaseHasTheHoldsFirstHarmonic) {
+TEST(PhysicalSuiteSampledDataHold, TheSimulatedStaircaseHasTheHoldsFirstHarmonic) {
   DcDrive d{true, 1.7, 2.2e-3, 0.06, 0.06, 2.5e-4, 3e-5, false};
   const StateSpace ss = BuildDcDrive(d).ToStateSpace();
   const double Ts = 1e-3, tc = 0.375e-3;
@@ -243,7 +243,7 @@ Complex ModifiedZTransform(const StateSpace& ss, double Ts, double tc, double w)
   return (ss.C.cast<Complex>() * zI_Phi.partialPivLu().solve(Gamma))(0, 0) * std::pow(z, -m);
 }
 
-TEST(DigitalMeasurement, TheAliasSumEqualsTheModifiedZTransformAndTheSimulation) {
+TEST(PhysicalSuiteDigitalMeasurement, TheAliasSumEqualsTheModifiedZTransformAndTheSimulation) {
   DcDrive d{true, 1.7, 2.2e-3, 0.06, 0.06, 2.5e-4, 3e-5, false};
   for (double tc : {0.4e-3, 1.3e-3}) {
     Rig rig;
@@ -274,13 +274,13 @@ TEST(DigitalMeasurement, TheAliasSumEqualsTheModifiedZTransformAndTheSimulation)
   }
 }
 
-TEST(RateLimitedDrive, BelowTheLimitItIsTheFirstOrderDrive) {
+TEST(PhysicalSuiteRateLimitedDrive, BelowTheLimitItIsTheFirstOrderDrive) {
   const RateLimitedDrive drive({0}, 2e-3, 1e9);
   for (double w : {3.0, 500.0, 4000.0})
     EXPECT_LT(Relative(drive.DescribingFunction(w, 1.0), FirstOrderDrive({0}, 2e-3).Factor(w)), 1e-5);
 }
 
-TEST(RateLimitedDrive, FarAboveTheLimitTheOutputIsATriangleWave) {
+TEST(PhysicalSuiteRateLimitedDrive, FarAboveTheLimitTheOutputIsATriangleWave) {
   // A fast drive slewing at `rate` the whole time: a triangle of slope rate, first harmonic
   // amplitude 4 rate / (pi w).
   const double rate = 2.0, w = 50.0, amplitude = 100.0;
@@ -309,7 +309,7 @@ Eigen::VectorXd Direction(int n, int plus, int minus) {
   return d;
 }
 
-TEST(GearBacklash, WithoutPlayTheDriveIsRigidAndWithHugePlayOnlyTheMotorMoves) {
+TEST(PhysicalSuiteGearBacklash, WithoutPlayTheDriveIsRigidAndWithHugePlayOnlyTheMotorMoves) {
   int motor = 0;
   const ElectroMechanical rig = SplitDrive(1e-4, 2e-4, true, &motor);
   const Eigen::VectorXd d = Direction(2, motor, 0);
@@ -325,7 +325,7 @@ TEST(GearBacklash, WithoutPlayTheDriveIsRigidAndWithHugePlayOnlyTheMotorMoves) {
   }
 }
 
-TEST(GearBacklash, AnImpactIsPlasticAndConservesMomentum) {
+TEST(PhysicalSuiteGearBacklash, AnImpactIsPlasticAndConservesMomentum) {
   int motor = 0;
   ElectroMechanical rig = SplitDrive(1e-4, 3e-4, true, &motor);
   rig.C.setZero();
@@ -358,7 +358,7 @@ Complex DenHartogVelocity(double m, double F0, double Fc, double w) {
   return 2.0 * (2.0 / T) * V * (T / 2) / static_cast<double>(n);  // odd symmetry doubles the half
 }
 
-TEST(StribeckFriction, ADrivenMassSlidesAsDenHartogsExactSolution) {
+TEST(PhysicalSuiteStribeckFriction, ADrivenMassSlidesAsDenHartogsExactSolution) {
   ElectroMechanical rig = ElectroMechanical::Zero(1, 0, 1, 1);
   rig.M(0, 0) = 0.02;
   rig.force_input(0, 0) = 1.0;
@@ -376,7 +376,7 @@ TEST(StribeckFriction, ADrivenMassSlidesAsDenHartogsExactSolution) {
   EXPECT_GT(Relative(v, F0 / Complex(0.0, 0.02 * w)), 0.05);
 }
 
-TEST(StribeckFriction, BelowTheBreakawayLevelTheDriveSticks) {
+TEST(PhysicalSuiteStribeckFriction, BelowTheBreakawayLevelTheDriveSticks) {
   ElectroMechanical rig = ElectroMechanical::Zero(1, 0, 1, 1);
   rig.M(0, 0) = 0.02;
   rig.C(0, 0) = 0.01;
@@ -395,7 +395,7 @@ TEST(StribeckFriction, BelowTheBreakawayLevelTheDriveSticks) {
   EXPECT_LT(largest, 1e-12);
 }
 
-TEST(IwanJoint, UnloadingFollowsMasingsRule) {
+TEST(PhysicalSuiteIwanJoint, UnloadingFollowsMasingsRule) {
   // Four Jenkins elements, springs 1 each, thresholds 0.5, 1, 1.5, 2: virgin curve F0(x).
   IwanJoint joint({1, 1, 1, 1}, {0.5, 1.0, 1.5, 2.0});
   auto virgin = [](double x) {

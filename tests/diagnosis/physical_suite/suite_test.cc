@@ -25,7 +25,7 @@ json ReadJson(const fs::path& p) {
   return json::parse(in);
 }
 
-class GeneratedSuite : public ::testing::Test {
+class PhysicalSuiteGenerated : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = fs::temp_directory_path() / ("physical_suite_test_" + std::to_string(::getpid()));
@@ -36,10 +36,10 @@ class GeneratedSuite : public ::testing::Test {
   static fs::path dir_;
   static json labels_;
 };
-fs::path GeneratedSuite::dir_;
-json GeneratedSuite::labels_;
+fs::path PhysicalSuiteGenerated::dir_;
+json PhysicalSuiteGenerated::labels_;
 
-TEST_F(GeneratedSuite, EveryLabelClassHasAtLeastTwentyCases) {
+TEST_F(PhysicalSuiteGenerated, EveryLabelClassHasAtLeastTwentyCases) {
   std::map<std::string, int> count;
   for (const json& c : labels_["cases"]) ++count[c["label"]];
   EXPECT_EQ(count.size(), 13u);
@@ -47,7 +47,7 @@ TEST_F(GeneratedSuite, EveryLabelClassHasAtLeastTwentyCases) {
   EXPECT_EQ(labels_["cases"].size(), 312u);
 }
 
-TEST_F(GeneratedSuite, EverySingleEffectSitsAtEveryPlacementOfEachPlant) {
+TEST_F(PhysicalSuiteGenerated, EverySingleEffectSitsAtEveryPlacementOfEachPlant) {
   std::map<std::string, std::set<std::string>> seen;  // effect/plant -> where|variant
   std::map<std::string, PlantKind> kinds = {{"dc_motor_position", PlantKind::kMotorPosition},
                                             {"stewart_leg_pair", PlantKind::kStewart}, {"flexible_arm", PlantKind::kArm}};
@@ -65,7 +65,7 @@ TEST_F(GeneratedSuite, EverySingleEffectSitsAtEveryPlacementOfEachPlant) {
   }
 }
 
-TEST_F(GeneratedSuite, RequestsSayNothingAboutTheCase) {
+TEST_F(PhysicalSuiteGenerated, RequestsSayNothingAboutTheCase) {
   for (const json& c : labels_["cases"]) {
     const json r = ReadJson(dir_ / c["file"].get<std::string>());
     std::set<std::string> keys;
@@ -79,13 +79,15 @@ TEST_F(GeneratedSuite, RequestsSayNothingAboutTheCase) {
     std::set<double> amplitudes;
     for (const json& e : r["measured"]["experiments"]) amplitudes.insert(e["amplitude"].get<double>());
     for (const json& e : c["effects"]) {
-      if (e["effect"] == "coulomb_friction" || e["effect"] == "backlash") EXPECT_EQ(amplitudes.size(), 2u) << c["id"];
+      if (e["effect"] == "coulomb_friction" || e["effect"] == "backlash") {
+        EXPECT_EQ(amplitudes.size(), 2u) << c["id"];
+      }
     }
     EXPECT_EQ(r["measured"]["experiments"].size(), 3 * amplitudes.size());
   }
 }
 
-TEST_F(GeneratedSuite, EveryCasePassesTheVisibilityRules) {
+TEST_F(PhysicalSuiteGenerated, EveryCasePassesTheVisibilityRules) {
   for (const json& c : labels_["cases"]) {
     EXPECT_TRUE(c["generator"]["visibility"]["visible"].get<bool>()) << c["id"];
     if (c["label"] != "none" && c["label"] != "not_explainable") {
@@ -94,7 +96,7 @@ TEST_F(GeneratedSuite, EveryCasePassesTheVisibilityRules) {
   }
 }
 
-TEST(Generator, TheSameSeedGivesTheSameFiles) {
+TEST(PhysicalSuiteGenerator, TheSameSeedGivesTheSameFiles) {
   const fs::path a = fs::temp_directory_path() / "physical_suite_det_a", b = fs::temp_directory_path() / "physical_suite_det_b";
   ASSERT_EQ(Generate({11, 26, a.string()}), 0);
   ASSERT_EQ(Generate({11, 26, b.string()}), 0);
@@ -108,7 +110,7 @@ TEST(Generator, TheSameSeedGivesTheSameFiles) {
   fs::remove_all(b);
 }
 
-TEST(Plants, TheTruthLiesInsideTheStatedSet) {
+TEST(PhysicalSuitePlants, TheTruthLiesInsideTheStatedSet) {
   Rng rng(3);
   for (int k = 0; k < 30; ++k) {
     for (PlantKind kind : {PlantKind::kMotorPosition, PlantKind::kMotorVelocity, PlantKind::kServoPosition}) {
@@ -133,7 +135,7 @@ TEST(Plants, TheTruthLiesInsideTheStatedSet) {
   }
 }
 
-TEST(Scorer, LocationsFollowTheContractsEquivalences) {
+TEST(PhysicalSuiteScorer, LocationsFollowTheContractsEquivalences) {
   EXPECT_EQ(LocationClass("delay", "input u", 1, 1), LocationClass("delay", "output y", 1, 1));
   EXPECT_EQ(LocationClass("gain_error", "every input", 2, 2), LocationClass("gain_error", "every output", 2, 2));
   EXPECT_NE(LocationClass("gain_error", "input u1", 2, 2), LocationClass("gain_error", "every input", 2, 2));
@@ -155,7 +157,7 @@ json Verdict(const std::string& status, json effects, double confidence) {
   return {{"verdict", {{"status", status}, {"effects", effects}, {"confidence", confidence}}}};
 }
 
-TEST(Scorer, ScoresRatesLocationsCoverageAndCalibration) {
+TEST(PhysicalSuiteScorer, ScoresRatesLocationsCoverageAndCalibration) {
   const json delay = {{"effect", "delay"}, {"where", "every input"},
                       {"parameters", {{{"name", "delay"}, {"value", 0.002}, {"exact", true}}}}};
   const json gain = {{"effect", "gain_error"}, {"where", "output theta1"},
@@ -192,7 +194,7 @@ TEST(Scorer, ScoresRatesLocationsCoverageAndCalibration) {
   EXPECT_NEAR(r["right"]["hi"].get<double>(), 0.8824, 1e-3);
 }
 
-TEST(Scorer, ClaimingAnEffectOnANoneCaseIsCountedEvenWhenTheStatusSaysNone) {
+TEST(PhysicalSuiteScorer, ClaimingAnEffectOnANoneCaseIsCountedEvenWhenTheStatusSaysNone) {
   const json labels = {{"cases", {Case(0, "none", json::array())}}};
   const json bogus = {{"effect", "delay"}, {"where", "every input"}, {"parameters", json::array()}};
   const json r = ScoreCases(labels, {{0, Verdict("none", {bogus}, 0.99)}}, {});
