@@ -48,8 +48,13 @@ std::string Where(const PlantInstance& p, Side side, int channel) {
 
 Eigen::VectorXd Unit(int n, int k) { return Eigen::VectorXd::Unit(n, k); }
 
-std::vector<std::shared_ptr<ChainBlock>>& Chain(RigBuilder& b, bool input) {
-  return input ? b.rig.input_chain : b.rig.output_chain;
+Target TargetOf(const Placement& at, const PlantInstance& p) {
+  const bool input = at.side == Side::kInput;
+  return {input, Channels(input ? p.inputs.size() : p.outputs.size(), at.channel)};
+}
+
+std::function<void(RigBuilder&)> AppendBlock(bool input, std::shared_ptr<ChainBlock> block) {
+  return [input, block](RigBuilder& b) { (input ? b.rig.input_chain : b.rig.output_chain).push_back(block); };
 }
 
 DriveSide SplitDriveSide(const PlantInstance& p, int c, Rng& rng) {
@@ -92,15 +97,14 @@ void DrawSampling(double w_max, Rng& rng, double* Ts, double* tc) {
 
 Effect DrawDelay(const Placement& at, const PlantInstance& p, Rng& rng) {
   Effect e = Base("delay", at, p);
-  const bool input = at.side == Side::kInput;
-  const auto ch = Channels(input ? p.inputs.size() : p.outputs.size(), at.channel);
+  const auto [input, ch] = TargetOf(at, p);
   if (at.variant == "transport") {
     const double T = rng.Uniform(0.3, 1.2) / p.w_max();
     e.stage = input ? Stage::kInputDelay : Stage::kOutputDelay;
     e.parameters = {{"delay", T, true}};
     e.physics = Format("transport delay %.4g ms (%s)", T * 1e3,
                        input ? "fieldbus latency of the drive command" : "sensor readout latency");
-    e.apply = [ch, T, input](RigBuilder& b) { Chain(b, input).push_back(std::make_shared<TransportDelay>(ch, T)); };
+    e.apply = AppendBlock(input, std::make_shared<TransportDelay>(ch, T));
     return e;
   }
   double Ts, tc;
@@ -118,22 +122,21 @@ Effect DrawDelay(const Placement& at, const PlantInstance& p, Rng& rng) {
     e.physics = Format("digital drive: command sampled every Ts = %.4g ms, zero-order hold, "
                        "computation delay %.4g ms, outputs measured in continuous time; "
                        "equivalent delay Ts/2 + t_c", Ts * 1e3, tc * 1e3);
-    e.apply = [ch, Ts, tc](RigBuilder& b) { b.rig.input_chain.push_back(std::make_shared<SampledDataHold>(ch, Ts, tc)); };
+    e.apply = AppendBlock(true, std::make_shared<SampledDataHold>(ch, Ts, tc));
   }
   return e;
 }
 
 Effect DrawActuatorLag(const Placement& at, const PlantInstance& p, Rng& rng) {
   Effect e = Base("actuator_lag", at, p);
-  const bool input = at.side == Side::kInput;
-  const auto ch = Channels(input ? p.inputs.size() : p.outputs.size(), at.channel);
+  const auto [input, ch] = TargetOf(at, p);
   e.stage = input ? Stage::kInputDynamics : Stage::kOutputDynamics;
   if (at.variant == "second_order") {
     const double wn = rng.LogUniform(p.w_max() / 5, p.w_max() / 1.2), zeta = rng.Uniform(0.5, 1.0);
     e.parameters = {{"natural_frequency", wn, true}, {"damping_ratio", zeta, true}};
     e.physics = Format("second-order drive stage (moving mass on a servo spring, damped): "
                        "w_n = %.4g rad/s, zeta = %.3f", wn, zeta);
-    e.apply = [ch, wn, zeta, input](RigBuilder& b) { Chain(b, input).push_back(std::make_shared<SpringMassFilter>(ch, wn, zeta)); };
+    e.apply = AppendBlock(input, std::make_shared<SpringMassFilter>(ch, wn, zeta));
     return e;
   }
   const double tau = rng.Uniform(1.0, 5.0) / p.w_max();
@@ -146,12 +149,12 @@ Effect DrawActuatorLag(const Placement& at, const PlantInstance& p, Rng& rng) {
     e.physics = Format("current loop (PI, pole-zero cancelled) tau = %.4g ms with a slew limit "
                        "%.4g units/s, %.2f x above the largest rate the excitation asks for "
                        "(never reached)", tau * 1e3, rate, margin);
-    e.apply = [ch, tau, rate](RigBuilder& b) { b.rig.input_chain.push_back(std::make_shared<RateLimitedDrive>(ch, tau, rate)); };
+    e.apply = AppendBlock(true, std::make_shared<RateLimitedDrive>(ch, tau, rate));
     return e;
   }
   e.physics = input ? Format("current loop (PI, pole-zero cancelled) tau = %.4g ms", tau * 1e3)
                     : Format("sensor RC anti-aliasing filter tau = %.4g ms", tau * 1e3);
-  e.apply = [ch, tau, input](RigBuilder& b) { Chain(b, input).push_back(std::make_shared<FirstOrderDrive>(ch, tau)); };
+  e.apply = AppendBlock(input, std::make_shared<FirstOrderDrive>(ch, tau));
   return e;
 }
 
@@ -197,25 +200,24 @@ Effect DrawResonance(const Placement& at, const PlantInstance& p, Rng& rng) {
   if (at.side == Side::kInput) return DrawTwoMassDrive(at, p, rng);
   Effect e = Base("resonance", at, p);
   e.stage = Stage::kOutputDynamics;
-  const auto ch = Channels(p.outputs.size(), at.channel);
+  const std::vector<int> ch = TargetOf(at, p).channels;
   const double wn = rng.LogUniform(4.0 * p.w_min(), p.w_max() / 2.0), zeta = rng.Uniform(0.02, 0.1);
   e.variant = "without_antiresonance";
   e.parameters = {{"natural_frequency", wn, true}, {"damping_ratio", zeta, true}};
   e.physics = Format("sensor on a compliant mount (sensor mass on a spring): w_n = %.4g rad/s, "
                      "zeta = %.3f", wn, zeta);
-  e.apply = [ch, wn, zeta](RigBuilder& b) { b.rig.output_chain.push_back(std::make_shared<SpringMassFilter>(ch, wn, zeta)); };
+  e.apply = AppendBlock(false, std::make_shared<SpringMassFilter>(ch, wn, zeta));
   return e;
 }
 
 Effect DrawGainError(const Placement& at, const PlantInstance& p, Rng& rng) {
   Effect e = Base("gain_error", at, p);
-  const bool input = at.side == Side::kInput;
-  const auto ch = Channels(input ? p.inputs.size() : p.outputs.size(), at.channel);
+  const auto [input, ch] = TargetOf(at, p);
   e.stage = input ? Stage::kInputGain : Stage::kOutputGain;
   const double k = rng.Bernoulli(0.5) ? rng.Uniform(0.6, 0.85) : rng.Uniform(1.18, 1.5);
   e.parameters = {{"gain_factor", k, true}};
   e.physics = Format("%s off by a factor %.4f", input ? "amplifier gain" : "sensor scale", k);
-  e.apply = [ch, k, input](RigBuilder& b) { Chain(b, input).push_back(std::make_shared<StaticGain>(ch, k)); };
+  e.apply = AppendBlock(input, std::make_shared<StaticGain>(ch, k));
   return e;
 }
 
@@ -242,7 +244,7 @@ Effect DrawCrossCoupling(const Placement& at, const PlantInstance& p, Rng& rng) 
   e.stage = outputs ? Stage::kOutputCrosstalk : Stage::kInputCrosstalk;
   e.physics = Format("%s crosstalk (I + C), c12 = %.3f, c21 = %.3f",
                      outputs ? "sensor signal" : "drive command wiring", c12, c21);
-  e.apply = [C, outputs](RigBuilder& b) { Chain(b, !outputs).push_back(std::make_shared<Crosstalk>(C)); };
+  e.apply = AppendBlock(!outputs, std::make_shared<Crosstalk>(C));
   return e;
 }
 

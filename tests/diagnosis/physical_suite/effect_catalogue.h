@@ -2,10 +2,13 @@
 // physical model, its size inside the ranges fixed in README.md, and its label.
 #pragma once
 
+#include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "case_model.h"
+#include "chain_effects.h"
 #include "rng.h"
 
 namespace physical_suite {
@@ -37,6 +40,14 @@ std::string Format(const char* fmt, ...);
 std::vector<int> Channels(size_t count, int channel);
 std::string Where(const PlantInstance& p, Side side, int channel);
 Eigen::VectorXd Unit(int n, int k);
+// The side (input or output chain) and channels a chain effect acts on.
+struct Target {
+  bool input;
+  std::vector<int> channels;
+};
+Target TargetOf(const Placement& at, const PlantInstance& p);
+// Appends a block to the input or output chain.
+std::function<void(RigBuilder&)> AppendBlock(bool input, std::shared_ptr<ChainBlock> block);
 struct DriveSide {
   double inertia, motor_inertia, viscous;
   bool sensor_on_motor;

@@ -4,13 +4,13 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <set>
 
 #include "case_model.h"
+#include "label_classes.h"
 #include "effect_catalogue.h"
 #include "plant_catalogue.h"
 #include "rng.h"
@@ -21,10 +21,6 @@ using nlohmann::json;
 
 namespace {
 
-const std::vector<std::string> kClasses = {
-    "none", "delay", "actuator_lag", "resonance", "gain_error", "cross_coupling",
-    "coulomb_friction", "backlash", "truncated_mode", "payload_mismatch", "pair", "triple",
-    "not_explainable"};
 
 const PlantKind kPlantCycle[9] = {PlantKind::kMotorPosition, PlantKind::kStewart, PlantKind::kArm,
                                   PlantKind::kMotorVelocity, PlantKind::kStewart, PlantKind::kArm,
@@ -77,8 +73,8 @@ std::vector<Planned> Plan(int cases, Rng& rng) {
   std::vector<Planned> plan;
   std::map<std::string, int> counter;
   for (int k = 0; k < cases; ++k) {
-    const std::string& label = kClasses[k % kClasses.size()];
-    const int m = k / static_cast<int>(kClasses.size());
+    const std::string& label = LabelClasses()[k % LabelClasses().size()];
+    const int m = k / static_cast<int>(LabelClasses().size());
     Planned p{label, PlantFor(label, m), {}};
     const std::string key = label + "/" + Group(p.kind);
     const int c = counter[key]++;
@@ -337,11 +333,7 @@ int Generate(const GenerateOptions& options) {
   std::vector<json> labels(plan.size());
   int invisible = 0;
   for (size_t k = 0; k < plan.size(); ++k) {
-    const auto t0 = std::chrono::steady_clock::now();
     Built b = BuildCase(plan[k], master.Fork(1000 + k));
-    if (std::getenv("PHYSICAL_SUITE_TIMING"))
-      std::fprintf(stderr, "timing %zu %s %s %.3f\n", k, plan[k].label.c_str(), PlantName(plan[k].kind).c_str(),
-                   std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     char name[32];
     std::snprintf(name, sizeof name, "case%03d", ids[k]);
     std::ofstream(fs::path(options.dir) / "cases" / (std::string(name) + ".request.json")) << b.request.dump();

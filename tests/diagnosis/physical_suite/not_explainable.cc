@@ -75,12 +75,9 @@ Effect DrawNotExplainable(const Placement& at, const PlantInstance& p, Rng& rng)
   e.name = "not_explainable";
   e.variant = at.variant;
   e.where = Where(p, at.side, at.channel);
-  const bool input = at.side == Side::kInput;
-  const auto ch = Channels(input ? p.inputs.size() : p.outputs.size(), at.channel);
+  const auto [input, ch] = TargetOf(at, p);
   e.stage = input ? Stage::kInputDynamics : Stage::kOutputDynamics;
-  auto push = [ch, input](std::shared_ptr<ChainBlock> block) {
-    return [ch, input, block](RigBuilder& b) { (input ? b.rig.input_chain : b.rig.output_chain).push_back(block); };
-  };
+  auto push = [input = input](std::shared_ptr<ChainBlock> block) { return AppendBlock(input, std::move(block)); };
   const double wmin = p.w_min(), wmax = p.w_max(), wc = p.w_centre();
   if (at.variant == "fractional_lag") {
     const double corner = rng.LogUniform(wmin, std::sqrt(wmin * wc)), alpha = rng.Uniform(0.3, 0.6);

@@ -1,5 +1,7 @@
 #include "scorer.h"
 
+#include "label_classes.h"
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -15,10 +17,6 @@ using nlohmann::json;
 
 namespace {
 
-const std::vector<std::string> kClasses = {
-    "none", "delay", "actuator_lag", "resonance", "gain_error", "cross_coupling",
-    "coulomb_friction", "backlash", "truncated_mode", "payload_mismatch", "pair", "triple",
-    "not_explainable"};
 
 std::string Lower(std::string s) {
   std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return std::tolower(c); });
@@ -208,67 +206,72 @@ std::string LocationClass(const std::string& effect, const std::string& where, i
   return w;
 }
 
-json ScoreCases(const json& labels, const std::map<int, json>& results, const std::map<int, std::string>& failures) {
+namespace {
+
+// Running totals over the cases.
+struct Totals {
   std::map<std::string, std::pair<int, int>> per_label;  // right, n
   std::map<std::string, std::map<std::string, int>> confusion;
-  int right_total = 0, n_total = 0, located = 0, location_right = 0, claimed_on_none = 0, none_n = 0;
+  int right = 0, n = 0, located = 0, location_right = 0, claimed_on_none = 0, none_n = 0;
   int ne_n = 0, ne_partial = 0, names_right_partial = 0, failed = 0;
-  ParameterTally tally;
-  std::vector<std::pair<double, bool>> scored;
-  json failure_list = json::array();
-  for (const json& c : labels["cases"]) {
-    const int id = c["id"];
-    const std::string label = c["label"];
-    const json& truth = c["effects"];
-    const int in = static_cast<int>(c["inputs"].size()), out = static_cast<int>(c["outputs"].size());
-    const auto r = results.find(id);
-    const auto f = failures.find(id);
-    const Verdict v = ReadVerdict(r == results.end() ? nullptr : &r->second, f == failures.end() ? "" : f->second);
-    const bool right = Right(label, truth, v);
-    ++n_total;
-    right_total += right;
-    per_label[label].first += right;
-    ++per_label[label].second;
-    ++confusion[label][VerdictClass(v)];
-    failed += v.failed;
-    if (v.has_confidence) scored.push_back({v.confidence, right});
-    if (label == "none") {
-      ++none_n;
-      claimed_on_none += !v.effects.empty();
-    }
-    if (label == "not_explainable") {
-      ++ne_n;
-      ne_partial += right;
-    }
-    const bool library = label != "none" && label != "not_explainable";
-    if (library && v.status == "partial" && Names(truth) == Names(v.effects)) ++names_right_partial;
-    const std::vector<int> match = Match(truth, v.effects, in, out);
-    bool where_right = true;
-    if (library && right) {
-      ++located;
-      for (size_t t = 0; t < truth.size(); ++t)
-        where_right = where_right && match[t] >= 0 &&
-                      LocationClass(truth[t]["effect"], truth[t]["where"], in, out) ==
-                          LocationClass(truth[t]["effect"], v.effects[match[t]].where, in, out);
-      location_right += where_right;
-    }
-    TallyParameters(truth, v.effects, match, tally);
-    if (!right || !where_right) {
-      json entry = {{"id", id}, {"plant", c["plant"]}, {"label", label}, {"truth", Describe(truth)},
-                    {"status", v.status}, {"claimed", Describe(v.effects)},
-                    {"problem", !right ? "wrong verdict" : "wrong location"}};
-      if (v.has_confidence) entry["confidence"] = v.confidence;
-      if (v.failed) entry["failure"] = v.failure;
-      if (c.contains("description")) entry["description"] = c["description"];
-      failure_list.push_back(entry);
-    }
+  ParameterTally parameters;
+  std::vector<std::pair<double, bool>> scored;  // confidence, right
+  json failures = json::array();
+
+  void Add(const json& c, const Verdict& v);
+  json Report() const;
+};
+
+void Totals::Add(const json& c, const Verdict& v) {
+  const std::string label = c["label"];
+  const json& truth = c["effects"];
+  const int in = static_cast<int>(c["inputs"].size()), out = static_cast<int>(c["outputs"].size());
+  const bool is_right = Right(label, truth, v);
+  ++n;
+  right += is_right;
+  per_label[label].first += is_right;
+  ++per_label[label].second;
+  ++confusion[label][VerdictClass(v)];
+  failed += v.failed;
+  if (v.has_confidence) scored.push_back({v.confidence, is_right});
+  if (label == "none") {
+    ++none_n;
+    claimed_on_none += !v.effects.empty();
   }
+  if (label == "not_explainable") {
+    ++ne_n;
+    ne_partial += is_right;
+  }
+  const bool library = label != "none" && label != "not_explainable";
+  if (library && v.status == "partial" && Names(truth) == Names(v.effects)) ++names_right_partial;
+  const std::vector<int> match = Match(truth, v.effects, in, out);
+  bool where_right = true;
+  if (library && is_right) {
+    ++located;
+    for (size_t t = 0; t < truth.size(); ++t)
+      where_right = where_right && match[t] >= 0 &&
+                    LocationClass(truth[t]["effect"], truth[t]["where"], in, out) ==
+                        LocationClass(truth[t]["effect"], v.effects[match[t]].where, in, out);
+    location_right += where_right;
+  }
+  TallyParameters(truth, v.effects, match, parameters);
+  if (is_right && where_right) return;
+  json entry = {{"id", c["id"]}, {"plant", c["plant"]}, {"label", label}, {"truth", Describe(truth)},
+                {"status", v.status}, {"claimed", Describe(v.effects)},
+                {"problem", !is_right ? "wrong verdict" : "wrong location"}};
+  if (v.has_confidence) entry["confidence"] = v.confidence;
+  if (v.failed) entry["failure"] = v.failure;
+  if (c.contains("description")) entry["description"] = c["description"];
+  failures.push_back(entry);
+}
+
+json Totals::Report() const {
   json report;
-  report["cases"] = n_total;
+  report["cases"] = n;
   report["failed_diagnoses"] = failed;
-  report["right"] = Wilson(right_total, n_total);
-  for (const auto& label : kClasses)
-    if (per_label.count(label)) report["per_label"][label] = Wilson(per_label[label].first, per_label[label].second);
+  report["right"] = Wilson(right, n);
+  for (const auto& label : LabelClasses())
+    if (per_label.count(label)) report["per_label"][label] = Wilson(per_label.at(label).first, per_label.at(label).second);
   report["confusion"] = confusion;
   report["location_right"] = Wilson(location_right, located);
   report["effects_claimed_on_none"] = claimed_on_none;
@@ -276,29 +279,42 @@ json ScoreCases(const json& labels, const std::map<int, json>& results, const st
   report["not_explainable_partial_or_unexplained"] = Wilson(ne_partial, ne_n);
   report["names_right_but_partial"] = names_right_partial;
   json params = json::object();
-  for (const auto& [key, errs] : tally.errors)
+  for (const auto& [key, errs] : parameters.errors)
     params[key] = {{"n", errs.size()}, {"median_relative_error", Median(errs)},
                    {"max_relative_error", *std::max_element(errs.begin(), errs.end())}};
   report["parameter_errors"] = params;
-  report["interval_coverage_exact"] = Wilson(tally.exact_covered, tally.exact_total);
+  report["interval_coverage_exact"] = Wilson(parameters.exact_covered, parameters.exact_total);
   double ece = 0.0;
   report["reliability"] = Reliability(scored, &ece);
   report["expected_calibration_error"] = scored.empty() ? json(nullptr) : json(ece);
   report["cases_with_confidence"] = scored.size();
-  auto rate = [](const json& w) { return w["rate"].is_null() ? -1.0 : w["rate"].get<double>(); };
-  json targets = {
-      {"right_overall >= 0.90", rate(report["right"]) >= 0.90},
+  auto rate = [&](const char* key) { return report[key]["rate"].is_null() ? -1.0 : report[key]["rate"].get<double>(); };
+  const json targets = {
+      {"right_overall >= 0.90", rate("right") >= 0.90},
       {"effects_claimed_on_none == 0", claimed_on_none == 0},
-      {"not_explainable_partial_or_unexplained >= 0.80", rate(report["not_explainable_partial_or_unexplained"]) >= 0.80},
-      {"location_right >= 0.90", rate(report["location_right"]) >= 0.90},
+      {"not_explainable_partial_or_unexplained >= 0.80", rate("not_explainable_partial_or_unexplained") >= 0.80},
+      {"location_right >= 0.90", rate("location_right") >= 0.90},
       {"expected_calibration_error <= 0.05", !scored.empty() && ece <= 0.05},
-      {"interval_coverage_exact >= 0.85", rate(report["interval_coverage_exact"]) >= 0.85}};
+      {"interval_coverage_exact >= 0.85", rate("interval_coverage_exact") >= 0.85}};
   bool all = true;
   for (const auto& [k, ok] : targets.items()) all = all && ok.get<bool>();
   report["targets"] = targets;
   report["targets_met"] = all;
-  report["failures"] = failure_list;
+  report["failures"] = failures;
   return report;
+}
+
+}  // namespace
+
+json ScoreCases(const json& labels, const std::map<int, json>& results, const std::map<int, std::string>& failures) {
+  Totals totals;
+  for (const json& c : labels["cases"]) {
+    const int id = c["id"];
+    const auto r = results.find(id);
+    const auto f = failures.find(id);
+    totals.Add(c, ReadVerdict(r == results.end() ? nullptr : &r->second, f == failures.end() ? "" : f->second));
+  }
+  return totals.Report();
 }
 
 std::string ReportMarkdown(const json& r) {
