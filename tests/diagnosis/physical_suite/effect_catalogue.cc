@@ -323,7 +323,7 @@ Effect DrawPayload(const Placement& at, const PlantInstance& p, Rng& rng) {
   e.stage = Stage::kPlantParameters;
   const double factor = rng.Bernoulli(0.5) ? rng.Uniform(0.3, 0.6) : rng.Uniform(1.6, 2.5);
   const double m = p.arm_nominal.tip_mass * factor;
-  e.parameters = {{"tip_mass_kg", m, true}};
+  e.parameters = {{"tip_mass", m, true}};
   e.physics = Format("tip mass %.4g kg (x%.2f of the nominal), outside the stated range", m, factor);
   e.apply = [m](RigBuilder& b) { b.arm.tip_mass = m; };
   return e;
