@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <limits>
 #include <mutex>
+#include <type_traits>
+#include <cstdlib>
 
 #include "IpIpoptApplication.hpp"
 #include "placement/pole_design_internal.h"
@@ -77,6 +79,9 @@ Status DesignOptions::Validate() const {
   }
   if (!(tolerance > 0.0 && tolerance < 1e-2))
     return InvalidArgument("tolerance", "must be in (0, 1e-2)");
+  if (!(std::isfinite(spread_weight) && spread_weight >= 0.0 && spread_weight <= 1.0)) {
+    return InvalidArgument("spread_weight", "must be in [0, 1] (got " + Num(spread_weight) + ")");
+  }
   if (max_iterations < 1 || max_iterations > 100000) {
     return InvalidArgument("max_iterations", "must be in [1, 100000]");
   }
@@ -183,6 +188,17 @@ StatusOr<ConstructiveStart> Theorem3Start(const DesignProblem& problem) {
 }
 
 namespace internal {
+namespace {
+// A constant of the scalar type T (double, Jet or nested Jet).
+template <typename T>
+T Const(double v) {
+  if constexpr (std::is_same_v<T, Jet2>) {
+    return Jet2(Jet(v));
+  } else {
+    return T(v);
+  }
+}
+}  // namespace
 
 PoleDesignNlp::PoleDesignNlp(const DesignProblem& problem, PoleLayout layout, double max_modulus,
                              double sigma_lower, double objective_scale)
@@ -215,6 +231,7 @@ PoleDesignNlp::PoleDesignNlp(const DesignProblem& problem, PoleLayout layout, do
 
 template <typename T>
 void PoleDesignNlp::Evaluate(const T* x, T* objective, T* g) const {
+  const auto C = [](double v) { return Const<T>(v); };
   using std::atan2;
   using std::cos;
   using std::sin;
@@ -232,37 +249,37 @@ void PoleDesignNlp::Evaluate(const T* x, T* objective, T* g) const {
     if (layout_.complex_pair[n]) {
       reps.push_back({-x[2 * n], x[2 * n + 1], true, 2 * n});
     } else {
-      reps.push_back({-x[2 * n], T(0.0), false, 2 * n});
-      reps.push_back({-x[2 * n + 1], T(0.0), false, 2 * n + 1});
+      reps.push_back({-x[2 * n], C(0.0), false, 2 * n});
+      reps.push_back({-x[2 * n + 1], C(0.0), false, 2 * n + 1});
     }
   }
-  reps.push_back({-x[2 * pairs], T(0.0), false, 2 * pairs});
+  reps.push_back({-x[2 * pairs], C(0.0), false, 2 * pairs});
   const T sigma = x[layout_.sigma_index()];
   int row = 0;
   // Conditions i-ii: the phase of Lambda(j w) at every interlacing frequency.
   for (const InterlacingPoint& p : points_) {
     const double w = p.omega / layout_.scale;
-    T phase(0.0);
+    T phase = C(0.0);
     for (const Rep& rep : reps) {
-      phase += atan2(T(w) - rep.im, -rep.re);
-      if (rep.complex) phase += atan2(T(w) + rep.im, -rep.re);
+      phase += atan2(C(w) - rep.im, -rep.re);
+      if (rep.complex) phase += atan2(C(w) + rep.im, -rep.re);
     }
-    g[row++] = p.sign * cos(phase) - problem_.options.phase_margin;
-    g[row++] = p.sign * sin(phase) - problem_.options.phase_margin;
+    g[row++] = C(p.sign) * cos(phase) - C(problem_.options.phase_margin);
+    g[row++] = C(p.sign) * sin(phase) - C(problem_.options.phase_margin);
   }
   // Condition iii: every decay >= sigma.
   for (const Rep& rep : reps) g[row++] = -rep.re - sigma;
   // Modulus bound of complex pairs (reals are bounded by their variable bounds).
   for (const Rep& rep : reps) {
     if (rep.complex)
-      g[row++] = T(1.0) - (rep.re * rep.re + rep.im * rep.im) / (w_scaled * w_scaled);
+      g[row++] = C(1.0) - (rep.re * rep.re + rep.im * rep.im) / C(w_scaled * w_scaled);
   }
   // Separation.
   auto separation = [&](const T& re1, const T& im1, const T& re2, const T& im2) {
     const T d2 = (re1 - re2) * (re1 - re2) + (im1 - im2) * (im1 - im2);
     const T n2 = re1 * re1 + im1 * im1 + re2 * re2 + im2 * im2;
     // Relative form: the small poles matter as much as the large ones.
-    return d2 / (n2 / 2.0) - s * s;
+    return d2 / (n2 / C(2.0)) - C(s * s);
   };
   for (const Rep& rep : reps) {
     if (rep.complex) g[row++] = separation(rep.re, rep.im, rep.re, -rep.im);
@@ -277,7 +294,30 @@ void PoleDesignNlp::Evaluate(const T* x, T* objective, T* g) const {
   }
   // Objective.
   if (problem_.options.objective == DesignOptions::Objective::kMaxMargin) {
-    *objective = -sigma * objective_scale_;
+    *objective = -sigma * C(objective_scale_);
+    if (!anchor_.empty()) {
+      using std::log;
+      using std::sqrt;
+      T prox = C(0.0);
+      for (int n = 0; n <= pairs; ++n) {
+        if (n < pairs && layout_.complex_pair[n]) {
+          const T m2 = x[2 * n] * x[2 * n] + x[2 * n + 1] * x[2 * n + 1];
+          const double a0 = anchor_[2 * n], b0 = anchor_[2 * n + 1];
+          const double m20 = a0 * a0 + b0 * b0;
+          const T lm = C(0.5) * log(m2 / C(m20));
+          const T dz = x[2 * n] / sqrt(m2) - C(a0 / std::sqrt(m20));
+          prox += lm * lm + dz * dz;
+        } else {
+          const T l1 = log(x[2 * n] / C(anchor_[2 * n]));
+          prox += l1 * l1;
+          if (n < pairs) {
+            const T l2 = log(x[2 * n + 1] / C(anchor_[2 * n + 1]));
+            prox += l2 * l2;
+          }
+        }
+      }
+      *objective += C(anchor_weight_) * prox;
+    }
     return;
   }
   // min_gain: ||coefficients||^2 from the explicit Theorem 1 formulas (physical units).
@@ -287,44 +327,44 @@ void PoleDesignNlp::Evaluate(const T* x, T* objective, T* g) const {
   const double unit = std::pow(layout_.scale, degree);
   auto lambda_at = [&](double w_physical, T* re_out, T* im_out) {
     const double w = w_physical / layout_.scale;
-    T re(1.0), im(0.0);
+    T re = C(1.0), im = C(0.0);
     for (const Rep& rep : reps) {
       // (j w - rep) and, for complex, (j w - conj rep).
-      T fr = -rep.re, fi = T(w) - rep.im;
+      T fr = -rep.re, fi = C(w) - rep.im;
       T nr = re * fr - im * fi, ni = re * fi + im * fr;
       re = nr;
       im = ni;
       if (rep.complex) {
         fr = -rep.re;
-        fi = T(w) + rep.im;
+        fi = C(w) + rep.im;
         nr = re * fr - im * fi;
         ni = re * fi + im * fr;
         re = nr;
         im = ni;
       }
     }
-    *re_out = re * unit;
-    *im_out = im * unit;
+    *re_out = re * C(unit);
+    *im_out = im * C(unit);
   };
   double A0 = 1.0;
   for (double a : m.A) A0 *= a;
   T l0r, l0i, lhr, lhi;
   lambda_at(0.0, &l0r, &l0i);
-  const T k = l0r / (A0 * (1.0 - m.beta));
+  const T k = l0r / C(A0 * (1.0 - m.beta));
   const double h = m.h, f_h = ModalProduct(m, -h);
   lambda_at(std::sqrt(h), &lhr, &lhi);
-  const T p0 = k / h - lhr / (h * f_h);
-  const T pb0 = T(h) + lhi / (std::sqrt(h) * f_h);
+  const T p0 = k / C(h) - lhr / C(h * f_h);
+  const T pb0 = C(h) + lhi / C(std::sqrt(h) * f_h);
   T sum = k * k + p0 * p0 + pb0 * pb0;
   for (int j = 0; j < r; ++j) {
     const double a = m.A[j], alpha = a - h, gj = ModalProductExcept(m, j, -a);
     T ljr, lji;
     lambda_at(std::sqrt(a), &ljr, &lji);
-    const T pj = k * (m.phi_e[j] / (a * m.length)) - ljr / (a * m.B[j] * alpha * gj);
-    const T pbj = lji / (std::sqrt(a) * m.B[j] * alpha * gj);
+    const T pj = k * C(m.phi_e[j] / (a * m.length)) - ljr / C(a * m.B[j] * alpha * gj);
+    const T pbj = lji / C(std::sqrt(a) * m.B[j] * alpha * gj);
     sum += pj * pj + pbj * pbj;
   }
-  *objective = sum * objective_scale_;
+  *objective = sum * C(objective_scale_);
 }
 
 std::vector<double> PoleDesignNlp::FromPoles(const PoleSet& poles) const {
@@ -343,6 +383,15 @@ std::vector<double> PoleDesignNlp::FromPoles(const PoleSet& poles) const {
   for (const Complex& p : poles.All()) sigma = std::min(sigma, -p.real());
   x[layout_.sigma_index()] = std::max(sigma, sigma_lower_) / layout_.scale;
   return x;
+}
+
+void PoleDesignNlp::SetAnchor(const PoleSet& poles, double weight) {
+  anchor_weight_ = weight;
+  if (weight > 0.0) {
+    anchor_ = FromPoles(poles);
+  } else {
+    anchor_.clear();
+  }
 }
 
 PoleSet PoleDesignNlp::ToPoles(const double* x) const {
@@ -373,7 +422,7 @@ bool PoleDesignTnlp::get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index
   n = nlp_.layout().variables();
   m = nlp_.constraints();
   nnz_jac_g = n * m;
-  nnz_h_lag = 0;  // limited-memory Hessian
+  nnz_h_lag = n * (n + 1) / 2;  // dense lower triangle, exact (nested Jets)
   index_style = C_STYLE;
   return true;
 }
@@ -459,6 +508,39 @@ bool PoleDesignTnlp::eval_jac_g(Ipopt::Index n, const Ipopt::Number* x, bool, Ip
   return true;
 }
 
+bool PoleDesignTnlp::eval_h(Ipopt::Index n, const Ipopt::Number* x, bool, Ipopt::Number obj_factor,
+                            Ipopt::Index m, const Ipopt::Number* lambda, bool, Ipopt::Index,
+                            Ipopt::Index* iRow, Ipopt::Index* jCol, Ipopt::Number* values) {
+  if (values == nullptr) {
+    int k = 0;
+    for (int i = 0; i < n; ++i) {
+      for (int j = 0; j <= i; ++j) {
+        iRow[k] = i;
+        jCol[k] = j;
+        ++k;
+      }
+    }
+    return true;
+  }
+  std::vector<Jet2> xj(n);
+  for (int i = 0; i < n; ++i) {
+    xj[i] = Jet2(Jet(x[i], i));
+    xj[i].v[i] = Jet(1.0);
+  }
+  hessian_g_.assign(m, Jet2(Jet(0.0)));
+  Jet2 f;
+  nlp_.Evaluate(xj.data(), &f, hessian_g_.data());
+  int k = 0;
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j <= i; ++j) {
+      double h = obj_factor * f.v[i].v[j];
+      for (int c = 0; c < m; ++c) h += lambda[c] * hessian_g_[c].v[i].v[j];
+      values[k++] = h;
+    }
+  }
+  return std::isfinite(values[0]);
+}
+
 bool PoleDesignTnlp::intermediate_callback(Ipopt::AlgorithmMode, Ipopt::Index iter, Ipopt::Number,
                                            Ipopt::Number, Ipopt::Number, Ipopt::Number,
                                            Ipopt::Number, Ipopt::Number, Ipopt::Number,
@@ -530,7 +612,6 @@ SolveOutcome Solve(const DesignProblem& problem, const internal::PoleDesignNlp& 
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
   app->Options()->SetIntegerValue("print_level", 0);
   app->Options()->SetStringValue("sb", "yes");
-  app->Options()->SetStringValue("hessian_approximation", "limited-memory");
   app->Options()->SetStringValue("mu_strategy", "adaptive");
   app->Options()->SetNumericValue("tol", problem.options.tolerance);
   app->Options()->SetNumericValue("constr_viol_tol", 1e-9);
@@ -626,8 +707,9 @@ DesignResult DesignPoles(const DesignProblem& problem, const RunControl& control
   DesignProblem margin_problem = problem;
   margin_problem.options.objective = DesignOptions::Objective::kMaxMargin;
   // Objective scaled to O(1) at the start (sigma / w_r is ~1e-3 for many modes).
-  const internal::PoleDesignNlp margin_nlp(margin_problem, layout, result.max_pole_modulus, 0.0,
+  internal::PoleDesignNlp margin_nlp(margin_problem, layout, result.max_pole_modulus, 0.0,
                                            scale / std::max(start->sigma, 1e-12 * scale));
+  margin_nlp.SetAnchor(start->poles, problem.options.spread_weight);
   SolveOutcome a = Solve(margin_problem, margin_nlp, start->poles, control);
   result.iterations = a.iterations;
   result.ipopt_status = a.ipopt_status;

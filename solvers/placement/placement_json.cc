@@ -36,7 +36,7 @@ void ReadDesignOptions(const JsonCursor& cursor, DesignOptions* options) {
   }
   cursor.ExpectOnlyKeys({"objective", "phase_margin", "sigma_margin", "required_sigma",
                          "min_pole_separation", "max_pole_modulus", "enforce_sigma_condition",
-                         "tolerance", "max_iterations"});
+                         "spread_weight", "tolerance", "max_iterations"});
   if (auto c = cursor.OptionalMember("objective")) {
     options->objective = c->AsEnum({"max_margin", "min_gain"}) == "min_gain"
                              ? DesignOptions::Objective::kMinGain
@@ -63,6 +63,12 @@ void ReadDesignOptions(const JsonCursor& cursor, DesignOptions* options) {
   }
   if (auto c = cursor.OptionalMember("enforce_sigma_condition")) {
     options->enforce_sigma_condition = c->AsBool();
+  }
+  if (auto c = cursor.OptionalMember("spread_weight")) {
+    NumberRule unit_interval;
+    unit_interval.at_least = 0.0;
+    unit_interval.at_most = 1.0;
+    options->spread_weight = c->AsNumber(unit_interval);
   }
   if (auto c = cursor.OptionalMember("tolerance")) {
     NumberRule rule;

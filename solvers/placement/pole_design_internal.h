@@ -17,6 +17,8 @@ namespace rdesign::placement::internal {
 constexpr int kMaxModes = 10;
 constexpr int kMaxVariables = 2 * (kMaxModes + 1) + 2;
 using Jet = ceres::Jet<double, kMaxVariables>;
+// Nested Jets: the second derivatives of the Lagrangian (exact Hessian).
+using Jet2 = ceres::Jet<Jet, kMaxVariables>;
 
 // Variables (all divided by `scale`): per pair n, complex: (a, b) with poles -a +- j b; real:
 // (c1, c2) with poles -c1, -c2; then the real pole's c, then sigma.
@@ -41,6 +43,11 @@ class PoleDesignNlp {
   template <typename T>
   void Evaluate(const T* x, T* objective, T* g) const;
 
+  // Adds `weight` times the squared distance from `poles` in log-modulus and damping ratio (per
+  // complex pair) or log-decay (per real pole) to the max_margin objective: strictly convex
+  // near the optimum, it pins the directions sigma does not depend on (docs/placement.md).
+  void SetAnchor(const PoleSet& poles, double weight);
+
   // x from a pole set (sigma = -max Re) and back.
   std::vector<double> FromPoles(const PoleSet& poles) const;
   PoleSet ToPoles(const double* x) const;
@@ -53,6 +60,9 @@ class PoleDesignNlp {
   double objective_scale_;  // multiplies the objective (keeps it O(1))
   std::vector<InterlacingPoint> points_;
   int constraints_ = 0;
+  // The regularising term's reference point (scaled variables) and weight; empty: none.
+  std::vector<double> anchor_;
+  double anchor_weight_ = 0.0;
 };
 
 // Ipopt adapter: dense Jacobian from Jets, limited-memory Hessian.
@@ -77,6 +87,9 @@ class PoleDesignTnlp : public Ipopt::TNLP {
   bool eval_jac_g(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::Index m,
                   Ipopt::Index nele_jac, Ipopt::Index* iRow, Ipopt::Index* jCol,
                   Ipopt::Number* values) override;
+  bool eval_h(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::Number obj_factor,
+              Ipopt::Index m, const Ipopt::Number* lambda, bool new_lambda, Ipopt::Index nele_hess,
+              Ipopt::Index* iRow, Ipopt::Index* jCol, Ipopt::Number* values) override;
   bool intermediate_callback(Ipopt::AlgorithmMode mode, Ipopt::Index iter, Ipopt::Number obj_value,
                              Ipopt::Number inf_pr, Ipopt::Number inf_du, Ipopt::Number mu,
                              Ipopt::Number d_norm, Ipopt::Number regularization_size,
@@ -111,6 +124,7 @@ class PoleDesignTnlp : public Ipopt::TNLP {
   Jet cached_f_;
   std::vector<Jet> cached_g_;
   std::vector<double> best_x_;
+  std::vector<Jet2> hessian_g_;  // workspace of eval_h
   double best_f_ = std::numeric_limits<double>::infinity();
 };
 
