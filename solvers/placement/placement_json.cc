@@ -445,6 +445,8 @@ StatusOr<json> RunPlacement(const PlacementRequest& request, const RunControl& c
   result["theorem2"] = json{{"holds", t2.holds},       {"first_failure", t2.first_failure},
                             {"sigma", t2.sigma},       {"mu", t2.mu},
                             {"eta", t2.eta},           {"J", t2.J},
+                            {"kappa_V", t2.kappa_V},   {"v_as_printed_holds", t2.v_as_printed_holds},
+                            {"certifies", t2.certifies}, {"certificate", t2.certificate},
                             {"conditions", conditions}};
 
   // Verification independent of the theorem.
@@ -502,6 +504,20 @@ StatusOr<json> RunPlacement(const PlacementRequest& request, const RunControl& c
                                                                       request.payload_search_max));
     if (theorem) {
       verification["theorem2_payload_range"] = PayloadRangeToJson(*theorem);
+      // The range checks the uncertainty conditions (iv, v with Bauer-Fike, vi, 4.4); it is a
+      // certificate only where the pole conditions and the premise (2.5) hold as well.
+      bool premises = true;
+      for (const ConditionReport& c : t2.conditions) {
+        if (c.name == "i" || c.name == "ii" || c.name == "iii" || c.name == "2.5") {
+          premises = premises && c.holds;
+        }
+      }
+      verification["theorem2_payload_range"]["certificate"] = premises;
+      verification["theorem2_payload_range"]["note"] =
+          premises ? "Theorem 2 (v by Bauer-Fike) holds for every payload in the range"
+                   : "not a certificate: Theorem 2's premises fail for this design (see "
+                     "theorem2.certificate); the range shows where its uncertainty conditions "
+                     "alone would hold";
       const double t_width = theorem->hi - theorem->lo;
       verification["conservatism_ratio"] = t_width > 0.0 ? (stable.hi - stable.lo) / t_width
                                                          : std::numeric_limits<double>::infinity();

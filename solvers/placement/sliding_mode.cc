@@ -342,9 +342,11 @@ namespace {
 // Diagonal similarity D^-1 M D with powers of two (LAPACK's xGEBAL scaling step, Parlett &
 // Reinsch): the sliding matrix mixes entries from 1 to k ~ 1e5, and unbalanced its computed
 // eigenvalues lose digits. Exact in floating point (powers of two), so the spectrum is unchanged.
-Eigen::MatrixXd Balanced(Eigen::MatrixXd m) {
+// Returns the balanced matrix; `scaling` (if given) receives D, m_balanced = D^-1 m D.
+Eigen::MatrixXd Balanced(Eigen::MatrixXd m, Eigen::VectorXd* scaling = nullptr) {
   const int n = static_cast<int>(m.rows());
   constexpr double kRadix = 2.0;
+  Eigen::VectorXd d = Eigen::VectorXd::Ones(n);
   bool converged = false;
   for (int sweep = 0; sweep < 100 && !converged; ++sweep) {
     converged = true;
@@ -371,10 +373,35 @@ Eigen::MatrixXd Balanced(Eigen::MatrixXd m) {
         converged = false;
         m.row(i) /= f;
         m.col(i) *= f;
+        d[i] *= f;
       }
     }
   }
+  if (scaling != nullptr) *scaling = d;
   return m;
+}
+
+// Eigenvectors of `matrix` in its own coordinates (computed on the balanced matrix); empty on
+// failure.
+Eigen::MatrixXcd Eigenvectors(const Eigen::MatrixXd& matrix) {
+  Eigen::VectorXd d;
+  const Eigen::MatrixXd balanced = Balanced(matrix, &d);
+  Eigen::EigenSolver<Eigen::MatrixXd> solver(balanced, true);
+  if (solver.info() != Eigen::Success) return Eigen::MatrixXcd();
+  return d.asDiagonal() * solver.eigenvectors();
+}
+
+// kappa_2 of V after scaling its columns to unit norm.
+double ConditionOfUnitColumns(Eigen::MatrixXcd v) {
+  for (int j = 0; j < v.cols(); ++j) {
+    const double norm = v.col(j).norm();
+    if (!(norm > 0.0)) return std::numeric_limits<double>::infinity();
+    v.col(j) /= norm;
+  }
+  Eigen::JacobiSVD<Eigen::MatrixXcd> svd(v);
+  const Eigen::VectorXd s = svd.singularValues();
+  const double smallest = s[s.size() - 1];
+  return smallest > 0.0 ? s[0] / smallest : std::numeric_limits<double>::infinity();
 }
 
 }  // namespace
@@ -388,6 +415,36 @@ std::vector<Complex> Eigenvalues(const Eigen::MatrixXd& matrix) {
   }
   for (int i = 0; i < solver.eigenvalues().size(); ++i) values.push_back(solver.eigenvalues()[i]);
   return values;
+}
+
+double EigenvectorConditionNumber(const Eigen::MatrixXd& matrix) {
+  const Eigen::MatrixXcd v = Eigenvectors(matrix);
+  if (v.size() == 0 || !v.allFinite()) return std::numeric_limits<double>::infinity();
+  return ConditionOfUnitColumns(v);
+}
+
+double SlidingEigenvectorCondition(const arm::ModalData& modal, const SwitchingCoefficients& c) {
+  Eigen::MatrixXcd v = Eigenvectors(SlidingStateMatrix(modal, c));
+  if (v.size() == 0 || !v.allFinite()) return std::numeric_limits<double>::infinity();
+  const int r = modal.modes();
+  // Row equilibration D^-1 V with one factor for q_j and q_j' (rows 2 + j, 2 + r + j): the
+  // perturbation dA_j sits at (q_j', q_j), so D^-1 dA D keeps the norm sup |dA_j|. Any such D
+  // gives a valid Bauer-Fike constant; equilibrated rows give a small one (van der Sluis).
+  double best = ConditionOfUnitColumns(v);
+  for (int sweep = 0; sweep < 8; ++sweep) {
+    Eigen::VectorXd row_norm(v.rows());
+    for (int i = 0; i < v.rows(); ++i) row_norm[i] = v.row(i).norm();
+    for (int j = 0; j < r; ++j) {
+      const double tied = std::sqrt(row_norm[2 + j] * row_norm[2 + r + j]);
+      row_norm[2 + j] = row_norm[2 + r + j] = tied;
+    }
+    for (int i = 0; i < v.rows(); ++i) {
+      if (row_norm[i] > 0.0) v.row(i) /= row_norm[i];
+    }
+    for (int j = 0; j < v.cols(); ++j) v.col(j) /= v.col(j).norm();
+    best = std::min(best, ConditionOfUnitColumns(v));
+  }
+  return best;
 }
 
 double SpectralAbscissa(const Eigen::MatrixXd& matrix) {
@@ -507,13 +564,25 @@ Theorem2Report EvaluateTheorem2(const arm::ModalData& nominal, const PoleSet& po
   civ.holds = nominal.beta > 0.0 && nominal.beta < 1.0;
   civ.detail = "beta = " + Num(nominal.beta);
 
-  // v) sup |dA_j| < sigma, |dB_j| <= mu |B_j0|.
+  // v) The paper's Lemma 3 (an eigenvalue moves by less than ||dA|| when ||dA|| < sigma) holds
+  // for normal matrices only; the proof applies it to the sliding matrix with the A_j perturbed
+  // (the Phi_1, Psi_1 step). Bauer-Fike: kappa(V) ||dA|| < sigma is what keeps those roots left.
   report.mu = uncertainty.max_rel_dB;
-  ConditionReport cv = Condition("v", "sup |dA_j| < sigma and |dB_j| <= mu |B_j0|");
-  cv.value = sigma - uncertainty.sup_abs_dA;
-  cv.holds = uncertainty.sup_abs_dA < sigma;
-  cv.detail = "sup|dA| = " + Num(uncertainty.sup_abs_dA) + ", sigma = " + Num(sigma) +
-              ", mu = max|dB_j|/|B_j0| = " + Num(report.mu);
+  const auto coefficients = ExplicitCoefficients(nominal, poles);
+  report.kappa_V = coefficients.ok() ? SlidingEigenvectorCondition(nominal, *coefficients)
+                                     : std::numeric_limits<double>::infinity();
+  const double bound = report.kappa_V * uncertainty.sup_abs_dA;
+  report.v_as_printed_holds = uncertainty.sup_abs_dA < sigma;
+  ConditionReport cv =
+      Condition("v", "kappa(V) sup |dA_j| < sigma (Bauer-Fike; the paper's Lemma 3 drops kappa) "
+                     "and |dB_j| <= mu |B_j0|");
+  cv.value = sigma - bound;
+  cv.holds = bound < sigma;
+  cv.detail = "kappa(V) = " + Num(report.kappa_V) + ", sup|dA| = " + Num(uncertainty.sup_abs_dA) +
+              ", kappa sup|dA| = " + Num(bound) + ", sigma = " + Num(sigma) +
+              "; as printed (sup|dA| < sigma, not a bound for this non-normal matrix): " +
+              (report.v_as_printed_holds ? "holds" : "fails") +
+              "; mu = max|dB_j|/|B_j0| = " + Num(report.mu);
 
   // vi) |phi B / A - (phi B / A)_0| <= eta |phi_j0 B_j0| / A_j0 with 0 <= mu < min(1, eta),
   // 0 < eta < (1 - beta) / beta. eta is chosen as small as the data allow.
@@ -555,6 +624,15 @@ Theorem2Report EvaluateTheorem2(const arm::ModalData& nominal, const PoleSet& po
       report.first_failure = c.name;
     }
   }
+  report.certifies = report.holds;
+  report.certificate =
+      report.holds
+          ? "Theorem 2 with condition v from Bauer-Fike (kappa(V) sup|dA_j| < sigma) in place "
+            "of Lemma 3: robust stability over the measured uncertainty"
+          : "none: Theorem 2 fails at " + report.first_failure +
+                "; the design rests on the verification (Monte Carlo over the uncertainty with "
+                "exact modes, the stable payload range scan, the nominal-shape modal filter), "
+                "which is sampled evidence, not a proof";
   return report;
 }
 

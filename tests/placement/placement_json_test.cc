@@ -128,20 +128,34 @@ TEST(PlacementJson, DesignedLabArmIsStableInMonteCarloAndReportsBothPayloadRange
   EXPECT_LT(v["monte_carlo"]["worst_abscissa"].get<double>(), 0.0);
   const double stable_hi = v["stable_payload_range"]["hi"];
   const double theorem_hi = v["theorem2_payload_range"]["hi"];
-  EXPECT_GE(theorem_hi, 0.101);
   EXPECT_GE(stable_hi, theorem_hi);  // the theorem is sufficient, never more generous
-  EXPECT_TRUE((*result)["theorem2"]["conditions"]["v"]["holds"].get<bool>());
+  // The sliding matrix is far from normal: the printed v (Lemma 3) holds, Bauer-Fike's fails,
+  // and with (2.5) failing too the range is reported as no certificate.
+  const json& t2 = (*result)["theorem2"];
+  EXPECT_TRUE(t2["v_as_printed_holds"].get<bool>());
+  EXPECT_FALSE(t2["conditions"]["v"]["holds"].get<bool>());
+  EXPECT_GT(t2["kappa_V"].get<double>(), 1e3);
+  EXPECT_FALSE(t2["certifies"].get<bool>());
+  EXPECT_FALSE(v["theorem2_payload_range"]["certificate"].get<bool>());
 }
 
-TEST(PlacementJson, OneModeDesignSatisfiesTheWholeTheoremAndMonteCarloAgrees) {
-  // With r = 1 the sign assumption (2.5) holds (B_1 phi_1e > 0), so Theorem 2 can hold in full;
-  // the independent Monte Carlo over the same payload range must then be stable everywhere.
+TEST(PlacementJson, OneModeDesignIsCertifiedOnlyOnTheBauerFikeRangeAndMonteCarloCoversMore) {
+  // With r = 1 the sign assumption (2.5) holds (B_1 phi_1e > 0): the Theorem 2 payload range
+  // is a certificate, but kappa(V) ~ 1e5..1e6 makes it tiny, and +-5 % payload is not covered
+  // (v fails); the independent Monte Carlo over that range is stable everywhere.
   json request = LabRequest();
   request["modes"] = 1;
   request["tip_mass_range"] = {0.095, 0.105};
   auto result = RunPlacementJson(request, RunControl{});
   ASSERT_TRUE(result.ok()) << result.status().ToString();
-  EXPECT_TRUE((*result)["theorem2"]["holds"].get<bool>()) << (*result)["theorem2"].dump();
+  const json& t2 = (*result)["theorem2"];
+  EXPECT_TRUE(t2["conditions"]["2.5"]["holds"].get<bool>());
+  EXPECT_EQ(t2["first_failure"], "v") << t2.dump();
+  const json& range = (*result)["verification"]["theorem2_payload_range"];
+  EXPECT_TRUE(range["certificate"].get<bool>());
+  EXPECT_LE(range["lo"].get<double>(), 0.1);
+  EXPECT_GE(range["hi"].get<double>(), 0.1);
+  EXPECT_LT(range["hi"].get<double>() - range["lo"].get<double>(), 1e-3);
   EXPECT_EQ((*result)["verification"]["monte_carlo"]["stable_fraction"].get<double>(), 1.0);
 }
 

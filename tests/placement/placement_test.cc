@@ -189,6 +189,86 @@ TEST(Theorem2, FastPolesBreakInterlacingAndLargeUncertaintyBreaksV) {
   EXPECT_EQ(coefficient_form > 0.0 && -modal->B[0] * c->pb[0] > 0.0, report.conditions[0].holds);
 }
 
+TEST(Lemma3, TheIssuesNonNormalCounterexampleIsUnstableAndBauerFikeDoesNotCertifyIt) {
+  // A = [[-1, 1e6], [0, -2]]: eigenvalues -1, -2 (sigma = 1); dA[1][0] = 1e-5, ||dA|| = 1e-5.
+  Eigen::MatrixXd a(2, 2);
+  a << -1.0, 1e6, 0.0, -2.0;
+  Eigen::MatrixXd perturbed = a;
+  perturbed(1, 0) = 1e-5;
+  // Closed form: trace -3, det 2 - 10 = -8, so lambda = (-3 + sqrt(41)) / 2 = +1.7016.
+  EXPECT_NEAR(SpectralAbscissa(perturbed), (-3.0 + std::sqrt(41.0)) / 2.0, 1e-9);
+  const double sigma = 1.0, norm_dA = 1e-5;
+  EXPECT_LT(norm_dA, sigma);  // Lemma 3 as printed would call this stable
+  // Unit eigenvectors [1, 0] and [1e6, -1] / |.|: at angle t, kappa = cot(t / 2).
+  const double cos_t = 1e6 / std::sqrt(1e12 + 1.0), sin_t = 1.0 / std::sqrt(1e12 + 1.0);
+  const double kappa = (1.0 + cos_t) / sin_t;  // cot(t / 2) = 2e6 - 5e-7
+  EXPECT_NEAR(EigenvectorConditionNumber(a) / kappa, 1.0, 1e-6);
+  EXPECT_GT(EigenvectorConditionNumber(a) * norm_dA, sigma);  // Bauer-Fike: no certificate
+}
+
+TEST(Lemma3, SlidingMatrixKappaBoundsEveryEigenvalueShiftUnderRandomDeltaA) {
+  // Bauer-Fike with SlidingEigenvectorCondition: each eigenvalue of the state matrix with the
+  // A_j perturbed by at most rho lies within kappa rho of a nominal eigenvalue.
+  const DesignProblem problem = *testing::LabArmProblem(2, 0.0999, 0.1001);
+  const PoleSet poles = Theorem3Start(problem)->poles;
+  const auto c = ExplicitCoefficients(problem.nominal, poles);
+  ASSERT_TRUE(c.ok());
+  const double kappa = SlidingEigenvectorCondition(problem.nominal, *c);
+  ASSERT_TRUE(std::isfinite(kappa));
+  EXPECT_GE(kappa, 1.0);
+  const std::vector<Complex> nominal = Eigenvalues(SlidingStateMatrix(problem.nominal, *c));
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  const double rho = 1e-3;
+  double worst_ratio = 0.0;
+  for (int trial = 0; trial < 200; ++trial) {
+    arm::ModalData perturbed = problem.nominal;
+    double largest = 0.0;
+    for (double& a : perturbed.A) {
+      const double d = rho * unit(rng);
+      a += d;
+      largest = std::max(largest, std::abs(d));
+    }
+    for (const Complex& e : Eigenvalues(SlidingStateMatrix(perturbed, *c))) {
+      double nearest = std::numeric_limits<double>::infinity();
+      for (const Complex& n : nominal) nearest = std::min(nearest, std::abs(e - n));
+      worst_ratio = std::max(worst_ratio, nearest / (kappa * largest));
+    }
+  }
+  std::cout << "kappa " << kappa << " worst shift / (kappa |dA|) " << worst_ratio << "\n";
+  EXPECT_LE(worst_ratio, 1.0);
+  EXPECT_GT(worst_ratio, 0.0);
+}
+
+TEST(Theorem2, ReportsWhichCertificateItGivesAndWhetherItIsOne) {
+  // Lab arm r = 2: (2.5) fails (B_2 phi_2 < 0), so nothing is certified, and the report says
+  // what the design rests on instead.
+  const DesignProblem two = *testing::LabArmProblem(2, 0.0999, 0.1001);
+  const Theorem2Report fails =
+      EvaluateTheorem2(two.nominal, Theorem3Start(two)->poles, two.uncertainty);
+  EXPECT_FALSE(fails.certifies);
+  EXPECT_EQ(fails.certificate.rfind("none", 0), 0u) << fails.certificate;
+  // Hand-built one mode with a tiny uncertainty: every condition holds, Bauer-Fike's included.
+  auto modal = arm::MakeModalData({100.0}, {0.3}, {1.5}, 1.0, 9.81);
+  ASSERT_TRUE(modal.ok());
+  const PoleSet poles = TestPoles(*modal);
+  UncertaintyMeasure small;
+  small.sup_abs_dA = 1e-6;
+  const Theorem2Report holds = EvaluateTheorem2(*modal, poles, small);
+  EXPECT_TRUE(holds.certifies) << holds.first_failure;
+  EXPECT_NE(holds.certificate.find("Bauer-Fike"), std::string::npos);
+  EXPECT_LT(holds.kappa_V * small.sup_abs_dA, holds.sigma);
+  // The same poles with sup|dA_j| between sigma / kappa and sigma: the printed condition holds,
+  // the Bauer-Fike one does not, and v is reported failing.
+  UncertaintyMeasure between;
+  between.sup_abs_dA = 0.5 * (holds.sigma / holds.kappa_V + holds.sigma);
+  ASSERT_GT(holds.kappa_V, 1.0);
+  const Theorem2Report gap = EvaluateTheorem2(*modal, poles, between);
+  EXPECT_TRUE(gap.v_as_printed_holds);
+  EXPECT_FALSE(gap.conditions[4].holds);
+  EXPECT_FALSE(gap.certifies);
+}
+
 TEST(Theorem3, StartSatisfiesInterlacingForTheLabArm) {
   for (int r = 1; r <= 6; ++r) {
     DesignProblem problem;
@@ -224,8 +304,8 @@ TEST(IpoptDesign, MaxMarginSatisfiesEveryConstraintAndBeatsTheStart) {
     const Theorem2Report report =
         EvaluateTheorem2(problem.nominal, result.poles, problem.uncertainty);
     EXPECT_TRUE(report.conditions[0].holds && report.conditions[1].holds &&
-                report.conditions[2].holds && report.conditions[4].holds);
-    // The coefficients place the designed poles.
+                report.conditions[2].holds);
+    // Independent of the constraints: the coefficients place the designed poles.
     EXPECT_LT(WorstRelativePoleError(
                   result.poles.All(),
                   Eigenvalues(SlidingStateMatrix(problem.nominal, result.coefficients))),

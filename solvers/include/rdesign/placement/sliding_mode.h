@@ -77,6 +77,15 @@ Complex CharacteristicPolynomial(const arm::ModalData& modal, const SwitchingCoe
                                  Complex lambda);
 // Eigenvalues of a real matrix.
 std::vector<Complex> Eigenvalues(const Eigen::MatrixXd& matrix);
+// kappa_2(V) of the eigenvector matrix of `matrix` with unit-norm columns, in the coordinates
+// given: the Bauer-Fike constant (every eigenvalue of matrix + E lies within kappa ||E||_2 of
+// one of matrix's). Infinite for a defective or failed decomposition.
+double EigenvectorConditionNumber(const Eigen::MatrixXd& matrix);
+// The same for the sliding state matrix, in the coordinates (a diagonal scaling, equal on q_j
+// and q_j', rows of V equilibrated) where the perturbation of the A_j still has the norm
+// sup |dA_j|: kappa sup |dA_j| < sigma is then Bauer-Fike's condition for stability under
+// dA. The smallest kappa over the equilibration sweeps.
+double SlidingEigenvectorCondition(const arm::ModalData& modal, const SwitchingCoefficients& c);
 // max Re over the eigenvalues.
 double SpectralAbscissa(const Eigen::MatrixXd& matrix);
 // Worst relative distance between each wanted pole and its matched eigenvalue (one-to-one,
@@ -111,7 +120,18 @@ struct Theorem2Report {
   double mu = 0.0;                          // chosen: the measured max |dB_j| / |B_j0|
   double eta = 0.0;    // chosen: max(measured relative change of phi B / A, mu) (mu < eta)
   int J = 0;           // number of modes with A_j0 < h
+  // kappa_2 of the nominal sliding motion's eigenvector matrix (SlidingEigenvectorCondition).
+  double kappa_V = 0.0;
+  // Condition v as the paper prints it, sup |dA_j| < sigma, from its Lemma 3, which holds for
+  // normal matrices only (the state matrix is not one); condition v itself is Bauer-Fike's
+  // kappa_V sup |dA_j| < sigma.
+  bool v_as_printed_holds = false;
   bool holds = false;  // every condition and assumption holds
+  // Whether the report certifies robust stability, and by what: Theorem 2 with condition v
+  // from Bauer-Fike when every condition and assumption holds; otherwise nothing, and
+  // `certificate` says so and names what the design rests on instead.
+  bool certifies = false;
+  std::string certificate;
   // The first failing condition's name, empty when all hold.
   std::string first_failure;
 };
