@@ -513,18 +513,13 @@ Eigen::VectorXd ArmModel::Accelerations(double torque, const Eigen::VectorXd& po
                                         const Eigen::VectorXd& velocity) const {
   const int n = modes();
   const double theta = position[0];
-  const double g_over_l = parameters.g / parameters.length;
   Eigen::VectorXd force = Eigen::VectorXd::Zero(n + 1);
-  // Potential V = gravity_moment sin(theta) + sum_j M_j B_j q_j (g/l) cos(theta).
-  double modal_gravity = 0.0;
-  for (int j = 0; j < n; ++j) {
-    modal_gravity += modal.M[j] * modal.B[j] * position[1 + j];
-  }
-  force[0] =
-      torque - (gravity_moment * std::cos(theta) - modal_gravity * g_over_l * std::sin(theta));
+  // Potential V = gravity_moment sin(theta) + sum_j G_j q_j cos(theta), G = modal_gravity.
+  const double coupling = modal_gravity.dot(position.segment(1, n));
+  force[0] = torque - (gravity_moment * std::cos(theta) - coupling * std::sin(theta));
   for (int j = 0; j < n; ++j) {
     force[1 + j] = -stiffness[1 + j] * position[1 + j] - damping[1 + j] * velocity[1 + j] -
-                   modal.M[j] * modal.B[j] * g_over_l * std::cos(theta);
+                   modal_gravity[j] * std::cos(theta);
   }
   return mass.ldlt().solve(force);
 }
@@ -543,6 +538,17 @@ StatusOr<ArmModel> BuildArmModel(const ArmParameters& arm, int modes, const Moda
   model.stiffness = Eigen::VectorXd::Zero(modes + 1);
   model.damping = Eigen::VectorXd::Zero(modes + 1);
   model.mass(0, 0) = model.rigid_inertia;
+  model.gravity_paper = Eigen::VectorXd::Zero(modes);
+  model.gravity_distributed = Eigen::VectorXd::Zero(modes);
+  for (int j = 0; j < modes; ++j) {
+    const ModeShape& phi = model.shapes[j];
+    const double int_phi = IntegrateGaussLegendre([&phi](double x) { return phi.Value(x); }, 0.0,
+                                                  l, options.panels_base + 2 * j,
+                                                  options.quadrature_points);
+    model.gravity_paper[j] = model.modal.M[j] * model.modal.B[j] * arm.g / l;
+    model.gravity_distributed[j] = arm.g * (arm.rho_a * int_phi + m * phi.Value(l));
+  }
+  model.modal_gravity = model.gravity_paper;
   for (int j = 0; j < modes; ++j) {
     const double M = model.modal.M[j], B = model.modal.B[j], A = model.modal.A[j];
     model.mass(0, 1 + j) = model.mass(1 + j, 0) = M * B;
@@ -565,12 +571,11 @@ ArmStateSpace LinearStateSpace(const ArmModel& model, const ArmLinearOptions& op
   const int n = model.modes() + 1;
   Eigen::MatrixXd stiffness = model.stiffness.asDiagonal();
   if (options.include_gravity) {
-    const double g_over_l = model.parameters.g / model.parameters.length;
     const double s = std::sin(options.theta0);
     // Second derivatives of the gravity potential at (theta0, q = 0).
     stiffness(0, 0) += -model.gravity_moment * s;
     for (int j = 0; j < model.modes(); ++j) {
-      const double coupling = -model.modal.M[j] * model.modal.B[j] * g_over_l * s;
+      const double coupling = -model.modal_gravity[j] * s;
       stiffness(0, 1 + j) += coupling;
       stiffness(1 + j, 0) += coupling;
     }

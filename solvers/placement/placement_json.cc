@@ -89,7 +89,8 @@ void ReadSimulationOptions(const JsonCursor& cursor, bool* enabled, SimulationOp
   }
   cursor.ExpectOnlyKeys({"enabled", "duration", "time_step", "extra_modes", "theta_initial",
                          "theta_target", "plant_tip_mass", "reaching_rate",
-                         "boundary_layer_bandwidth", "output_points", "settling_band"});
+                         "boundary_layer_bandwidth", "output_points", "settling_band",
+                         "gravity"});
   if (auto c = cursor.OptionalMember("enabled")) *enabled = c->AsBool();
   if (auto c = cursor.OptionalMember("duration")) {
     options->duration = c->AsNumber(NumberRule::Between(1e-3, 1000.0));
@@ -118,6 +119,9 @@ void ReadSimulationOptions(const JsonCursor& cursor, bool* enabled, SimulationOp
   }
   if (auto c = cursor.OptionalMember("output_points")) {
     options->output_points = static_cast<int>(c->AsInteger(10, 100000));
+  }
+  if (auto c = cursor.OptionalMember("gravity")) {
+    options->distributed_gravity = c->AsEnum({"distributed", "paper"}) == "distributed";
   }
   if (auto c = cursor.OptionalMember("settling_band")) {
     NumberRule rule;
@@ -429,6 +433,8 @@ StatusOr<json> RunPlacement(const PlacementRequest& request, const RunControl& c
     agreement = std::max(agreement, std::abs(ce[i] - cg[i]) / std::max(std::abs(ce[i]), 1e-300));
   }
   result["poles"] = ComplexList(poles.All());
+  // How well conditioned the placed eigenvalues are (Bauer-Fike constant, docs/placement.md).
+  result["kappa_V"] = SlidingEigenvectorCondition(nominal, coefficients);
   result["coefficients"] = CoefficientsToJson(coefficients);
   result["coefficients_generic"] = CoefficientsToJson(generic);
   const Clock::time_point t_theorem2 = Clock::now();
@@ -554,6 +560,9 @@ StatusOr<json> RunPlacement(const PlacementRequest& request, const RunControl& c
                                   {"time_step_s", sim.time_step},
                                   {"plant_modes", sim.plant_modes},
                                   {"design_modes", r},
+                                  {"plant_gravity", request.simulation.distributed_gravity
+                                                        ? "distributed (Euler-Bernoulli beam)"
+                                                        : "paper (M_j B_j g / l)"},
                                   {"plant_tip_mass", sim.plant_tip_mass},
                                   {"theta_initial", request.simulation.theta_initial},
                                   {"theta_target", request.simulation.theta_target},

@@ -15,16 +15,14 @@ struct RigidReduction {
 
   double N(double theta, const double* q, const double* q_dot) const {
     const arm::ModalData& m = model->modal;
-    const double g_over_l = model->parameters.g / model->parameters.length;
     double coupling = 0.0, sum = 0.0;
     for (int j = 0; j < m.modes(); ++j) {
-      const double MB = m.M[j] * m.B[j];
-      coupling += MB * q[j];
+      const double G = model->modal_gravity[j];
+      coupling += G * q[j];
       sum += m.B[j] * (model->stiffness[1 + j] * q[j] + model->damping[1 + j] * q_dot[j] +
-                       MB * g_over_l * std::cos(theta));
+                       G * std::cos(theta));
     }
-    const double f_gtheta =
-        model->gravity_moment * std::cos(theta) - coupling * g_over_l * std::sin(theta);
+    const double f_gtheta = model->gravity_moment * std::cos(theta) - coupling * std::sin(theta);
     return -f_gtheta + sum;
   }
 };
@@ -96,6 +94,9 @@ SimulationResult SimulateClosedLoop(const arm::ArmParameters& nominal,
     result.status = !plant.ok() ? plant.status() : nominal_model.status();
     return result;
   }
+  // The plant feels the gravity of the beam it simulates; the controller's model (nominal and
+  // corners) keeps the paper's modal gravity, so the difference is what that idealisation costs.
+  if (options.distributed_gravity) plant->modal_gravity = plant->gravity_distributed;
   std::vector<arm::ArmModel> corners;
   for (double m : {uncertainty.tip_mass_lo, uncertainty.tip_mass_hi}) {
     for (double EI : {uncertainty.EI_lo, uncertainty.EI_hi}) {
@@ -142,9 +143,9 @@ SimulationResult SimulateClosedLoop(const arm::ArmParameters& nominal,
   Eigen::VectorXd x = Eigen::VectorXd::Zero(dim);
   x[0] = options.theta_initial;
   // Start at rest in the static gravity deflection, on the sliding surface (v1 = -theta' = 0).
-  const double g_over_l = plant_arm.g / l;
+  // Static modal deflection: M_j A_j q_j = -G_j cos(theta) (stiffness against gravity).
   for (int j = 0; j < n; ++j) {
-    x[1 + j] = -plant->modal.B[j] * g_over_l * std::cos(options.theta_initial) / plant->modal.A[j];
+    x[1 + j] = -plant->modal_gravity[j] * std::cos(options.theta_initial) / plant->stiffness[1 + j];
   }
   const double bandwidth = options.boundary_layer_bandwidth > 0.0 ? options.boundary_layer_bandwidth
                                                                   : 2.0 * largest_pole_modulus;
@@ -165,14 +166,11 @@ SimulationResult SimulateClosedLoop(const arm::ArmParameters& nominal,
     const double T = torque_of(state, nullptr);
     const double theta = state[0];
     Eigen::VectorXd force(n + 1);
-    double coupling = 0.0;
-    for (int j = 0; j < n; ++j) coupling += plant->modal.M[j] * plant->modal.B[j] * state[1 + j];
-    force[0] =
-        T - (plant->gravity_moment * std::cos(theta) - coupling * g_over_l * std::sin(theta));
+    const double coupling = plant->modal_gravity.dot(state.segment(1, n));
+    force[0] = T - (plant->gravity_moment * std::cos(theta) - coupling * std::sin(theta));
     for (int j = 0; j < n; ++j) {
       force[1 + j] = -plant->stiffness[1 + j] * state[1 + j] -
-                     plant->damping[1 + j] * state[n + 2 + j] -
-                     plant->modal.M[j] * plant->modal.B[j] * g_over_l * std::cos(theta);
+                     plant->damping[1 + j] * state[n + 2 + j] - plant->modal_gravity[j] * std::cos(theta);
     }
     d.head(n + 1) = state.segment(n + 1, n + 1);
     d.segment(n + 1, n + 1) = plant_mass_inverse * force;

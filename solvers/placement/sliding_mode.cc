@@ -631,7 +631,7 @@ Theorem2Report EvaluateTheorem2(const arm::ModalData& nominal, const PoleSet& po
             "of Lemma 3: robust stability over the measured uncertainty"
           : "none: Theorem 2 fails at " + report.first_failure +
                 "; the design rests on the verification (Monte Carlo over the uncertainty with "
-                "exact modes, the stable payload range scan, the nominal-shape modal filter), "
+                "exact modes, the stable payload range scan, the simulation), "
                 "which is sampled evidence, not a proof";
   return report;
 }

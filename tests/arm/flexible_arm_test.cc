@@ -240,3 +240,29 @@ TEST(ArmJson, RejectsUnknownKeysAndReadsDefaults) {
 
 }  // namespace
 }  // namespace rdesign::arm
+
+namespace rdesign::arm {
+namespace {
+
+TEST(ArmModel, ModalGravityOfTheBeamDiffersFromThePapersAsTheIssueMeasured) {
+  // The lab arm (1 m aluminium strip, 0.1 kg payload): the paper's G_j = M_j B_j g / l against
+  // the Euler-Bernoulli G_j = g (rho_a int phi_j + m phi_j(l)); issue 14 quotes G_j / g.
+  ArmParameters arm;
+  arm.EI = 7.875;
+  arm.rho_a = 0.405;
+  arm.length = 1.0;
+  arm.tip_mass = 0.1;
+  arm.hub_inertia = 0.01;
+  arm.g = 9.81;
+  auto model = BuildArmModel(arm, 3);
+  ASSERT_TRUE(model.ok()) << model.status().ToString();
+  const double paper[] = {0.340, -0.050, 0.017}, beam[] = {0.407, -0.212, 0.123};
+  for (int j = 0; j < 3; ++j) {
+    EXPECT_NEAR(model->gravity_paper[j] / arm.g, paper[j], 1e-3) << j;  // issue: 3 decimals
+    EXPECT_NEAR(model->gravity_distributed[j] / arm.g, beam[j], 1e-3) << j;
+  }
+  EXPECT_EQ(model->modal_gravity, model->gravity_paper);  // the default keeps the paper's
+}
+
+}  // namespace
+}  // namespace rdesign::arm

@@ -388,6 +388,38 @@ TEST(Simulation, SlidingModeLawSettlesTheTipOnTheTargetWithSpillover) {
   EXPECT_EQ(sim.plant_modes, 4);
 }
 
+TEST(Simulation, ThePapersModalGravityInTheControllerCostsTheSlidingModeOnTheRealBeam) {
+  // Same design and plant payload; the plant's modes feel the Euler-Bernoulli gravity
+  // g (rho_a int phi_j + m phi_j(l)) cos(theta) or the paper's M_j B_j (g/l) cos(theta); the
+  // controller's equivalent control uses the paper's. With the beam's own gravity the model
+  // error is a bias that K (sized for the payload box) does not cover: s leaves the boundary
+  // layer for good (s ramps, the switching term saturated), while with the paper's gravity it
+  // ends within a few layers (after the spillover transient).
+  const DesignProblem problem = LabProblem(2, 0.001);
+  const DesignResult design = DesignPoles(problem, RunControl{});
+  ASSERT_TRUE(design.is_success());
+  const arm::ArmUncertainty u = LabPayloadRange(0.099, 0.101);
+  double largest = 0.0;
+  for (auto p : design.poles.All()) largest = std::max(largest, std::abs(p));
+  SimulationOptions options;
+  options.duration = 4.0;
+  options.plant_tip_mass = 0.1008;
+  options.theta_initial = -0.1;
+  options.distributed_gravity = false;
+  const SimulationResult paper = SimulateClosedLoop(LabArm(), u, problem.nominal,
+                                                    design.coefficients, largest, options, {});
+  options.distributed_gravity = true;
+  const SimulationResult beam = SimulateClosedLoop(LabArm(), u, problem.nominal,
+                                                   design.coefficients, largest, options, {});
+  ASSERT_TRUE(paper.is_success() && beam.is_success());
+  std::cout << "max|s| paper " << paper.max_abs_s << " beam " << beam.max_abs_s << ", final s "
+            << paper.s.back() << " / " << beam.s.back() << ", layer " << paper.boundary_layer
+            << "\n";
+  EXPECT_LT(std::abs(paper.s.back()), 10.0 * paper.boundary_layer);
+  EXPECT_GT(std::abs(beam.s.back()), 1e4 * std::abs(paper.s.back()));
+  EXPECT_TRUE(beam.settled);  // the tip still settles: the cost is the lost sliding mode
+}
+
 TEST(IpoptDesign, ConcurrentDesignsAreSerialisedAndAgree) {
   // MUMPS in Debian's Ipopt 3.11 is not thread-safe; DesignPoles takes a process-wide lock.
   const DesignProblem problem = LabProblem(2, 1e-4);

@@ -175,10 +175,15 @@ struct ArmModel {
   Eigen::MatrixXd mass;         // (n+1)x(n+1), coordinates [theta, q_1..q_n]
   Eigen::VectorXd stiffness;    // diag, n+1 (0 for theta)
   Eigen::VectorXd damping;      // diag, n+1 (2 zeta omega_j M_j; 0 for theta)
+  // Gravity on the modes: the potential has the term sum_j G_j q_j cos(theta). The paper's
+  // G_j = M_j B_j g / l and the Euler-Bernoulli beam's G_j = g (rho_a int phi_j + m phi_j(l))
+  // differ (lab arm: 0.340 vs 0.407, -0.050 vs -0.212, 0.017 vs 0.123). `modal_gravity` is
+  // what Accelerations and LinearStateSpace use; BuildArmModel sets it to the paper's.
+  Eigen::VectorXd gravity_paper, gravity_distributed, modal_gravity;
 
   int modes() const { return modal.modes(); }
   // Generalised accelerations [theta'', q''] for torque T at (theta, q, theta', q') with the
-  // trigonometric gravity term of the header comment.
+  // trigonometric gravity term of the header comment (modal part from modal_gravity).
   Eigen::VectorXd Accelerations(double torque, const Eigen::VectorXd& position,
                                 const Eigen::VectorXd& velocity) const;
   // Tip deflection w(l) = sum phi_je q_j.

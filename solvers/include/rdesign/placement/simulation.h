@@ -33,6 +33,10 @@ struct SimulationOptions {
   // Bandwidth of s inside the boundary layer [rad/s]; 0: 2 x the largest designed-pole
   // modulus. Default 0.
   double boundary_layer_bandwidth = 0.0;
+  // Gravity on the plant's modes: true (default) the Euler-Bernoulli beam's own,
+  // g (rho_a int phi_j + m phi_j(l)) cos(theta); false the paper's M_j B_j (g/l) cos(theta).
+  // The controller always uses the paper's (its design model).
+  bool distributed_gravity = true;
   int output_points = 600;      // samples in the returned traces, default 600
   double settling_band = 0.02;  // fraction of |target - initial|, default 2 %
   Status Validate() const;
