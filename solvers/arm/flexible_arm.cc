@@ -503,6 +503,30 @@ StatusOr<ModalRange> ModalRangeFromBox(const ModalData& nominal, const ModalData
   return range;
 }
 
+Eigen::VectorXd NominalShapeModel::b() const { return mass_qq.ldlt().solve(coupling); }
+Eigen::MatrixXd NominalShapeModel::a() const { return mass_qq.ldlt().solve(stiffness); }
+
+StatusOr<NominalShapeModel> BuildNominalShapeModel(const ModalData& nominal,
+                                                   const ArmParameters& nominal_arm,
+                                                   const ArmParameters& actual) {
+  const int r = nominal.modes();
+  if (static_cast<int>(nominal.M.size()) != r) {
+    return InvalidArgument("modal", "the nominal-shape model needs physical modal data (M)");
+  }
+  RDESIGN_RETURN_IF_ERROR(actual.Validate());
+  const double dm = actual.tip_mass - nominal_arm.tip_mass, l = actual.length;
+  NominalShapeModel model;
+  model.phi_e = Eigen::Map<const Eigen::VectorXd>(nominal.phi_e.data(), r);
+  const Eigen::VectorXd M = Eigen::Map<const Eigen::VectorXd>(nominal.M.data(), r);
+  const Eigen::VectorXd B = Eigen::Map<const Eigen::VectorXd>(nominal.B.data(), r);
+  const Eigen::VectorXd A = Eigen::Map<const Eigen::VectorXd>(nominal.A.data(), r);
+  model.mass_qq = Eigen::MatrixXd(M.asDiagonal()) + dm * model.phi_e * model.phi_e.transpose();
+  model.coupling = M.cwiseProduct(B) + dm * l * model.phi_e;
+  model.stiffness = (actual.EI / nominal_arm.EI) * Eigen::MatrixXd(M.cwiseProduct(A).asDiagonal());
+  model.rigid_inertia = actual.hub_inertia + actual.rho_a * l * l * l / 3.0 + actual.tip_mass * l * l;
+  return model;
+}
+
 double ArmModel::TipDeflection(const Eigen::VectorXd& position) const {
   double w = 0.0;
   for (int j = 0; j < modes(); ++j) w += modal.phi_e[j] * position[1 + j];

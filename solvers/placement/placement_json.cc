@@ -90,7 +90,7 @@ void ReadSimulationOptions(const JsonCursor& cursor, bool* enabled, SimulationOp
   cursor.ExpectOnlyKeys({"enabled", "duration", "time_step", "extra_modes", "theta_initial",
                          "theta_target", "plant_tip_mass", "reaching_rate",
                          "boundary_layer_bandwidth", "output_points", "settling_band",
-                         "gravity"});
+                         "gravity", "modal_filter"});
   if (auto c = cursor.OptionalMember("enabled")) *enabled = c->AsBool();
   if (auto c = cursor.OptionalMember("duration")) {
     options->duration = c->AsNumber(NumberRule::Between(1e-3, 1000.0));
@@ -119,6 +119,9 @@ void ReadSimulationOptions(const JsonCursor& cursor, bool* enabled, SimulationOp
   }
   if (auto c = cursor.OptionalMember("output_points")) {
     options->output_points = static_cast<int>(c->AsInteger(10, 100000));
+  }
+  if (auto c = cursor.OptionalMember("modal_filter")) {
+    options->nominal_shape_filter = c->AsEnum({"nominal_shapes", "exact"}) == "nominal_shapes";
   }
   if (auto c = cursor.OptionalMember("gravity")) {
     options->distributed_gravity = c->AsEnum({"distributed", "paper"}) == "distributed";
@@ -486,25 +489,35 @@ StatusOr<json> RunPlacement(const PlacementRequest& request, const RunControl& c
                                               {"worst_abscissa", worst},
                                               {"stable_for_every_local_slope", worst < 0.0}};
   }
-  MonteCarloResult mc;
+  auto monte_carlo_json = [&](const MonteCarloResult& mc) {
+    json block{{"samples", mc.samples},
+               {"stable_fraction", mc.stable_fraction},
+               {"worst_abscissa", mc.worst_abscissa},
+               {"seed", request.monte_carlo.seed}};
+    if (request.physical) {
+      block["worst_tip_mass"] = mc.worst_tip_mass;
+      block["worst_EI"] = mc.worst_EI;
+    }
+    return block;
+  };
   if (request.physical) {
-    RDESIGN_ASSIGN_OR_RETURN(mc, MonteCarloPhysical(request.arm, request.uncertainty, r,
-                                                    coefficients, request.monte_carlo, control));
-  } else {
-    RDESIGN_ASSIGN_OR_RETURN(mc, MonteCarloModal(nominal, request.modal_box, coefficients,
-                                                 request.monte_carlo, control));
-  }
-  verification["monte_carlo"] = json{{"samples", mc.samples},
-                                     {"stable_fraction", mc.stable_fraction},
-                                     {"worst_abscissa", mc.worst_abscissa},
-                                     {"seed", request.monte_carlo.seed}};
-  if (request.physical) {
-    verification["monte_carlo"]["worst_tip_mass"] = mc.worst_tip_mass;
-    verification["monte_carlo"]["worst_EI"] = mc.worst_EI;
+    RDESIGN_ASSIGN_OR_RETURN(const PhysicalMonteCarlo mc,
+                             MonteCarloPhysical(request.arm, request.uncertainty, r, coefficients,
+                                                request.monte_carlo, control));
+    verification["monte_carlo"] = monte_carlo_json(mc.exact);
+    verification["monte_carlo"]["modal_filter"] = "exact modes of each sample (knows the payload)";
+    verification["monte_carlo_nominal_shapes"] = monte_carlo_json(mc.nominal_shapes);
+    verification["monte_carlo_nominal_shapes"]["modal_filter"] =
+        "nominal mode shapes (the real arm in their coordinates)";
     RDESIGN_ASSIGN_OR_RETURN(
         const PayloadRange stable,
         StablePayloadRange(request.arm, r, coefficients, request.payload_search_max, control));
     verification["stable_payload_range"] = PayloadRangeToJson(stable);
+    RDESIGN_ASSIGN_OR_RETURN(
+        const PayloadRange stable_nominal,
+        StablePayloadRange(request.arm, r, coefficients, request.payload_search_max, control,
+                           ModalFilter::kNominalShapes));
+    verification["stable_payload_range_nominal_shapes"] = PayloadRangeToJson(stable_nominal);
     verification["payload_search_max"] = request.payload_search_max;
     RDESIGN_ASSIGN_OR_RETURN(const auto theorem, Theorem2PayloadRange(request.arm, r, poles,
                                                                       request.payload_search_max));
@@ -530,6 +543,11 @@ StatusOr<json> RunPlacement(const PlacementRequest& request, const RunControl& c
     } else {
       verification["theorem2_payload_range"] = nullptr;
     }
+  } else {
+    RDESIGN_ASSIGN_OR_RETURN(const MonteCarloResult mc,
+                             MonteCarloModal(nominal, request.modal_box, coefficients,
+                                             request.monte_carlo, control));
+    verification["monte_carlo"] = monte_carlo_json(mc);
   }
   result["verification"] = verification;
   const Clock::time_point t_simulation = Clock::now();
@@ -563,6 +581,9 @@ StatusOr<json> RunPlacement(const PlacementRequest& request, const RunControl& c
                                   {"plant_gravity", request.simulation.distributed_gravity
                                                         ? "distributed (Euler-Bernoulli beam)"
                                                         : "paper (M_j B_j g / l)"},
+                                  {"modal_filter", request.simulation.nominal_shape_filter
+                                                       ? "nominal mode shapes"
+                                                       : "exact modes of the plant"},
                                   {"plant_tip_mass", sim.plant_tip_mass},
                                   {"theta_initial", request.simulation.theta_initial},
                                   {"theta_target", request.simulation.theta_target},

@@ -124,6 +124,32 @@ SimulationResult SimulateClosedLoop(const arm::ArmParameters& nominal,
   // State X = [theta, q_1..q_n, theta', q_1'..q_n', v1, v2].
   const int dim = 2 * (n + 1) + 2;
   const int i_v1 = 2 * (n + 1), i_v2 = i_v1 + 1;
+  // What the controller measures of the modes: the plant's own first r coordinates (a filter
+  // that knows the payload), or the projection of the deflection on the nominal shapes in the
+  // nominal mass inner product, q0_j = <phi0_j, w>_0 / M0_j (a real modal filter).
+  Eigen::MatrixXd filter = Eigen::MatrixXd::Zero(r, n);
+  for (int j = 0; j < r; ++j) {
+    if (options.nominal_shape_filter) {
+      const arm::ModeShape& pj = nominal_model->shapes[j];
+      for (int k = 0; k < n; ++k) {
+        const arm::ModeShape& pk = plant->shapes[k];
+        const double inner =
+            nominal.rho_a * arm::IntegrateGaussLegendre(
+                                [&](double y) { return pj.Value(y) * pk.Value(y); }, 0.0, l,
+                                4 + 2 * std::max(j, k), 16) +
+            nominal.tip_mass * pj.Value(l) * pk.Value(l);
+        filter(j, k) = inner / nominal_model->modal.M[j];
+      }
+    } else {
+      filter(j, j) = 1.0;
+    }
+  }
+  auto measured = [&](const Eigen::VectorXd& state) {
+    Eigen::VectorXd y = state;
+    y.segment(1, r) = filter * state.segment(1, n);
+    y.segment(n + 2, r) = filter * state.segment(n + 2, n);
+    return y;
+  };
   auto v1_dot = [&](const Eigen::VectorXd& x) {
     double value = c.p0 * x[n + 1] + c.pb0 * (x[0] - target) + c.k * x[i_v2];
     for (int j = 0; j < r; ++j) value += c.p[j] * x[n + 2 + j] + c.pb[j] * x[1 + j];
@@ -149,15 +175,17 @@ SimulationResult SimulateClosedLoop(const arm::ArmParameters& nominal,
   }
   const double bandwidth = options.boundary_layer_bandwidth > 0.0 ? options.boundary_layer_bandwidth
                                                                   : 2.0 * largest_pole_modulus;
-  const double phi = gain(x, v1_dot(x)) / bandwidth;
+  const Eigen::VectorXd y0 = measured(x);
+  const double phi = gain(y0, v1_dot(y0)) / bandwidth;
   result.boundary_layer = phi;
 
   auto torque_of = [&](const Eigen::VectorXd& state, double* s_out) {
-    const double v1d = v1_dot(state);
-    const double s = state[n + 1] + state[i_v1];
-    const double n0 = nominal_reduction.N(state[0], state.data() + 1, state.data() + n + 2);
+    const Eigen::VectorXd y = measured(state);
+    const double v1d = v1_dot(y);
+    const double s = y[n + 1] + y[i_v1];
+    const double n0 = nominal_reduction.N(y[0], y.data() + 1, y.data() + n + 2);
     const double T = -n0 - nominal_reduction.m_eff * v1d -
-                     nominal_reduction.m_eff * gain(state, v1d) * Saturate(s / phi);
+                     nominal_reduction.m_eff * gain(y, v1d) * Saturate(s / phi);
     if (s_out != nullptr) *s_out = s;
     return T;
   };
@@ -174,9 +202,10 @@ SimulationResult SimulateClosedLoop(const arm::ArmParameters& nominal,
     }
     d.head(n + 1) = state.segment(n + 1, n + 1);
     d.segment(n + 1, n + 1) = plant_mass_inverse * force;
-    d[i_v1] = v1_dot(state);
-    double tip_angle = state[0] - target;
-    for (int j = 0; j < r; ++j) tip_angle += design_modal.phi_e[j] * state[1 + j] / l;
+    const Eigen::VectorXd y = measured(state);
+    d[i_v1] = v1_dot(y);
+    double tip_angle = y[0] - target;
+    for (int j = 0; j < r; ++j) tip_angle += design_modal.phi_e[j] * y[1 + j] / l;
     d[i_v2] = tip_angle;
     return d;
   };

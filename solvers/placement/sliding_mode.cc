@@ -291,8 +291,10 @@ StatusOr<SwitchingCoefficients> GenericCoefficients(const arm::ModalData& modal,
   return SwitchingCoefficients::FromVector(solution);
 }
 
-Eigen::MatrixXd SlidingStateMatrix(const arm::ModalData& modal, const SwitchingCoefficients& c) {
-  const int r = modal.modes();
+Eigen::MatrixXd SlidingStateMatrix(const Eigen::VectorXd& b, const Eigen::MatrixXd& a,
+                                   const Eigen::VectorXd& phi_e, double h, double length,
+                                   const SwitchingCoefficients& c) {
+  const int r = static_cast<int>(b.size());
   const int n = 2 * r + 3;
   // Indices: theta 0, theta' 1, q_j 2+j, q_j' 2+r+j, v2 2+2r.
   Eigen::MatrixXd m = Eigen::MatrixXd::Zero(n, n);
@@ -309,14 +311,28 @@ Eigen::MatrixXd SlidingStateMatrix(const arm::ModalData& modal, const SwitchingC
   m.row(1) = theta_dd;
   for (int j = 0; j < r; ++j) {
     m(2 + j, 2 + r + j) = 1.0;
-    Eigen::RowVectorXd q_dd = -modal.B[j] * theta_dd;
-    q_dd[0] -= modal.B[j] * modal.h;
-    q_dd[2 + j] -= modal.A[j];
+    Eigen::RowVectorXd q_dd = -b[j] * theta_dd;
+    q_dd[0] -= b[j] * h;
+    for (int k = 0; k < r; ++k) q_dd[2 + k] -= a(j, k);
     m.row(2 + r + j) = q_dd;
   }
   m(v2, 0) = 1.0;
-  for (int j = 0; j < r; ++j) m(v2, 2 + j) = modal.phi_e[j] / modal.length;
+  for (int j = 0; j < r; ++j) m(v2, 2 + j) = phi_e[j] / length;
   return m;
+}
+
+Eigen::MatrixXd SlidingStateMatrix(const arm::ModalData& modal, const SwitchingCoefficients& c) {
+  const int r = modal.modes();
+  const Eigen::VectorXd a = Eigen::Map<const Eigen::VectorXd>(modal.A.data(), r);
+  return SlidingStateMatrix(Eigen::Map<const Eigen::VectorXd>(modal.B.data(), r),
+                            Eigen::MatrixXd(a.asDiagonal()),
+                            Eigen::Map<const Eigen::VectorXd>(modal.phi_e.data(), r), modal.h,
+                            modal.length, c);
+}
+
+Eigen::MatrixXd SlidingStateMatrix(const arm::NominalShapeModel& model, const arm::ModalData& nominal,
+                                   const SwitchingCoefficients& c) {
+  return SlidingStateMatrix(model.b(), model.a(), model.phi_e, nominal.h, nominal.length, c);
 }
 
 Complex CharacteristicPolynomial(const arm::ModalData& modal, const SwitchingCoefficients& c,

@@ -24,19 +24,26 @@ void Record(double abscissa, double tip_mass, double EI, MonteCarloResult* resul
   ++result->samples;
 }
 
+// NaN (a failed eigen decomposition) counts as unstable.
+double Finite(double abscissa) {
+  return std::isnan(abscissa) ? std::numeric_limits<double>::infinity() : abscissa;
+}
+
 }  // namespace
 
-StatusOr<MonteCarloResult> MonteCarloPhysical(const arm::ArmParameters& nominal,
-                                              const arm::ArmUncertainty& uncertainty, int modes,
-                                              const SwitchingCoefficients& coefficients,
-                                              const MonteCarloOptions& options,
-                                              const RunControl& control) {
+StatusOr<PhysicalMonteCarlo> MonteCarloPhysical(const arm::ArmParameters& nominal,
+                                                const arm::ArmUncertainty& uncertainty, int modes,
+                                                const SwitchingCoefficients& coefficients,
+                                                const MonteCarloOptions& options,
+                                                const RunControl& control) {
   RDESIGN_RETURN_IF_ERROR(options.Validate());
   RDESIGN_RETURN_IF_ERROR(uncertainty.Validate(nominal));
+  RDESIGN_ASSIGN_OR_RETURN(const arm::ModalData nominal_data, arm::ComputeModalData(nominal, modes));
   std::mt19937_64 rng(options.seed);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
-  MonteCarloResult result;
-  int stable = 0;
+  PhysicalMonteCarlo both;
+  MonteCarloResult& result = both.exact;
+  int stable = 0, stable_nominal = 0;
   for (int i = 0; i < options.samples; ++i) {
     if (i % 32 == 0) {
       RDESIGN_RETURN_IF_ERROR(control.Check("Monte Carlo verification"));
@@ -50,13 +57,18 @@ StatusOr<MonteCarloResult> MonteCarloPhysical(const arm::ArmParameters& nominal,
         uncertainty.tip_mass_lo + (uncertainty.tip_mass_hi - uncertainty.tip_mass_lo) * u;
     sample.EI = uncertainty.EI_lo + (uncertainty.EI_hi - uncertainty.EI_lo) * v;
     RDESIGN_ASSIGN_OR_RETURN(const arm::ModalData data, arm::ComputeModalData(sample, modes));
-    const double abscissa = SpectralAbscissa(SlidingStateMatrix(data, coefficients));
-    Record(std::isnan(abscissa) ? std::numeric_limits<double>::infinity() : abscissa,
-           sample.tip_mass, sample.EI, &result, &stable);
+    Record(Finite(SpectralAbscissa(SlidingStateMatrix(data, coefficients))), sample.tip_mass,
+           sample.EI, &result, &stable);
+    RDESIGN_ASSIGN_OR_RETURN(const arm::NominalShapeModel seen,
+                             arm::BuildNominalShapeModel(nominal_data, nominal, sample));
+    Record(Finite(SpectralAbscissa(SlidingStateMatrix(seen, nominal_data, coefficients))),
+           sample.tip_mass, sample.EI, &both.nominal_shapes, &stable_nominal);
   }
   control.Report(1.0, "monte_carlo");
   result.stable_fraction = static_cast<double>(stable) / result.samples;
-  return result;
+  both.nominal_shapes.stable_fraction =
+      static_cast<double>(stable_nominal) / both.nominal_shapes.samples;
+  return both;
 }
 
 StatusOr<MonteCarloResult> MonteCarloModal(const arm::ModalData& nominal,
@@ -92,9 +104,16 @@ StatusOr<MonteCarloResult> MonteCarloModal(const arm::ModalData& nominal,
 }
 
 StatusOr<double> AbscissaAtPayload(const arm::ArmParameters& nominal, double tip_mass, int modes,
-                                   const SwitchingCoefficients& coefficients) {
+                                   const SwitchingCoefficients& coefficients, ModalFilter filter) {
   arm::ArmParameters sample = nominal;
   sample.tip_mass = tip_mass;
+  if (filter == ModalFilter::kNominalShapes) {
+    RDESIGN_ASSIGN_OR_RETURN(const arm::ModalData nominal_data,
+                             arm::ComputeModalData(nominal, modes));
+    RDESIGN_ASSIGN_OR_RETURN(const arm::NominalShapeModel seen,
+                             arm::BuildNominalShapeModel(nominal_data, nominal, sample));
+    return SpectralAbscissa(SlidingStateMatrix(seen, nominal_data, coefficients));
+  }
   RDESIGN_ASSIGN_OR_RETURN(const arm::ModalData data, arm::ComputeModalData(sample, modes));
   return SpectralAbscissa(SlidingStateMatrix(data, coefficients));
 }
@@ -127,11 +146,12 @@ StatusOr<std::pair<double, bool>> Extend(double from, double to, int steps, Pred
 
 StatusOr<PayloadRange> StablePayloadRange(const arm::ArmParameters& nominal, int modes,
                                           const SwitchingCoefficients& coefficients,
-                                          double search_max, const RunControl& control) {
+                                          double search_max, const RunControl& control,
+                                          ModalFilter filter) {
   auto stable = [&](double m) -> StatusOr<bool> {
     RDESIGN_RETURN_IF_ERROR(control.Check("payload range search"));
     RDESIGN_ASSIGN_OR_RETURN(const double abscissa,
-                             AbscissaAtPayload(nominal, m, modes, coefficients));
+                             AbscissaAtPayload(nominal, m, modes, coefficients, filter));
     return abscissa < 0.0;
   };
   RDESIGN_ASSIGN_OR_RETURN(const bool nominal_stable, stable(nominal.tip_mass));

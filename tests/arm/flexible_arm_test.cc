@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Dense>
 #include <cmath>
 #include <random>
 
@@ -262,6 +263,82 @@ TEST(ArmModel, ModalGravityOfTheBeamDiffersFromThePapersAsTheIssueMeasured) {
     EXPECT_NEAR(model->gravity_distributed[j] / arm.g, beam[j], 1e-3) << j;
   }
   EXPECT_EQ(model->modal_gravity, model->gravity_paper);  // the default keeps the paper's
+}
+
+}  // namespace
+}  // namespace rdesign::arm
+
+namespace rdesign::arm {
+namespace {
+
+ArmParameters LabArmForFilter() {
+  ArmParameters arm;
+  arm.EI = 7.875;
+  arm.rho_a = 0.405;
+  arm.length = 1.0;
+  arm.tip_mass = 0.1;
+  arm.hub_inertia = 0.01;
+  arm.g = 9.81;
+  return arm;
+}
+
+TEST(NominalShapeModel, MatricesEqualDirectQuadratureWithTheNominalShapes) {
+  // The closed forms rest on the nominal shapes' orthogonality; integrate instead.
+  const ArmParameters nominal = LabArmForFilter();
+  ArmParameters actual = nominal;
+  actual.tip_mass = 0.35;
+  actual.EI = 8.2;
+  const int r = 3;
+  auto model = BuildArmModel(nominal, r);
+  auto data = ComputeModalData(nominal, r);
+  ASSERT_TRUE(model.ok() && data.ok());
+  auto seen = BuildNominalShapeModel(*data, nominal, actual);
+  ASSERT_TRUE(seen.ok()) << seen.status().ToString();
+  const double l = nominal.length, m = actual.tip_mass;
+  for (int j = 0; j < r; ++j) {
+    const ModeShape& pj = model->shapes[j];
+    const double coupling =
+        nominal.rho_a * IntegrateGaussLegendre([&](double x) { return x * pj.Value(x); }, 0, l,
+                                               12, 16) +
+        m * l * pj.Value(l);
+    EXPECT_NEAR(seen->coupling[j], coupling, 1e-9 * std::abs(coupling)) << j;
+    for (int k = 0; k < r; ++k) {
+      const ModeShape& pk = model->shapes[k];
+      const double mass =
+          nominal.rho_a * IntegrateGaussLegendre(
+                              [&](double x) { return pj.Value(x) * pk.Value(x); }, 0, l, 12, 16) +
+          m * pj.Value(l) * pk.Value(l);
+      const double stiffness =
+          actual.EI * IntegrateGaussLegendre(
+                          [&](double x) { return pj.Derivative(2, x) * pk.Derivative(2, x); }, 0,
+                          l, 12, 16);
+      const double scale_m = std::sqrt(seen->mass_qq(j, j) * seen->mass_qq(k, k));
+      const double scale_k = std::sqrt(seen->stiffness(j, j) * seen->stiffness(k, k));
+      EXPECT_NEAR(seen->mass_qq(j, k), mass, 1e-9 * scale_m) << j << k;
+      EXPECT_NEAR(seen->stiffness(j, k), stiffness, 1e-8 * scale_k) << j << k;
+    }
+  }
+}
+
+TEST(NominalShapeModel, RitzFrequenciesBoundTheExactOnesFromAbove) {
+  // Rayleigh-Ritz with r nominal shapes: the k-th eigenvalue of (K, M) is >= the exact A_k of
+  // the actual arm (frequency equation), and close for the low modes.
+  const ArmParameters nominal = LabArmForFilter();
+  auto data = ComputeModalData(nominal, 4);
+  ASSERT_TRUE(data.ok());
+  for (double payload : {0.0, 0.05, 0.3, 1.0}) {
+    ArmParameters actual = nominal;
+    actual.tip_mass = payload;
+    auto seen = BuildNominalShapeModel(*data, nominal, actual);
+    auto exact = ComputeModalData(actual, 4);
+    ASSERT_TRUE(seen.ok() && exact.ok());
+    Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> ritz(seen->stiffness,
+                                                                   seen->mass_qq);
+    for (int k = 0; k < 4; ++k) {
+      EXPECT_GE(ritz.eigenvalues()[k], exact->A[k] * (1.0 - 1e-10)) << payload << " " << k;
+    }
+    EXPECT_LT(ritz.eigenvalues()[0], exact->A[0] * 1.05) << payload;
+  }
 }
 
 }  // namespace

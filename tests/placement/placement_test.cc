@@ -345,8 +345,9 @@ TEST(Verification, MonteCarloOnTheDesignedPolesIsStable) {
   const arm::ArmUncertainty u = LabPayloadRange(0.099, 0.101);
   MonteCarloOptions options;
   options.samples = 100;
-  auto mc = MonteCarloPhysical(LabArm(), u, 2, result.coefficients, options, RunControl{});
-  ASSERT_TRUE(mc.ok());
+  auto both = MonteCarloPhysical(LabArm(), u, 2, result.coefficients, options, RunControl{});
+  ASSERT_TRUE(both.ok());
+  const MonteCarloResult* mc = &both->exact;
   EXPECT_EQ(mc->stable_fraction, 1.0);
   EXPECT_LT(mc->worst_abscissa, 0.0);
   // A payload far outside every range: the search finds where stability ends, and there the
@@ -360,6 +361,25 @@ TEST(Verification, MonteCarloOnTheDesignedPolesIsStable) {
     EXPECT_LT(*AbscissaAtPayload(LabArm(), range->hi * 0.999, 2, result.coefficients), 0.0);
     EXPECT_GE(*AbscissaAtPayload(LabArm(), range->hi * 1.001 + 1e-9, 2, result.coefficients), 0.0);
   }
+  // The real (nominal-shape) modal filter: same abscissa at the nominal payload, and its own
+  // stable range ends where its abscissa changes sign.
+  EXPECT_NEAR(*AbscissaAtPayload(LabArm(), 0.1, 2, result.coefficients, ModalFilter::kExact),
+              *AbscissaAtPayload(LabArm(), 0.1, 2, result.coefficients,
+                                 ModalFilter::kNominalShapes),
+              1e-8);
+  auto seen = StablePayloadRange(LabArm(), 2, result.coefficients, 5.0, RunControl{},
+                                 ModalFilter::kNominalShapes);
+  ASSERT_TRUE(seen.ok());
+  std::cout << "stable payload, nominal-shape filter [" << seen->lo << ", " << seen->hi << "]\n";
+  ASSERT_FALSE(seen->capped_hi);
+  EXPECT_LT(*AbscissaAtPayload(LabArm(), seen->hi * 0.999, 2, result.coefficients,
+                               ModalFilter::kNominalShapes),
+            0.0);
+  EXPECT_GE(*AbscissaAtPayload(LabArm(), seen->hi * 1.001, 2, result.coefficients,
+                               ModalFilter::kNominalShapes),
+            0.0);
+  EXPECT_EQ(both->nominal_shapes.samples, 100);
+  EXPECT_EQ(both->nominal_shapes.stable_fraction, 1.0);
   auto t2 = Theorem2PayloadRange(LabArm(), 2, result.poles, 5.0);
   ASSERT_TRUE(t2.ok());
   if (t2->has_value()) std::cout << "theorem2 payload [" << (*t2)->lo << ", " << (*t2)->hi << "]\n";
@@ -418,6 +438,39 @@ TEST(Simulation, ThePapersModalGravityInTheControllerCostsTheSlidingModeOnTheRea
   EXPECT_LT(std::abs(paper.s.back()), 10.0 * paper.boundary_layer);
   EXPECT_GT(std::abs(beam.s.back()), 1e4 * std::abs(paper.s.back()));
   EXPECT_TRUE(beam.settled);  // the tip still settles: the cost is the lost sliding mode
+}
+
+TEST(Simulation, NominalShapeFilterMeasuresTheExactModesAtTheNominalPayload) {
+  // At the nominal payload the plant's first r shapes are the nominal ones, so the projection
+  // is the identity (to quadrature accuracy) and both filters give the same closed loop.
+  const DesignProblem problem = LabProblem(2, 0.001);
+  const DesignResult design = DesignPoles(problem, RunControl{});
+  ASSERT_TRUE(design.is_success());
+  const arm::ArmUncertainty u = LabPayloadRange(0.099, 0.101);
+  SimulationOptions options;
+  options.duration = 1.0;
+  options.theta_initial = -0.1;
+  options.plant_tip_mass = 0.1;
+  options.nominal_shape_filter = true;
+  const SimulationResult real = SimulateClosedLoop(LabArm(), u, problem.nominal,
+                                                   design.coefficients, 200.0, options, {});
+  options.nominal_shape_filter = false;
+  const SimulationResult ideal = SimulateClosedLoop(LabArm(), u, problem.nominal,
+                                                    design.coefficients, 200.0, options, {});
+  ASSERT_TRUE(real.is_success() && ideal.is_success());
+  ASSERT_EQ(real.theta.size(), ideal.theta.size());
+  for (size_t i = 0; i < real.theta.size(); ++i) EXPECT_NEAR(real.theta[i], ideal.theta[i], 1e-8);
+  // A heavier payload: the filters see different coordinates, and the loops differ.
+  options.plant_tip_mass = 0.3;
+  const SimulationResult heavy_ideal = SimulateClosedLoop(LabArm(), u, problem.nominal,
+                                                          design.coefficients, 200.0, options, {});
+  options.nominal_shape_filter = true;
+  const SimulationResult heavy_real = SimulateClosedLoop(LabArm(), u, problem.nominal,
+                                                         design.coefficients, 200.0, options, {});
+  ASSERT_TRUE(heavy_real.is_success() && heavy_ideal.is_success());
+  EXPECT_GT(std::abs(heavy_real.theta.back() - heavy_ideal.theta.back()) +
+                std::abs(heavy_real.s.back() - heavy_ideal.s.back()),
+            1e-6);
 }
 
 TEST(IpoptDesign, ConcurrentDesignsAreSerialisedAndAgree) {

@@ -123,6 +123,29 @@ StatusOr<ModalData> ComputeModalData(const ArmParameters& arm, int modes,
 //   int phi_j = (phi_j'''(l) - phi_j'''(0)) / beta_j^4.
 StatusOr<ModalData> ComputeModalDataClosedForm(const ArmParameters& arm, int modes);
 
+// The arm with payload and stiffness of `actual` written in the coordinates of the nominal
+// arm's first r mode shapes phi0_j, w(x) = sum_j phi0_j(x) q_j: what a modal filter built on
+// the nominal shapes measures (a Rayleigh-Ritz model with those shapes). The nominal shapes are
+// orthogonal in the nominal mass and stiffness inner products, so
+//   mass_qq   = diag(M0) + (m - m0) phi0(l) phi0(l)^T     (rho_a int phi0 phi0^T + m phi0 phi0^T)
+//   coupling  = M0 B0 + (m - m0) l phi0(l)                  (rho_a int x phi0 + m l phi0(l))
+//   stiffness = (EI / EI0) diag(M0 A0)                      (EI int phi0'' phi0''^T)
+// `nominal` must be ComputeModalData(nominal_arm, r) (M filled in).
+struct NominalShapeModel {
+  Eigen::MatrixXd mass_qq;    // r x r
+  Eigen::VectorXd coupling;   // r: the (theta, q) block of the mass matrix
+  Eigen::MatrixXd stiffness;  // r x r
+  Eigen::VectorXd phi_e;      // phi0_j(l)
+  double rigid_inertia = 0.0;  // I_hub + rho_a l^3 / 3 + m l^2
+  // The modal form of the q equations, q'' = -b (theta'' + h theta) - a q:
+  // b = mass_qq^-1 coupling, a = mass_qq^-1 stiffness (B_j and diag A_j for exact modes).
+  Eigen::VectorXd b() const;
+  Eigen::MatrixXd a() const;
+};
+StatusOr<NominalShapeModel> BuildNominalShapeModel(const ModalData& nominal,
+                                                   const ArmParameters& nominal_arm,
+                                                   const ArmParameters& actual);
+
 // Composite Gauss-Legendre integral of f over [a, b].
 double IntegrateGaussLegendre(const std::function<double(double)>& f, double a, double b,
                               int panels, int points);

@@ -7,8 +7,9 @@
 //            + reaching_rate, over the corners of the payload/EI box (the parameter bounds);
 //   Phi    = K(x0) / boundary_layer_bandwidth: the layer is thicker when the bounds are wider.
 //
-// The controller measures theta, theta' and the first r modal coordinates of the plant (as a
-// modal filter would); the plant's extra modes are not measured (spillover).
+// The controller measures theta, theta' and r modal coordinates: by default the deflection
+// projected on the nominal mode shapes (the extra modes leak into them: spillover), or the
+// plant's own first r coordinates (SimulationOptions::nominal_shape_filter).
 #pragma once
 
 #include <limits>
@@ -37,6 +38,10 @@ struct SimulationOptions {
   // g (rho_a int phi_j + m phi_j(l)) cos(theta); false the paper's M_j B_j (g/l) cos(theta).
   // The controller always uses the paper's (its design model).
   bool distributed_gravity = true;
+  // The controller's modal coordinates: true (default) the deflection projected on the nominal
+  // payload's mode shapes (a real modal filter); false the plant's own first r modal
+  // coordinates (a filter that knows the payload, as the paper assumes).
+  bool nominal_shape_filter = true;
   int output_points = 600;      // samples in the returned traces, default 600
   double settling_band = 0.02;  // fraction of |target - initial|, default 2 %
   Status Validate() const;

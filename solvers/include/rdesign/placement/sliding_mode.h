@@ -72,6 +72,15 @@ StatusOr<SwitchingCoefficients> GenericCoefficients(const arm::ModalData& modal,
 
 // The sliding-motion state matrix for modal data `modal` and coefficients `c`.
 Eigen::MatrixXd SlidingStateMatrix(const arm::ModalData& modal, const SwitchingCoefficients& c);
+// The same with the q equations q'' = -b (theta'' + h theta) - a q (a full r x r matrix), the
+// tip estimate v2' = theta + phi_e.q / length.
+Eigen::MatrixXd SlidingStateMatrix(const Eigen::VectorXd& b, const Eigen::MatrixXd& a,
+                                   const Eigen::VectorXd& phi_e, double h, double length,
+                                   const SwitchingCoefficients& c);
+// The real arm as a controller with a nominal-shape modal filter sees it (b, a of `model`,
+// the nominal tip values, h and length of `nominal`).
+Eigen::MatrixXd SlidingStateMatrix(const arm::NominalShapeModel& model,
+                                   const arm::ModalData& nominal, const SwitchingCoefficients& c);
 // G(lambda) of eq. (3.2) for modal data `modal` (nominal or perturbed) and coefficients `c`.
 Complex CharacteristicPolynomial(const arm::ModalData& modal, const SwitchingCoefficients& c,
                                  Complex lambda);

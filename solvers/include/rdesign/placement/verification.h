@@ -20,6 +20,11 @@ struct MonteCarloOptions {
   Status Validate() const;
 };
 
+// What the controller's modal coordinates are. kExact: the modes of the actual arm (a modal
+// filter that knows the payload, as the paper's analysis assumes); kNominalShapes: the
+// projection on the nominal arm's shapes (a real filter), arm::NominalShapeModel.
+enum class ModalFilter { kExact, kNominalShapes };
+
 struct MonteCarloResult {
   int samples = 0;
   double stable_fraction = 0.0;
@@ -29,12 +34,16 @@ struct MonteCarloResult {
 };
 
 // Physical arm: payload uniform in [tip_mass_lo, tip_mass_hi], EI uniform in [EI_lo, EI_hi];
-// modal data of `modes` modes rebuilt per sample. Polls control.Check and reports progress.
-StatusOr<MonteCarloResult> MonteCarloPhysical(const arm::ArmParameters& nominal,
-                                              const arm::ArmUncertainty& uncertainty, int modes,
-                                              const SwitchingCoefficients& coefficients,
-                                              const MonteCarloOptions& options,
-                                              const RunControl& control);
+// per sample the sliding motion with exact modal data (`exact`) and in the nominal shapes'
+// coordinates (`nominal_shapes`), on the same samples. Polls control.Check, reports progress.
+struct PhysicalMonteCarlo {
+  MonteCarloResult exact, nominal_shapes;
+};
+StatusOr<PhysicalMonteCarlo> MonteCarloPhysical(const arm::ArmParameters& nominal,
+                                                const arm::ArmUncertainty& uncertainty, int modes,
+                                                const SwitchingCoefficients& coefficients,
+                                                const MonteCarloOptions& options,
+                                                const RunControl& control);
 
 // Modal data given directly: every A_j, B_j, phi_je uniform in its box.
 StatusOr<MonteCarloResult> MonteCarloModal(const arm::ModalData& nominal,
@@ -45,7 +54,8 @@ StatusOr<MonteCarloResult> MonteCarloModal(const arm::ModalData& nominal,
 
 // Spectral abscissa of the sliding motion for the arm with payload `tip_mass` (EI nominal).
 StatusOr<double> AbscissaAtPayload(const arm::ArmParameters& nominal, double tip_mass, int modes,
-                                   const SwitchingCoefficients& coefficients);
+                                   const SwitchingCoefficients& coefficients,
+                                   ModalFilter filter = ModalFilter::kExact);
 
 // The largest payload interval around the nominal payload on which the sliding motion stays
 // stable (EI nominal), searched on [0, search_max] by a scan and bisection of the abscissa's
@@ -56,7 +66,8 @@ struct PayloadRange {
 };
 StatusOr<PayloadRange> StablePayloadRange(const arm::ArmParameters& nominal, int modes,
                                           const SwitchingCoefficients& coefficients,
-                                          double search_max, const RunControl& control);
+                                          double search_max, const RunControl& control,
+                                          ModalFilter filter = ModalFilter::kExact);
 
 // The largest payload interval around nominal for which Theorem 2 iv-vi (and 4.4) hold with
 // the designed sigma (EI nominal); the sign assumption 2.5 is reported separately and not
