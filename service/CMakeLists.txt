@@ -19,7 +19,7 @@ target_link_libraries(rdesign_result_cache PUBLIC rdesign::core nlohmann_json::n
   PRIVATE rdesign::io spdlog::spdlog)
 
 # The service itself, as a library so that a test build can add test-only kinds.
-add_library(rdesign_service STATIC design_service.cc service_main.cc)
+add_library(rdesign_service STATIC design_service.cc service_main.cc solve_helpers.cc)
 add_library(rdesign::service ALIAS rdesign_service)
 target_include_directories(rdesign_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(rdesign_service PUBLIC rdesign::dds rdesign::designs rdesign::result_cache

@@ -42,8 +42,8 @@ struct ServiceOptions {
   // Announced on the status topic and matched by requests' header.target_instance.
   // Default (empty): "<hostname>-<pid>".
   std::string instance_id;
-  // Worker threads; default 2. Placement's Ipopt solves are serialised by the engine (MUMPS),
-  // other work runs in parallel.
+  // Worker threads; default 2. Kinds named by --helper-kinds (default placement, whose Ipopt
+  // allows one solve per process) run in that many helper processes (solve_helpers.h).
   int workers = 2;
   // Admitted but not started requests; one more is answered RESOURCE_EXHAUSTED. Default 64.
   int queue_capacity = 64;

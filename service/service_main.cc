@@ -6,15 +6,38 @@
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <csignal>
+#include <filesystem>
 #include <iostream>
 #include <string>
 
 #include "design_service.h"
+#include "solve_helpers.h"
 
 namespace rdesign::service {
 
+namespace {
+
+// `rdesignd --solve-helper KIND [--data-dir DIR]`: one helper process (solve_helpers.h).
+int RunAsSolveHelper(int argc, char** argv, const std::vector<io::DesignKind>& kinds) {
+  const std::string name = argc > 2 ? argv[2] : "";
+  for (const io::DesignKind& kind : kinds) {
+    if (kind.name != name) continue;
+    const bool has_dir = argc > 4 && std::string(argv[3]) == "--data-dir";
+    return SolveHelperMain(io::WithDataFileAccess(
+        kind, has_dir ? DataFileAccess::InsideDirectory(argv[4]) : DataFileAccess::Refuse()));
+  }
+  std::cerr << "rdesignd --solve-helper: unknown kind '" << name << "'\n";
+  return 2;
+}
+
+}  // namespace
+
 int ServiceMain(int argc, char** argv, std::vector<io::DesignKind> kinds) {
+  if (argc > 1 && std::string(argv[1]) == "--solve-helper") {
+    return RunAsSolveHelper(argc, argv, kinds);
+  }
   ServiceOptions options;
   options.dds = dds::DdsOptions::FromEnvironment();
   std::string log_level = "info";
@@ -90,6 +113,12 @@ int ServiceMain(int argc, char** argv, std::vector<io::DesignKind> kinds) {
                  "directory whose files requests may name as data ({\"file\": PATH}, read only "
                  "if it resolves inside it); default: none, such requests are refused")
       ->check(CLI::ExistingDirectory);
+  std::vector<std::string> helper_kinds = {"placement"};
+  app.add_option("--helper-kinds", helper_kinds,
+                 "kinds solved in helper processes, one per worker (Ipopt's sequential MUMPS "
+                 "allows one solve per process); 'none': all in worker threads")
+      ->delimiter(',')
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   if (removed_flag->count() > 0) {
     const Status removed = InvalidArgument(
@@ -124,6 +153,34 @@ int ServiceMain(int argc, char** argv, std::vector<io::DesignKind> kinds) {
   for (auto& kind : kinds) kind = io::WithDataFileAccess(std::move(kind), data_files);
   spdlog::info("event=data_files {}",
                data_dir.empty() ? std::string("refused") : "inside=" + data_dir);
+  // Helper processes for the kinds that need one solve per process (solve_helpers.h); they
+  // are started before the DDS participant and outlive the service's workers.
+  std::vector<std::shared_ptr<SolveHelperPool>> pools;
+  if (!(helper_kinds.size() == 1 && helper_kinds[0] == "none")) signal(SIGPIPE, SIG_IGN);
+  for (const std::string& name : helper_kinds) {
+    if (name == "none") continue;
+    auto kind = std::find_if(kinds.begin(), kinds.end(),
+                             [&](const io::DesignKind& k) { return k.name == name; });
+    if (kind == kinds.end()) {
+      std::cerr << "rdesignd: --helper-kinds: unknown kind '" << name << "'\n";
+      return 1 + static_cast<int>(StatusCode::kInvalidArgument);
+    }
+    SolveHelperOptions helper_options;
+    helper_options.executable = std::filesystem::read_symlink("/proc/self/exe").string();
+    helper_options.kind = name;
+    helper_options.helpers = std::max(1, options.workers);
+    helper_options.data_dir = data_dir;
+    auto pool = SolveHelperPool::Start(helper_options);
+    if (!pool.ok()) {
+      spdlog::error("event=start_failed {}", pool.status().ToString());
+      return 1 + static_cast<int>(pool.status().code());
+    }
+    std::shared_ptr<SolveHelperPool> shared = std::move(*pool);
+    pools.push_back(shared);
+    kind->run = [shared](const nlohmann::json& request, const RunControl& control) {
+      return shared->Run(request, control);
+    };
+  }
   DesignService service(options, kinds);
   if (Status status = service.Start(); !status.ok()) {
     spdlog::error("event=start_failed {}", status.ToString());

@@ -31,6 +31,10 @@ rdesign_add_test(restart_journal_test restart_journal_test.cc
   LIBS rdesign_service_testing rdesign::service_client LABELS service TIMEOUT 120)
 add_dependencies(restart_journal_test rdesignd-test)
 
+# Placement solves in helper processes (service/solve_helpers.h): results, a killed helper, cancel.
+rdesign_add_test(solve_helper_test solve_helper_test.cc LIBS rdesign::service LABELS service TIMEOUT 300)
+add_dependencies(solve_helper_test rdesignd)
+
 # rdesignd reads no data file a request names unless started with --data-dir (docs/security.md).
 rdesign_add_test(data_files_test data_files_test.cc
   LIBS rdesign_service_testing rdesign::service_client LABELS service TIMEOUT 300)
