@@ -191,11 +191,33 @@ namespace internal {
 namespace {
 // A constant of the scalar type T (double, Jet or nested Jet).
 template <typename T>
+struct ConstantOf {
+  static T Make(double v) { return T(v); }
+};
+template <typename S, int N>
+struct ConstantOf<ceres::Jet<S, N>> {
+  static ceres::Jet<S, N> Make(double v) { return ceres::Jet<S, N>(ConstantOf<S>::Make(v)); }
+};
+template <typename T>
 T Const(double v) {
-  if constexpr (std::is_same_v<T, Jet2>) {
-    return Jet2(Jet(v));
-  } else {
-    return T(v);
+  return ConstantOf<T>::Make(v);
+}
+
+// Calls f(std::integral_constant<int, N>) with N = n, the variable count 2r + 4 (r = 1..10):
+// Jets sized to the problem, so small designs do not pay for 24 x 24 second derivatives.
+template <typename F>
+void WithJetSize(int n, F&& f) {
+  switch (n) {
+    case 6: return f(std::integral_constant<int, 6>());
+    case 8: return f(std::integral_constant<int, 8>());
+    case 10: return f(std::integral_constant<int, 10>());
+    case 12: return f(std::integral_constant<int, 12>());
+    case 14: return f(std::integral_constant<int, 14>());
+    case 16: return f(std::integral_constant<int, 16>());
+    case 18: return f(std::integral_constant<int, 18>());
+    case 20: return f(std::integral_constant<int, 20>());
+    case 22: return f(std::integral_constant<int, 22>());
+    default: return f(std::integral_constant<int, kMaxVariables>());
   }
 }
 }  // namespace
@@ -451,38 +473,50 @@ bool PoleDesignTnlp::get_starting_point(Ipopt::Index n, bool init_x, Ipopt::Numb
 }
 
 void PoleDesignTnlp::EvaluateJets(const double* x) {
-  const int n = nlp_.layout().variables();
+  const int n = nlp_.layout().variables(), m = nlp_.constraints();
   if (!cached_x_.empty() && std::equal(cached_x_.begin(), cached_x_.end(), x)) return;
-  std::vector<Jet> xj(n);
-  for (int i = 0; i < n; ++i) xj[i] = Jet(x[i], i);
-  cached_g_.assign(nlp_.constraints(), Jet(0.0));
-  nlp_.Evaluate(xj.data(), &cached_f_, cached_g_.data());
+  WithJetSize(n, [&](auto size) {
+    constexpr int N = decltype(size)::value;
+    using J = ceres::Jet<double, N>;
+    std::vector<J> xj(n), g(m, J(0.0));
+    for (int i = 0; i < n; ++i) xj[i] = J(x[i], i);
+    J f;
+    nlp_.Evaluate(xj.data(), &f, g.data());
+    cached_f_ = f.a;
+    cached_gradient_.assign(f.v.data(), f.v.data() + n);
+    cached_g_.resize(m);
+    cached_jacobian_.resize(static_cast<size_t>(m) * n);
+    for (int c = 0; c < m; ++c) {
+      cached_g_[c] = g[c].a;
+      std::copy(g[c].v.data(), g[c].v.data() + n, cached_jacobian_.begin() + c * n);
+    }
+  });
   cached_x_.assign(x, x + n);
-  bool feasible = std::isfinite(cached_f_.a);
-  for (const Jet& g : cached_g_) feasible = feasible && g.a >= -1e-8;
-  if (feasible && cached_f_.a < best_f_) {
-    best_f_ = cached_f_.a;
+  bool feasible = std::isfinite(cached_f_);
+  for (double g : cached_g_) feasible = feasible && g >= -1e-8;
+  if (feasible && cached_f_ < best_f_) {
+    best_f_ = cached_f_;
     best_x_ = cached_x_;
   }
 }
 
 bool PoleDesignTnlp::eval_f(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Number& obj_value) {
   EvaluateJets(x);
-  obj_value = cached_f_.a;
+  obj_value = cached_f_;
   return std::isfinite(obj_value);
 }
 
 bool PoleDesignTnlp::eval_grad_f(Ipopt::Index n, const Ipopt::Number* x, bool,
                                  Ipopt::Number* grad_f) {
   EvaluateJets(x);
-  for (int i = 0; i < n; ++i) grad_f[i] = cached_f_.v[i];
+  std::copy(cached_gradient_.begin(), cached_gradient_.begin() + n, grad_f);
   return true;
 }
 
 bool PoleDesignTnlp::eval_g(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Index m,
                             Ipopt::Number* g) {
   EvaluateJets(x);
-  for (int i = 0; i < m; ++i) g[i] = cached_g_[i].a;
+  std::copy(cached_g_.begin(), cached_g_.begin() + m, g);
   return true;
 }
 
@@ -501,10 +535,8 @@ bool PoleDesignTnlp::eval_jac_g(Ipopt::Index n, const Ipopt::Number* x, bool, Ip
     return true;
   }
   EvaluateJets(x);
-  int k = 0;
-  for (int i = 0; i < m; ++i) {
-    for (int j = 0; j < n; ++j) values[k++] = cached_g_[i].v[j];
-  }
+  std::copy(cached_jacobian_.begin(), cached_jacobian_.begin() + static_cast<size_t>(m) * n,
+            values);
   return true;
 }
 
@@ -522,22 +554,26 @@ bool PoleDesignTnlp::eval_h(Ipopt::Index n, const Ipopt::Number* x, bool, Ipopt:
     }
     return true;
   }
-  std::vector<Jet2> xj(n);
-  for (int i = 0; i < n; ++i) {
-    xj[i] = Jet2(Jet(x[i], i));
-    xj[i].v[i] = Jet(1.0);
-  }
-  hessian_g_.assign(m, Jet2(Jet(0.0)));
-  Jet2 f;
-  nlp_.Evaluate(xj.data(), &f, hessian_g_.data());
-  int k = 0;
-  for (int i = 0; i < n; ++i) {
-    for (int j = 0; j <= i; ++j) {
-      double h = obj_factor * f.v[i].v[j];
-      for (int c = 0; c < m; ++c) h += lambda[c] * hessian_g_[c].v[i].v[j];
-      values[k++] = h;
+  WithJetSize(n, [&](auto size) {
+    constexpr int N = decltype(size)::value;
+    using J = ceres::Jet<double, N>;
+    using J2 = ceres::Jet<J, N>;  // nested: second derivatives
+    std::vector<J2> xj(n), g(m, J2(J(0.0)));
+    for (int i = 0; i < n; ++i) {
+      xj[i] = J2(J(x[i], i));
+      xj[i].v[i] = J(1.0);
     }
-  }
+    J2 f;
+    nlp_.Evaluate(xj.data(), &f, g.data());
+    int k = 0;
+    for (int i = 0; i < n; ++i) {
+      for (int j = 0; j <= i; ++j) {
+        double h = obj_factor * f.v[i].v[j];
+        for (int c = 0; c < m; ++c) h += lambda[c] * g[c].v[i].v[j];
+        values[k++] = h;
+      }
+    }
+  });
   return std::isfinite(values[0]);
 }
 

@@ -16,9 +16,8 @@ namespace rdesign::placement::internal {
 
 constexpr int kMaxModes = 10;
 constexpr int kMaxVariables = 2 * (kMaxModes + 1) + 2;
-using Jet = ceres::Jet<double, kMaxVariables>;
-// Nested Jets: the second derivatives of the Lagrangian (exact Hessian).
-using Jet2 = ceres::Jet<Jet, kMaxVariables>;
+// Jets are sized to the problem (2r + 4 variables, design.cc); first derivatives give the
+// gradient and Jacobian, nested Jets the exact Hessian of the Lagrangian.
 
 // Variables (all divided by `scale`): per pair n, complex: (a, b) with poles -a +- j b; real:
 // (c1, c2) with poles -c1, -c2; then the real pole's c, then sigma.
@@ -30,7 +29,7 @@ struct PoleLayout {
   int sigma_index() const { return 2 * pairs() + 1; }
 };
 
-// The NLP: f(x) and g(x) >= 0, templated for double and Jet.
+// The NLP: f(x) and g(x) >= 0, templated for double, Jet and nested Jet.
 class PoleDesignNlp {
  public:
   PoleDesignNlp(const DesignProblem& problem, PoleLayout layout, double max_modulus,
@@ -65,7 +64,7 @@ class PoleDesignNlp {
   double anchor_weight_ = 0.0;
 };
 
-// Ipopt adapter: dense Jacobian from Jets, limited-memory Hessian.
+// Ipopt adapter: dense Jacobian from Jets, exact dense Hessian from nested Jets.
 class PoleDesignTnlp : public Ipopt::TNLP {
  public:
   PoleDesignTnlp(const PoleDesignNlp& nlp, std::vector<double> start, const RunControl& control,
@@ -119,12 +118,12 @@ class PoleDesignTnlp : public Ipopt::TNLP {
   std::vector<double> solution_;
   int iterations_ = 0;
   Status interrupted_;
-  // Cache of the last Jet evaluation (x, f, g and their derivatives).
+  // Cache of the last first-derivative evaluation: x, f and its gradient, g and its Jacobian
+  // (row-major, m x n).
   std::vector<double> cached_x_;
-  Jet cached_f_;
-  std::vector<Jet> cached_g_;
+  double cached_f_ = 0.0;
+  std::vector<double> cached_gradient_, cached_g_, cached_jacobian_;
   std::vector<double> best_x_;
-  std::vector<Jet2> hessian_g_;  // workspace of eval_h
   double best_f_ = std::numeric_limits<double>::infinity();
 };
 
