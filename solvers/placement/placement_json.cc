@@ -436,8 +436,6 @@ StatusOr<json> RunPlacement(const PlacementRequest& request, const RunControl& c
     agreement = std::max(agreement, std::abs(ce[i] - cg[i]) / std::max(std::abs(ce[i]), 1e-300));
   }
   result["poles"] = ComplexList(poles.All());
-  // How well conditioned the placed eigenvalues are (Bauer-Fike constant, docs/placement.md).
-  result["kappa_V"] = SlidingEigenvectorCondition(nominal, coefficients);
   result["coefficients"] = CoefficientsToJson(coefficients);
   result["coefficients_generic"] = CoefficientsToJson(generic);
   const Clock::time_point t_theorem2 = Clock::now();
@@ -460,6 +458,8 @@ StatusOr<json> RunPlacement(const PlacementRequest& request, const RunControl& c
 
   // Verification independent of the theorem.
   const Clock::time_point t_verification = Clock::now();
+  // How well conditioned the placed eigenvalues are (Bauer-Fike constant, docs/placement.md).
+  result["kappa_V"] = t2.kappa_V;
   const std::vector<Complex> wanted = poles.All();
   json verification;
   verification["max_pole_error"] =
