@@ -50,6 +50,13 @@ double ResolvedRequiredSigma(const DesignProblem& problem) {
              : (1.0 + problem.options.sigma_margin) * problem.uncertainty.sup_abs_dA;
 }
 
+// -max Re over the poles.
+double SigmaOf(const PoleSet& poles) {
+  double sigma = std::numeric_limits<double>::infinity();
+  for (const Complex& p : poles.All()) sigma = std::min(sigma, -p.real());
+  return sigma;
+}
+
 // |a - b|^2 / ((|a|^2 + |b|^2) / 2) - s^2 >= 0: the separation constraint in relative form.
 double SeparationValue(Complex a, Complex b, double s) {
   return std::norm(a - b) / ((std::norm(a) + std::norm(b)) / 2.0) - s * s;
@@ -640,10 +647,10 @@ std::string ApplicationStatusName(Ipopt::ApplicationReturnStatus status) {
 }
 
 SolveOutcome Solve(const DesignProblem& problem, const internal::PoleDesignNlp& nlp,
-                   const PoleSet& start, const RunControl& control) {
+                   const PoleSet& start, const RunControl& control, int max_iterations) {
   SolveOutcome outcome;
-  Ipopt::SmartPtr<internal::PoleDesignTnlp> tnlp = new internal::PoleDesignTnlp(
-      nlp, nlp.FromPoles(start), control, problem.options.max_iterations);
+  Ipopt::SmartPtr<internal::PoleDesignTnlp> tnlp =
+      new internal::PoleDesignTnlp(nlp, nlp.FromPoles(start), control, max_iterations);
   std::lock_guard<std::mutex> lock(IpoptMutex());  // MUMPS is not thread-safe (see above)
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
   app->Options()->SetIntegerValue("print_level", 0);
@@ -651,7 +658,7 @@ SolveOutcome Solve(const DesignProblem& problem, const internal::PoleDesignNlp& 
   app->Options()->SetStringValue("mu_strategy", "adaptive");
   app->Options()->SetNumericValue("tol", problem.options.tolerance);
   app->Options()->SetNumericValue("constr_viol_tol", 1e-9);
-  app->Options()->SetIntegerValue("max_iter", problem.options.max_iterations);
+  app->Options()->SetIntegerValue("max_iter", max_iterations);
   if (app->Initialize() != Ipopt::Solve_Succeeded) {
     outcome.status = InternalError("Ipopt failed to initialise");
     return outcome;
@@ -746,12 +753,34 @@ DesignResult DesignPoles(const DesignProblem& problem, const RunControl& control
   internal::PoleDesignNlp margin_nlp(margin_problem, layout, result.max_pole_modulus, 0.0,
                                            scale / std::max(start->sigma, 1e-12 * scale));
   margin_nlp.SetAnchor(start->poles, problem.options.spread_weight);
-  SolveOutcome a = Solve(margin_problem, margin_nlp, start->poles, control);
+  SolveOutcome a =
+      Solve(margin_problem, margin_nlp, start->poles, control, problem.options.max_iterations);
   result.iterations = a.iterations;
   result.ipopt_status = a.ipopt_status;
   if (!a.status.ok()) {
     result.status = a.status;
     return result;
+  }
+  if (problem.options.spread_weight > 0.0) {
+    // Polish: a tenth of the weight, from the first optimum (it costs that much sigma, ~1 % on
+    // placement_lab_arm). Kept only when Ipopt converges within kPolishIterations to a larger
+    // sigma with every constraint satisfied.
+    constexpr int kPolishIterations = 30;
+    margin_nlp.SetAnchor(start->poles, problem.options.spread_weight / 10.0);
+    SolveOutcome polished = Solve(margin_problem, margin_nlp, a.poles, control,
+                                  std::min(kPolishIterations, problem.options.max_iterations));
+    if (!polished.status.ok() && !control.Check("pole design").ok()) {
+      result.status = polished.status;
+      return result;
+    }
+    result.iterations += polished.iterations;
+    if (polished.status.ok() && polished.ipopt_status == "Solve_Succeeded" &&
+        SigmaOf(polished.poles) > SigmaOf(a.poles) &&
+        CheckConstraints(margin_problem, polished.poles, result.max_pole_modulus, 0.0)
+            .all_hold(1e-7)) {
+      a = polished;
+      result.ipopt_status = a.ipopt_status + " (polished)";
+    }
   }
   ConstraintCheck check_a = CheckConstraints(margin_problem, a.poles, result.max_pole_modulus, 0.0);
   if (!check_a.all_hold(1e-7)) {
@@ -783,7 +812,7 @@ DesignResult DesignPoles(const DesignProblem& problem, const RunControl& control
     const double normaliser = std::max(norm2(a.poles), 1e-300);
     const internal::PoleDesignNlp gain_nlp(problem, layout, result.max_pole_modulus,
                                            result.required_sigma, 1.0 / normaliser);
-    SolveOutcome b = Solve(problem, gain_nlp, a.poles, control);
+    SolveOutcome b = Solve(problem, gain_nlp, a.poles, control, problem.options.max_iterations);
     result.iterations += b.iterations;
     result.ipopt_status = b.ipopt_status;
     if (!b.status.ok()) {
