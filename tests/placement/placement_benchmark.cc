@@ -2,8 +2,10 @@
 // the Ipopt design, the Monte Carlo verification, and the pole accuracy as r grows (reported
 // as counters: the worst relative error of the state matrix's eigenvalues).
 //
-//   build-placement/bench/placement_benchmark --benchmark_repetitions=5
-//       --benchmark_report_aggregates_only=true   (one command line)
+//   build-p/bench/placement_benchmark --benchmark_repetitions=3
+//       --benchmark_report_aggregates_only=true --benchmark_min_time=0.05   (one command line)
+// BM_IpoptDesign's counters: sigma, iterations, solve_succeeded (1: Ipopt's Solve_Succeeded),
+// pole_error and kappa_V (the closed loop's eigenvector condition number).
 #include <benchmark/benchmark.h>
 
 #include "lab_arm.h"
@@ -60,6 +62,8 @@ void BM_IpoptDesign(benchmark::State& state) {
   state.counters["sigma"] = result.sigma;
   state.counters["start_sigma"] = result.start.sigma;
   state.counters["iterations"] = result.iterations;
+  state.counters["solve_succeeded"] = result.ipopt_status.rfind("Solve_Succeeded", 0) == 0;
+  state.counters["kappa_V"] = SlidingEigenvectorCondition(problem.nominal, result.coefficients);
   state.counters["pole_error"] = WorstRelativePoleError(
       result.poles.All(), Eigenvalues(SlidingStateMatrix(problem.nominal, result.coefficients)));
 }

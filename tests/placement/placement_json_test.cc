@@ -290,3 +290,44 @@ TEST(PlacementRegistry, KindIsRegisteredAndValidatesWithTheSameParser) {
 
 }  // namespace
 }  // namespace rdesign::placement
+
+namespace rdesign::placement {
+namespace {
+
+nlohmann::json ExampleResult(const std::string& name) {
+  std::ifstream file(std::string(RDESIGN_SOURCE_DIR) + "/examples/" + name + ".request.json");
+  auto result = RunPlacementJson(nlohmann::json::parse(file), RunControl{});
+  EXPECT_TRUE(result.ok()) << result.status().ToString();
+  return result.ok() ? *result : nlohmann::json::object();
+}
+
+TEST(PlacementReadmeFigures, LabArmExampleKeepsItsSigmaRangesConditioningAndConservatism) {
+  // The figures the README prints for examples/placement_lab_arm.request.json, re-measured;
+  // tolerances are those of the printed digits (ranges: the 40-step bisection's scan grid).
+  const nlohmann::json r = ExampleResult("placement_lab_arm");
+  EXPECT_NEAR(r["design"]["sigma"].get<double>(), 15.066, 0.005);
+  EXPECT_EQ(r["design"]["ipopt_status"].get<std::string>().rfind("Solve_Succeeded", 0), 0u);
+  EXPECT_NEAR(r["theorem3_start"]["sigma"].get<double>(), 0.672, 0.001);
+  const nlohmann::json& v = r["verification"];
+  EXPECT_EQ(v["stable_payload_range"]["lo"].get<double>(), 0.0);
+  EXPECT_NEAR(v["stable_payload_range"]["hi"].get<double>(), 0.832, 0.005);
+  EXPECT_NEAR(v["stable_payload_range_nominal_shapes"]["hi"].get<double>(), 0.634, 0.005);
+  EXPECT_EQ(v["monte_carlo"]["stable_fraction"].get<double>(), 1.0);
+  EXPECT_NEAR(v["monte_carlo"]["worst_abscissa"].get<double>(), -9.02, 0.05);
+  EXPECT_NEAR(v["monte_carlo_nominal_shapes"]["worst_abscissa"].get<double>(), -9.77, 0.05);
+  // kappa(V) ~ 1.2e6 and the Bauer-Fike Theorem 2 range +-1.1e-9 kg around 0.1 kg: the
+  // conservatism ratio is ~4e8 (within a factor 3), and the range is no certificate.
+  const double kappa = r["kappa_V"];
+  EXPECT_GT(kappa, 4e5);
+  EXPECT_LT(kappa, 4e6);
+  const double ratio = v["conservatism_ratio"];
+  EXPECT_GT(ratio, 1.2e8);
+  EXPECT_LT(ratio, 1.2e9);
+  EXPECT_FALSE(v["theorem2_payload_range"]["certificate"].get<bool>());
+  EXPECT_LT(v["max_pole_error"].get<double>(), 1e-8);
+  EXPECT_TRUE(r["simulation"]["settled"].get<bool>());
+  EXPECT_NEAR(r["simulation"]["settling_time_s"].get<double>(), 0.88, 0.03);
+}
+
+}  // namespace
+}  // namespace rdesign::placement
