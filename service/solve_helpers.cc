@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <cstdint>
@@ -105,9 +106,24 @@ Status SolveHelperPool::Spawn(Helper& helper) {
   std::vector<char*> argv;
   for (std::string& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
+  // glibc's allocator returns MUMPS's per-factorisation workspace to the kernel after each
+  // solve and faults it in again (measured: about a third of a small design's time in brk and
+  // page faults); a helper keeps it. Values the environment sets win.
+  std::vector<std::string> env_strings = {"MALLOC_TOP_PAD_=67108864",
+                                          "MALLOC_TRIM_THRESHOLD_=134217728"};
+  std::vector<char*> envp;
+  for (char** e = environ; *e != nullptr; ++e) envp.push_back(*e);
+  for (std::string& extra : env_strings) {
+    const std::string name = extra.substr(0, extra.find('=') + 1);
+    if (std::none_of(envp.begin(), envp.end(),
+                     [&](const char* e) { return std::strncmp(e, name.c_str(), name.size()) == 0; })) {
+      envp.push_back(extra.data());
+    }
+  }
+  envp.push_back(nullptr);
   pid_t pid = -1;
   const int error =
-      posix_spawn(&pid, options_.executable.c_str(), &actions, nullptr, argv.data(), environ);
+      posix_spawn(&pid, options_.executable.c_str(), &actions, nullptr, argv.data(), envp.data());
   posix_spawn_file_actions_destroy(&actions);
   close(in[0]);
   close(out[1]);

@@ -616,11 +616,18 @@ StatusOr<json> RunPlacement(const PlacementRequest& request, const RunControl& c
            {"condition_vi",
             "read with |phi_j0 B_j0|; the sign assumption (2.5) B_j phi_je >= 0 is "
             "checked separately (a clamped beam's mode 2+ violates it)"},
-           {"sigma", "sigma = -max Re(pole); v compares it with sup|dA_j| as the paper does"},
+           {"sigma",
+            "sigma = -max Re(pole); v compares it with kappa(V) sup|dA_j| (Bauer-Fike): the "
+            "paper's Lemma 3 form sup|dA_j| < sigma holds for normal matrices only"},
            {"mode_normalisation", "phi_j(l) > 0 and M_j = rho_a l + m_tip"},
            {"gravity_in_simulation",
-            "modal force M_j B_j (g/l) cos(theta), hub torque from the same "
-            "potential; its secant over [-pi/2, 0] is B_j (h theta + g/l)"}};
+            "the plant's modal force is the beam's own, g (rho_a int phi_j + m phi_j(l)) "
+            "cos(theta) (simulation.gravity: paper for M_j B_j (g/l) cos(theta)); the "
+            "controller uses the paper's, whose secant over [-pi/2, 0] is B_j (h theta + g/l)"},
+           {"modal_filter",
+            "monte_carlo and stable_payload_range use each payload's exact modes (a filter that "
+            "knows the payload); the *_nominal_shapes results and the simulation (by default) "
+            "measure in the nominal shapes' coordinates, as a real modal filter does"}};
   return result;
 }
 
