@@ -245,9 +245,8 @@ TEST(ArmJson, RejectsUnknownKeysAndReadsDefaults) {
 namespace rdesign::arm {
 namespace {
 
-TEST(ArmModel, ModalGravityOfTheBeamDiffersFromThePapersAsTheIssueMeasured) {
-  // The lab arm (1 m aluminium strip, 0.1 kg payload): the paper's G_j = M_j B_j g / l against
-  // the Euler-Bernoulli G_j = g (rho_a int phi_j + m phi_j(l)); issue 14 quotes G_j / g.
+// The lab arm of the placement examples (1 m aluminium strip, 0.1 kg payload).
+ArmParameters LabStrip() {
   ArmParameters arm;
   arm.EI = 7.875;
   arm.rho_a = 0.405;
@@ -255,6 +254,13 @@ TEST(ArmModel, ModalGravityOfTheBeamDiffersFromThePapersAsTheIssueMeasured) {
   arm.tip_mass = 0.1;
   arm.hub_inertia = 0.01;
   arm.g = 9.81;
+  return arm;
+}
+
+TEST(ArmModel, ModalGravityOfTheBeamDiffersFromThePapersAsTheIssueMeasured) {
+  // The lab arm (1 m aluminium strip, 0.1 kg payload): the paper's G_j = M_j B_j g / l against
+  // the Euler-Bernoulli G_j = g (rho_a int phi_j + m phi_j(l)); issue 14 quotes G_j / g.
+  const ArmParameters arm = LabStrip();
   auto model = BuildArmModel(arm, 3);
   ASSERT_TRUE(model.ok()) << model.status().ToString();
   const double paper[] = {0.340, -0.050, 0.017}, beam[] = {0.407, -0.212, 0.123};
@@ -271,20 +277,9 @@ TEST(ArmModel, ModalGravityOfTheBeamDiffersFromThePapersAsTheIssueMeasured) {
 namespace rdesign::arm {
 namespace {
 
-ArmParameters LabArmForFilter() {
-  ArmParameters arm;
-  arm.EI = 7.875;
-  arm.rho_a = 0.405;
-  arm.length = 1.0;
-  arm.tip_mass = 0.1;
-  arm.hub_inertia = 0.01;
-  arm.g = 9.81;
-  return arm;
-}
-
 TEST(NominalShapeModel, MatricesEqualDirectQuadratureWithTheNominalShapes) {
   // The closed forms rest on the nominal shapes' orthogonality; integrate instead.
-  const ArmParameters nominal = LabArmForFilter();
+  const ArmParameters nominal = LabStrip();
   ArmParameters actual = nominal;
   actual.tip_mass = 0.35;
   actual.EI = 8.2;
@@ -323,7 +318,7 @@ TEST(NominalShapeModel, MatricesEqualDirectQuadratureWithTheNominalShapes) {
 TEST(NominalShapeModel, RitzFrequenciesBoundTheExactOnesFromAbove) {
   // Rayleigh-Ritz with r nominal shapes: the k-th eigenvalue of (K, M) is >= the exact A_k of
   // the actual arm (frequency equation), and close for the low modes.
-  const ArmParameters nominal = LabArmForFilter();
+  const ArmParameters nominal = LabStrip();
   auto data = ComputeModalData(nominal, 4);
   ASSERT_TRUE(data.ok());
   for (double payload : {0.0, 0.05, 0.3, 1.0}) {

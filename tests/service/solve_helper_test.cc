@@ -17,13 +17,9 @@ namespace {
 
 using nlohmann::json;
 
+// A placement result has its timings at the top level only.
 json WithoutTimings(json value) {
-  if (value.is_object()) {
-    value.erase("timing_ms");
-    for (auto& [key, member] : value.items()) member = WithoutTimings(member);
-  } else if (value.is_array()) {
-    for (auto& element : value) element = WithoutTimings(element);
-  }
+  value.erase("timing_ms");
   return value;
 }
 
