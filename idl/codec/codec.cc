@@ -364,6 +364,10 @@ void Visit(V& v, idl::Theorem2Check& x) {
   v("holds", x.holds());
   v("mu", x.mu());
   v("sigma", x.sigma());
+  v("kappa_V", x.kappa_V());
+  v("v_as_printed_holds", x.v_as_printed_holds());
+  v("certifies", x.certifies());
+  v("certificate", x.certificate());
 }
 template <typename V>
 void Visit(V& v, idl::Theorem3Start& x) {
@@ -382,6 +386,7 @@ void Visit(V& v, idl::MonteCarloCheck& x) {
   v("worst_EI", x.worst_EI());
   v("worst_abscissa", x.worst_abscissa());
   v("worst_tip_mass", x.worst_tip_mass());
+  v("modal_filter", x.modal_filter());
 }
 template <typename V>
 void Visit(V& v, idl::PayloadRange& x) {
@@ -389,6 +394,8 @@ void Visit(V& v, idl::PayloadRange& x) {
   v("capped_lo", x.capped_lo());
   v("hi", x.hi());
   v("lo", x.lo());
+  v("certificate", x.certificate());
+  v("note", x.note());
 }
 template <typename V>
 void Visit(V& v, idl::GravitySlopeScan& x) {
@@ -404,8 +411,10 @@ void Visit(V& v, idl::PlacementVerification& x) {
   v("max_pole_error", x.max_pole_error());
   v("max_pole_error_generic", x.max_pole_error_generic());
   v("monte_carlo", x.monte_carlo());
+  v("monte_carlo_nominal_shapes", x.monte_carlo_nominal_shapes());
   v("payload_search_max", x.payload_search_max());
   v("stable_payload_range", x.stable_payload_range());
+  v("stable_payload_range_nominal_shapes", x.stable_payload_range_nominal_shapes());
   v("theorem2_payload_range", x.theorem2_payload_range());
   v("gravity_slope_scan", x.gravity_slope_scan());
 }
@@ -437,6 +446,8 @@ void Visit(V& v, idl::PlacementSimulation& x) {
   v("theta_initial", x.theta_initial());
   v("theta_target", x.theta_target());
   v("time_step_s", x.time_step_s());
+  v("plant_gravity", x.plant_gravity());
+  v("modal_filter", x.modal_filter());
   v("traces", x.traces());
 }
 template <typename V>
@@ -453,6 +464,7 @@ void Visit(V& v, idl::PlacementResultBody& x) {
   v("schema", x.schema());
   v("version", x.version());
   v("poles", x.poles());
+  v("kappa_V", x.kappa_V());
   v("coefficients", x.coefficients());
   v("coefficients_generic", x.coefficients_generic());
   v("modal", x.modal());
