@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <limits>
 #include <mutex>
+#include <type_traits>
+#include <cstdlib>
 
 #include "IpIpoptApplication.hpp"
 #include "placement/pole_design_internal.h"
@@ -48,6 +50,13 @@ double ResolvedRequiredSigma(const DesignProblem& problem) {
              : (1.0 + problem.options.sigma_margin) * problem.uncertainty.sup_abs_dA;
 }
 
+// -max Re over the poles.
+double SigmaOf(const PoleSet& poles) {
+  double sigma = std::numeric_limits<double>::infinity();
+  for (const Complex& p : poles.All()) sigma = std::min(sigma, -p.real());
+  return sigma;
+}
+
 // |a - b|^2 / ((|a|^2 + |b|^2) / 2) - s^2 >= 0: the separation constraint in relative form.
 double SeparationValue(Complex a, Complex b, double s) {
   return std::norm(a - b) / ((std::norm(a) + std::norm(b)) / 2.0) - s * s;
@@ -77,6 +86,9 @@ Status DesignOptions::Validate() const {
   }
   if (!(tolerance > 0.0 && tolerance < 1e-2))
     return InvalidArgument("tolerance", "must be in (0, 1e-2)");
+  if (!(std::isfinite(spread_weight) && spread_weight >= 0.0 && spread_weight <= 1.0)) {
+    return InvalidArgument("spread_weight", "must be in [0, 1] (got " + Num(spread_weight) + ")");
+  }
   if (max_iterations < 1 || max_iterations > 100000) {
     return InvalidArgument("max_iterations", "must be in [1, 100000]");
   }
@@ -183,6 +195,39 @@ StatusOr<ConstructiveStart> Theorem3Start(const DesignProblem& problem) {
 }
 
 namespace internal {
+namespace {
+// A constant of the scalar type T (double, Jet or nested Jet).
+template <typename T>
+struct ConstantOf {
+  static T Make(double v) { return T(v); }
+};
+template <typename S, int N>
+struct ConstantOf<ceres::Jet<S, N>> {
+  static ceres::Jet<S, N> Make(double v) { return ceres::Jet<S, N>(ConstantOf<S>::Make(v)); }
+};
+template <typename T>
+T Const(double v) {
+  return ConstantOf<T>::Make(v);
+}
+
+// Calls f(std::integral_constant<int, N>) with N = n, the variable count 2r + 4 (r = 1..10):
+// Jets sized to the problem, so small designs do not pay for 24 x 24 second derivatives.
+template <typename F>
+void WithJetSize(int n, F&& f) {
+  switch (n) {
+    case 6: return f(std::integral_constant<int, 6>());
+    case 8: return f(std::integral_constant<int, 8>());
+    case 10: return f(std::integral_constant<int, 10>());
+    case 12: return f(std::integral_constant<int, 12>());
+    case 14: return f(std::integral_constant<int, 14>());
+    case 16: return f(std::integral_constant<int, 16>());
+    case 18: return f(std::integral_constant<int, 18>());
+    case 20: return f(std::integral_constant<int, 20>());
+    case 22: return f(std::integral_constant<int, 22>());
+    default: return f(std::integral_constant<int, kMaxVariables>());
+  }
+}
+}  // namespace
 
 PoleDesignNlp::PoleDesignNlp(const DesignProblem& problem, PoleLayout layout, double max_modulus,
                              double sigma_lower, double objective_scale)
@@ -215,6 +260,7 @@ PoleDesignNlp::PoleDesignNlp(const DesignProblem& problem, PoleLayout layout, do
 
 template <typename T>
 void PoleDesignNlp::Evaluate(const T* x, T* objective, T* g) const {
+  const auto C = [](double v) { return Const<T>(v); };
   using std::atan2;
   using std::cos;
   using std::sin;
@@ -232,37 +278,37 @@ void PoleDesignNlp::Evaluate(const T* x, T* objective, T* g) const {
     if (layout_.complex_pair[n]) {
       reps.push_back({-x[2 * n], x[2 * n + 1], true, 2 * n});
     } else {
-      reps.push_back({-x[2 * n], T(0.0), false, 2 * n});
-      reps.push_back({-x[2 * n + 1], T(0.0), false, 2 * n + 1});
+      reps.push_back({-x[2 * n], C(0.0), false, 2 * n});
+      reps.push_back({-x[2 * n + 1], C(0.0), false, 2 * n + 1});
     }
   }
-  reps.push_back({-x[2 * pairs], T(0.0), false, 2 * pairs});
+  reps.push_back({-x[2 * pairs], C(0.0), false, 2 * pairs});
   const T sigma = x[layout_.sigma_index()];
   int row = 0;
   // Conditions i-ii: the phase of Lambda(j w) at every interlacing frequency.
   for (const InterlacingPoint& p : points_) {
     const double w = p.omega / layout_.scale;
-    T phase(0.0);
+    T phase = C(0.0);
     for (const Rep& rep : reps) {
-      phase += atan2(T(w) - rep.im, -rep.re);
-      if (rep.complex) phase += atan2(T(w) + rep.im, -rep.re);
+      phase += atan2(C(w) - rep.im, -rep.re);
+      if (rep.complex) phase += atan2(C(w) + rep.im, -rep.re);
     }
-    g[row++] = p.sign * cos(phase) - problem_.options.phase_margin;
-    g[row++] = p.sign * sin(phase) - problem_.options.phase_margin;
+    g[row++] = C(p.sign) * cos(phase) - C(problem_.options.phase_margin);
+    g[row++] = C(p.sign) * sin(phase) - C(problem_.options.phase_margin);
   }
   // Condition iii: every decay >= sigma.
   for (const Rep& rep : reps) g[row++] = -rep.re - sigma;
   // Modulus bound of complex pairs (reals are bounded by their variable bounds).
   for (const Rep& rep : reps) {
     if (rep.complex)
-      g[row++] = T(1.0) - (rep.re * rep.re + rep.im * rep.im) / (w_scaled * w_scaled);
+      g[row++] = C(1.0) - (rep.re * rep.re + rep.im * rep.im) / C(w_scaled * w_scaled);
   }
   // Separation.
   auto separation = [&](const T& re1, const T& im1, const T& re2, const T& im2) {
     const T d2 = (re1 - re2) * (re1 - re2) + (im1 - im2) * (im1 - im2);
     const T n2 = re1 * re1 + im1 * im1 + re2 * re2 + im2 * im2;
     // Relative form: the small poles matter as much as the large ones.
-    return d2 / (n2 / 2.0) - s * s;
+    return d2 / (n2 / C(2.0)) - C(s * s);
   };
   for (const Rep& rep : reps) {
     if (rep.complex) g[row++] = separation(rep.re, rep.im, rep.re, -rep.im);
@@ -277,7 +323,30 @@ void PoleDesignNlp::Evaluate(const T* x, T* objective, T* g) const {
   }
   // Objective.
   if (problem_.options.objective == DesignOptions::Objective::kMaxMargin) {
-    *objective = -sigma * objective_scale_;
+    *objective = -sigma * C(objective_scale_);
+    if (!anchor_.empty()) {
+      using std::log;
+      using std::sqrt;
+      T prox = C(0.0);
+      for (int n = 0; n <= pairs; ++n) {
+        if (n < pairs && layout_.complex_pair[n]) {
+          const T m2 = x[2 * n] * x[2 * n] + x[2 * n + 1] * x[2 * n + 1];
+          const double a0 = anchor_[2 * n], b0 = anchor_[2 * n + 1];
+          const double m20 = a0 * a0 + b0 * b0;
+          const T lm = C(0.5) * log(m2 / C(m20));
+          const T dz = x[2 * n] / sqrt(m2) - C(a0 / std::sqrt(m20));
+          prox += lm * lm + dz * dz;
+        } else {
+          const T l1 = log(x[2 * n] / C(anchor_[2 * n]));
+          prox += l1 * l1;
+          if (n < pairs) {
+            const T l2 = log(x[2 * n + 1] / C(anchor_[2 * n + 1]));
+            prox += l2 * l2;
+          }
+        }
+      }
+      *objective += C(anchor_weight_) * prox;
+    }
     return;
   }
   // min_gain: ||coefficients||^2 from the explicit Theorem 1 formulas (physical units).
@@ -287,44 +356,44 @@ void PoleDesignNlp::Evaluate(const T* x, T* objective, T* g) const {
   const double unit = std::pow(layout_.scale, degree);
   auto lambda_at = [&](double w_physical, T* re_out, T* im_out) {
     const double w = w_physical / layout_.scale;
-    T re(1.0), im(0.0);
+    T re = C(1.0), im = C(0.0);
     for (const Rep& rep : reps) {
       // (j w - rep) and, for complex, (j w - conj rep).
-      T fr = -rep.re, fi = T(w) - rep.im;
+      T fr = -rep.re, fi = C(w) - rep.im;
       T nr = re * fr - im * fi, ni = re * fi + im * fr;
       re = nr;
       im = ni;
       if (rep.complex) {
         fr = -rep.re;
-        fi = T(w) + rep.im;
+        fi = C(w) + rep.im;
         nr = re * fr - im * fi;
         ni = re * fi + im * fr;
         re = nr;
         im = ni;
       }
     }
-    *re_out = re * unit;
-    *im_out = im * unit;
+    *re_out = re * C(unit);
+    *im_out = im * C(unit);
   };
   double A0 = 1.0;
   for (double a : m.A) A0 *= a;
   T l0r, l0i, lhr, lhi;
   lambda_at(0.0, &l0r, &l0i);
-  const T k = l0r / (A0 * (1.0 - m.beta));
+  const T k = l0r / C(A0 * (1.0 - m.beta));
   const double h = m.h, f_h = ModalProduct(m, -h);
   lambda_at(std::sqrt(h), &lhr, &lhi);
-  const T p0 = k / h - lhr / (h * f_h);
-  const T pb0 = T(h) + lhi / (std::sqrt(h) * f_h);
+  const T p0 = k / C(h) - lhr / C(h * f_h);
+  const T pb0 = C(h) + lhi / C(std::sqrt(h) * f_h);
   T sum = k * k + p0 * p0 + pb0 * pb0;
   for (int j = 0; j < r; ++j) {
     const double a = m.A[j], alpha = a - h, gj = ModalProductExcept(m, j, -a);
     T ljr, lji;
     lambda_at(std::sqrt(a), &ljr, &lji);
-    const T pj = k * (m.phi_e[j] / (a * m.length)) - ljr / (a * m.B[j] * alpha * gj);
-    const T pbj = lji / (std::sqrt(a) * m.B[j] * alpha * gj);
+    const T pj = k * C(m.phi_e[j] / (a * m.length)) - ljr / C(a * m.B[j] * alpha * gj);
+    const T pbj = lji / C(std::sqrt(a) * m.B[j] * alpha * gj);
     sum += pj * pj + pbj * pbj;
   }
-  *objective = sum * objective_scale_;
+  *objective = sum * C(objective_scale_);
 }
 
 std::vector<double> PoleDesignNlp::FromPoles(const PoleSet& poles) const {
@@ -343,6 +412,15 @@ std::vector<double> PoleDesignNlp::FromPoles(const PoleSet& poles) const {
   for (const Complex& p : poles.All()) sigma = std::min(sigma, -p.real());
   x[layout_.sigma_index()] = std::max(sigma, sigma_lower_) / layout_.scale;
   return x;
+}
+
+void PoleDesignNlp::SetAnchor(const PoleSet& poles, double weight) {
+  anchor_weight_ = weight;
+  if (weight > 0.0) {
+    anchor_ = FromPoles(poles);
+  } else {
+    anchor_.clear();
+  }
 }
 
 PoleSet PoleDesignNlp::ToPoles(const double* x) const {
@@ -373,7 +451,7 @@ bool PoleDesignTnlp::get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index
   n = nlp_.layout().variables();
   m = nlp_.constraints();
   nnz_jac_g = n * m;
-  nnz_h_lag = 0;  // limited-memory Hessian
+  nnz_h_lag = n * (n + 1) / 2;  // dense lower triangle, exact (nested Jets)
   index_style = C_STYLE;
   return true;
 }
@@ -402,38 +480,50 @@ bool PoleDesignTnlp::get_starting_point(Ipopt::Index n, bool init_x, Ipopt::Numb
 }
 
 void PoleDesignTnlp::EvaluateJets(const double* x) {
-  const int n = nlp_.layout().variables();
+  const int n = nlp_.layout().variables(), m = nlp_.constraints();
   if (!cached_x_.empty() && std::equal(cached_x_.begin(), cached_x_.end(), x)) return;
-  std::vector<Jet> xj(n);
-  for (int i = 0; i < n; ++i) xj[i] = Jet(x[i], i);
-  cached_g_.assign(nlp_.constraints(), Jet(0.0));
-  nlp_.Evaluate(xj.data(), &cached_f_, cached_g_.data());
+  WithJetSize(n, [&](auto size) {
+    constexpr int N = decltype(size)::value;
+    using J = ceres::Jet<double, N>;
+    std::vector<J> xj(n), g(m, J(0.0));
+    for (int i = 0; i < n; ++i) xj[i] = J(x[i], i);
+    J f;
+    nlp_.Evaluate(xj.data(), &f, g.data());
+    cached_f_ = f.a;
+    cached_gradient_.assign(f.v.data(), f.v.data() + n);
+    cached_g_.resize(m);
+    cached_jacobian_.resize(static_cast<size_t>(m) * n);
+    for (int c = 0; c < m; ++c) {
+      cached_g_[c] = g[c].a;
+      std::copy(g[c].v.data(), g[c].v.data() + n, cached_jacobian_.begin() + c * n);
+    }
+  });
   cached_x_.assign(x, x + n);
-  bool feasible = std::isfinite(cached_f_.a);
-  for (const Jet& g : cached_g_) feasible = feasible && g.a >= -1e-8;
-  if (feasible && cached_f_.a < best_f_) {
-    best_f_ = cached_f_.a;
+  bool feasible = std::isfinite(cached_f_);
+  for (double g : cached_g_) feasible = feasible && g >= -1e-8;
+  if (feasible && cached_f_ < best_f_) {
+    best_f_ = cached_f_;
     best_x_ = cached_x_;
   }
 }
 
 bool PoleDesignTnlp::eval_f(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Number& obj_value) {
   EvaluateJets(x);
-  obj_value = cached_f_.a;
+  obj_value = cached_f_;
   return std::isfinite(obj_value);
 }
 
 bool PoleDesignTnlp::eval_grad_f(Ipopt::Index n, const Ipopt::Number* x, bool,
                                  Ipopt::Number* grad_f) {
   EvaluateJets(x);
-  for (int i = 0; i < n; ++i) grad_f[i] = cached_f_.v[i];
+  std::copy(cached_gradient_.begin(), cached_gradient_.begin() + n, grad_f);
   return true;
 }
 
 bool PoleDesignTnlp::eval_g(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Index m,
                             Ipopt::Number* g) {
   EvaluateJets(x);
-  for (int i = 0; i < m; ++i) g[i] = cached_g_[i].a;
+  std::copy(cached_g_.begin(), cached_g_.begin() + m, g);
   return true;
 }
 
@@ -452,11 +542,46 @@ bool PoleDesignTnlp::eval_jac_g(Ipopt::Index n, const Ipopt::Number* x, bool, Ip
     return true;
   }
   EvaluateJets(x);
-  int k = 0;
-  for (int i = 0; i < m; ++i) {
-    for (int j = 0; j < n; ++j) values[k++] = cached_g_[i].v[j];
-  }
+  std::copy(cached_jacobian_.begin(), cached_jacobian_.begin() + static_cast<size_t>(m) * n,
+            values);
   return true;
+}
+
+bool PoleDesignTnlp::eval_h(Ipopt::Index n, const Ipopt::Number* x, bool, Ipopt::Number obj_factor,
+                            Ipopt::Index m, const Ipopt::Number* lambda, bool, Ipopt::Index,
+                            Ipopt::Index* iRow, Ipopt::Index* jCol, Ipopt::Number* values) {
+  if (values == nullptr) {
+    int k = 0;
+    for (int i = 0; i < n; ++i) {
+      for (int j = 0; j <= i; ++j) {
+        iRow[k] = i;
+        jCol[k] = j;
+        ++k;
+      }
+    }
+    return true;
+  }
+  WithJetSize(n, [&](auto size) {
+    constexpr int N = decltype(size)::value;
+    using J = ceres::Jet<double, N>;
+    using J2 = ceres::Jet<J, N>;  // nested: second derivatives
+    std::vector<J2> xj(n), g(m, J2(J(0.0)));
+    for (int i = 0; i < n; ++i) {
+      xj[i] = J2(J(x[i], i));
+      xj[i].v[i] = J(1.0);
+    }
+    J2 f;
+    nlp_.Evaluate(xj.data(), &f, g.data());
+    int k = 0;
+    for (int i = 0; i < n; ++i) {
+      for (int j = 0; j <= i; ++j) {
+        double h = obj_factor * f.v[i].v[j];
+        for (int c = 0; c < m; ++c) h += lambda[c] * g[c].v[i].v[j];
+        values[k++] = h;
+      }
+    }
+  });
+  return std::isfinite(values[0]);
 }
 
 bool PoleDesignTnlp::intermediate_callback(Ipopt::AlgorithmMode, Ipopt::Index iter, Ipopt::Number,
@@ -522,19 +647,18 @@ std::string ApplicationStatusName(Ipopt::ApplicationReturnStatus status) {
 }
 
 SolveOutcome Solve(const DesignProblem& problem, const internal::PoleDesignNlp& nlp,
-                   const PoleSet& start, const RunControl& control) {
+                   const PoleSet& start, const RunControl& control, int max_iterations) {
   SolveOutcome outcome;
-  Ipopt::SmartPtr<internal::PoleDesignTnlp> tnlp = new internal::PoleDesignTnlp(
-      nlp, nlp.FromPoles(start), control, problem.options.max_iterations);
+  Ipopt::SmartPtr<internal::PoleDesignTnlp> tnlp =
+      new internal::PoleDesignTnlp(nlp, nlp.FromPoles(start), control, max_iterations);
   std::lock_guard<std::mutex> lock(IpoptMutex());  // MUMPS is not thread-safe (see above)
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
   app->Options()->SetIntegerValue("print_level", 0);
   app->Options()->SetStringValue("sb", "yes");
-  app->Options()->SetStringValue("hessian_approximation", "limited-memory");
   app->Options()->SetStringValue("mu_strategy", "adaptive");
   app->Options()->SetNumericValue("tol", problem.options.tolerance);
   app->Options()->SetNumericValue("constr_viol_tol", 1e-9);
-  app->Options()->SetIntegerValue("max_iter", problem.options.max_iterations);
+  app->Options()->SetIntegerValue("max_iter", max_iterations);
   if (app->Initialize() != Ipopt::Solve_Succeeded) {
     outcome.status = InternalError("Ipopt failed to initialise");
     return outcome;
@@ -626,14 +750,37 @@ DesignResult DesignPoles(const DesignProblem& problem, const RunControl& control
   DesignProblem margin_problem = problem;
   margin_problem.options.objective = DesignOptions::Objective::kMaxMargin;
   // Objective scaled to O(1) at the start (sigma / w_r is ~1e-3 for many modes).
-  const internal::PoleDesignNlp margin_nlp(margin_problem, layout, result.max_pole_modulus, 0.0,
+  internal::PoleDesignNlp margin_nlp(margin_problem, layout, result.max_pole_modulus, 0.0,
                                            scale / std::max(start->sigma, 1e-12 * scale));
-  SolveOutcome a = Solve(margin_problem, margin_nlp, start->poles, control);
+  margin_nlp.SetAnchor(start->poles, problem.options.spread_weight);
+  SolveOutcome a =
+      Solve(margin_problem, margin_nlp, start->poles, control, problem.options.max_iterations);
   result.iterations = a.iterations;
   result.ipopt_status = a.ipopt_status;
   if (!a.status.ok()) {
     result.status = a.status;
     return result;
+  }
+  if (problem.options.spread_weight > 0.0) {
+    // Polish: a tenth of the weight, from the first optimum (it costs that much sigma, ~1 % on
+    // placement_lab_arm). Kept only when Ipopt converges within kPolishIterations to a larger
+    // sigma with every constraint satisfied.
+    constexpr int kPolishIterations = 30;
+    margin_nlp.SetAnchor(start->poles, problem.options.spread_weight / 10.0);
+    SolveOutcome polished = Solve(margin_problem, margin_nlp, a.poles, control,
+                                  std::min(kPolishIterations, problem.options.max_iterations));
+    if (!polished.status.ok() && !control.Check("pole design").ok()) {
+      result.status = polished.status;
+      return result;
+    }
+    result.iterations += polished.iterations;
+    if (polished.status.ok() && polished.ipopt_status == "Solve_Succeeded" &&
+        SigmaOf(polished.poles) > SigmaOf(a.poles) &&
+        CheckConstraints(margin_problem, polished.poles, result.max_pole_modulus, 0.0)
+            .all_hold(1e-7)) {
+      a = polished;
+      result.ipopt_status = a.ipopt_status + " (polished)";
+    }
   }
   ConstraintCheck check_a = CheckConstraints(margin_problem, a.poles, result.max_pole_modulus, 0.0);
   if (!check_a.all_hold(1e-7)) {
@@ -665,7 +812,7 @@ DesignResult DesignPoles(const DesignProblem& problem, const RunControl& control
     const double normaliser = std::max(norm2(a.poles), 1e-300);
     const internal::PoleDesignNlp gain_nlp(problem, layout, result.max_pole_modulus,
                                            result.required_sigma, 1.0 / normaliser);
-    SolveOutcome b = Solve(problem, gain_nlp, a.poles, control);
+    SolveOutcome b = Solve(problem, gain_nlp, a.poles, control, problem.options.max_iterations);
     result.iterations += b.iterations;
     result.ipopt_status = b.ipopt_status;
     if (!b.status.ok()) {

@@ -36,7 +36,7 @@ void ReadDesignOptions(const JsonCursor& cursor, DesignOptions* options) {
   }
   cursor.ExpectOnlyKeys({"objective", "phase_margin", "sigma_margin", "required_sigma",
                          "min_pole_separation", "max_pole_modulus", "enforce_sigma_condition",
-                         "tolerance", "max_iterations"});
+                         "spread_weight", "tolerance", "max_iterations"});
   if (auto c = cursor.OptionalMember("objective")) {
     options->objective = c->AsEnum({"max_margin", "min_gain"}) == "min_gain"
                              ? DesignOptions::Objective::kMinGain
@@ -64,6 +64,12 @@ void ReadDesignOptions(const JsonCursor& cursor, DesignOptions* options) {
   if (auto c = cursor.OptionalMember("enforce_sigma_condition")) {
     options->enforce_sigma_condition = c->AsBool();
   }
+  if (auto c = cursor.OptionalMember("spread_weight")) {
+    NumberRule unit_interval;
+    unit_interval.at_least = 0.0;
+    unit_interval.at_most = 1.0;
+    options->spread_weight = c->AsNumber(unit_interval);
+  }
   if (auto c = cursor.OptionalMember("tolerance")) {
     NumberRule rule;
     rule.greater_than = 0.0;
@@ -83,7 +89,8 @@ void ReadSimulationOptions(const JsonCursor& cursor, bool* enabled, SimulationOp
   }
   cursor.ExpectOnlyKeys({"enabled", "duration", "time_step", "extra_modes", "theta_initial",
                          "theta_target", "plant_tip_mass", "reaching_rate",
-                         "boundary_layer_bandwidth", "output_points", "settling_band"});
+                         "boundary_layer_bandwidth", "output_points", "settling_band",
+                         "gravity", "modal_filter"});
   if (auto c = cursor.OptionalMember("enabled")) *enabled = c->AsBool();
   if (auto c = cursor.OptionalMember("duration")) {
     options->duration = c->AsNumber(NumberRule::Between(1e-3, 1000.0));
@@ -112,6 +119,12 @@ void ReadSimulationOptions(const JsonCursor& cursor, bool* enabled, SimulationOp
   }
   if (auto c = cursor.OptionalMember("output_points")) {
     options->output_points = static_cast<int>(c->AsInteger(10, 100000));
+  }
+  if (auto c = cursor.OptionalMember("modal_filter")) {
+    options->nominal_shape_filter = c->AsEnum({"nominal_shapes", "exact"}) == "nominal_shapes";
+  }
+  if (auto c = cursor.OptionalMember("gravity")) {
+    options->distributed_gravity = c->AsEnum({"distributed", "paper"}) == "distributed";
   }
   if (auto c = cursor.OptionalMember("settling_band")) {
     NumberRule rule;
@@ -439,10 +452,14 @@ StatusOr<json> RunPlacement(const PlacementRequest& request, const RunControl& c
   result["theorem2"] = json{{"holds", t2.holds},       {"first_failure", t2.first_failure},
                             {"sigma", t2.sigma},       {"mu", t2.mu},
                             {"eta", t2.eta},           {"J", t2.J},
+                            {"kappa_V", t2.kappa_V},   {"v_as_printed_holds", t2.v_as_printed_holds},
+                            {"certifies", t2.certifies}, {"certificate", t2.certificate},
                             {"conditions", conditions}};
 
   // Verification independent of the theorem.
   const Clock::time_point t_verification = Clock::now();
+  // How well conditioned the placed eigenvalues are (Bauer-Fike constant, docs/placement.md).
+  result["kappa_V"] = t2.kappa_V;
   const std::vector<Complex> wanted = poles.All();
   json verification;
   verification["max_pole_error"] =
@@ -472,36 +489,65 @@ StatusOr<json> RunPlacement(const PlacementRequest& request, const RunControl& c
                                               {"worst_abscissa", worst},
                                               {"stable_for_every_local_slope", worst < 0.0}};
   }
-  MonteCarloResult mc;
+  auto monte_carlo_json = [&](const MonteCarloResult& mc) {
+    json block{{"samples", mc.samples},
+               {"stable_fraction", mc.stable_fraction},
+               {"worst_abscissa", mc.worst_abscissa},
+               {"seed", request.monte_carlo.seed}};
+    if (request.physical) {
+      block["worst_tip_mass"] = mc.worst_tip_mass;
+      block["worst_EI"] = mc.worst_EI;
+    }
+    return block;
+  };
   if (request.physical) {
-    RDESIGN_ASSIGN_OR_RETURN(mc, MonteCarloPhysical(request.arm, request.uncertainty, r,
-                                                    coefficients, request.monte_carlo, control));
-  } else {
-    RDESIGN_ASSIGN_OR_RETURN(mc, MonteCarloModal(nominal, request.modal_box, coefficients,
-                                                 request.monte_carlo, control));
-  }
-  verification["monte_carlo"] = json{{"samples", mc.samples},
-                                     {"stable_fraction", mc.stable_fraction},
-                                     {"worst_abscissa", mc.worst_abscissa},
-                                     {"seed", request.monte_carlo.seed}};
-  if (request.physical) {
-    verification["monte_carlo"]["worst_tip_mass"] = mc.worst_tip_mass;
-    verification["monte_carlo"]["worst_EI"] = mc.worst_EI;
+    RDESIGN_ASSIGN_OR_RETURN(const PhysicalMonteCarlo mc,
+                             MonteCarloPhysical(request.arm, request.uncertainty, r, coefficients,
+                                                request.monte_carlo, control));
+    verification["monte_carlo"] = monte_carlo_json(mc.exact);
+    verification["monte_carlo"]["modal_filter"] = "exact modes of each sample (knows the payload)";
+    verification["monte_carlo_nominal_shapes"] = monte_carlo_json(mc.nominal_shapes);
+    verification["monte_carlo_nominal_shapes"]["modal_filter"] =
+        "nominal mode shapes (the real arm in their coordinates)";
     RDESIGN_ASSIGN_OR_RETURN(
         const PayloadRange stable,
         StablePayloadRange(request.arm, r, coefficients, request.payload_search_max, control));
     verification["stable_payload_range"] = PayloadRangeToJson(stable);
+    RDESIGN_ASSIGN_OR_RETURN(
+        const PayloadRange stable_nominal,
+        StablePayloadRange(request.arm, r, coefficients, request.payload_search_max, control,
+                           ModalFilter::kNominalShapes));
+    verification["stable_payload_range_nominal_shapes"] = PayloadRangeToJson(stable_nominal);
     verification["payload_search_max"] = request.payload_search_max;
     RDESIGN_ASSIGN_OR_RETURN(const auto theorem, Theorem2PayloadRange(request.arm, r, poles,
                                                                       request.payload_search_max));
     if (theorem) {
       verification["theorem2_payload_range"] = PayloadRangeToJson(*theorem);
+      // The range checks the uncertainty conditions (iv, v with Bauer-Fike, vi, 4.4); it is a
+      // certificate only where the pole conditions and the premise (2.5) hold as well.
+      bool premises = true;
+      for (const ConditionReport& c : t2.conditions) {
+        if (c.name == "i" || c.name == "ii" || c.name == "iii" || c.name == "2.5") {
+          premises = premises && c.holds;
+        }
+      }
+      verification["theorem2_payload_range"]["certificate"] = premises;
+      verification["theorem2_payload_range"]["note"] =
+          premises ? "Theorem 2 (v by Bauer-Fike) holds for every payload in the range"
+                   : "not a certificate: Theorem 2's premises fail for this design (see "
+                     "theorem2.certificate); the range shows where its uncertainty conditions "
+                     "alone would hold";
       const double t_width = theorem->hi - theorem->lo;
       verification["conservatism_ratio"] = t_width > 0.0 ? (stable.hi - stable.lo) / t_width
                                                          : std::numeric_limits<double>::infinity();
     } else {
       verification["theorem2_payload_range"] = nullptr;
     }
+  } else {
+    RDESIGN_ASSIGN_OR_RETURN(const MonteCarloResult mc,
+                             MonteCarloModal(nominal, request.modal_box, coefficients,
+                                             request.monte_carlo, control));
+    verification["monte_carlo"] = monte_carlo_json(mc);
   }
   result["verification"] = verification;
   const Clock::time_point t_simulation = Clock::now();
@@ -532,6 +578,12 @@ StatusOr<json> RunPlacement(const PlacementRequest& request, const RunControl& c
                                   {"time_step_s", sim.time_step},
                                   {"plant_modes", sim.plant_modes},
                                   {"design_modes", r},
+                                  {"plant_gravity", request.simulation.distributed_gravity
+                                                        ? "distributed (Euler-Bernoulli beam)"
+                                                        : "paper (M_j B_j g / l)"},
+                                  {"modal_filter", request.simulation.nominal_shape_filter
+                                                       ? "nominal mode shapes"
+                                                       : "exact modes of the plant"},
                                   {"plant_tip_mass", sim.plant_tip_mass},
                                   {"theta_initial", request.simulation.theta_initial},
                                   {"theta_target", request.simulation.theta_target},
@@ -564,11 +616,18 @@ StatusOr<json> RunPlacement(const PlacementRequest& request, const RunControl& c
            {"condition_vi",
             "read with |phi_j0 B_j0|; the sign assumption (2.5) B_j phi_je >= 0 is "
             "checked separately (a clamped beam's mode 2+ violates it)"},
-           {"sigma", "sigma = -max Re(pole); v compares it with sup|dA_j| as the paper does"},
+           {"sigma",
+            "sigma = -max Re(pole); v compares it with kappa(V) sup|dA_j| (Bauer-Fike): the "
+            "paper's Lemma 3 form sup|dA_j| < sigma holds for normal matrices only"},
            {"mode_normalisation", "phi_j(l) > 0 and M_j = rho_a l + m_tip"},
            {"gravity_in_simulation",
-            "modal force M_j B_j (g/l) cos(theta), hub torque from the same "
-            "potential; its secant over [-pi/2, 0] is B_j (h theta + g/l)"}};
+            "the plant's modal force is the beam's own, g (rho_a int phi_j + m phi_j(l)) "
+            "cos(theta) (simulation.gravity: paper for M_j B_j (g/l) cos(theta)); the "
+            "controller uses the paper's, whose secant over [-pi/2, 0] is B_j (h theta + g/l)"},
+           {"modal_filter",
+            "monte_carlo and stable_payload_range use each payload's exact modes (a filter that "
+            "knows the payload); the *_nominal_shapes results and the simulation (by default) "
+            "measure in the nominal shapes' coordinates, as a real modal filter does"}};
   return result;
 }
 

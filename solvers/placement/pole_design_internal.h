@@ -16,7 +16,8 @@ namespace rdesign::placement::internal {
 
 constexpr int kMaxModes = 10;
 constexpr int kMaxVariables = 2 * (kMaxModes + 1) + 2;
-using Jet = ceres::Jet<double, kMaxVariables>;
+// Jets are sized to the problem (2r + 4 variables, design.cc); first derivatives give the
+// gradient and Jacobian, nested Jets the exact Hessian of the Lagrangian.
 
 // Variables (all divided by `scale`): per pair n, complex: (a, b) with poles -a +- j b; real:
 // (c1, c2) with poles -c1, -c2; then the real pole's c, then sigma.
@@ -28,7 +29,7 @@ struct PoleLayout {
   int sigma_index() const { return 2 * pairs() + 1; }
 };
 
-// The NLP: f(x) and g(x) >= 0, templated for double and Jet.
+// The NLP: f(x) and g(x) >= 0, templated for double, Jet and nested Jet.
 class PoleDesignNlp {
  public:
   PoleDesignNlp(const DesignProblem& problem, PoleLayout layout, double max_modulus,
@@ -40,6 +41,11 @@ class PoleDesignNlp {
 
   template <typename T>
   void Evaluate(const T* x, T* objective, T* g) const;
+
+  // Adds `weight` times the squared distance from `poles` in log-modulus and damping ratio (per
+  // complex pair) or log-decay (per real pole) to the max_margin objective: strictly convex
+  // near the optimum, it pins the directions sigma does not depend on (docs/placement.md).
+  void SetAnchor(const PoleSet& poles, double weight);
 
   // x from a pole set (sigma = -max Re) and back.
   std::vector<double> FromPoles(const PoleSet& poles) const;
@@ -53,9 +59,12 @@ class PoleDesignNlp {
   double objective_scale_;  // multiplies the objective (keeps it O(1))
   std::vector<InterlacingPoint> points_;
   int constraints_ = 0;
+  // The regularising term's reference point (scaled variables) and weight; empty: none.
+  std::vector<double> anchor_;
+  double anchor_weight_ = 0.0;
 };
 
-// Ipopt adapter: dense Jacobian from Jets, limited-memory Hessian.
+// Ipopt adapter: dense Jacobian from Jets, exact dense Hessian from nested Jets.
 class PoleDesignTnlp : public Ipopt::TNLP {
  public:
   PoleDesignTnlp(const PoleDesignNlp& nlp, std::vector<double> start, const RunControl& control,
@@ -77,6 +86,9 @@ class PoleDesignTnlp : public Ipopt::TNLP {
   bool eval_jac_g(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::Index m,
                   Ipopt::Index nele_jac, Ipopt::Index* iRow, Ipopt::Index* jCol,
                   Ipopt::Number* values) override;
+  bool eval_h(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::Number obj_factor,
+              Ipopt::Index m, const Ipopt::Number* lambda, bool new_lambda, Ipopt::Index nele_hess,
+              Ipopt::Index* iRow, Ipopt::Index* jCol, Ipopt::Number* values) override;
   bool intermediate_callback(Ipopt::AlgorithmMode mode, Ipopt::Index iter, Ipopt::Number obj_value,
                              Ipopt::Number inf_pr, Ipopt::Number inf_du, Ipopt::Number mu,
                              Ipopt::Number d_norm, Ipopt::Number regularization_size,
@@ -106,10 +118,11 @@ class PoleDesignTnlp : public Ipopt::TNLP {
   std::vector<double> solution_;
   int iterations_ = 0;
   Status interrupted_;
-  // Cache of the last Jet evaluation (x, f, g and their derivatives).
+  // Cache of the last first-derivative evaluation: x, f and its gradient, g and its Jacobian
+  // (row-major, m x n).
   std::vector<double> cached_x_;
-  Jet cached_f_;
-  std::vector<Jet> cached_g_;
+  double cached_f_ = 0.0;
+  std::vector<double> cached_gradient_, cached_g_, cached_jacobian_;
   std::vector<double> best_x_;
   double best_f_ = std::numeric_limits<double>::infinity();
 };

@@ -128,20 +128,34 @@ TEST(PlacementJson, DesignedLabArmIsStableInMonteCarloAndReportsBothPayloadRange
   EXPECT_LT(v["monte_carlo"]["worst_abscissa"].get<double>(), 0.0);
   const double stable_hi = v["stable_payload_range"]["hi"];
   const double theorem_hi = v["theorem2_payload_range"]["hi"];
-  EXPECT_GE(theorem_hi, 0.101);
   EXPECT_GE(stable_hi, theorem_hi);  // the theorem is sufficient, never more generous
-  EXPECT_TRUE((*result)["theorem2"]["conditions"]["v"]["holds"].get<bool>());
+  // The sliding matrix is far from normal: the printed v (Lemma 3) holds, Bauer-Fike's fails,
+  // and with (2.5) failing too the range is reported as no certificate.
+  const json& t2 = (*result)["theorem2"];
+  EXPECT_TRUE(t2["v_as_printed_holds"].get<bool>());
+  EXPECT_FALSE(t2["conditions"]["v"]["holds"].get<bool>());
+  EXPECT_GT(t2["kappa_V"].get<double>(), 1e3);
+  EXPECT_FALSE(t2["certifies"].get<bool>());
+  EXPECT_FALSE(v["theorem2_payload_range"]["certificate"].get<bool>());
 }
 
-TEST(PlacementJson, OneModeDesignSatisfiesTheWholeTheoremAndMonteCarloAgrees) {
-  // With r = 1 the sign assumption (2.5) holds (B_1 phi_1e > 0), so Theorem 2 can hold in full;
-  // the independent Monte Carlo over the same payload range must then be stable everywhere.
+TEST(PlacementJson, OneModeDesignIsCertifiedOnlyOnTheBauerFikeRangeAndMonteCarloCoversMore) {
+  // With r = 1 the sign assumption (2.5) holds (B_1 phi_1e > 0): the Theorem 2 payload range
+  // is a certificate, but kappa(V) ~ 1e5..1e6 makes it tiny, and +-5 % payload is not covered
+  // (v fails); the independent Monte Carlo over that range is stable everywhere.
   json request = LabRequest();
   request["modes"] = 1;
   request["tip_mass_range"] = {0.095, 0.105};
   auto result = RunPlacementJson(request, RunControl{});
   ASSERT_TRUE(result.ok()) << result.status().ToString();
-  EXPECT_TRUE((*result)["theorem2"]["holds"].get<bool>()) << (*result)["theorem2"].dump();
+  const json& t2 = (*result)["theorem2"];
+  EXPECT_TRUE(t2["conditions"]["2.5"]["holds"].get<bool>());
+  EXPECT_EQ(t2["first_failure"], "v") << t2.dump();
+  const json& range = (*result)["verification"]["theorem2_payload_range"];
+  EXPECT_TRUE(range["certificate"].get<bool>());
+  EXPECT_LE(range["lo"].get<double>(), 0.1);
+  EXPECT_GE(range["hi"].get<double>(), 0.1);
+  EXPECT_LT(range["hi"].get<double>() - range["lo"].get<double>(), 1e-3);
   EXPECT_EQ((*result)["verification"]["monte_carlo"]["stable_fraction"].get<double>(), 1.0);
 }
 
@@ -272,6 +286,47 @@ TEST(PlacementRegistry, KindIsRegisteredAndValidatesWithTheSameParser) {
   request["modes"] = "two";
   EXPECT_EQ(kind->validate(request).field_path(), "$.modes");
   EXPECT_TRUE(kind->validate(LabRequest()).ok());
+}
+
+}  // namespace
+}  // namespace rdesign::placement
+
+namespace rdesign::placement {
+namespace {
+
+nlohmann::json ExampleResult(const std::string& name) {
+  std::ifstream file(std::string(RDESIGN_SOURCE_DIR) + "/examples/" + name + ".request.json");
+  auto result = RunPlacementJson(nlohmann::json::parse(file), RunControl{});
+  EXPECT_TRUE(result.ok()) << result.status().ToString();
+  return result.ok() ? *result : nlohmann::json::object();
+}
+
+TEST(PlacementReadmeFigures, LabArmExampleKeepsItsSigmaRangesConditioningAndConservatism) {
+  // The figures the README prints for examples/placement_lab_arm.request.json, re-measured;
+  // tolerances are those of the printed digits (ranges: the 40-step bisection's scan grid).
+  const nlohmann::json r = ExampleResult("placement_lab_arm");
+  EXPECT_NEAR(r["design"]["sigma"].get<double>(), 15.066, 0.005);
+  EXPECT_EQ(r["design"]["ipopt_status"].get<std::string>().rfind("Solve_Succeeded", 0), 0u);
+  EXPECT_NEAR(r["theorem3_start"]["sigma"].get<double>(), 0.672, 0.001);
+  const nlohmann::json& v = r["verification"];
+  EXPECT_EQ(v["stable_payload_range"]["lo"].get<double>(), 0.0);
+  EXPECT_NEAR(v["stable_payload_range"]["hi"].get<double>(), 0.832, 0.005);
+  EXPECT_NEAR(v["stable_payload_range_nominal_shapes"]["hi"].get<double>(), 0.634, 0.005);
+  EXPECT_EQ(v["monte_carlo"]["stable_fraction"].get<double>(), 1.0);
+  EXPECT_NEAR(v["monte_carlo"]["worst_abscissa"].get<double>(), -9.02, 0.05);
+  EXPECT_NEAR(v["monte_carlo_nominal_shapes"]["worst_abscissa"].get<double>(), -9.77, 0.05);
+  // kappa(V) ~ 1.2e6 and the Bauer-Fike Theorem 2 range +-1.1e-9 kg around 0.1 kg: the
+  // conservatism ratio is ~4e8 (within a factor 3), and the range is no certificate.
+  const double kappa = r["kappa_V"];
+  EXPECT_GT(kappa, 4e5);
+  EXPECT_LT(kappa, 4e6);
+  const double ratio = v["conservatism_ratio"];
+  EXPECT_GT(ratio, 1.2e8);
+  EXPECT_LT(ratio, 1.2e9);
+  EXPECT_FALSE(v["theorem2_payload_range"]["certificate"].get<bool>());
+  EXPECT_LT(v["max_pole_error"].get<double>(), 1e-8);
+  EXPECT_TRUE(r["simulation"]["settled"].get<bool>());
+  EXPECT_NEAR(r["simulation"]["settling_time_s"].get<double>(), 0.88, 0.03);
 }
 
 }  // namespace

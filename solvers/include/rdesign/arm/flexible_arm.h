@@ -123,6 +123,29 @@ StatusOr<ModalData> ComputeModalData(const ArmParameters& arm, int modes,
 //   int phi_j = (phi_j'''(l) - phi_j'''(0)) / beta_j^4.
 StatusOr<ModalData> ComputeModalDataClosedForm(const ArmParameters& arm, int modes);
 
+// The arm with payload and stiffness of `actual` written in the coordinates of the nominal
+// arm's first r mode shapes phi0_j, w(x) = sum_j phi0_j(x) q_j: what a modal filter built on
+// the nominal shapes measures (a Rayleigh-Ritz model with those shapes). The nominal shapes are
+// orthogonal in the nominal mass and stiffness inner products, so
+//   mass_qq   = diag(M0) + (m - m0) phi0(l) phi0(l)^T     (rho_a int phi0 phi0^T + m phi0 phi0^T)
+//   coupling  = M0 B0 + (m - m0) l phi0(l)                  (rho_a int x phi0 + m l phi0(l))
+//   stiffness = (EI / EI0) diag(M0 A0)                      (EI int phi0'' phi0''^T)
+// `nominal` must be ComputeModalData(nominal_arm, r) (M filled in).
+struct NominalShapeModel {
+  Eigen::MatrixXd mass_qq;    // r x r
+  Eigen::VectorXd coupling;   // r: the (theta, q) block of the mass matrix
+  Eigen::MatrixXd stiffness;  // r x r
+  Eigen::VectorXd phi_e;      // phi0_j(l)
+  double rigid_inertia = 0.0;  // I_hub + rho_a l^3 / 3 + m l^2
+  // The modal form of the q equations, q'' = -b (theta'' + h theta) - a q:
+  // b = mass_qq^-1 coupling, a = mass_qq^-1 stiffness (B_j and diag A_j for exact modes).
+  Eigen::VectorXd b() const;
+  Eigen::MatrixXd a() const;
+};
+StatusOr<NominalShapeModel> BuildNominalShapeModel(const ModalData& nominal,
+                                                   const ArmParameters& nominal_arm,
+                                                   const ArmParameters& actual);
+
 // Composite Gauss-Legendre integral of f over [a, b].
 double IntegrateGaussLegendre(const std::function<double(double)>& f, double a, double b,
                               int panels, int points);
@@ -175,10 +198,15 @@ struct ArmModel {
   Eigen::MatrixXd mass;         // (n+1)x(n+1), coordinates [theta, q_1..q_n]
   Eigen::VectorXd stiffness;    // diag, n+1 (0 for theta)
   Eigen::VectorXd damping;      // diag, n+1 (2 zeta omega_j M_j; 0 for theta)
+  // Gravity on the modes: the potential has the term sum_j G_j q_j cos(theta). The paper's
+  // G_j = M_j B_j g / l and the Euler-Bernoulli beam's G_j = g (rho_a int phi_j + m phi_j(l))
+  // differ (lab arm: 0.340 vs 0.407, -0.050 vs -0.212, 0.017 vs 0.123). `modal_gravity` is
+  // what Accelerations and LinearStateSpace use; BuildArmModel sets it to the paper's.
+  Eigen::VectorXd gravity_paper, gravity_distributed, modal_gravity;
 
   int modes() const { return modal.modes(); }
   // Generalised accelerations [theta'', q''] for torque T at (theta, q, theta', q') with the
-  // trigonometric gravity term of the header comment.
+  // trigonometric gravity term of the header comment (modal part from modal_gravity).
   Eigen::VectorXd Accelerations(double torque, const Eigen::VectorXd& position,
                                 const Eigen::VectorXd& velocity) const;
   // Tip deflection w(l) = sum phi_je q_j.
