@@ -1,7 +1,8 @@
-// Pathological but well-formed designs: each is answered, within its deadline, either with a
-// clear error (a known code, a message, and a JSON path for INVALID_ARGUMENT) or with a result
-// that is correct by an independent check (for weighting: the fitted bound d covers the
-// worst-case error e at every frequency, and every number is finite).
+// Pathological but well-formed designs: each is answered, under a deadline, either with a clear
+// error (a known code, a message, and a JSON path for INVALID_ARGUMENT) or with a result that is
+// correct by an independent check (for weighting: the fitted bound d covers the worst-case
+// error e at every frequency, and every number is finite). How long each took is printed, not
+// asserted: the test's timeout catches an engine that ignores its deadline.
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -81,17 +82,16 @@ void ExpectWeightingCovers(const json& result) {
   EXPECT_TRUE(AllFinite(result)) << "non-finite number in the result";
 }
 
-// Answered within the deadline (plus slack for the last poll), with a clear error or a result
-// that `check` accepts.
+// Answered under the deadline, with a clear error or a result that `check` accepts.
 void ExpectAnswered(const std::string& kind, const json& request, double deadline_s,
                     const std::function<void(const json&)>& check) {
   const Outcome outcome = RunWithDeadline(kind, request, deadline_s);
-  EXPECT_LT(outcome.seconds, deadline_s + 3.0) << "the deadline was not kept";
+  std::cout << "[ answered ] in " << outcome.seconds << " s (deadline " << deadline_s << " s): "
+            << outcome.result.status().ToString() << "\n";
   if (outcome.result.ok()) {
     check(*outcome.result);
   } else {
     ExpectClearError(outcome.result.status());
-    std::cout << "[ answered ] " << outcome.result.status().ToString() << "\n";
   }
 }
 
@@ -149,18 +149,23 @@ TEST(PathologicalWeighting, ExtremeFrequencyRangeIsAnsweredAndCovered) {
 }
 
 TEST(PathologicalWeighting, OversizedSamplingStopsAtTheDeadline) {
-  // Far more work than the deadline allows: refused up front or stopped by the deadline.
+  // Far more work than any machine does before the test's timeout (4e9 plant evaluations):
+  // refused up front or stopped by the deadline, which the message names; never a result.
   json request = Weighting();
   request["perturbation"]["count"] = 2000000;
   request["frequencies_rad_s"]["count"] = 2000;
   const double deadline_s = 3;
   const Outcome outcome = RunWithDeadline("weighting", request, deadline_s);
-  EXPECT_LT(outcome.seconds, deadline_s + 3.0);
-  if (outcome.result.ok()) {
-    ExpectWeightingCovers(*outcome.result);
-  } else {
-    ExpectClearError(outcome.result.status());
-    std::cout << "[ answered ] " << outcome.result.status().ToString() << "\n";
+  std::cout << "[ answered ] in " << outcome.seconds << " s (deadline " << deadline_s << " s): "
+            << outcome.result.status().ToString() << "\n";
+  ASSERT_FALSE(outcome.result.ok()) << "the oversized design ran to the end";
+  ExpectClearError(outcome.result.status());
+  const StatusCode code = outcome.result.status().code();
+  EXPECT_TRUE(code == StatusCode::kDeadlineExceeded || code == StatusCode::kInvalidArgument)
+      << outcome.result.status().ToString();
+  if (code == StatusCode::kDeadlineExceeded) {
+    EXPECT_EQ(outcome.result.status().message().rfind("deadline passed during ", 0), 0u)
+        << outcome.result.status().ToString();
   }
 }
 

@@ -28,6 +28,22 @@ load() {  # name args... : rdesign-load on the client host, report in $WORK/name
     >"$WORK/$name.out" 2>"$WORK/$name.err"
 }
 field() { jq -r "$2" "$WORK/$1.json" 2>/dev/null; }
+replies() { cat "$WORK"/svc*.log 2>/dev/null | grep -c "event=reply"; }
+# Returns once the instances have written N more replies than BEFORE (30 s only catch a hang).
+wait_replies() {  # before n
+  for _ in $(seq 600); do
+    (( $(replies) >= $1 + $2 )) && return 0
+    sleep 0.05
+  done
+  return 1
+}
+reachable() {  # tag: each instance answers a new client of the client host (not a fixed wait)
+  local host
+  for host in svc1 svc2; do
+    load "$1-$host" --clients 1 --requests 1 --instance "$host" --request "test_spin=$WORK/spin20.json"
+    exactly_once "$1-$host" 1 "$host reachable from a new client ($1)"
+  done
+}
 exactly_once() {  # name expected-count description
   local sent okc lost dup
   sent=$(field "$1" .requests) okc=$(field "$1" .ok) lost=$(field "$1" .lost) dup=$(field "$1" .duplicated)
@@ -44,10 +60,9 @@ echo '{"spin_ms": 60, "seed": 3}' >"$WORK/spin60.json"
 
 start_server ds1 rdesign_ds_primary
 start_server ds2 rdesign_ds_backup
-sleep 0.5
 start_service svc1 250 info
 start_service svc2 250 info
-sleep 2
+reachable start
 
 # A. Sharing.
 load share --clients 4 --requests 10 --request "test_spin=$WORK/spin20.json" --verify
@@ -66,7 +81,7 @@ load kill --clients 4 --requests 15 --request "test_spin=$WORK/spin60.json" &
 LOAD_PID=$!
 # Kill svc1 once it has answered a few requests of this run (not at a fixed time: the client's
 # start-up time varies with the machine's load).
-for _ in $(seq 300); do
+for _ in $(seq 600); do
   (( $(grep -c "event=reply" "$WORK/svc1.log") >= replies_before + 4 )) && break
   sleep 0.05
 done
@@ -83,12 +98,12 @@ report kill_answered_svc2 "$k2"
 report kill_resends "$resends"
 report kill_lost "$(field kill .lost)"
 start_service svc1 250 info
-sleep 3
 
-# D. Both discovery servers die mid-run; the primary comes back.
+# D. Both discovery servers die mid-run (once the load is being answered); the primary comes back.
+replies_before=$(replies)
 load dsfault --clients 2 --duration 10 --rate 10 --request "test_spin=$WORK/spin20.json" &
 LOAD_PID=$!
-sleep 2
+wait_replies "$replies_before" 4 || bad "D. the load was not answered before the servers were killed"
 netns_kill_host ds1
 netns_kill_host ds2
 # Down for longer than the 3 s lease: every participant then drops the server and, when it is
@@ -98,7 +113,7 @@ start_server ds1 rdesign_ds_primary
 wait "$LOAD_PID"
 dsent=$(field dsfault .requests)
 exactly_once dsfault "$dsent" "D. discovery servers killed and the primary restarted mid-run"
-sleep 3
+reachable afterds
 load afterds --clients 2 --requests 10 --request "test_spin=$WORK/spin20.json"
 exactly_once afterds 20 "D. a new client after the restart"
 a1=$(field afterds '.by_instance.svc1 // 0') a2=$(field afterds '.by_instance.svc2 // 0')

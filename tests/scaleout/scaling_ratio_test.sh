@@ -95,11 +95,13 @@ field() { jq -r "$2" "$WORK/$1.json" 2>/dev/null; }
 echo "{\"spin_ms\": $SPIN_MS, \"seed\": 11}" >"$WORK/spin.json"
 start_server ds1 rdesign_ds_primary
 start_server ds2 rdesign_ds_backup
-sleep 0.5
 start_service svc1 100 warn
 start_service svc2 100 warn
-sleep 2
-PID1=$(daemon_pid svc1) PID2=$(daemon_pid svc2)
+for _ in $(seq 600); do  # until both run (30 s only catch a hang); the warm-up waits for them
+  PID1=$(daemon_pid svc1) PID2=$(daemon_pid svc2)
+  [[ -n $PID1 && -n $PID2 ]] && break
+  sleep 0.05
+done
 if [[ -z $PID1 || -z $PID2 ]]; then
   bad "the instances did not start (svc1 pid '$PID1', svc2 pid '$PID2')"
   cat "$WORK"/svc*.log

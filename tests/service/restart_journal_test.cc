@@ -77,7 +77,7 @@ class RestartJournalTest : public ::testing::Test {
   }
   std::optional<idl::ServiceStatus> StatusOf(client::ServiceClient& c, const std::string& id,
                                              std::function<bool(const idl::ServiceStatus&)> until) {
-    const auto end = std::chrono::steady_clock::now() + 10s;
+    const auto end = std::chrono::steady_clock::now() + 30s;
     while (std::chrono::steady_clock::now() < end) {
       for (const auto& instance : c.Instances()) {
         if (instance.status.instance_id() == id && until(instance.status)) return instance.status;
@@ -229,8 +229,9 @@ TEST_F(RestartJournalTest, ShuttingDownIsNotJournaledAndIsComputedAfterTheRestar
     Process daemon = StartDaemon("stopping", {"--workers", "1", "--drain-timeout", "0.2"});
     auto client = Client("stopping");
     ASSERT_TRUE(client);
+    // Longer than anything the stop could take: the drain timeout ends it, never its sleep.
     auto running = std::async(std::launch::async,
-                              [&] { return client->Call("test_sleep", Sleep(6, 5000), call); });
+                              [&] { return client->Call("test_sleep", Sleep(6, 60000), call); });
     ASSERT_TRUE(StatusOf(*client, "stopping", [](const auto& s) { return s.in_flight() == 1; }));
     daemon.Signal(SIGTERM);
     const client::CallResult stopped = running.get();

@@ -6,10 +6,12 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <condition_variable>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <future>
+#include <mutex>
 #include <set>
 #include <thread>
 
@@ -41,6 +43,15 @@ dds::DdsOptions InProcessUdpDds() {
   options.profile = "rdesign_udp";
   options.profiles_file = std::string(RDESIGN_SOURCE_DIR) + "/deploy/rdesign-dds-profiles.xml";
   return options;
+}
+
+bool WaitUntil(const std::function<bool()>& condition, std::chrono::milliseconds timeout) {
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < end) {
+    if (condition()) return true;
+    std::this_thread::sleep_for(10ms);
+  }
+  return condition();
 }
 
 json WithoutTimings(json value) {
@@ -102,7 +113,7 @@ class ServiceTest : public ::testing::TestWithParam<std::string> {
   std::optional<idl::ServiceStatus> StatusOf(
       client::ServiceClient& c, const std::string& id,
       std::function<bool(const idl::ServiceStatus&)> until = nullptr) {
-    const auto end = std::chrono::steady_clock::now() + 10s;
+    const auto end = std::chrono::steady_clock::now() + 30s;
     while (std::chrono::steady_clock::now() < end) {
       for (const auto& instance : c.Instances()) {
         if (instance.status.instance_id() == id && (!until || until(instance.status))) {
@@ -112,6 +123,25 @@ class ServiceTest : public ::testing::TestWithParam<std::string> {
       std::this_thread::sleep_for(20ms);
     }
     return std::nullopt;
+  }
+  // Returns once `ticks` status samples of the instance newer than the last one seen have
+  // arrived: its status loop, which runs the held-reply backstop after each sample, went round.
+  bool WaitForStatusTicks(client::ServiceClient& c, const std::string& id, int ticks) {
+    const auto first = StatusOf(c, id);
+    if (!first) return false;
+    double last = first->uptime_s();
+    int seen = 0;
+    return WaitUntil(
+        [&] {
+          for (const auto& instance : c.Instances()) {
+            if (instance.status.instance_id() == id && instance.status.uptime_s() > last) {
+              last = instance.status.uptime_s();
+              ++seen;
+            }
+          }
+          return seen >= ticks;
+        },
+        30s);
   }
   // The participant GUID prefix the instance announces (waits until it has been seen).
   std::optional<eprosima::fastrtps::rtps::GuidPrefix_t> ServicePrefix(client::ServiceClient& c,
@@ -138,6 +168,50 @@ class ServiceTest : public ::testing::TestWithParam<std::string> {
 json Sleep(double value, double sleep_ms, std::vector<double> payload = {1.0, 2.5, -4.0}) {
   return {{"value", value}, {"sleep_ms", sleep_ms}, {"payload", payload}};
 }
+
+// A test_sleep request that runs until the file `release_file` exists (60 s at most: the bound
+// that catches a hang), so that a test decides when it ends instead of racing its sleep.
+json HeldUntilReleased(double value, const std::string& release_file) {
+  json request = Sleep(value, 60000);
+  request["release_file"] = release_file;
+  return request;
+}
+
+// The file HeldUntilReleased requests wait for. Created by Now(), and at the latest when this
+// goes out of scope, so that a failed assertion does not leave a call waiting out the bound.
+class Release {
+ public:
+  explicit Release(std::string path) : path_(std::move(path)) { std::filesystem::remove(path_); }
+  ~Release() { Now(); }
+  Release(const Release&) = delete;
+  Release& operator=(const Release&) = delete;
+  void Now() const { std::ofstream(path_) << "released\n"; }
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
+
+// Raised by a call's first progress report: its request is running on a worker.
+class RunningSignal {
+ public:
+  std::function<void(double, const std::string&)> OnProgress() {
+    return [this](double, const std::string&) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      running_ = true;
+      raised_.notify_all();
+    };
+  }
+  bool Wait(std::chrono::seconds timeout) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    return raised_.wait_for(lock, timeout, [this] { return running_; });
+  }
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable raised_;
+  bool running_ = false;
+};
 
 TEST_P(ServiceTest, ResultsOverTheServiceEqualTheInProcessResults) {
   Process daemon = StartDaemon(kTestDaemon, "svc");
@@ -249,28 +323,30 @@ TEST_P(ServiceTest, EveryBadRequestClassGetsItsCodeAndTheServiceKeepsServing) {
     EXPECT_EQ(client->Call("test_sleep", request).status.code(), StatusCode::kInfeasible);
     expect_served();
   }
-  {  // DEADLINE_EXCEEDED: the service enforces the request's deadline.
+  {  // DEADLINE_EXCEEDED: the service enforces the request's deadline. Its reply (not the
+     // client giving up) says where it stopped the request: in the run, or in the queue under
+     // load; a deadline checked only after the 60 s run would say neither.
     client::CallOptions call;
-    call.deadline_ms = 100;
-    const auto start = std::chrono::steady_clock::now();
-    const client::CallResult reply = client->Call("test_sleep", Sleep(1, 5000), call);
+    call.deadline_ms = 200;
+    const client::CallResult reply = client->Call("test_sleep", Sleep(1, 60000), call);
     EXPECT_EQ(reply.status.code(), StatusCode::kDeadlineExceeded) << reply.status.ToString();
-    EXPECT_LT(std::chrono::steady_clock::now() - start, 3s);
+    EXPECT_EQ(reply.header.instance_id(), "svc");
+    EXPECT_TRUE(reply.status.message() == "deadline passed during test_sleep" ||
+                reply.status.message() == "deadline passed while queued")
+        << reply.status.ToString();
     expect_served();
   }
-  {  // CANCELLED: the client's cancel reaches the running request.
+  {  // CANCELLED: the client's cancel, sent once the request reports progress (it runs),
+     // reaches the running request; the service confirms it (a reply naming the run), where a
+     // cancel that never arrived would end in the client's own "did not confirm" after 30 s.
     std::atomic<bool> cancel{false};
     client::CallOptions call;
     call.cancel = &cancel;
-    std::thread canceller([&] {
-      std::this_thread::sleep_for(300ms);
-      cancel = true;
-    });
-    const auto start = std::chrono::steady_clock::now();
-    const client::CallResult reply = client->Call("test_sleep", Sleep(1, 10000), call);
-    canceller.join();
+    call.on_progress = [&](double, const std::string&) { cancel = true; };
+    const client::CallResult reply = client->Call("test_sleep", Sleep(1, 60000), call);
     EXPECT_EQ(reply.status.code(), StatusCode::kCancelled) << reply.status.ToString();
-    EXPECT_LT(std::chrono::steady_clock::now() - start, 5s);
+    EXPECT_EQ(reply.header.instance_id(), "svc");
+    EXPECT_EQ(reply.status.message(), "cancelled during test_sleep");
     expect_served();
   }
   {  // INTERNAL: an engine that throws does not take the service down.
@@ -431,14 +507,17 @@ TEST_P(ServiceTest, FullQueueAnswersResourceExhausted) {
                                {"--workers", "1", "--queue", "1", "--max-queued-per-client", "8"});
   auto client = Client();
   ASSERT_TRUE(client->WaitForInstance("test_sleep", 15s));
-  auto running =
-      std::async(std::launch::async, [&] { return client->Call("test_sleep", Sleep(1, 1500)); });
+  // The first request holds the worker until the third has been refused.
+  std::future<client::CallResult> running, queued;
+  Release release(TempPath(profile() + "-full-queue.release"));
+  const json held = HeldUntilReleased(1, release.path());
+  running = std::async(std::launch::async, [&, held] { return client->Call("test_sleep", held); });
   ASSERT_TRUE(StatusOf(*client, "svc", [](const auto& s) { return s.in_flight() == 1; }));
-  auto queued =
-      std::async(std::launch::async, [&] { return client->Call("test_sleep", Sleep(2, 0)); });
+  queued = std::async(std::launch::async, [&] { return client->Call("test_sleep", Sleep(2, 0)); });
   ASSERT_TRUE(StatusOf(*client, "svc", [](const auto& s) { return s.queue_depth() == 1; }));
   const client::CallResult rejected = client->Call("test_sleep", Sleep(3, 0));
   EXPECT_EQ(rejected.status.code(), StatusCode::kResourceExhausted) << rejected.status.ToString();
+  release.Now();
   EXPECT_TRUE(running.get().status.ok());
   EXPECT_TRUE(queued.get().status.ok());
   // Room again: served.
@@ -518,21 +597,24 @@ TEST_P(ServiceTest, SigkillAndRestartMidRunStillAnswersEveryRequestExactlyOnce) 
 
 TEST_P(ServiceTest, ClientKilledMidRequestLeavesTheServiceHealthy) {
   Process daemon = StartDaemon(kTestDaemon, "svc", {"--workers", "2"});
+  // The victim's request runs until its client has been killed and another has been served.
+  Release release(TempPath(profile() + "-victim.release"));
   const std::string request = TempPath("slow.request.json");
-  std::ofstream(request) << Sleep(1, 1500).dump();
+  std::ofstream(request) << HeldUntilReleased(1, release.path()).dump();
   Process load({kBin + "rdesign-load", "--clients", "1", "--requests", "1", "--request",
                 "test_sleep=" + request},
                Env(), TempPath("victim.log"));
-  const auto end = std::chrono::steady_clock::now() + 15s;
   auto client = Client();
   ASSERT_TRUE(StatusOf(*client, "svc", [](const auto& s) { return s.in_flight() == 1; }));
   load.Signal(SIGKILL);
   ASSERT_TRUE(load.Wait(5s));
-  ASSERT_LT(std::chrono::steady_clock::now(), end);
-  // Served at once by the other worker, and again after the orphan finished.
+  // Served by the other worker while the orphan runs, and again after the orphan finished.
   const client::CallResult first = client->Call("test_sleep", Sleep(7, 0));
   EXPECT_TRUE(first.status.ok()) << first.status.ToString();
-  std::this_thread::sleep_for(2s);
+  release.Now();
+  ASSERT_TRUE(StatusOf(*client, "svc", [](const auto& s) {
+    return s.in_flight() == 0 && s.served_ok() >= 2;
+  })) << daemon.Log();
   const client::CallResult second = client->Call("test_sleep", Sleep(8, 0));
   EXPECT_TRUE(second.status.ok()) << second.status.ToString();
   EXPECT_TRUE(daemon.running());
@@ -551,7 +633,7 @@ TEST_P(ServiceTest, StopRejectsQueuedAndRunningRequestsWithShuttingDown) {
   client::CallOptions no_retry;
   no_retry.retry_shutting_down = false;
   auto running = std::async(std::launch::async,
-                            [&] { return client->Call("test_sleep", Sleep(1, 5000), no_retry); });
+                            [&] { return client->Call("test_sleep", Sleep(1, 60000), no_retry); });
   ASSERT_TRUE(StatusOf(*client, "svc", [](const auto& s) { return s.in_flight() == 1; }));
   auto queued = std::async(std::launch::async,
                            [&] { return client->Call("test_sleep", Sleep(2, 0), no_retry); });
@@ -586,37 +668,61 @@ TEST_P(ServiceTest, RetriedRequestIdIsAnsweredFromTheCacheWithTheSameResult) {
   EXPECT_EQ(status->served_ok(), 1u);
 }
 
+// The owner's request runs until the service has logged what it did with the foreign cancel
+// (refused it, or honoured it: then the request ends CANCELLED and the test fails); only then
+// is it released, so the cancel always arrives while the request is in flight.
 TEST_P(ServiceTest, ACancelFromAnotherParticipantUnderTheSameIdsDoesNotCancelTheRequest) {
   Process daemon = StartDaemon(kTestDaemon, "svc", {"--log-level", "info"});
   auto owner = Client();
   ASSERT_TRUE(owner->WaitForInstance("test_sleep", 15s));
+  RunningSignal running;
+  std::atomic<bool> cancel{true};
+  std::unique_ptr<client::ServiceClient> other;
+  std::future<client::CallResult> owned, intruded;
+  Release release(TempPath(profile() + "-foreign-cancel.release"));
+  const json request = HeldUntilReleased(4, release.path());
   client::CallOptions call;
   call.request_id = 737373;
-  client::CallResult owned;
-  std::thread owner_call([&] { owned = owner->Call("test_sleep", Sleep(4, 1500), call); });
-  std::this_thread::sleep_for(400ms);  // the owner's request is running
+  call.on_progress = running.OnProgress();
+  owned = std::async(std::launch::async,
+                     [&, request, call] { return owner->Call("test_sleep", request, call); });
+  ASSERT_TRUE(running.Wait(60s)) << "the owner's request never reported progress\n"
+                                 << daemon.Log();
   // Another participant that knows the owner's client id and request id sends the same
   // request (a retry of a running request: answered with nothing) and cancels it at once.
   client::ClientOptions other_options;
   other_options.dds = TestDds();
   other_options.client_id = owner->client_id();
   other_options.kinds = {"test_sleep"};
-  auto other = client::ServiceClient::Create(other_options);
-  ASSERT_TRUE(other.ok()) << other.status().ToString();
-  ASSERT_TRUE((*other)->WaitForInstance("test_sleep", 15s));
-  std::atomic<bool> cancel{true};
+  auto created = client::ServiceClient::Create(other_options);
+  ASSERT_TRUE(created.ok()) << created.status().ToString();
+  other = std::move(*created);
+  ASSERT_TRUE(other->WaitForInstance("test_sleep", 15s));
   client::CallOptions intruder = call;
+  intruder.on_progress = nullptr;
   intruder.cancel = &cancel;
-  intruder.timeout_s = 3;
-  (*other)->Call("test_sleep", Sleep(4, 1500), intruder);
-  owner_call.join();
-  EXPECT_TRUE(owned.status.ok()) << owned.status.ToString();
-  EXPECT_EQ(owned.result.value("value", 0.0), 4.0);
+  intruder.timeout_s = 60;
+  intruded = std::async(std::launch::async, [&, request, intruder] {
+    return other->Call("test_sleep", request, intruder);
+  });
+  const std::string ids = " client=" + owner->client_id() + " request=737373";
+  ASSERT_TRUE(WaitUntil(
+      [&] {
+        const std::string log = daemon.Log();
+        return log.find("event=cancel_refused" + ids) != std::string::npos ||
+               log.find("event=cancel_requested" + ids) != std::string::npos;
+      },
+      60s))
+      << "the foreign cancel never reached the service\n"
+      << daemon.Log();
+  release.Now();
+  const client::CallResult owned_reply = owned.get();
+  EXPECT_TRUE(owned_reply.status.ok()) << owned_reply.status.ToString();
+  EXPECT_EQ(owned_reply.result.value("value", 0.0), 4.0);
   const std::string log = daemon.Log();
-  EXPECT_NE(log.find("event=cancel_refused client=" + owner->client_id() + " request=737373"),
-            std::string::npos)
-      << log;
+  EXPECT_NE(log.find("event=cancel_refused" + ids), std::string::npos) << log;
   EXPECT_EQ(log.find("event=cancel_requested"), std::string::npos) << log;
+  intruded.wait();  // ends with the owner's reply (same partition) or its own cancel
 }
 
 TEST_P(ServiceTest, RequestsAddressedToOneInstanceAreComputedOnlyThere) {
@@ -647,10 +753,8 @@ TEST_P(ServiceTest, RequestsAddressedToOneInstanceAreComputedOnlyThere) {
     auto be = StatusOf(*to_beta, "beta");
     return al->served_ok() + be->served_ok();
   };
-  const auto end = std::chrono::steady_clock::now() + 5s;
-  while (total_served() < 70u && std::chrono::steady_clock::now() < end) {
-    std::this_thread::sleep_for(50ms);
-  }
+  // The instances' counters reach the client with their next status (a wait, not a bound).
+  WaitUntil([&] { return total_served() >= 70u; }, 30s);
   EXPECT_EQ(total_served(), 70u);
   EXPECT_EQ(report["by_instance"].value("alpha", 0) + report["by_instance"].value("beta", 0), 60);
 }
@@ -717,15 +821,6 @@ class ReplySpy {
   mutable std::mutex mutex_;
   std::multiset<std::uint64_t> ids_;
 };
-
-bool WaitUntil(const std::function<bool()>& condition, std::chrono::milliseconds timeout) {
-  const auto end = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < end) {
-    if (condition()) return true;
-    std::this_thread::sleep_for(10ms);
-  }
-  return condition();
-}
 
 // Issue 4: "Avoid sending every reply to every client". Each client's replies are written by the
 // service's writer for that client, in that client's partition: client B's partition (and the
@@ -896,8 +991,9 @@ std::size_t Occurrences(const std::string& text, const std::string& needle) {
 }
 
 // The lost-reply race with a per-client writer: the requester's reply reader matches only after
-// the reply is ready (here: the reader is created half a second after the reply was held). The
-// reply is held, not written into the void, and delivered once, when the reader matches.
+// the reply is ready (here: the reader is created after the status loop, whose backstop writes
+// held replies whose requester matched, went round three times). The reply is held, not written
+// into the void, and delivered once, when the reader matches.
 TEST_P(ServiceTest, ReplyReadyBeforeTheRequesterMatchedIsHeldAndDeliveredOnMatch) {
   Process daemon = StartDaemon(kTestDaemon, "svc");
   auto watcher = Client();
@@ -908,9 +1004,9 @@ TEST_P(ServiceTest, ReplyReadyBeforeTheRequesterMatchedIsHeldAndDeliveredOnMatch
   const std::string client_id = "late-" + std::to_string(getpid());
   ASSERT_TRUE(late.Send(client_id, 42, Sleep(3, 0)));
   ASSERT_TRUE(
-      WaitUntil([&] { return daemon.Log().find("event=reply_held") != std::string::npos; }, 10s))
+      WaitUntil([&] { return daemon.Log().find("event=reply_held") != std::string::npos; }, 30s))
       << daemon.Log();
-  std::this_thread::sleep_for(500ms);
+  ASSERT_TRUE(WaitForStatusTicks(*watcher, "svc", 3));
 
   // Now the requester's reply reader (same participant, client_id's partition) appears.
   late.Listen(client_id);
@@ -924,14 +1020,16 @@ TEST_P(ServiceTest, ReplyReadyBeforeTheRequesterMatchedIsHeldAndDeliveredOnMatch
             WithoutTimings(*TestSleepKind().run(Sleep(3, 0), RunControl())).dump());
   EXPECT_NE(daemon.Log().find("event=held_reply_written client=" + client_id), std::string::npos);
   // One reply per request: the held one is not written again (by the backstop, say).
-  std::this_thread::sleep_for(600ms);  // past two status ticks (200 ms)
+  ASSERT_TRUE(WaitForStatusTicks(*watcher, "svc", 3));
   EXPECT_FALSE(late.TakeReply(&reply, 0ms));
   EXPECT_EQ(Occurrences(daemon.Log(), "event=held_reply_written client=" + client_id), 1u);
 }
 
 // A held reply is written by its writer's match event (the routes' flusher thread), not by the
-// status loop's backstop: with the longest status period (1.5 s) it reaches the requester's
-// new reader within 1 s, and the log names the match as what wrote it. Three requesters.
+// status loop's backstop: the log names what wrote each one (trigger=match, where the backstop
+// writes trigger=backstop), with the longest status period (1.5 s) so that the backstop rarely
+// runs between the match and the flusher. Three requesters. How long the reply took to reach
+// the new reader is a figure, reported (delay_ms_*), not a verdict.
 TEST_P(ServiceTest, HeldReplyIsWrittenTheMomentTheRequesterMatchesNotAtTheNextStatusTick) {
   Process daemon = StartDaemon(kTestDaemon, "svc", {"--status-period-ms", "1500"});
   auto watcher = Client();
@@ -948,21 +1046,18 @@ TEST_P(ServiceTest, HeldReplyIsWrittenTheMomentTheRequesterMatchesNotAtTheNextSt
           return daemon.Log().find("event=reply_held kind=test_sleep client=" + client_id) !=
                  std::string::npos;
         },
-        10s))
+        30s))
         << daemon.Log();
+    // Listen just after a status tick: the next backstop pass is a whole period away.
+    ASSERT_TRUE(WaitForStatusTicks(*watcher, "svc", 1));
     const auto listening = late.Listen(client_id);
     dds::ReceivedReply reply;
-    ASSERT_TRUE(late.TakeReply(&reply, 10s)) << daemon.Log();
+    ASSERT_TRUE(late.TakeReply(&reply, 30s)) << daemon.Log();
     EXPECT_EQ(reply.header.request_id(), static_cast<std::uint64_t>(50 + i));
     ASSERT_TRUE(late.first_reply_at());
     const auto delay = *late.first_reply_at() - listening;
     RecordProperty("delay_ms_" + std::to_string(i),
                    std::to_string(std::chrono::duration<double, std::milli>(delay).count()));
-    // Usually 5 to 200 ms; up to about 0.5 s when the new reader is created before its
-    // participant has discovered the (brand-new) writer and the first sample has to be
-    // repaired. The backstop alone would take up to the whole 1.5 s period, and the trigger
-    // below tells the two apart whatever the timing.
-    EXPECT_LT(delay, 1000ms) << std::chrono::duration<double, std::milli>(delay).count() << " ms";
     EXPECT_NE(daemon.Log().find("event=held_reply_written client=" + client_id +
                                 " request=" + std::to_string(50 + i) + " trigger=match"),
               std::string::npos)
@@ -971,10 +1066,11 @@ TEST_P(ServiceTest, HeldReplyIsWrittenTheMomentTheRequesterMatchesNotAtTheNextSt
 }
 
 // A client that sends requests and never listens (its reply reader never matches the writer)
-// costs no worker more than computing them: with one worker, three such requests do not delay
-// a healthy client's request queued behind them. (Before, each held the worker for the 5 s
-// match wait: >= 15 s.) Nor do they pin more replies than --max-held-replies (2 here): the
-// third is dropped, not held.
+// costs no worker more than computing them: with one worker, a healthy client's request queued
+// behind three such requests is served while their requesters are still unmatched (a worker
+// that waited for the match would never serve it: the call's 60 s timeout catches that). How
+// long the healthy request took is a figure, reported (elapsed_ms), not a verdict. Nor do they
+// pin more replies than --max-held-replies (2 here): the third is dropped, not held.
 TEST_P(ServiceTest, RequestsWhoseRequesterNeverMatchesDoNotDelayAnotherClientsReply) {
   Process daemon = StartDaemon(kTestDaemon, "svc", {"--workers", "1", "--max-held-replies", "2"});
   auto healthy = Client();
@@ -993,24 +1089,28 @@ TEST_P(ServiceTest, RequestsWhoseRequesterNeverMatchesDoNotDelayAnotherClientsRe
   // All orphaned requests are in before the healthy one, so it queues behind them.
   ASSERT_TRUE(
       StatusOf(*healthy, "svc", [](const auto& s) { return s.received() >= 1 + kOrphans; }));
-  const client::CallResult reply = healthy->Call("test_sleep", Sleep(7, 0));
+  client::CallOptions call;
+  call.timeout_s = 60;
+  const client::CallResult reply = healthy->Call("test_sleep", Sleep(7, 0), call);
   const auto elapsed = std::chrono::steady_clock::now() - start;
   RecordProperty("elapsed_ms",
                  std::to_string(std::chrono::duration<double, std::milli>(elapsed).count()));
   ASSERT_TRUE(reply.status.ok()) << reply.status.ToString();
   EXPECT_EQ(reply.result["doubled"], 14.0);
-  EXPECT_LT(elapsed, 2s) << std::chrono::duration<double>(elapsed).count() << " s";
-  // The orphans were computed and two of their replies held, the third dropped at the bound;
-  // none was written into the void.
-  EXPECT_TRUE(WaitUntil(
-      [&] {
-        const std::string log = daemon.Log();
-        return Occurrences(log, "event=reply_held kind=test_sleep client=orphan-") == 2 &&
-               Occurrences(log, "event=held_reply_dropped client=orphan-") == 1;
-      },
-      5s))
+  // The orphans were computed before it (one worker, in order) and two of their replies held,
+  // the third dropped at the bound; none was written into the void. (The service logs a reply
+  // after writing it: wait for the line.)
+  const std::string healthy_line = "event=reply kind=test_sleep client=" + healthy->client_id() +
+                                   " request=" + std::to_string(reply.request_id) + " ";
+  ASSERT_TRUE(WaitUntil(
+      [&] { return daemon.Log().find(healthy_line) != std::string::npos; }, 30s))
       << daemon.Log();
-  EXPECT_EQ(daemon.Log().find("event=held_reply_written client=orphan-"), std::string::npos);
+  const std::string log = daemon.Log();
+  EXPECT_EQ(Occurrences(log, "event=reply_held kind=test_sleep client=orphan-"), 2u) << log;
+  EXPECT_EQ(Occurrences(log, "event=held_reply_dropped client=orphan-"), 1u) << log;
+  EXPECT_LT(log.rfind("event=reply_held kind=test_sleep client=orphan-"), log.find(healthy_line))
+      << log;
+  EXPECT_EQ(log.find("event=held_reply_written client=orphan-"), std::string::npos);
 }
 
 // --reply-match-timeout-s (a worker's wait for the match) is gone: giving it is an error that

@@ -1,6 +1,7 @@
 #include "service/test_kinds.h"
 
 #include <chrono>
+#include <filesystem>
 #include <stdexcept>
 #include <thread>
 
@@ -14,12 +15,14 @@ struct SleepRequest {
   double sleep_ms = 0;
   std::vector<double> payload;
   std::string fail;
+  std::string release_file;
 };
 
 StatusOr<SleepRequest> Parse(const nlohmann::json& request) {
   if (!request.is_object()) return InvalidArgument("$", "must be an object");
   for (const auto& [key, value] : request.items()) {
-    if (key != "value" && key != "sleep_ms" && key != "payload" && key != "fail") {
+    if (key != "value" && key != "sleep_ms" && key != "payload" && key != "fail" &&
+        key != "release_file") {
       return InvalidArgument("$." + key, "unknown key");
     }
   }
@@ -35,6 +38,7 @@ StatusOr<SleepRequest> Parse(const nlohmann::json& request) {
   if (auto fail = root.OptionalMember("fail")) {
     out.fail = fail->AsEnum({"INFEASIBLE", "THROW"});
   }
+  if (auto release = root.OptionalMember("release_file")) out.release_file = release->AsString();
   RDESIGN_RETURN_IF_ERROR(root.status());
   return out;
 }
@@ -53,6 +57,7 @@ io::DesignKind TestSleepKind() {
     const auto end = start + std::chrono::microseconds(static_cast<long>(parsed.sleep_ms * 1e3));
     while (std::chrono::steady_clock::now() < end) {
       RDESIGN_RETURN_IF_ERROR(control.Check("test_sleep"));
+      if (!parsed.release_file.empty() && std::filesystem::exists(parsed.release_file)) break;
       const double done =
           std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
               .count();
