@@ -717,12 +717,12 @@ TEST_P(ServiceTest, ACancelFromAnotherParticipantUnderTheSameIdsDoesNotCancelThe
       << daemon.Log();
   release.Now();
   const client::CallResult owned_reply = owned.get();
-  EXPECT_TRUE(owned_reply.status.ok()) << owned_reply.status.ToString();
-  EXPECT_EQ(owned_reply.result.value("value", 0.0), 4.0);
+  intruded.wait();  // ends with the owner's reply (same partition) or its own cancel
   const std::string log = daemon.Log();
   EXPECT_NE(log.find("event=cancel_refused" + ids), std::string::npos) << log;
   EXPECT_EQ(log.find("event=cancel_requested"), std::string::npos) << log;
-  intruded.wait();  // ends with the owner's reply (same partition) or its own cancel
+  ASSERT_TRUE(owned_reply.status.ok()) << owned_reply.status.ToString();
+  EXPECT_EQ(owned_reply.result.value("value", 0.0), 4.0);
 }
 
 TEST_P(ServiceTest, RequestsAddressedToOneInstanceAreComputedOnlyThere) {
