@@ -9,6 +9,9 @@
 #   checks_finish NAME [CMD...]      exit 1 with "NAME: N failure(s)" after running CMD (say,
 #                                    printing logs) when a check failed; else "NAME: all checks
 #                                    passed"
+#   checks_wait_until S CMD...       runs CMD every 0.05 s until it succeeds (returns 0) or S
+#                                    seconds have passed (returns 1): a test waits for the event
+#                                    it needs, and S only catches a hang
 
 FAILURES=0
 ok() { echo "ok: $*"; }
@@ -25,6 +28,15 @@ checks_local_work() {
   WORK=$(mktemp -d)
   DAEMON_PID=""
   trap '[[ -n $DAEMON_PID ]] && kill -KILL "$DAEMON_PID" 2>/dev/null; rm -rf "$WORK"' EXIT
+}
+
+checks_wait_until() {
+  local end=$((SECONDS + $1))
+  shift
+  until "$@"; do
+    ((SECONDS < end)) || return 1
+    sleep 0.05
+  done
 }
 
 checks_finish() {

@@ -51,14 +51,11 @@ env -u RDESIGN_DS_PRIMARY -u RDESIGN_DS_BACKUP bash "$SRC/deploy/multi-host/rend
   "$WORK/from-env.xml" "$SRC/deploy/rdesignd.env" >/dev/null && grep -q "10.0.0.10" "$WORK/from-env.xml" \
   && ok "render-profiles.sh reads deploy/rdesignd.env" || bad "render-profiles.sh with deploy/rdesignd.env"
 if command -v fast-discovery-server >/dev/null; then
-  # Until it says it runs (30 s only catch a hang), then stopped: no fixed window to start in.
+  # Stopped once it has said it runs (or exited): no fixed window to start in.
   fast-discovery-server -x "rdesign_ds_primary@$WORK/discovery.xml" >"$WORK/ds.log" 2>&1 &
   ds_pid=$!
-  for _ in $(seq 600); do
-    grep -q "Server GUID prefix" "$WORK/ds.log" && break
-    kill -0 "$ds_pid" 2>/dev/null || break
-    sleep 0.05
-  done
+  ds_said() { grep -q "Server GUID prefix" "$WORK/ds.log" || ! kill -0 "$ds_pid" 2>/dev/null; }
+  checks_wait_until 30 ds_said
   kill "$ds_pid" 2>/dev/null
   wait "$ds_pid" 2>/dev/null
   if grep -q "Server is running" "$WORK/ds.log" && grep -q "44.53.00.5f" "$WORK/ds.log"; then

@@ -22,13 +22,9 @@ echo '{"spin_ms": 20, "seed": 5}' >"$WORK/spin.json"
 "$LOAD" --clients 1 --rate 400 --max-outstanding 64 --duration 5 --timeout 60 \
   --request "test_spin=$WORK/spin.json" --output "$WORK/flood.json" >/dev/null 2>"$WORK/flood.err" &
 FLOOD=$!
-# The flood is on once the service refuses the flooder (30 s only catch a hang).
-for _ in $(seq 600); do
-  grep -q "event=rejected" "$WORK/daemon.log" && break
-  kill -0 "$FLOOD" 2>/dev/null || break
-  sleep 0.05
-done
-grep -q "event=rejected" "$WORK/daemon.log" || bad "the flood never filled the queue: nothing refused"
+# The flood is on once the service refuses the flooder.
+refusing() { grep -q "event=rejected" "$WORK/daemon.log"; }
+checks_wait_until 30 refusing || bad "the flood never filled the queue: nothing refused"
 "$LOAD" --clients 1 --requests 10 --timeout 60 --request "test_spin=$WORK/spin.json" \
   --output "$WORK/polite.json" >/dev/null 2>"$WORK/polite.err"
 wait "$FLOOD"

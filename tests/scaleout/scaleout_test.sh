@@ -28,15 +28,8 @@ load() {  # name args... : rdesign-load on the client host, report in $WORK/name
     >"$WORK/$name.out" 2>"$WORK/$name.err"
 }
 field() { jq -r "$2" "$WORK/$1.json" 2>/dev/null; }
-replies() { cat "$WORK"/svc*.log 2>/dev/null | grep -c "event=reply"; }
-# Returns once the instances have written N more replies than BEFORE (30 s only catch a hang).
-wait_replies() {  # before n
-  for _ in $(seq 600); do
-    (( $(replies) >= $1 + $2 )) && return 0
-    sleep 0.05
-  done
-  return 1
-}
+replies() { cat "$@" 2>/dev/null | grep -c "event=reply"; }  # log...
+replied() { (( $(replies "${@:2}") >= $1 )); }                  # count log...
 reachable() {  # tag: each instance answers a new client of the client host (not a fixed wait)
   local host
   for host in svc1 svc2; do
@@ -76,15 +69,12 @@ report shared_svc1 "$s1"
 report shared_svc2 "$s2"
 
 # C. A service host dies mid-run.
-replies_before=$(grep -c "event=reply" "$WORK/svc1.log")
+replies_before=$(replies "$WORK/svc1.log")
 load kill --clients 4 --requests 15 --request "test_spin=$WORK/spin60.json" &
 LOAD_PID=$!
 # Kill svc1 once it has answered a few requests of this run (not at a fixed time: the client's
 # start-up time varies with the machine's load).
-for _ in $(seq 600); do
-  (( $(grep -c "event=reply" "$WORK/svc1.log") >= replies_before + 4 )) && break
-  sleep 0.05
-done
+checks_wait_until 30 replied $((replies_before + 4)) "$WORK/svc1.log"
 netns_kill_host svc1
 wait "$LOAD_PID"
 exactly_once kill 60 "C. svc1 killed mid-run"
@@ -100,10 +90,11 @@ report kill_lost "$(field kill .lost)"
 start_service svc1 250 info
 
 # D. Both discovery servers die mid-run (once the load is being answered); the primary comes back.
-replies_before=$(replies)
+replies_before=$(replies "$WORK"/svc*.log)
 load dsfault --clients 2 --duration 10 --rate 10 --request "test_spin=$WORK/spin20.json" &
 LOAD_PID=$!
-wait_replies "$replies_before" 4 || bad "D. the load was not answered before the servers were killed"
+checks_wait_until 30 replied $((replies_before + 4)) "$WORK"/svc*.log \
+  || bad "D. the load was not answered before the servers were killed"
 netns_kill_host ds1
 netns_kill_host ds2
 # Down for longer than the 3 s lease: every participant then drops the server and, when it is

@@ -97,11 +97,8 @@ start_server ds1 rdesign_ds_primary
 start_server ds2 rdesign_ds_backup
 start_service svc1 100 warn
 start_service svc2 100 warn
-for _ in $(seq 600); do  # until both run (30 s only catch a hang); the warm-up waits for them
-  PID1=$(daemon_pid svc1) PID2=$(daemon_pid svc2)
-  [[ -n $PID1 && -n $PID2 ]] && break
-  sleep 0.05
-done
+both_run() { PID1=$(daemon_pid svc1) PID2=$(daemon_pid svc2); [[ -n $PID1 && -n $PID2 ]]; }
+checks_wait_until 30 both_run  # the warm-up below waits for them to answer
 if [[ -z $PID1 || -z $PID2 ]]; then
   bad "the instances did not start (svc1 pid '$PID1', svc2 pid '$PID2')"
   cat "$WORK"/svc*.log

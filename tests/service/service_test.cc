@@ -192,25 +192,29 @@ class Release {
   std::string path_;
 };
 
-// Raised by a call's first progress report: its request is running on a worker.
+// Raised by a call's first progress report: its request is running on a worker. The callback
+// shares the state, since the client may still run it just after the call has returned.
 class RunningSignal {
  public:
   std::function<void(double, const std::string&)> OnProgress() {
-    return [this](double, const std::string&) {
-      std::lock_guard<std::mutex> lock(mutex_);
-      running_ = true;
-      raised_.notify_all();
+    return [state = state_](double, const std::string&) {
+      std::lock_guard<std::mutex> lock(state->mutex);
+      state->running = true;
+      state->raised.notify_all();
     };
   }
   bool Wait(std::chrono::seconds timeout) {
-    std::unique_lock<std::mutex> lock(mutex_);
-    return raised_.wait_for(lock, timeout, [this] { return running_; });
+    std::unique_lock<std::mutex> lock(state_->mutex);
+    return state_->raised.wait_for(lock, timeout, [this] { return state_->running; });
   }
 
  private:
-  std::mutex mutex_;
-  std::condition_variable raised_;
-  bool running_ = false;
+  struct State {
+    std::mutex mutex;
+    std::condition_variable raised;
+    bool running = false;
+  };
+  std::shared_ptr<State> state_ = std::make_shared<State>();
 };
 
 TEST_P(ServiceTest, ResultsOverTheServiceEqualTheInProcessResults) {
@@ -339,10 +343,11 @@ TEST_P(ServiceTest, EveryBadRequestClassGetsItsCodeAndTheServiceKeepsServing) {
   {  // CANCELLED: the client's cancel, sent once the request reports progress (it runs),
      // reaches the running request; the service confirms it (a reply naming the run), where a
      // cancel that never arrived would end in the client's own "did not confirm" after 30 s.
-    std::atomic<bool> cancel{false};
+    // Shared with the callback, which the client may run just after the call returned.
+    auto cancel = std::make_shared<std::atomic<bool>>(false);
     client::CallOptions call;
-    call.cancel = &cancel;
-    call.on_progress = [&](double, const std::string&) { cancel = true; };
+    call.cancel = cancel.get();
+    call.on_progress = [cancel](double, const std::string&) { *cancel = true; };
     const client::CallResult reply = client->Call("test_sleep", Sleep(1, 60000), call);
     EXPECT_EQ(reply.status.code(), StatusCode::kCancelled) << reply.status.ToString();
     EXPECT_EQ(reply.header.instance_id(), "svc");
