@@ -2,6 +2,7 @@
 // rdesign and rdesign-load binaries, and the ServiceClient library in this process) over
 // loopback UDP and over shared memory, each selected by its XML participant profile. Every
 // test process uses its own DDS domain (from its pid) and kills every process it starts.
+#include <fastrtps/xmlparser/XMLProfileManager.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -35,6 +36,19 @@ const std::string kBin = std::string(RDESIGN_BINARY_DIR) + "/bin/";
 const std::string kTestDaemon = std::string(RDESIGN_BINARY_DIR) + "/tests/rdesignd-test";
 
 int TestDomain() { return 10 + static_cast<int>(getpid() % 200); }
+
+// Fast DDS 2.9 can crash deleting an endpoint while several participants of one process are torn
+// down under load: the discovery writer sends an intra-process GAP to a reader of a participant
+// already removed (StatefulWriter::intraprocess_gap; fixed upstream in Fast-DDS PR 5034, after
+// Debian 12's 2.9). The participants of this process only watch and prod services in other
+// processes, so nothing under test goes through intra-process delivery: it is switched off
+// before the first participant exists.
+const bool kIntraprocessOff = [] {
+  eprosima::fastrtps::LibrarySettingsAttributes settings;
+  settings.intraprocess_delivery = eprosima::fastrtps::INTRAPROCESS_OFF;
+  eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings(settings);
+  return true;
+}();
 
 // The DDS options of the in-process route tests (no daemon): loopback UDP on the test's domain.
 dds::DdsOptions InProcessUdpDds() {
