@@ -89,11 +89,11 @@ Status DesignService::Start() {
     endpoints_.push_back(std::move(endpoint));
   }
   fdds::Topic* status_topic = participant_->GetTopic(
-      dds::kStatusTopic, fdds::TypeSupport(new idl::ServiceStatusPubSubType()));
+      dds::kStatusTopic, dds::GuardedTypeSupport<idl::ServiceStatusPubSubType>());
   fdds::Topic* progress_topic =
-      participant_->GetTopic(dds::kProgressTopic, fdds::TypeSupport(new idl::ProgressPubSubType()));
+      participant_->GetTopic(dds::kProgressTopic, dds::GuardedTypeSupport<idl::ProgressPubSubType>());
   fdds::Topic* cancel_topic =
-      participant_->GetTopic(dds::kCancelTopic, fdds::TypeSupport(new idl::CancelPubSubType()));
+      participant_->GetTopic(dds::kCancelTopic, dds::GuardedTypeSupport<idl::CancelPubSubType>());
   status_writer_ = participant_->CreateWriter(status_topic, "rdesign_status_writer", nullptr);
   // Replies and progress go out per client, in its reply partition (dds/client_routes.h).
   routes_ = std::make_unique<dds::ClientRoutes>(

@@ -70,11 +70,11 @@ StatusOr<std::unique_ptr<ServiceClient>> ServiceClient::Create(ClientOptions opt
   }
   ServiceClient* raw = self.get();
   fdds::Topic* status_topic = self->participant_->GetTopic(
-      dds::kStatusTopic, fdds::TypeSupport(new idl::ServiceStatusPubSubType()));
+      dds::kStatusTopic, dds::GuardedTypeSupport<idl::ServiceStatusPubSubType>());
   fdds::Topic* progress_topic = self->participant_->GetTopic(
-      dds::kProgressTopic, fdds::TypeSupport(new idl::ProgressPubSubType()));
+      dds::kProgressTopic, dds::GuardedTypeSupport<idl::ProgressPubSubType>());
   fdds::Topic* cancel_topic = self->participant_->GetTopic(
-      dds::kCancelTopic, fdds::TypeSupport(new idl::CancelPubSubType()));
+      dds::kCancelTopic, dds::GuardedTypeSupport<idl::CancelPubSubType>());
   self->status_listener_.on_data = [raw] { raw->OnStatus(); };
   self->status_reader_ = self->participant_->CreateReader(status_topic, "rdesign_status_reader",
                                                           &self->status_listener_);

@@ -117,9 +117,9 @@ class TypedServerEndpoint final : public ServerEndpoint {
   Status Init(const std::string& kind, const std::string& instance_id,
               std::function<void()> on_request) {
     fdds::Topic* request_topic = participant_.GetTopic(
-        RequestTopicName(kind), fdds::TypeSupport(new typename Wire::RequestType()));
+        RequestTopicName(kind), GuardedTypeSupport<typename Wire::RequestType>());
     reply_topic_ = participant_.GetTopic(ReplyTopicName(kind),
-                                         fdds::TypeSupport(new typename Wire::ReplyType()));
+                                         GuardedTypeSupport<typename Wire::ReplyType>());
     if (request_topic == nullptr || reply_topic_ == nullptr) {
       return Unavailable("cannot create the " + kind + " topics");
     }
@@ -173,9 +173,9 @@ class TypedClientEndpoint final : public ClientEndpoint {
   Status Init(const std::string& kind, const std::string& client_id,
               fdds::Subscriber* reply_subscriber, std::function<void()> on_reply) {
     fdds::Topic* request_topic = participant_.GetTopic(
-        RequestTopicName(kind), fdds::TypeSupport(new typename Wire::RequestType()));
+        RequestTopicName(kind), GuardedTypeSupport<typename Wire::RequestType>());
     fdds::Topic* reply_topic = participant_.GetTopic(
-        ReplyTopicName(kind), fdds::TypeSupport(new typename Wire::ReplyType()));
+        ReplyTopicName(kind), GuardedTypeSupport<typename Wire::ReplyType>());
     if (request_topic == nullptr || reply_topic == nullptr) {
       return Unavailable("cannot create the " + kind + " topics");
     }

@@ -1,38 +1,51 @@
-// Taking samples safely. fastddsgen 2.3.0's deserialize() lets fastcdr exceptions (e.g.
-// BadParamException for a bad encapsulation header) escape through take_next_sample() onto
-// the caller's thread (notes/requests-from-issue6.md #9), so every reader of the service and
-// of the clients takes through TakeNextValid: a malformed sample is logged and skipped.
+// Malformed samples. fastddsgen 2.3.0's deserialize() lets fastcdr exceptions (e.g.
+// BadParamException for a bad encapsulation header) escape; on a keyed topic Fast DDS 2.9
+// deserialises on its receive thread to compute the key when the writer sent no key hash, where
+// an exception terminates the process. Every topic of the service and of the clients is therefore
+// registered with a GuardedType (deserialize() reports failure instead of throwing: Fast DDS
+// then drops the sample), and readers take through TakeNextValid.
 // Internal header of rdesign::dds.
 #pragma once
 
 #include <spdlog/spdlog.h>
 
 #include <exception>
+#include <fastdds/dds/topic/TopicDataType.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/topic/TopicDescription.hpp>
 
 namespace rdesign::dds {
 
+// A generated PubSubType whose deserialize() returns false on a malformed payload (logged once
+// per sample) instead of throwing.
+template <typename PubSubType>
+class GuardedType : public PubSubType {
+ public:
+  bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override {
+    try {
+      return PubSubType::deserialize(payload, data);
+    } catch (const std::exception& error) {
+      spdlog::warn("event=malformed_sample type={} action=dropped error=\"{}\"",
+                   this->getName(), error.what());
+      return false;
+    }
+  }
+};
+
+template <typename PubSubType>
+eprosima::fastdds::dds::TypeSupport GuardedTypeSupport() {
+  return eprosima::fastdds::dds::TypeSupport(new GuardedType<PubSubType>());
+}
+
 // Takes the next sample with valid data from `reader` into `sample`/`info`; false when none is
-// left. Malformed samples are dropped (a warning each), at most 16 per call in case Fast DDS
-// leaves such a sample in the history; samples without data (disposals, unregistrations) are
-// skipped unless `keep_invalid` (then returned with info->valid_data false).
+// left. Samples without data (disposals, unregistrations) are skipped unless `keep_invalid`
+// (then returned with info->valid_data false).
 template <typename Sample>
 bool TakeNextValid(eprosima::fastdds::dds::DataReader* reader, Sample* sample,
                    eprosima::fastdds::dds::SampleInfo* info, bool keep_invalid = false) {
-  constexpr int kMaxMalformedPerCall = 16;
-  for (int malformed = 0; malformed < kMaxMalformedPerCall;) {
-    ReturnCode_t code = ReturnCode_t::RETCODE_ERROR;
-    try {
-      code = reader->take_next_sample(sample, info);
-    } catch (const std::exception& error) {
-      ++malformed;
-      spdlog::warn("event=malformed_sample topic={} action=dropped error=\"{}\"",
-                   reader->get_topicdescription()->get_name(), error.what());
-      continue;
-    }
-    if (code != ReturnCode_t::RETCODE_OK) return false;
+  while (reader->take_next_sample(sample, info) == ReturnCode_t::RETCODE_OK) {
     if (info->valid_data || keep_invalid) return true;
   }
   return false;
