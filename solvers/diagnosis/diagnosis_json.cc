@@ -835,7 +835,7 @@ nlohmann::json DiagnosisResultToJson(const DiagnosisResult& result,
     item["bic"] = f.bic;
     item["aic"] = f.aic;
     item["training_chi2"] = f.training_cost;
-    item["validation_chi2"] = f.validation_cost;
+    item["validation_chi2"] = Finite(f.validation_cost);  // null: not shortlisted
     item["converged"] = f.converged;
     ranking.push_back(item);
   }

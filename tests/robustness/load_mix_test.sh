@@ -24,7 +24,7 @@ rc=$?
 if [[ $rc -eq 0 && $(jq -r .ok "$WORK/load.json") == 2 ]]; then
   ok "a request naming a data file was embedded and answered 2/2 (equal results) by an rdesignd without --data-dir"
 else
-  bad "embedded mix: exit $rc $(jq -c '{ok, errors, lost}' "$WORK/load.json" 2>/dev/null) $(tail -2 "$WORK/load.err")"
+  bad "embedded mix: exit $rc $(jq -c '{ok, errors, lost, duplicated, mismatched_results}' "$WORK/load.json" 2>/dev/null) $(tail -2 "$WORK/load.err")"
 fi
 # The same request through the CLI, remote and local, for the control: remote equals local.
 "$CLI" diagnose "$REQUEST" --no-artifacts --no-progress --output "$WORK/remote.json" >/dev/null 2>&1

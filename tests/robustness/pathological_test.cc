@@ -57,14 +57,21 @@ void ExpectClearError(const rdesign::Status& status) {
   }
 }
 
-bool AllFinite(const json& value) {
-  if (value.is_number_float()) return std::isfinite(value.get<double>());
-  if (value.is_array() || value.is_object()) {
-    for (const auto& element : value) {
-      if (!AllFinite(element)) return false;
+// The JSON path of the first non-finite number in `value` (empty when all are finite).
+std::string FirstNonFinite(const json& value, const std::string& path = "$") {
+  if (value.is_number_float()) return std::isfinite(value.get<double>()) ? "" : path;
+  if (value.is_array()) {
+    for (size_t i = 0; i < value.size(); ++i) {
+      std::string found = FirstNonFinite(value[i], path + "[" + std::to_string(i) + "]");
+      if (!found.empty()) return found;
+    }
+  } else if (value.is_object()) {
+    for (const auto& [key, element] : value.items()) {
+      std::string found = FirstNonFinite(element, path + "." + key);
+      if (!found.empty()) return found;
     }
   }
-  return true;
+  return "";
 }
 
 // Independent check of a weighting result: d_k >= e_k at every frequency (the covering
@@ -79,7 +86,7 @@ void ExpectWeightingCovers(const json& result) {
     ASSERT_TRUE(std::isfinite(e[k]) && std::isfinite(d[k])) << "k=" << k;
     EXPECT_GE(d[k], e[k] * (1 - 1e-9) - 1e-300) << "bound below the error at k=" << k;
   }
-  EXPECT_TRUE(AllFinite(result)) << "non-finite number in the result";
+  EXPECT_EQ(FirstNonFinite(result), "") << "non-finite number in the result";
 }
 
 // Answered under the deadline, with a clear error or a result that `check` accepts.
@@ -171,7 +178,7 @@ TEST(PathologicalWeighting, OversizedSamplingStopsAtTheDeadline) {
 
 json Modal() { return LoadExample("placement_modal_min_gain.request.json"); }
 void ExpectFiniteResult(const json& result) {
-  EXPECT_TRUE(AllFinite(result)) << "non-finite number in the result";
+  EXPECT_EQ(FirstNonFinite(result), "") << "non-finite number in the result";
 }
 
 TEST(PathologicalPlacement, NearlyRepeatedModesAreAnsweredClearly) {
@@ -224,7 +231,7 @@ TEST(PathologicalScales, EveryExampleScaledHugeOrTinyIsAnsweredClearly) {
     for (double scale : {1e-8, 1e8}) {
       SCOPED_TRACE(name + " scaled by " + std::to_string(scale));
       ExpectAnswered(kind, ScaleFloats(request, scale), kDeadlineS, [](const json& result) {
-        EXPECT_TRUE(AllFinite(result)) << "non-finite number in the result";
+        EXPECT_EQ(FirstNonFinite(result), "") << "non-finite number in the result";
       });
     }
   }
