@@ -152,6 +152,16 @@ Eigen::Matrix2cd SpeedResponse(const DidoPlant& plant, double omega_rad_s) {
   return g0;
 }
 
+InverseSpeedPolynomial InverseSpeedResponse(const DidoPlant& plant) {
+  const LegCoefficients c1 = Coefficients(plant.legs[0], plant.J12);
+  const LegCoefficients c2 = Coefficients(plant.legs[1], plant.J12);
+  InverseSpeedPolynomial q;
+  q.q0 << c1.a2 / c1.k, 0.0, 0.0, c2.a2 / c2.k;
+  q.q1 << c1.a1 / c1.k, c1.c1, c2.c1, c2.a1 / c2.k;
+  q.q2 << 1.0 / c1.k, c1.c2, c2.c2, 1.0 / c2.k;
+  return q;
+}
+
 Eigen::Matrix2cd AngleResponse(const DidoPlant& plant, double omega_rad_s) {
   const Complex inv_s = 1.0 / Complex(0.0, omega_rad_s);
   Eigen::Matrix2cd p = SpeedResponse(plant, omega_rad_s) * inv_s;

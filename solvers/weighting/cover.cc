@@ -12,36 +12,45 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// Sums of the data, so each piece of the reduced objective is a closed-form quadratic.
+// Centred sums of the data (two passes), so each piece of the reduced objective is a
+// closed-form quadratic whose coefficients do not cancel when x spans many decades.
 struct Moments {
-  double n = 0, se = 0, see = 0, sx = 0, sxx = 0, sxe = 0;
+  double n = 0, x_mean = 0, e_mean = 0, sxx = 0, sxe = 0;
 };
 
 Moments ComputeMoments(const std::vector<double>& x, const std::vector<double>& e) {
   Moments m;
   m.n = static_cast<double>(x.size());
   for (size_t i = 0; i < x.size(); ++i) {
-    m.se += e[i];
-    m.see += e[i] * e[i];
-    m.sx += x[i];
-    m.sxx += x[i] * x[i];
-    m.sxe += x[i] * e[i];
+    m.x_mean += x[i];
+    m.e_mean += e[i];
+  }
+  m.x_mean /= m.n;
+  m.e_mean /= m.n;
+  for (size_t i = 0; i < x.size(); ++i) {
+    const double dx = x[i] - m.x_mean;
+    m.sxx += dx * dx;
+    m.sxe += dx * (e[i] - m.e_mean);
   }
   return m;
 }
 
-// With b = alpha + beta c: sum_i ((alpha - e_i) + (beta + x_i) c)^2 = A + 2 B c + C c^2.
-// Returns the minimiser over [lo, hi] and its value.
-std::pair<double, double> MinimiseQuadraticPiece(const Moments& m, double alpha, double beta,
-                                                 double lo, double hi) {
-  const double a = m.n * alpha * alpha - 2.0 * alpha * m.se + m.see;
-  const double b = m.n * alpha * beta + alpha * m.sx - beta * m.se - m.sxe;
-  const double c = m.n * beta * beta + 2.0 * beta * m.sx + m.sxx;
-  double t = c > 0.0 ? -b / c : (b > 0.0 ? lo : hi);
-  t = std::clamp(t, lo, hi);
-  if (!std::isfinite(t)) t = lo;
-  return {t, a + 2.0 * b * t + c * t * t};
-}
+// A piece of the reduced objective: b = alpha + beta c on [lo, hi]. With centred data,
+// sum_i ((alpha - e_i) + (beta + x_i) c)^2 = n (a0 + b0 c)^2 + Sxx c^2 - 2 Sxe c + See with
+// a0 = alpha - mean(e), b0 = beta + mean(x); its derivative in c is 2 slope(c).
+struct Piece {
+  double a0, b0, lo, hi;
+  double Slope(const Moments& m, double c) const {
+    return m.n * b0 * (a0 + b0 * c) + (m.sxx * c - m.sxe);
+  }
+  // The unconstrained minimiser of the piece's quadratic (+-inf when it is linear).
+  double Minimiser(const Moments& m) const {
+    const double curvature = m.n * b0 * b0 + m.sxx;
+    const double slope0 = m.n * a0 * b0 - m.sxe;
+    if (curvature > 0.0) return -slope0 / curvature;
+    return slope0 > 0.0 ? -kInf : kInf;
+  }
+};
 
 LinearFit Evaluate(const std::vector<double>& x, const std::vector<double>& e, double b, double c) {
   LinearFit fit;
@@ -60,6 +69,8 @@ LinearFit Evaluate(const std::vector<double>& x, const std::vector<double>& e, d
 
 std::string_view ErrorFormName(ErrorForm form) {
   switch (form) {
+    case ErrorForm::kInputInverseMultiplicative:
+      return "input_inverse_multiplicative";
     case ErrorForm::kOutputInverseMultiplicative:
       return "output_inverse_multiplicative";
     case ErrorForm::kInputMultiplicative:
@@ -70,13 +81,16 @@ std::string_view ErrorFormName(ErrorForm form) {
   return "unknown";
 }
 
-double SigmaMax2(const Eigen::Matrix2cd& a) {
-  // sigma_max^2 = (|A|_F^2 + sqrt(|A|_F^4 - 4 |det A|^2)) / 2.
-  const double f2 = a.squaredNorm();
-  const double det = std::abs(a(0, 0) * a(1, 1) - a(0, 1) * a(1, 0));
-  const double disc = std::max(0.0, f2 * f2 - 4.0 * det * det);
-  return std::sqrt(0.5 * (f2 + std::sqrt(disc)));
+double SigmaMax2Squared(const Eigen::Matrix2cd& a) {
+  // Eigenvalues of A A^H = [[p, r], [conj r, q]]: (p + q + sqrt((p - q)^2 + 4 |r|^2)) / 2, a
+  // sum of squares under the root (no cancellation when the singular values are close).
+  const double p = std::norm(a(0, 0)) + std::norm(a(0, 1));
+  const double q = std::norm(a(1, 0)) + std::norm(a(1, 1));
+  const std::complex<double> r = a(0, 0) * std::conj(a(1, 0)) + a(0, 1) * std::conj(a(1, 1));
+  return 0.5 * (p + q + std::sqrt((p - q) * (p - q) + 4.0 * std::norm(r)));
 }
+
+double SigmaMax2(const Eigen::Matrix2cd& a) { return std::sqrt(SigmaMax2Squared(a)); }
 
 double SigmaMin2(const Eigen::Matrix2cd& a) {
   const double smax = SigmaMax2(a);
@@ -84,7 +98,6 @@ double SigmaMin2(const Eigen::Matrix2cd& a) {
   return std::abs(a(0, 0) * a(1, 1) - a(0, 1) * a(1, 0)) / smax;
 }
 
-namespace {
 bool Inverse2(const Eigen::Matrix2cd& a, Eigen::Matrix2cd* inverse) {
   const std::complex<double> det = a(0, 0) * a(1, 1) - a(0, 1) * a(1, 0);
   // Singular relative to the matrix's own scale: the error form is undefined there.
@@ -93,30 +106,39 @@ bool Inverse2(const Eigen::Matrix2cd& a, Eigen::Matrix2cd* inverse) {
   *inverse /= det;
   return true;
 }
-}  // namespace
 
-double ModelError(const Eigen::Matrix2cd& nominal, const Eigen::Matrix2cd& model, ErrorForm form) {
+std::optional<Eigen::Matrix2cd> ErrorMatrix(const Eigen::Matrix2cd& nominal,
+                                            const Eigen::Matrix2cd& model, ErrorForm form) {
   Eigen::Matrix2cd inverse;
   switch (form) {
+    case ErrorForm::kInputInverseMultiplicative:
+      if (!Inverse2(model, &inverse)) return std::nullopt;
+      return Eigen::Matrix2cd(inverse * (nominal - model));
     case ErrorForm::kOutputInverseMultiplicative:
-      if (!Inverse2(model, &inverse)) return kInf;
-      return SigmaMax2((nominal - model) * inverse);
+      if (!Inverse2(model, &inverse)) return std::nullopt;
+      return Eigen::Matrix2cd((nominal - model) * inverse);
     case ErrorForm::kInputMultiplicative:
-      if (!Inverse2(nominal, &inverse)) return kInf;
-      return SigmaMax2(inverse * (model - nominal));
+      if (!Inverse2(nominal, &inverse)) return std::nullopt;
+      return Eigen::Matrix2cd(inverse * (model - nominal));
     case ErrorForm::kAdditive:
-      return SigmaMax2(model - nominal);
+      return Eigen::Matrix2cd(model - nominal);
   }
-  return kInf;
+  return std::nullopt;
+}
+
+double ModelError(const Eigen::Matrix2cd& nominal, const Eigen::Matrix2cd& model, ErrorForm form) {
+  const std::optional<Eigen::Matrix2cd> x = ErrorMatrix(nominal, model, form);
+  if (!x) return kInf;
+  const double value = SigmaMax2(*x);
+  // NaN never wins a comparison: map it to +inf so it cannot hide.
+  return std::isnan(value) ? kInf : value;
 }
 
 void AccumulateError(const std::vector<Eigen::Matrix2cd>& nominal,
                      const std::vector<Eigen::Matrix2cd>& model, ErrorForm form, int source,
                      ErrorEnvelope* envelope) {
   for (size_t i = 0; i < nominal.size(); ++i) {
-    const double value = ModelError(nominal[i], model[i], form);
-    // NaN never wins a comparison: map it to +inf so it cannot hide.
-    const double v = std::isnan(value) ? kInf : value;
+    const double v = ModelError(nominal[i], model[i], form);
     if (envelope->worst_source[i] < 0 || v > envelope->e[i]) {
       envelope->e[i] = v;
       envelope->worst_source[i] = source;
@@ -160,16 +182,16 @@ std::vector<double> BoundBasis(const CoverProblem& problem, double kp) {
 LinearFit SolveCoverLeastSquares(const std::vector<double>& x, const std::vector<double>& e) {
   const size_t n = x.size();
   const Moments m = ComputeMoments(x, e);
-  const double e_mean = m.se / m.n;
-  const double x_mean = m.sx / m.n;
 
   // Upper convex hull of the points (x_i, e_i), left to right (monotone chain). The active
   // line of h(c) = max_i (e_i - c x_i) for c >= 0 walks this hull from its highest vertex
   // towards the leftmost one; the breakpoints are the slopes of the hull edges.
   std::vector<int> order(n);
   std::iota(order.begin(), order.end(), 0);
-  std::sort(order.begin(), order.end(),
-            [&](int a, int b) { return x[a] < x[b] || (x[a] == x[b] && e[a] > e[b]); });
+  auto before = [&](int a, int b) { return x[a] < x[b] || (x[a] == x[b] && e[a] > e[b]); };
+  if (!std::is_sorted(order.begin(), order.end(), before)) {
+    std::sort(order.begin(), order.end(), before);
+  }
   std::vector<int> hull;
   for (int idx : order) {
     if (!hull.empty() && x[hull.back()] == x[idx]) continue;  // same x, lower e: dominated
@@ -190,39 +212,49 @@ LinearFit SolveCoverLeastSquares(const std::vector<double>& x, const std::vector
     if (e[hull[k]] > e[hull[top]]) top = k;
   }
 
+  // The reduced objective V(c) (b at its best for each c) is convex, so its minimiser is the
+  // first point, walking the pieces in increasing c, where the slope turns nonnegative. The
+  // test uses slopes, not values: values of nearly exact fits are below the rounding of the
+  // quadratics' constant terms, slopes are not.
   double best_c = 0.0;
-  double best_value = kInf;
-  auto consider_piece = [&](double alpha, double beta, double lo, double hi) {
-    // b(c) = max(m(c), alpha + beta c) with m(c) = e_mean - x_mean c: split where they cross.
-    std::vector<double> cuts = {lo};
-    const double slope_gap = x_mean + beta;
+  bool found = false;
+  auto walk = [&](double alpha, double beta, double lo, double hi) {
+    // b(c) = max(mean(e) - mean(x) c, alpha + beta c): split where the two lines cross.
+    double cuts[3] = {lo, hi, hi};
+    int count = 2;
+    const double slope_gap = m.x_mean + beta;
     if (slope_gap != 0.0) {
-      const double cross = (e_mean - alpha) / slope_gap;
-      if (cross > lo && cross < hi) cuts.push_back(cross);
+      const double cross = (m.e_mean - alpha) / slope_gap;
+      if (cross > lo && cross < hi) {
+        cuts[1] = cross;
+        count = 3;
+      }
     }
-    cuts.push_back(hi);
-    for (size_t k = 0; k + 1 < cuts.size(); ++k) {
-      const double pl = cuts[k];
-      const double pr = cuts[k + 1];
+    for (int k = 0; k + 1 < count && !found; ++k) {
+      const double pl = cuts[k], pr = cuts[k + 1];
       const double probe = std::isfinite(pr) ? 0.5 * (pl + pr) : pl + 1.0 + std::abs(pl);
-      const bool mean_wins = e_mean - x_mean * probe >= alpha + beta * probe;
-      const auto [c, value] = mean_wins ? MinimiseQuadraticPiece(m, e_mean, -x_mean, pl, pr)
-                                        : MinimiseQuadraticPiece(m, alpha, beta, pl, pr);
-      if (value < best_value) {
-        best_value = value;
-        best_c = c;
+      const bool mean_wins = m.e_mean - m.x_mean * probe >= alpha + beta * probe;
+      const Piece piece = mean_wins ? Piece{0.0, 0.0, pl, pr}
+                                    : Piece{alpha - m.e_mean, beta + m.x_mean, pl, pr};
+      if (piece.Slope(m, pl) >= 0.0) {
+        best_c = pl;
+        found = true;
+      } else if (!std::isfinite(pr) || piece.Slope(m, pr) > 0.0) {
+        best_c = std::clamp(piece.Minimiser(m), pl, pr);
+        if (!std::isfinite(best_c)) best_c = pl;
+        found = true;
       }
     }
   };
   double lo = 0.0;
-  for (size_t k = top + 1; k-- > 0;) {
+  for (size_t k = top + 1; k-- > 0 && !found;) {
     const int j = hull[k];
     const double hi = k == 0 ? kInf : (e[j] - e[hull[k - 1]]) / (x[j] - x[hull[k - 1]]);
     if (hi > lo) {
       // Lower bound on b: max(e_j - x_j c, 0); it reaches 0 at c = e_j / x_j.
       const double zero_at = e[j] / x[j];
-      if (zero_at > lo) consider_piece(e[j], -x[j], lo, std::min(hi, zero_at));
-      if (zero_at < hi) consider_piece(0.0, 0.0, std::max(lo, zero_at), hi);
+      if (zero_at > lo) walk(e[j], -x[j], lo, std::min(hi, zero_at));
+      if (zero_at < hi && !found) walk(0.0, 0.0, std::max(lo, zero_at), hi);
       lo = hi;
     }
   }
@@ -230,7 +262,7 @@ LinearFit SolveCoverLeastSquares(const std::vector<double>& x, const std::vector
   const double c = std::max(0.0, best_c);
   double h = 0.0;
   for (size_t i = 0; i < n; ++i) h = std::max(h, e[i] - c * x[i]);
-  const double b = std::max(e_mean - x_mean * c, h);
+  const double b = std::max(m.e_mean - m.x_mean * c, h);
   return Evaluate(x, e, b, c);
 }
 

@@ -16,6 +16,7 @@ double MsSince(Clock::time_point start) {
 Status WeightingOptions::Validate() const {
   RDESIGN_RETURN_IF_ERROR(joint.Validate());
   RDESIGN_RETURN_IF_ERROR(wc.Validate());
+  if (threads < 0) return InvalidArgument("threads", "must be >= 0 (0: the machine's cores)");
   for (size_t i = 0; i < baseline_kp_grid.size(); ++i) {
     if (!(baseline_kp_grid[i] > 0.0) || !std::isfinite(baseline_kp_grid[i])) {
       return InvalidArgument("baseline_kp_grid[" + std::to_string(i) + "]", "must be > 0");
@@ -98,49 +99,6 @@ std::vector<double> WcTargetOnGrid(const stewart::DidoPlant& plant, const CoverF
     f[k] = WcTarget(frequencies[k], smin, fit.b_prime, fit.c1, fit.c2);
   }
   return f;
-}
-
-StatusOr<ErrorEnvelope> ComputeErrorEnvelope(const WeightingRequest& request,
-                                             const RunControl& control) {
-  const std::vector<double>& w = request.frequencies_rad_s;
-  const std::vector<Eigen::Matrix2cd> nominal = stewart::AngleResponse(request.plant, w);
-  ErrorEnvelope envelope(w.size());
-  int source = 0;
-  if (request.perturbation) {
-    const stewart::PerturbationSpec& spec = *request.perturbation;
-    for (int k = 0; k < spec.count; ++k, ++source) {
-      if (k % 64 == 0) {
-        RDESIGN_RETURN_IF_ERROR(control.Check("the perturbed models"));
-        control.Report(static_cast<double>(k) / spec.count, "models");
-      }
-      const stewart::DidoPlant model = stewart::PerturbedPlant(request.plant, spec, k);
-      AccumulateError(nominal, stewart::AngleResponse(model, w), request.options.error_form, source,
-                      &envelope);
-    }
-  }
-  if (request.experiments) {
-    const auto& experiments = request.experiments->experiments;
-    for (size_t k = 0; k < experiments.size(); ++k, ++source) {
-      std::vector<Eigen::Matrix2cd> measured(w.size());
-      for (size_t i = 0; i < w.size(); ++i) measured[i] = experiments[k].response[i];
-      AccumulateError(nominal, measured, request.options.error_form, source, &envelope);
-    }
-  }
-  for (size_t i = 0; i < w.size(); ++i) {
-    if (!std::isfinite(envelope.e[i])) {
-      const int s = envelope.worst_source[i];
-      const int models = request.perturbation ? request.perturbation->count : 0;
-      const std::string what =
-          s < models ? "perturbed model " + std::to_string(s)
-                     : "experiment \"" + request.experiments->experiments[s - models].id + "\"";
-      return InvalidArgument(s < models
-                                 ? "perturbation"
-                                 : "experiments.experiments[" + std::to_string(s - models) + "]",
-                             "the error of " + what + " is not finite at " + std::to_string(w[i]) +
-                                 " rad/s (the matrix the error form inverts is singular)");
-    }
-  }
-  return envelope;
 }
 
 StatusOr<WeightingResult> DesignWeighting(const WeightingRequest& request,

@@ -20,12 +20,14 @@ void ReadOptions(const JsonCursor& cursor, WeightingOptions* options) {
   cursor.ExpectOnlyKeys({"error_form", "wc_order", "wc_check_density", "wc_fit_density", "kp_range",
                          "kp_start", "baseline_kp_grid", "reference_grid_count", "max_iterations"});
   if (auto c = cursor.OptionalMember("error_form")) {
-    const std::string form =
-        c->AsEnum({"output_inverse_multiplicative", "input_multiplicative", "additive"});
-    options->error_form = form == "additive" ? ErrorForm::kAdditive
-                          : form == "input_multiplicative"
-                              ? ErrorForm::kInputMultiplicative
-                              : ErrorForm::kOutputInverseMultiplicative;
+    const std::string form = c->AsEnum({"input_inverse_multiplicative",
+                                        "output_inverse_multiplicative", "input_multiplicative",
+                                        "additive"});
+    for (ErrorForm candidate :
+         {ErrorForm::kInputInverseMultiplicative, ErrorForm::kOutputInverseMultiplicative,
+          ErrorForm::kInputMultiplicative, ErrorForm::kAdditive}) {
+      if (ErrorFormName(candidate) == form) options->error_form = candidate;
+    }
   }
   if (auto c = cursor.OptionalMember("wc_order"))
     options->wc.order = static_cast<int>(c->AsInteger(1, 8));

@@ -70,6 +70,23 @@ TEST(StewartPlant, CoupledResponseSolvesTheFirstPrinciplesEquations) {
   }
 }
 
+// Q(jw) G0(jw) = I: the division-free inverse polynomial against the direct response (which
+// inverts I + G1 G2 by complex arithmetic), on the paper plant and an asymmetric one.
+TEST(StewartPlant, InverseSpeedPolynomialInvertsTheDirectResponse) {
+  DidoPlant asymmetric = PaperExamplePlant();
+  asymmetric.legs[1].Ke = 0.27;
+  asymmetric.legs[1].L = 0.03;
+  asymmetric.legs[1].B = 0.0;
+  asymmetric.J12 = 0.009;
+  for (const DidoPlant& plant : {PaperExamplePlant(), asymmetric}) {
+    const InverseSpeedPolynomial q = InverseSpeedResponse(plant);
+    for (double w : {1e-3, 0.5, 3.0, 80.0, 4797.0, 1e6}) {
+      const Eigen::Matrix2cd product = q.At(w) * SpeedResponse(plant, w);
+      EXPECT_LT((product - Eigen::Matrix2cd::Identity()).norm(), 1e-11) << "w = " << w;
+    }
+  }
+}
+
 TEST(StewartPlant, TransferMatrixMatchesTheDirectResponse) {
   const DidoPlant plant = PaperExamplePlant();
   const TransferMatrix g0 = SpeedTransferMatrix(plant);

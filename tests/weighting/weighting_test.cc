@@ -68,21 +68,110 @@ TEST(Sigma2x2, ClosedFormMatchesTheSvd) {
   }
 }
 
+constexpr ErrorForm kAllForms[] = {ErrorForm::kInputInverseMultiplicative,
+                                   ErrorForm::kOutputInverseMultiplicative,
+                                   ErrorForm::kInputMultiplicative, ErrorForm::kAdditive};
+
 TEST(ErrorEnvelope, IsZeroForUnperturbedModels) {
-  for (ErrorForm form : {ErrorForm::kOutputInverseMultiplicative, ErrorForm::kInputMultiplicative,
-                         ErrorForm::kAdditive}) {
+  for (ErrorForm form : kAllForms) {
     WeightingRequest r = PaperRequest();
     r.perturbation = stewart::PerturbationSpec();  // all spreads 0
     r.perturbation->count = 5;
     r.options.error_form = form;
     const ErrorEnvelope env = ComputeErrorEnvelope(r).value();
-    for (double e : env.e) EXPECT_EQ(e, 0.0) << ErrorFormName(form);
+    for (size_t i = 0; i < env.e.size(); ++i) {
+      // Rounding only: relative to 1 for the normalised forms, to |P0| for the additive one.
+      const double scale = form == ErrorForm::kAdditive
+                               ? SigmaMax2(stewart::AngleResponse(r.plant, r.frequencies_rad_s[i]))
+                               : 1.0;
+      EXPECT_LE(env.e[i], 1e-14 * scale) << ErrorFormName(form);
+    }
+  }
+}
+
+// Each form's X_k put into its own uncertainty model gives P_k back (the model is built here
+// with Eigen's inverse, not the library's): eq. (7)/(13) P0 (I + X)^-1 for the default.
+TEST(ErrorForms, EachFormsErrorRebuildsTheModelInItsOwnUncertaintyModel) {
+  const stewart::DidoPlant nominal = stewart::PaperExamplePlant();
+  const stewart::PerturbationSpec spec = PaperSpec(10, 3);
+  const Eigen::Matrix2cd identity = Eigen::Matrix2cd::Identity();
+  for (int k = 0; k < spec.count; ++k) {
+    const stewart::DidoPlant model = stewart::PerturbedPlant(nominal, spec, k);
+    for (double w : {0.3, 1.0, 40.0, 1000.0, 2e4}) {
+      const Eigen::Matrix2cd p0 = stewart::AngleResponse(nominal, w);
+      const Eigen::Matrix2cd pk = stewart::AngleResponse(model, w);
+      auto x = [&](ErrorForm form) { return ErrorMatrix(p0, pk, form).value(); };
+      const Eigen::Matrix2cd rebuilt[] = {
+          p0 * (identity + x(ErrorForm::kInputInverseMultiplicative)).inverse(),
+          (identity + x(ErrorForm::kOutputInverseMultiplicative)).inverse() * p0,
+          p0 * (identity + x(ErrorForm::kInputMultiplicative)),
+          p0 + x(ErrorForm::kAdditive)};
+      for (int f = 0; f < 4; ++f) {
+        EXPECT_LT((rebuilt[f] - pk).norm(), 1e-11 * pk.norm())
+            << ErrorFormName(kAllForms[f]) << " model " << k << " w " << w;
+      }
+      // The two inverse forms are similar matrices, X_out = P_k X_in P_k^-1, and differ.
+      const Eigen::Matrix2cd x_in = x(ErrorForm::kInputInverseMultiplicative);
+      const Eigen::Matrix2cd x_out = x(ErrorForm::kOutputInverseMultiplicative);
+      EXPECT_LT((x_out - pk * x_in * pk.inverse()).norm(), 1e-10 * x_in.norm());
+      EXPECT_GT((x_out - x_in).norm(), 1e-3 * x_in.norm());
+    }
+  }
+}
+
+// The sweep's division-free path (A_k M_i - I from the inverse plant polynomial, threads)
+// against the definition evaluated here with Eigen's inverse and SVD, for every form; and the
+// thread count changes nothing, bit for bit.
+TEST(ErrorEnvelope, SweepEqualsTheDefinitionForEveryFormAndAnyThreadCount) {
+  WeightingRequest r = PaperRequest();
+  r.perturbation = PaperSpec(300, 5);
+  r.frequencies_rad_s = MakeFrequencyGrid(0.05, 3e4, 80, GridSpacing::kLog);
+  for (ErrorForm form : kAllForms) {
+    r.options.error_form = form;
+    r.options.threads = 1;
+    const ErrorEnvelope serial = ComputeErrorEnvelope(r).value();
+    for (size_t i = 0; i < r.frequencies_rad_s.size(); ++i) {
+      const double w = r.frequencies_rad_s[i];
+      const Eigen::Matrix2cd p0 = stewart::AngleResponse(r.plant, w);
+      double worst = -1.0;
+      int source = -1;
+      for (int k = 0; k < r.perturbation->count; ++k) {
+        const Eigen::Matrix2cd pk =
+            stewart::AngleResponse(stewart::PerturbedPlant(r.plant, *r.perturbation, k), w);
+        Eigen::Matrix2cd x;
+        switch (form) {
+          case ErrorForm::kInputInverseMultiplicative: x = pk.inverse() * (p0 - pk); break;
+          case ErrorForm::kOutputInverseMultiplicative: x = (p0 - pk) * pk.inverse(); break;
+          case ErrorForm::kInputMultiplicative: x = p0.inverse() * (pk - p0); break;
+          case ErrorForm::kAdditive: x = pk - p0; break;
+        }
+        const double value = Eigen::JacobiSVD<Eigen::Matrix2cd>(x).singularValues()[0];
+        if (value > worst) {
+          worst = value;
+          source = k;
+        }
+      }
+      EXPECT_NEAR(serial.e[i], worst, 1e-10 * worst) << ErrorFormName(form) << " w " << w;
+      // Ties within rounding may pick another model; its error must then equal the maximum.
+      if (serial.worst_source[i] != source) {
+        const Eigen::Matrix2cd pk = stewart::AngleResponse(
+            stewart::PerturbedPlant(r.plant, *r.perturbation, serial.worst_source[i]), w);
+        EXPECT_NEAR(ModelError(p0, pk, form), worst, 1e-10 * worst);
+      }
+    }
+    for (int threads : {2, 3, 7}) {
+      r.options.threads = threads;
+      const ErrorEnvelope parallel = ComputeErrorEnvelope(r).value();
+      EXPECT_EQ(parallel.e, serial.e) << threads << " threads";
+      EXPECT_EQ(parallel.worst_source, serial.worst_source) << threads << " threads";
+    }
   }
 }
 
 // Only the amplifier gains perturbed: P_k = P0 D_k with D_k = diag(KV_k / KV0). Then
-// P0^-1 (P_k - P0) = D_k - I (input-multiplicative error = max |delta|, coupling or not), and
-// with J12 = 0 the output inverse-multiplicative error is max |1/(1+delta) - 1|.
+// P_k^-1 (P0 - P_k) = D_k^-1 - I and P0^-1 (P_k - P0) = D_k - I whatever the coupling, while
+// the output form (P0 - P_k) P_k^-1 = P0 (D_k^-1 - I) P0^-1 has that closed form only when P0
+// is diagonal (J12 = 0).
 TEST(ErrorEnvelope, AmplifierGainErrorsHaveTheirClosedForms) {
   WeightingRequest r = PaperRequest();
   stewart::PerturbationSpec spec;
@@ -99,13 +188,20 @@ TEST(ErrorEnvelope, AmplifierGainErrorsHaveTheirClosedForms) {
       max_inverse = std::max(max_inverse, std::abs(1.0 / ratio - 1.0));
     }
   }
-  r.options.error_form = ErrorForm::kInputMultiplicative;
-  const ErrorEnvelope input = ComputeErrorEnvelope(r).value();
-  for (double e : input.e) EXPECT_NEAR(e, max_delta, 1e-9);
+  auto envelope = [&](ErrorForm form) {
+    r.options.error_form = form;
+    return ComputeErrorEnvelope(r).value().e;
+  };
+  for (double e : envelope(ErrorForm::kInputMultiplicative)) EXPECT_NEAR(e, max_delta, 1e-12);
+  for (double e : envelope(ErrorForm::kInputInverseMultiplicative)) {
+    EXPECT_NEAR(e, max_inverse, 1e-12);
+  }
+  const std::vector<double> coupled = envelope(ErrorForm::kOutputInverseMultiplicative);
+  EXPECT_GT(*std::max_element(coupled.begin(), coupled.end()), 1.5 * max_inverse);
   r.plant.J12 = 0.0;
-  r.options.error_form = ErrorForm::kOutputInverseMultiplicative;
-  const ErrorEnvelope output = ComputeErrorEnvelope(r).value();
-  for (double e : output.e) EXPECT_NEAR(e, max_inverse, 1e-12);
+  for (double e : envelope(ErrorForm::kOutputInverseMultiplicative)) {
+    EXPECT_NEAR(e, max_inverse, 1e-12);
+  }
 }
 
 // Three points solved by hand: x = (1, 2, 3), e = (1, 2, 2).
@@ -126,6 +222,48 @@ TEST(CoverLeastSquares, MatchesTheHandSolvedThreePointCase) {
   EXPECT_NEAR(exact.b, 1.0, 1e-15);
   EXPECT_NEAR(exact.objective, 0.5, 1e-15);
   EXPECT_GE(exact.min_margin, 0.0);
+}
+
+// Constrained optima known in closed form, on nearly exact data (residuals 1e-6 .. 1e-10 of
+// the bound) with x spanning 7 decades. With residuals r_i = d_i - e_i >= 0, (b, c) is the
+// optimum (the problem is strictly convex) when the KKT condition 2 sum_i r_i (1, x_i) =
+// sum_{active j} lambda_j (1, x_j), lambda_j >= 0, holds:
+//  - two ends active (r_1 = r_n = 0): always solvable, since sum r_i x_i / sum r_i is in
+//    [x_1, x_n]; the optimum sits on a breakpoint of the reduced function;
+//  - one interior point j active: needs sum_i r_i (x_i - x_j) = 0 (the residuals below x_j are
+//    scaled to make it so); the optimum is inside a piece, where raw moments cancel.
+TEST(CoverLeastSquares, FindsKnownOptimaOnNearlyExactDataOverSevenDecades) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int trial = 0; trial < 40; ++trial) {
+    const int n = 60;
+    const bool interior = trial % 2 == 1;
+    const int active = 20 + trial % 25;
+    const double level = std::pow(10.0, -6.0 - 4.0 * u(rng));
+    const double b = 0.01 + 0.5 * u(rng), c = 1e-7 * (0.5 + u(rng));
+    std::vector<double> x(n), e(n), r(n);
+    for (int i = 0; i < n; ++i) {
+      x[i] = std::pow(10.0, 7.0 * i / (n - 1));
+      const bool zero = interior ? i == active : (i == 0 || i == n - 1);
+      r[i] = zero ? 0.0 : level * (b + c * x[i]) * (0.1 + u(rng));
+    }
+    if (interior) {
+      double above = 0.0, below = 0.0;
+      for (int i = 0; i < n; ++i) (i > active ? above : below) += r[i] * (x[i] - x[active]);
+      for (int i = 0; i < active; ++i) r[i] *= -above / below;
+    }
+    double optimum = 0.0;
+    for (int i = 0; i < n; ++i) {
+      e[i] = b + c * x[i] - r[i];
+      optimum += r[i] * r[i];
+    }
+    const LinearFit fit = SolveCoverLeastSquares(x, e);
+    const std::string label = "trial " + std::to_string(trial) + (interior ? " interior" : " ends");
+    EXPECT_NEAR(fit.c, c, 1e-7 * c) << label;
+    EXPECT_NEAR(fit.b, b, 1e-7 * b) << label;
+    // e_i carries rounding of about 1e-16 (b + c x_i), which moves the optimum by that much.
+    EXPECT_NEAR(fit.objective, optimum, 1e-3 * optimum) << label;
+  }
 }
 
 // The paper's grid step goes through the same hand-solved numbers: with sigma chosen so that

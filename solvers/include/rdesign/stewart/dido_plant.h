@@ -66,6 +66,25 @@ TransferFunction LegCouplingTransfer(const LegParameters& leg, double J12);
 
 // G0(jw): speed per unit amplifier input, 2x2, by complex arithmetic at s = jw.
 Eigen::Matrix2cd SpeedResponse(const DidoPlant& plant, double omega_rad_s);
+
+// G0(s)^-1 = G1^-1 + G2 has no denominator: it is the matrix polynomial Q0 + Q1 s + Q2 s^2 with
+// real 2x2 coefficients,
+//   Q = [[(s^2 + a_11 s + a_21) / k_1, g_21(s)], [g_22(s), (s^2 + a_12 s + a_22) / k_2]].
+// So the inverse plant is evaluated without divisions, and its variation over a frequency
+// interval is bounded in closed form (the proof that W_c covers its target uses this).
+struct InverseSpeedPolynomial {
+  Eigen::Matrix2d q0 = Eigen::Matrix2d::Zero();
+  Eigen::Matrix2d q1 = Eigen::Matrix2d::Zero();
+  Eigen::Matrix2d q2 = Eigen::Matrix2d::Zero();
+  // Q(jw) = (Q0 - w^2 Q2) + j w Q1.
+  Eigen::Matrix2cd At(double omega_rad_s) const {
+    Eigen::Matrix2cd q;
+    q.real() = q0 - (omega_rad_s * omega_rad_s) * q2;
+    q.imag() = omega_rad_s * q1;
+    return q;
+  }
+};
+InverseSpeedPolynomial InverseSpeedResponse(const DidoPlant& plant);
 // P(jw) = G0(jw) diag(KV) / (jw): shaft angle [rad] per input [V].
 Eigen::Matrix2cd AngleResponse(const DidoPlant& plant, double omega_rad_s);
 // AngleResponse at each frequency.

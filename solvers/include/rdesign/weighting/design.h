@@ -16,8 +16,12 @@
 namespace rdesign::weighting {
 
 struct WeightingOptions {
-  // Error form of e_k; default the paper's output inverse-multiplicative form.
-  ErrorForm error_form = ErrorForm::kOutputInverseMultiplicative;
+  // Error form of e_k; default input inverse-multiplicative, the model eq. (13) uses the weight in.
+  ErrorForm error_form = ErrorForm::kInputInverseMultiplicative;
+  // Threads of the e_i sweep over the perturbed models (at most one per model); 0 (default): the
+  // machine's cores, but no more than one per 16384 (model, frequency) pairs (a thread costs
+  // more than it saves below that). The result does not depend on it, bit for bit.
+  int threads = 0;
   JointFitOptions joint;  // the Ceres fit (defaults documented there)
   WcFitOptions wc;        // the W_c fit (default order 3, check grid 10x the data)
   // kp values of the paper's grid baseline; empty (default): 31 log-spaced values over the
@@ -73,7 +77,8 @@ struct WeightingResult {
 StatusOr<WeightingResult> DesignWeighting(const WeightingRequest& request,
                                           const RunControl& control = RunControl());
 
-// The worst-case error e_i (and which source) over the request's models and experiments.
+// The worst-case error e_i (and which source) over the request's models and experiments
+// (options.error_form, options.threads).
 StatusOr<ErrorEnvelope> ComputeErrorEnvelope(const WeightingRequest& request,
                                              const RunControl& control = RunControl());
 

@@ -21,6 +21,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -31,19 +32,35 @@
 
 namespace rdesign::weighting {
 
+// The error X_k of a model P_k against the nominal P0, and the uncertainty model each form
+// belongs to (so that P0, X_k and the model give back P_k exactly).
 enum class ErrorForm {
-  kOutputInverseMultiplicative,  // E = (P0 - P) P^-1: P = (I + Delta W)^-1 P0 (the paper's)
-  kInputMultiplicative,          // E = P0^-1 (P - P0): P = P0 (I + Delta W)
-  kAdditive,                     // E = P - P0 (in rad/V: not normalised)
+  // X = P^-1 (P0 - P):  P = P0 (I + X)^-1, eq. (7) and (13), where the weight is used (default).
+  kInputInverseMultiplicative,
+  // X = (P0 - P) P^-1:  P = (I + X)^-1 P0, eq. (8)'s e = v - y = X y (similar to the input form,
+  // X_out = P X_in P^-1, not equal).
+  kOutputInverseMultiplicative,
+  // X = P0^-1 (P - P0): P = P0 (I + X).
+  kInputMultiplicative,
+  // X = P - P0:         P = P0 + X (in rad/V: not normalised).
+  kAdditive,
 };
 std::string_view ErrorFormName(ErrorForm form);
 
 // Largest and smallest singular values of a 2x2 complex matrix, in closed form.
+double SigmaMax2Squared(const Eigen::Matrix2cd& a);
 double SigmaMax2(const Eigen::Matrix2cd& a);
 double SigmaMin2(const Eigen::Matrix2cd& a);
 
-// sigma_max of the error of `model` against `nominal` in `form`; +inf when the matrix the form
+// The 2x2 inverse by the adjugate; false when `a` is singular relative to its own scale
+// (|det a| <= 1e-14 |a|_F^2).
+bool Inverse2(const Eigen::Matrix2cd& a, Eigen::Matrix2cd* inverse);
+
+// The error matrix X of `model` against `nominal` in `form`; nullopt when the matrix the form
 // inverts is singular.
+std::optional<Eigen::Matrix2cd> ErrorMatrix(const Eigen::Matrix2cd& nominal,
+                                            const Eigen::Matrix2cd& model, ErrorForm form);
+// sigma_max(ErrorMatrix(...)); +inf when it does not exist or is not a number.
 double ModelError(const Eigen::Matrix2cd& nominal, const Eigen::Matrix2cd& model, ErrorForm form);
 
 // The running worst case over models: e[i] = max over accumulated sources, and which source.
