@@ -9,6 +9,8 @@ PACKAGES=(
   libfastrtps-dev fastddsgen fastdds-tools
   nlohmann-json3-dev libcli11-dev libspdlog-dev libmatio-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  # GLPK: the LP of the weighting's log-Chebyshev W_c baseline (solvers/weighting/wc_lp.cc).
+  libglpk-dev
   gnuplot-nox
   openssl iproute2 procps
   tcpdump

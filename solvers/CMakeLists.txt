@@ -1,4 +1,5 @@
-# The numerical library: no DDS, no files, no threads (io/ is the JSON and artefact layer).
+# The numerical library: no DDS, no files, and threads only inside an engine call (the weighting
+# e_i sweep); io/ is the JSON and artefact layer.
 add_subdirectory(core)
 add_subdirectory(io)
 add_subdirectory(arm)

@@ -2,6 +2,8 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <string>
 
 namespace rdesign::weighting {
 namespace {
@@ -9,6 +11,30 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double MsSince(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+// 4 significant digits: c1 is 1e-7 on the paper example, kp 1e4.
+std::string Significant(double value) {
+  char text[32];
+  std::snprintf(text, sizeof(text), "%.4g", value);
+  return text;
+}
+
+// The finding when kp lies outside the band: the c1 s^2 (or the c2 s) term of the bound is
+// nearly inert there, which a reader of the paper (kp = 80 inside its band) does not expect.
+// Compares with the best fit whose kp is inside the band.
+std::string KpOutsideBandFinding(const CoverFit& fit, const CoverFit& in_band,
+                                 const std::vector<double>& band) {
+  const bool above = fit.kp > band.back();
+  return "kp = " + Significant(fit.kp) + " rad/s lies " + (above ? "above" : "below") +
+         " the band (" + Significant(band.front()) + " .. " + Significant(band.back()) +
+         " rad/s): over the band |-w^2 + j kp w| is nearly " + (above ? "kp w" : "w^2") +
+         ", so the " + (above ? "c1 s^2" : "c2 s") +
+         " term of the bound is nearly inert. The best kp inside the band, " +
+         Significant(in_band.kp) + " rad/s (b' = " + Significant(in_band.b_prime) +
+         ", c1 = " + Significant(in_band.c1) + "), gives sum (d_i - e_i)^2 = " +
+         Significant(in_band.objective) + ", " + Significant(in_band.objective / fit.objective) +
+         " times the optimum " + Significant(fit.objective);
 }
 
 }  // namespace
@@ -50,55 +76,31 @@ Status WeightingRequest::Validate() const {
   return Status::Ok();
 }
 
-std::vector<double> RefineGrid(const std::vector<double>& grid, int factor) {
-  std::vector<double> out;
-  if (grid.empty()) return out;
-  out.reserve((grid.size() - 1) * static_cast<size_t>(factor) + 1);
-  for (size_t i = 0; i + 1 < grid.size(); ++i) {
-    const double ratio = grid[i + 1] / grid[i];
-    for (int k = 0; k < factor; ++k) out.push_back(grid[i] * std::pow(ratio, double(k) / factor));
-  }
-  out.push_back(grid.back());
-  return out;
-}
-
 WcFit FitWcForBound(const stewart::DidoPlant& plant, const CoverFit& fit,
-                    const std::vector<double>& frequencies, const WcFitOptions& options) {
+                    const std::vector<double>& band, const WcFitOptions& options) {
   WcFit wc;
+  wc.method = std::string(WcMethodName(options.method));
   if (!(fit.b_prime >= 0.0 && fit.c1 > 0.0 && fit.c2 > 0.0)) {
     wc.summary = "not fitted: the unified weight needs b' >= 0, c1 > 0, c2 > 0 (got b' = " +
-                 std::to_string(fit.b_prime) + ", c1 = " + std::to_string(fit.c1) + ")";
+                 Significant(fit.b_prime) + ", c1 = " + Significant(fit.c1) + ")";
     return wc;
   }
-  if (fit.b_prime == 0.0) {
-    // No delta' term: f(w) = 1 exactly, and so is W_c.
-    wc.success = true;
-    wc.summary = "b' = 0: f(w) = 1 and W_c = 1 exactly";
-    wc.wc = TransferFunction(Polynomial::Constant(1.0), Polynomial::Constant(1.0));
-    wc.gain = 1.0;
-    wc.check_frequencies_rad_s = RefineGrid(frequencies, options.check_density);
-    wc.f.assign(wc.check_frequencies_rad_s.size(), 1.0);
-    wc.wc_magnitude = wc.f;
-    return wc;
+  if (fit.b_prime > 0.0) {
+    return FitWc(WcTarget(fit.b_prime, fit.c1, fit.c2, stewart::InverseSpeedResponse(plant)), band,
+                 options);
   }
-  std::vector<double> fit_grid = RefineGrid(frequencies, options.fit_density);
-  if (fit_grid.size() > static_cast<size_t>(options.max_fit_points)) {
-    fit_grid = MakeFrequencyGrid(frequencies.front(), frequencies.back(), options.max_fit_points,
-                                 GridSpacing::kLog);
-  }
-  const std::vector<double> check_grid = RefineGrid(frequencies, options.check_density);
-  return FitWc(fit_grid, WcTargetOnGrid(plant, fit, fit_grid), check_grid,
-               WcTargetOnGrid(plant, fit, check_grid), options);
-}
-
-std::vector<double> WcTargetOnGrid(const stewart::DidoPlant& plant, const CoverFit& fit,
-                                   const std::vector<double>& frequencies) {
-  std::vector<double> f(frequencies.size());
-  for (size_t k = 0; k < frequencies.size(); ++k) {
-    const double smin = SigmaMin2(stewart::SpeedResponse(plant, frequencies[k]));
-    f[k] = WcTarget(frequencies[k], smin, fit.b_prime, fit.c1, fit.c2);
-  }
-  return f;
+  // No delta' term: f(w) = 1 exactly, and so is W_c.
+  wc.success = true;
+  wc.meets_tolerance = true;
+  wc.summary = "b' = 0: f(w) = 1 and W_c = 1 exactly";
+  wc.wc = wc.weight.ToTransferFunction();
+  wc.proof.complete = true;
+  wc.proof.ratio_lower = wc.proof.ratio_upper = wc.proof.ratio_min_seen = 1.0;
+  wc.proof.high_limit_wc = wc.proof.high_limit_f = 1.0;
+  wc.check_frequencies_rad_s = band;
+  wc.f.assign(band.size(), 1.0);
+  wc.wc_magnitude = wc.f;
+  return wc;
 }
 
 StatusOr<WeightingResult> DesignWeighting(const WeightingRequest& request,
@@ -150,6 +152,21 @@ StatusOr<WeightingResult> DesignWeighting(const WeightingRequest& request,
     RDESIGN_RETURN_IF_ERROR(control.Check("the reference grid"));
   }
 
+  const bool outside = result.ceres.kp < w.front() || result.ceres.kp > w.back();
+  if (outside && result.ceres.objective > 0.0) {
+    t0 = Clock::now();
+    JointFitOptions in_band = options.joint;
+    in_band.kp_min = w.front();
+    in_band.kp_max = w.back();
+    in_band.kp_start = 0.0;
+    result.in_band = FitJointCeres(result.problem, in_band, control);
+    result.timing.in_band_ms = MsSince(t0);
+    RDESIGN_RETURN_IF_ERROR(control.Check("the in-band fit"));
+    if (result.in_band.is_success()) {
+      result.warnings.push_back(KpOutsideBandFinding(result.ceres, result.in_band, w));
+    }
+  }
+
   t0 = Clock::now();
   result.g0 = stewart::SpeedTransferMatrix(request.plant);
   result.wc = FitWcForBound(request.plant, result.ceres, w, options.wc);
@@ -158,20 +175,36 @@ StatusOr<WeightingResult> DesignWeighting(const WeightingRequest& request,
     return InternalError("the W_c fit failed: " + result.wc.summary);
   }
   if (result.wc.is_success()) {
-    result.wtm = MakeWtm(result.wc.wc, result.ceres.c1, result.ceres.c2, result.g0);
+    result.wtm = MakeWtm(result.wc.weight, result.ceres.c1, result.ceres.c2, result.g0);
+    if (!result.wc.meets_tolerance) {
+      result.warnings.push_back("W_c of order " + std::to_string(result.wc.weight.order()) +
+                                " over-bounds f by up to " +
+                                Significant(result.wc.overbound_max_db) + " dB, more than the " +
+                                Significant(options.wc.max_overbound_db) +
+                                " dB asked for (options.wc.max_order " +
+                                std::to_string(options.wc.max_order) + " reached)");
+    }
   }
+  result.timing.wc_ms = MsSince(t0);
+  RDESIGN_RETURN_IF_ERROR(control.Check("the W_c fit"));
+  t0 = Clock::now();
   result.baseline_wc = FitWcForBound(request.plant, result.baseline, w, options.wc);
   if (result.baseline_wc.is_success()) {
     result.baseline_wtm =
-        MakeWtm(result.baseline_wc.wc, result.baseline.c1, result.baseline.c2, result.g0);
+        MakeWtm(result.baseline_wc.weight, result.baseline.c1, result.baseline.c2, result.g0);
   }
-  result.timing.wc_ms = MsSince(t0);
+  result.timing.baseline_wc_ms = MsSince(t0);
   result.timing.total_ms = MsSince(start);
   result.success = true;
-  result.summary = "kp = " + std::to_string(result.ceres.kp) +
-                   ", b' = " + std::to_string(result.ceres.b_prime) +
-                   ", c1 = " + std::to_string(result.ceres.c1) +
-                   ", min margin = " + std::to_string(result.ceres.min_margin);
+  result.summary = "kp = " + Significant(result.ceres.kp) + " rad/s, b' = " +
+                   Significant(result.ceres.b_prime) + ", c1 = " + Significant(result.ceres.c1) +
+                   ", c2 = " + Significant(result.ceres.c2) +
+                   ", min margin = " + Significant(result.ceres.min_margin);
+  if (result.wc.is_success()) {
+    result.summary += "; W_c of order " + std::to_string(result.wc.weight.order()) +
+                      ", over-bound " + Significant(result.wc.overbound_max_db) +
+                      " dB at most on (0, inf)";
+  }
   return result;
 }
 

@@ -1,6 +1,7 @@
 #include "rdesign/weighting/weighting_json.h"
 
 #include <cmath>
+#include <complex>
 
 #include "rdesign/stewart/stewart_json.h"
 
@@ -11,14 +12,45 @@ using io::JsonCursor;
 using io::NumberRule;
 using nlohmann::json;
 
+void ReadWcOptions(const JsonCursor& cursor, WcFitOptions* options) {
+  if (!cursor.IsObject()) {
+    cursor.Fail("expected an object {\"method\", \"max_overbound_db\", \"max_order\", "
+                "\"order\", \"points_per_decade\"}");
+    return;
+  }
+  cursor.ExpectOnlyKeys({"method", "max_overbound_db", "max_order", "order", "points_per_decade"});
+  if (auto c = cursor.OptionalMember("method")) {
+    const std::string method = c->AsEnum({"minimax_sections", "log_chebyshev_lp"});
+    options->method =
+        method == "log_chebyshev_lp" ? WcMethod::kLogChebyshevLp : WcMethod::kMinimax;
+  }
+  if (auto c = cursor.OptionalMember("max_overbound_db")) {
+    options->max_overbound_db = c->AsNumber(NumberRule::Positive());
+  }
+  if (auto c = cursor.OptionalMember("max_order")) {
+    options->max_order = static_cast<int>(c->AsInteger(1, 8));
+  }
+  if (auto c = cursor.OptionalMember("order")) options->order = static_cast<int>(c->AsInteger(1, 8));
+  if (auto c = cursor.OptionalMember("points_per_decade")) {
+    options->points_per_decade = static_cast<int>(c->AsInteger(5, 200));
+  }
+}
+
 void ReadOptions(const JsonCursor& cursor, WeightingOptions* options) {
   if (!cursor.valid()) return;
   if (!cursor.IsObject()) {
     cursor.Fail("expected an object of options");
     return;
   }
-  cursor.ExpectOnlyKeys({"error_form", "wc_order", "wc_check_density", "wc_fit_density", "kp_range",
-                         "kp_start", "baseline_kp_grid", "reference_grid_count", "max_iterations"});
+  for (const char* replaced : {"wc_order", "wc_check_density", "wc_fit_density"}) {
+    if (auto c = cursor.OptionalMember(replaced)) {
+      c->Fail("replaced by options.wc (order, max_order, max_overbound_db, points_per_decade): "
+              "W_c's order is searched and its bound proven on the whole axis "
+              "(docs/weighting.md)");
+    }
+  }
+  cursor.ExpectOnlyKeys({"error_form", "wc", "kp_range", "kp_start", "baseline_kp_grid",
+                         "reference_grid_count", "max_iterations"});
   if (auto c = cursor.OptionalMember("error_form")) {
     const std::string form = c->AsEnum({"input_inverse_multiplicative",
                                         "output_inverse_multiplicative", "input_multiplicative",
@@ -29,18 +61,7 @@ void ReadOptions(const JsonCursor& cursor, WeightingOptions* options) {
       if (ErrorFormName(candidate) == form) options->error_form = candidate;
     }
   }
-  if (auto c = cursor.OptionalMember("wc_order"))
-    options->wc.order = static_cast<int>(c->AsInteger(1, 8));
-  if (auto c = cursor.OptionalMember("wc_check_density")) {
-    options->wc.check_density = static_cast<int>(c->AsInteger(10, 200));
-  }
-  if (auto c = cursor.OptionalMember("wc_fit_density")) {
-    options->wc.fit_density = static_cast<int>(c->AsInteger(10, 400));
-  }
-  if (cursor.ok() && options->wc.fit_density < options->wc.check_density) {
-    // The covering scale must see at least the check grid's density.
-    options->wc.fit_density = options->wc.check_density;
-  }
+  if (auto c = cursor.OptionalMember("wc")) ReadWcOptions(*c, &options->wc);
   if (auto c = cursor.OptionalMember("kp_range")) {
     if (c->valid() && !c->IsObject()) c->Fail("expected {\"min\", \"max\"}");
     c->ExpectOnlyKeys({"min", "max"});
@@ -83,14 +104,54 @@ json TmJson(const TransferMatrix& tm, const std::string& definition) {
       {"rows", tm.rows()}, {"cols", tm.cols()}, {"entries", entries}, {"definition", definition}};
 }
 
+json Roots(const std::vector<std::complex<double>>& roots) {
+  json out = json::array();
+  for (const std::complex<double>& r : roots) out.push_back({r.real(), r.imag()});
+  return out;
+}
+
+json Db(const WcFit& wc) {
+  return {{"max", wc.band_overbound_max_db},
+          {"mean", wc.band_overbound_mean_db},
+          {"min", wc.band_overbound_min_db}};
+}
+
 json WcJson(const WcFit& wc) {
   json out = TfJson(wc.wc);
-  out["gain"] = wc.gain;
-  out["zeros"] = wc.zeros;
-  out["poles"] = wc.poles;
-  out["form"] = "gain * prod(s + zeros) / prod(s + poles)";
+  out["gain"] = wc.weight.gain;
+  out["integrators"] = wc.weight.integrators;
+  out["zeros"] = Roots(wc.weight.zeros);
+  out["poles"] = Roots(wc.weight.poles);
+  out["order"] = wc.weight.order();
+  out["form"] = "gain * prod(s - zeros) / (s^integrators * prod(s - poles)), roots as [re, im]";
   out["summary"] = wc.summary;
   return out;
+}
+
+// Where and how |W_c| >= f was proven, and the order search.
+json WcBoundJson(const WcFit& wc) {
+  const WcProof& p = wc.proof;
+  json trials = json::array();
+  for (const WcOrderTrial& t : wc.trials) {
+    trials.push_back({{"order", t.order}, {"overbound_max_db", t.overbound_max_db},
+                      {"proven", t.proven}, {"fit_ms", t.fit_ms}});
+  }
+  return {{"method", wc.method},
+          {"proven", p.ratio_lower >= 1.0},
+          {"complete", p.complete},
+          {"overbound_min_db", wc.overbound_min_db},
+          {"overbound_max_db", wc.overbound_max_db},
+          {"meets_tolerance", wc.meets_tolerance},
+          {"min_at_rad_s", std::isfinite(p.frequency_of_min) ? json(p.frequency_of_min)
+                                                              : json(nullptr)},
+          {"intervals_from_rad_s", p.tail_low_rad_s},
+          {"intervals_to_rad_s", p.tail_high_rad_s},
+          {"intervals", p.intervals},
+          {"max_depth", p.max_depth},
+          {"low_asymptote", {{"w_Wc", p.low_limit_wc}, {"w_f", p.low_limit_f}}},
+          {"high_asymptote", {{"Wc", p.high_limit_wc}, {"f", p.high_limit_f}}},
+          {"orders_tried", trials},
+          {"removed_pairs", wc.removed_pairs}};
 }
 
 json FitJson(const CoverFit& fit) {
@@ -103,6 +164,22 @@ json FitJson(const CoverFit& fit) {
           {"min_margin", fit.min_margin},
           {"d", fit.d},
           {"summary", fit.summary}};
+}
+
+std::string ErrorFormDefinition(ErrorForm form) {
+  switch (form) {
+    case ErrorForm::kInputInverseMultiplicative:
+      return "input_inverse_multiplicative: X_k = P_k^-1 (P0 - P_k), the model "
+             "P = P0 (I + X)^-1 of eq. (7) and (13), where the weight is used";
+    case ErrorForm::kOutputInverseMultiplicative:
+      return "output_inverse_multiplicative: X_k = (P0 - P_k) P_k^-1, the model "
+             "P = (I + X)^-1 P0 (eq. (8)'s e = v - y = X y; not the model of eq. (13))";
+    case ErrorForm::kInputMultiplicative:
+      return "input_multiplicative: X_k = P0^-1 (P_k - P0), the model P = P0 (I + X)";
+    case ErrorForm::kAdditive:
+      return "additive: X_k = P_k - P0 (rad/V, not normalised), the model P = P0 + X";
+  }
+  return "";
 }
 
 constexpr const char* kWtmDefinition = "W_c(s) (c1 s^2 + c2 s) [[0, 1], [1, 0]] G0(s)";
@@ -186,9 +263,8 @@ json WeightingResultToJson(const WeightingRequest& request, const WeightingResul
   out["worst_source"] = result.worst_source;
   if (result.wc.is_success()) {
     out["Wc"] = WcJson(result.wc);
-    out["Wc_overbound_db"] = {{"max", result.wc.overbound_max_db},
-                              {"mean", result.wc.overbound_mean_db},
-                              {"min", result.wc.overbound_min_db}};
+    out["Wc_overbound_db"] = Db(result.wc);
+    out["Wc_bound"] = WcBoundJson(result.wc);
     out["Wc_check"] = {{"frequencies_rad_s", result.wc.check_frequencies_rad_s},
                        {"f", result.wc.f},
                        {"Wc_magnitude", result.wc.wc_magnitude}};
@@ -198,6 +274,7 @@ json WeightingResultToJson(const WeightingRequest& request, const WeightingResul
     // weight to form; said so rather than invented.
     out["Wc"] = nullptr;
     out["Wc_overbound_db"] = nullptr;
+    out["Wc_bound"] = nullptr;
     out["Wtm"] = nullptr;
     out["Wc_summary"] = result.wc.summary;
   }
@@ -212,9 +289,8 @@ json WeightingResultToJson(const WeightingRequest& request, const WeightingResul
   baseline["kp_grid_size"] = result.baseline.grid_size;
   if (result.baseline_wc.is_success()) {
     baseline["Wc"] = WcJson(result.baseline_wc);
-    baseline["Wc_overbound_db"] = {{"max", result.baseline_wc.overbound_max_db},
-                                   {"mean", result.baseline_wc.overbound_mean_db},
-                                   {"min", result.baseline_wc.overbound_min_db}};
+    baseline["Wc_overbound_db"] = Db(result.baseline_wc);
+    baseline["Wc_bound"] = WcBoundJson(result.baseline_wc);
     baseline["Wtm"] = TmJson(result.baseline_wtm, kWtmDefinition);
   } else {
     baseline["Wc"] = nullptr;
@@ -227,16 +303,29 @@ json WeightingResultToJson(const WeightingRequest& request, const WeightingResul
     reference["kp_grid_size"] = result.reference.grid_size;
     out["reference_grid"] = reference;
   }
+  if (result.in_band.is_success()) {
+    json in_band = FitJson(result.in_band);
+    in_band.erase("d");
+    in_band["objective_ratio"] = result.in_band.objective / fit.objective;
+    out["kp_in_band"] = in_band;
+  } else {
+    out["kp_in_band"] = nullptr;
+  }
+  out["warnings"] = result.warnings;
   out["models"] = {{"perturbed", result.num_models}, {"experiments", result.num_experiments}};
-  out["timing_ms"] = {
-      {"errors", result.timing.errors_ms}, {"baseline", result.timing.baseline_ms},
-      {"ceres", result.timing.ceres_ms},   {"reference_grid", result.timing.reference_ms},
-      {"wc", result.timing.wc_ms},         {"total", result.timing.total_ms}};
+  out["timing_ms"] = {{"errors", result.timing.errors_ms},
+                      {"baseline", result.timing.baseline_ms},
+                      {"ceres", result.timing.ceres_ms},
+                      {"in_band", result.timing.in_band_ms},
+                      {"reference_grid", result.timing.reference_ms},
+                      {"wc", result.timing.wc_ms},
+                      {"baseline_wc", result.timing.baseline_wc_ms},
+                      {"total", result.timing.total_ms}};
   json interpretation;
   interpretation["error_form"] = std::string(ErrorFormName(request.options.error_form));
   interpretation["e"] =
-      "e_i = max over models and experiments k of sigma_max(E_k(j w_i)) (worst input direction); "
-      "output_inverse_multiplicative: E_k = (P0 - P_k) P_k^-1 (the paper's e = v - y = Delta y)";
+      "e_i = max over models and experiments k of sigma_max(X_k(j w_i)) (worst input "
+      "direction), " + ErrorFormDefinition(request.options.error_form);
   interpretation["plant"] =
       "math-notes A.1: P = (1/s) (I + G1 G2)^-1 G1 diag(KV); the paper's loads J1, J2, J3 read "
       "as J_1, J12, J_2";
@@ -267,8 +356,14 @@ json WeightingResultToJson(const WeightingRequest& request, const WeightingResul
       "f(w) = sigma_max(b' / (-c1 w^2 + j c2 w) G_F0(jw)^-1) + 1 (eq. 11 with the b' the OCR "
       "dropped)";
   interpretation["Wc_form"] =
-      "real poles and zeros in the open left half plane; gain scaled to "
-      "cover f on the fit and check grids";
+      "a pole at s = 0 (f grows like 1/w below the band; it cancels the s of c1 s^2 + c2 s in "
+      "W_tm) and equal numerator and denominator degrees (f tends to a constant); every other "
+      "pole and zero in the open left half plane; the order is the lowest whose certified "
+      "over-bound meets options.wc.max_overbound_db";
+  interpretation["Wc_bound"] =
+      "|W_c(jw)| >= f(w) proven for every w in (0, inf): branch and bound over log-frequency "
+      "intervals with closed-form enclosures of |W_c| and f, the tails below and above them "
+      "bounded from the coefficients; the gain is set from the certified minimum of |W_c|/f";
   out["interpretation"] = interpretation;
   return out;
 }

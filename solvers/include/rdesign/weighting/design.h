@@ -1,5 +1,5 @@
 // The whole weighting design of one request: models or experiments -> e_i -> baseline,
-// reference and Ceres fits -> W_c -> W_tm. The JSON layer (weighting_json.h) parses requests
+// reference and Ceres fits (and the best in-band fit when kp leaves the band) -> W_c -> W_tm. The JSON layer (weighting_json.h) parses requests
 // into WeightingRequest and encodes WeightingResult.
 #pragma once
 
@@ -11,6 +11,7 @@
 #include "rdesign/core/run_control.h"
 #include "rdesign/core/status.h"
 #include "rdesign/stewart/dido_plant.h"
+#include "rdesign/weighting/wc.h"
 #include "rdesign/weighting/weighting.h"
 
 namespace rdesign::weighting {
@@ -23,7 +24,7 @@ struct WeightingOptions {
   // more than it saves below that). The result does not depend on it, bit for bit.
   int threads = 0;
   JointFitOptions joint;  // the Ceres fit (defaults documented there)
-  WcFitOptions wc;        // the W_c fit (default order 3, check grid 10x the data)
+  WcFitOptions wc;        // the W_c fit (defaults documented there)
   // kp values of the paper's grid baseline; empty (default): 31 log-spaced values over the
   // band [w_min, w_max] (10 per decade on the paper's 1..1000 rad/s).
   std::vector<double> baseline_kp_grid;
@@ -49,7 +50,9 @@ struct WeightingTiming {
   double baseline_ms = 0.0;
   double reference_ms = 0.0;
   double ceres_ms = 0.0;
+  double in_band_ms = 0.0;
   double wc_ms = 0.0;
+  double baseline_wc_ms = 0.0;
   double total_ms = 0.0;
 };
 
@@ -63,12 +66,16 @@ struct WeightingResult {
   CoverFit ceres;
   CoverFit baseline;
   CoverFit reference;  // not run when options.reference_grid_count == 0
+  // The best fit with kp inside the band, run only when ceres.kp lies outside it.
+  CoverFit in_band;
   WcFit wc;
   WcFit baseline_wc;  // fitted only when the baseline has b' > 0, c1 > 0, c2 > 0
   TransferMatrix wtm{2, 2};
   TransferMatrix baseline_wtm{2, 2};
   TransferMatrix g0{2, 2};
   WeightingTiming timing;
+  // Findings a user should read (kp outside the band, a W_c over the over-bound tolerance).
+  std::vector<std::string> warnings;
   bool is_success() const { return success; }
 };
 
@@ -86,15 +93,10 @@ StatusOr<ErrorEnvelope> ComputeErrorEnvelope(const WeightingRequest& request,
 // denser than the data for any spacing (log or linear), data points included.
 std::vector<double> RefineGrid(const std::vector<double>& grid, int factor);
 
-// W_c for the bound of `fit`: fitted on RefineGrid(frequencies, options.fit_density) (or, when
-// that exceeds options.max_fit_points, that many log-spaced points), covering and reported on the
-// check grid (the data grid refined options.check_density >= 10 times). Fails (not fitted) unless
-// b', c1, c2 > 0.
+// W_c for the bound of `fit` on the nominal plant, `band` the data frequencies (FitWc). b' = 0
+// gives f = 1 and W_c = 1; c1 = 0 or c2 = 0 (no unified weight) gives an unfitted result
+// saying so.
 WcFit FitWcForBound(const stewart::DidoPlant& plant, const CoverFit& fit,
-                    const std::vector<double>& frequencies, const WcFitOptions& options);
-
-// f(w) of a fit on `frequencies` for the nominal plant.
-std::vector<double> WcTargetOnGrid(const stewart::DidoPlant& plant, const CoverFit& fit,
-                                   const std::vector<double>& frequencies);
+                    const std::vector<double>& band, const WcFitOptions& options);
 
 }  // namespace rdesign::weighting

@@ -1,11 +1,10 @@
-// The uncertainty weighting-function design of Fu, Yao, Han (2009), read as math-notes A.2-A.3.
+// The uncertainty weighting-function design of Fu, Yao, Han (2009) (docs/weighting.md):
 //
-//   e_i  = max_k sigma_max(E_k(jw_i))             (E_k: the error form, default
-//                                                   output inverse-multiplicative)
+//   e_i  = max_k sigma_max(X_k(jw_i))   (X_k: the error form, default the input inverse-
+//                                         multiplicative P_k^-1 (P0 - P_k) of eq. (7)/(13))
 //   x_i  = |-w_i^2 + j kp w_i| sigma_max(G0(jw_i)),  d_i = b' + c1 x_i(kp),  c2 = kp c1
 //   find b' >= 0, c1 >= 0, kp > 0 with d_i >= e_i for all i and sum_i (d_i - e_i)^2 least;
-//   then W_c (stable, minimum phase) with |W_c(jw)| >= f(w) on the band, and
-//   W_tm = W_c (c1 s^2 + c2 s) G_F0.
+//   then W_c (wc.h) with |W_c(jw)| >= f(w) at every frequency, and W_tm = W_c (c1 s^2 + c2 s) G_F0.
 //
 // Three fits of (b', c1, kp) are provided:
 //  - FitPaperGrid:       the paper's eq. (10): grid over kp, plain least squares for (b', c1);
@@ -161,45 +160,5 @@ struct JointFitOptions {
 };
 CoverFit FitJointCeres(const CoverProblem& problem, const JointFitOptions& options,
                        const RunControl& control = RunControl());
-
-// f(w) = b' / (w sqrt(c1^2 w^2 + c2^2) sigma_min(G0(jw))) + 1 (math-notes A.3).
-double WcTarget(double omega, double sigma_min_g0, double b_prime, double c1, double c2);
-
-struct WcFitOptions {
-  int order = 3;           // numerator and denominator degree, default 3 (the paper's), 1..8
-  int check_density = 10;  // check grid = data grid refined this many times, default 10 (>= 10)
-  int fit_density = 20;  // fit grid = the data grid refined this many times, default 20 (>= check)
-  int max_fit_points = 2001;  // ... but at most this many log-spaced points, default 2001 (>= 100)
-  int max_iterations = 100;   // Ceres iterations per stage, default 100
-  Status Validate() const;
-};
-
-// A stable, minimum-phase W_c(s) = K prod(s + z_j) / prod(s + p_j), z_j, p_j > 0 (real poles
-// and zeros in the open left half plane by construction), starting failed.
-struct WcFit {
-  bool success = false;
-  std::string summary = "not run";
-  TransferFunction wc;
-  double gain = 0.0;
-  std::vector<double> zeros;  // z_j: W_c has zeros at -z_j
-  std::vector<double> poles;  // p_j: W_c has poles at -p_j
-  // 20 log10(|W_c| / f) on the check grid (>= 0 wherever W_c covers f).
-  double overbound_max_db = 0.0;
-  double overbound_mean_db = 0.0;
-  double overbound_min_db = 0.0;
-  std::vector<double> check_frequencies_rad_s;
-  std::vector<double> f;
-  std::vector<double> wc_magnitude;
-  bool is_success() const { return success; }
-};
-
-// Fits W_c to f sampled on `fit_frequencies` (log-fit, one-sided penalty continuation, then a
-// gain scale so |W_c| >= f on every fit and check frequency), reports on `check_frequencies`.
-WcFit FitWc(const std::vector<double>& fit_frequencies, const std::vector<double>& fit_f,
-            const std::vector<double>& check_frequencies, const std::vector<double>& check_f,
-            const WcFitOptions& options);
-
-// W_tm = W_c (c1 s^2 + c2 s) [[0, 1], [1, 0]] G0.
-TransferMatrix MakeWtm(const TransferFunction& wc, double c1, double c2, const TransferMatrix& g0);
 
 }  // namespace rdesign::weighting
