@@ -1,5 +1,7 @@
 rdesign_add_test(weighting_test weighting_test.cc LIBS rdesign::weighting Threads::Threads TIMEOUT 120)
 
+rdesign_add_test(wc_test wc_test.cc LIBS rdesign::weighting TIMEOUT 120)
+
 rdesign_add_test(weighting_json_test weighting_json_test.cc
   LIBS rdesign::weighting_json rdesign::designs PkgConfig::MATIO TIMEOUT 120)
 # The CLI tests run the real binary.

@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdio>
+#include <limits>
 #include <random>
 #include <thread>
 
@@ -289,8 +291,13 @@ TEST(PaperGridBaseline, ReportsTheHandSolvedLeastSquaresAndItsViolation) {
 // An independent second method for the exact inner problem: enumerate every candidate
 // active set (none; each single constraint, including b = 0 and c = 0; each pair), solve its
 // equality-constrained least squares, keep the feasible ones, take the best.
-LinearFit BruteForceCover(const std::vector<double>& x, const std::vector<double>& e) {
-  const int n = static_cast<int>(x.size());
+LinearFit BruteForceCover(const std::vector<double>& x_in, const std::vector<double>& e) {
+  const int n = static_cast<int>(x_in.size());
+  // Work in x / x_max (c' = c x_max), so the normal equations stay well conditioned.
+  const double x_max = *std::max_element(x_in.begin(), x_in.end());
+  const double e_max = std::max(1e-300, *std::max_element(e.begin(), e.end()));
+  std::vector<double> x(x_in);
+  for (double& v : x) v /= x_max;
   // Constraint k: a_k . (b, c) >= r_k; rows 0..n-1 the covering ones, n: b >= 0, n+1: c >= 0.
   std::vector<Eigen::Vector2d> a;
   std::vector<double> rhs;
@@ -313,9 +320,10 @@ LinearFit BruteForceCover(const std::vector<double>& x, const std::vector<double
     for (int i = 0; i < n; ++i) sum += std::pow(z[0] + z[1] * x[i] - e[i], 2);
     return sum;
   };
+  // Feasible to rounding, relative to the data's scale.
   auto feasible = [&](const Eigen::Vector2d& z) {
     for (size_t k = 0; k < a.size(); ++k) {
-      if (a[k].dot(z) < rhs[k] - 1e-10) return false;
+      if (a[k].dot(z) < rhs[k] - 1e-13 * e_max) return false;
     }
     return true;
   };
@@ -324,7 +332,7 @@ LinearFit BruteForceCover(const std::vector<double>& x, const std::vector<double
   auto consider = [&](const Eigen::Vector2d& z) {
     if (feasible(z) && objective(z) < best.objective) {
       best.b = z[0];
-      best.c = z[1];
+      best.c = z[1] / x_max;
       best.objective = objective(z);
     }
   };
@@ -405,22 +413,32 @@ CoverProblem RandomSyntheticProblem(std::mt19937& rng) {
   return p;
 }
 
+// The joint fit against two independent computations: the dense constrained grid (no worse
+// than its best point), and at the fitted kp the active-set enumeration, which enforces
+// d_i >= e_i, b' >= 0 and c1 >= 0 by its own checks (so the fit's (b', c1) is feasible and
+// optimal for its kp by a method that shares no code with it).
 void ExpectFeasibleAndNoWorseThanTheDenseGrid(const CoverProblem& problem, int label) {
   const CoverFit ceres = FitJointCeres(problem, JointFitOptions());
   ASSERT_TRUE(ceres.is_success()) << ceres.summary;
   const double w_min = problem.frequencies_rad_s.front();
   const double w_max = problem.frequencies_rad_s.back();
   const CoverFit grid = FitConstrainedGrid(problem, LogKpGrid(w_min / 100.0, w_max * 100.0, 2001));
-  const double e_max = *std::max_element(problem.e.begin(), problem.e.end());
-  EXPECT_GE(ceres.min_margin, -1e-12 * e_max) << "problem " << label;
-  for (size_t i = 0; i < problem.e.size(); ++i) {
-    EXPECT_GE(ceres.d[i] - problem.e[i], -1e-12 * e_max) << "problem " << label << " i " << i;
-  }
   EXPECT_LE(ceres.objective, grid.objective * (1.0 + 1e-9) + 1e-18)
       << "problem " << label << ": Ceres kp " << ceres.kp << " (start " << ceres.start_kp
       << "), grid kp " << grid.kp;
-  EXPECT_GE(ceres.b_prime, 0.0);
-  EXPECT_GE(ceres.c1, 0.0);
+  std::vector<double> x;
+  for (size_t i = 0; i < problem.e.size(); ++i) {
+    const double w = problem.frequencies_rad_s[i];
+    x.push_back(w * std::sqrt(w * w + ceres.kp * ceres.kp) * problem.sigma_g0[i]);
+  }
+  const LinearFit brute = BruteForceCover(x, problem.e);
+  const double e_max = *std::max_element(problem.e.begin(), problem.e.end());
+  for (size_t i = 0; i < x.size(); ++i) {
+    EXPECT_NEAR(ceres.b_prime + ceres.c1 * x[i], brute.b + brute.c * x[i], 1e-6 * e_max)
+        << "problem " << label << " i " << i;
+  }
+  EXPECT_NEAR(ceres.objective, brute.objective, 1e-6 * brute.objective + 1e-18)
+      << "problem " << label;
 }
 
 TEST(JointFit, OnTwentyRandomStewartProblemsIsFeasibleAndNoWorseThanTheDenseGrid) {
@@ -466,97 +484,60 @@ TEST(JointFit, ASingleStartOnTheLowPlateauStaysThereWhichTheDefaultAvoids) {
   EXPECT_GT(best.kp, 1000.0);
 }
 
+// The margins recomputed from scratch: e_i over the 100 models by Eigen's inverse and SVD of
+// P_k^-1 (P0 - P_k), d_i from (b', c1, kp) with sigma_max(G0) by Eigen's SVD.
+double IndependentMinMargin(const WeightingRequest& r, const CoverFit& fit) {
+  double margin = std::numeric_limits<double>::infinity();
+  for (double w : r.frequencies_rad_s) {
+    const Eigen::Matrix2cd p0 = stewart::AngleResponse(r.plant, w);
+    double e = 0.0;
+    for (int k = 0; k < r.perturbation->count; ++k) {
+      const Eigen::Matrix2cd pk =
+          stewart::AngleResponse(stewart::PerturbedPlant(r.plant, *r.perturbation, k), w);
+      e = std::max(e, Eigen::JacobiSVD<Eigen::Matrix2cd>(pk.inverse() * (p0 - pk))
+                          .singularValues()[0]);
+    }
+    const double sigma =
+        Eigen::JacobiSVD<Eigen::Matrix2cd>(stewart::SpeedResponse(r.plant, w)).singularValues()[0];
+    const double d = fit.b_prime + fit.c1 * std::abs(std::complex<double>(-w * w, fit.kp * w)) * sigma;
+    margin = std::min(margin, d - e);
+  }
+  return margin;
+}
+
 TEST(JointFit, PaperExampleCoversWhereThePaperGridViolates) {
   const WeightingResult& r = PaperResult();
-  EXPECT_GE(r.ceres.min_margin, 0.0);
+  EXPECT_GE(IndependentMinMargin(PaperRequest(), r.ceres), -1e-12);
   // The eq. (10) step has no constraint: on this example its best grid point undercuts e_i.
-  EXPECT_LT(r.baseline.min_margin, 0.0);
+  EXPECT_LT(IndependentMinMargin(PaperRequest(), r.baseline), -1e-3);
   // The constrained optimum over kp beats every constrained grid point.
   ASSERT_TRUE(r.reference.is_success());
   EXPECT_LE(r.ceres.objective, r.reference.objective);
 }
 
-TEST(WcFit, BoundsFOnTheCheckGridAndOnAnIndependentDenserGrid) {
+// kp above the band on the paper example (issue: the c1 s^2 term is then nearly inert): the
+// finding is reported with the best in-band fit, which the dense constrained grid restricted
+// to the band confirms.
+TEST(DesignWeighting, ReportsKpAboveTheBandWithTheBestInBandFit) {
   const WeightingResult& r = PaperResult();
-  ASSERT_TRUE(r.wc.is_success());
-  EXPECT_GE(r.wc.check_frequencies_rad_s.size(), 10 * (r.problem.e.size() - 1) + 1);
-  for (size_t k = 0; k < r.wc.f.size(); ++k) {
-    EXPECT_GE(r.wc.wc_magnitude[k], r.wc.f[k] * (1.0 - 1e-12));
-  }
-  // A grid the fit never saw (97 per data interval, not a multiple of 10 or 20).
-  const std::vector<double> w = DenseLogGrid(r.problem.frequencies_rad_s, 97);
-  const std::vector<double> f = WcTargetOnGrid(PaperRequest().plant, r.ceres, w);
-  double worst_db = 1e9;
-  for (size_t k = 0; k < w.size(); ++k) {
-    worst_db = std::min(worst_db, 20.0 * std::log10(std::abs(r.wc.wc.AtFrequency(w[k])) / f[k]));
-  }
-  EXPECT_GE(worst_db, -1e-3);
-  EXPECT_GE(r.wc.overbound_min_db, -1e-9);
-  EXPECT_GE(r.wc.overbound_max_db, r.wc.overbound_mean_db);
+  ASSERT_GT(r.ceres.kp, 1000.0);
+  ASSERT_TRUE(r.in_band.is_success());
+  const CoverFit grid = FitConstrainedGrid(r.problem, LogKpGrid(1.0, 1000.0, 2001));
+  EXPECT_LE(r.in_band.objective, grid.objective * (1.0 + 1e-9));
+  EXPECT_GE(r.in_band.objective, grid.objective * (1.0 - 1e-3));
+  EXPECT_GT(r.in_band.objective, 10.0 * r.ceres.objective);
+  ASSERT_FALSE(r.warnings.empty());
+  EXPECT_NE(r.warnings[0].find("above the band"), std::string::npos) << r.warnings[0];
+  EXPECT_NE(r.warnings[0].find("times the optimum"), std::string::npos) << r.warnings[0];
 }
 
-TEST(WcFit, IsStableMinimumPhaseAndOfTheRequestedOrder) {
-  for (int order : {1, 3, 5}) {
-    WeightingRequest request = PaperRequest();
-    request.perturbation->count = 20;
-    request.options.wc.order = order;
-    request.options.reference_grid_count = 0;
-    const WeightingResult r = DesignWeighting(request).value();
-    for (const WcFit* wc : {&r.wc, &r.baseline_wc}) {
-      if (!wc->is_success()) continue;
-      EXPECT_EQ(wc->wc.den().degree(), order);
-      EXPECT_EQ(wc->wc.num().degree(), order);
-      EXPECT_TRUE(wc->wc.IsStable());
-      EXPECT_TRUE(wc->wc.IsMinimumPhase());
-      for (const auto& p : wc->wc.Poles()) EXPECT_LT(p.real(), 0.0);
-      for (const auto& z : wc->wc.Zeros()) EXPECT_LT(z.real(), 0.0);
-      EXPECT_GE(wc->overbound_min_db, -1e-9);
-    }
-  }
-}
-
-// A target that is exactly a first-order rational magnitude, |K (jw + z) / (jw + p)|, must be
-// recovered with a near-zero over-bound.
-TEST(WcFit, RecoversAnExactlyRationalTarget) {
-  const std::vector<double> data = MakeFrequencyGrid(1.0, 1000.0, 30, GridSpacing::kLog);
-  const std::vector<double> fit_w = DenseLogGrid(data, 20), check_w = DenseLogGrid(data, 10);
-  auto target = [](double w) { return 3.0 * std::hypot(w, 50.0) / std::hypot(w, 2.0); };
-  std::vector<double> fit_f, check_f;
-  for (double w : fit_w) fit_f.push_back(target(w));
-  for (double w : check_w) check_f.push_back(target(w));
-  WcFitOptions options;
-  options.order = 1;
-  const WcFit wc = FitWc(fit_w, fit_f, check_w, check_f, options);
-  ASSERT_TRUE(wc.is_success()) << wc.summary;
-  EXPECT_LT(wc.overbound_max_db, 1e-3);
-  EXPECT_NEAR(wc.zeros[0], 50.0, 0.1);
-  EXPECT_NEAR(wc.poles[0], 2.0, 0.01);
-}
-
-TEST(WcFit, CheckGridIsTenTimesDenserThanALinearDataGridToo) {
-  const std::vector<double> data = MakeFrequencyGrid(1.0, 1000.0, 40, GridSpacing::kLinear);
-  const std::vector<double> check = RefineGrid(data, 10);
-  ASSERT_EQ(check.size(), 39u * 10u + 1u);
-  for (size_t i = 0; i + 1 < data.size(); ++i) {
-    const auto inside = std::count_if(check.begin(), check.end(),
-                                      [&](double w) { return w >= data[i] && w < data[i + 1]; });
-    EXPECT_EQ(inside, 10) << "interval " << i;
-  }
-  EXPECT_EQ(check.back(), data.back());
-}
-
-TEST(Wtm, EqualsWcTimesShapingTimesSwappedG0) {
+// The one-line summary carries significant digits (c1 is about 1e-7).
+TEST(DesignWeighting, SummaryShowsSignificantDigits) {
   const WeightingResult& r = PaperResult();
-  const stewart::DidoPlant plant = stewart::PaperExamplePlant();
-  Eigen::Matrix2cd swap;
-  swap << 0, 1, 1, 0;
-  for (double w : {1.0, 30.0, 700.0}) {
-    const Complex s(0.0, w);
-    const Eigen::Matrix2cd expected = r.wc.wc.AtFrequency(w) *
-                                      (r.ceres.c1 * s * s + r.ceres.c2 * s) * swap *
-                                      stewart::SpeedResponse(plant, w);
-    EXPECT_LT((r.wtm.AtFrequency(w) - expected).norm(), 1e-9 * expected.norm()) << w;
-  }
+  char c1[32];
+  std::snprintf(c1, sizeof(c1), "c1 = %.4g", r.ceres.c1);
+  EXPECT_NE(r.summary.find(c1), std::string::npos) << r.summary;
+  EXPECT_EQ(r.summary.find("0.000000"), std::string::npos) << r.summary;
 }
 
 }  // namespace
