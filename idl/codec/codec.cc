@@ -120,11 +120,17 @@ void Visit(V& v, idl::Perturbation& x) {
   v("legs", x.legs());
 }
 template <typename V>
+void Visit(V& v, idl::WcOptions& x) {
+  v("method", x.method());
+  v("max_overbound_db", x.max_overbound_db());
+  v("max_order", x.max_order());
+  v("order", x.order());
+  v("points_per_decade", x.points_per_decade());
+}
+template <typename V>
 void Visit(V& v, idl::WeightingOptions& x) {
   v("error_form", x.error_form());
-  v("wc_order", x.wc_order());
-  v("wc_check_density", x.wc_check_density());
-  v("wc_fit_density", x.wc_fit_density());
+  v("wc", x.wc());
   v("kp_range", x.kp_range());
   v("kp_start", x.kp_start());
   v("baseline_kp_grid", x.baseline_kp_grid());
@@ -152,8 +158,57 @@ void Visit(V& v, idl::WeightingWc& x) {
   v("den", x.den());
   v("form", x.form());
   v("gain", x.gain());
+  v("integrators", x.integrators());
+  v("order", x.order());
   v("poles", x.poles());
   v("zeros", x.zeros());
+  v("summary", x.summary());
+}
+template <typename V>
+void Visit(V& v, idl::WcOrderTrial& x) {
+  v("order", x.order());
+  v("overbound_max_db", x.overbound_max_db());
+  v("proven", x.proven());
+  v("fit_ms", x.fit_ms());
+}
+template <typename V>
+void Visit(V& v, idl::WcLowAsymptote& x) {
+  v("w_Wc", x.w_Wc());
+  v("w_f", x.w_f());
+}
+template <typename V>
+void Visit(V& v, idl::WcHighAsymptote& x) {
+  v("Wc", x.Wc());
+  v("f", x.f());
+}
+template <typename V>
+void Visit(V& v, idl::WcBound& x) {
+  v("method", x.method());
+  v("proven", x.proven());
+  v("complete", x.complete());
+  v("overbound_min_db", x.overbound_min_db());
+  v("overbound_max_db", x.overbound_max_db());
+  v("meets_tolerance", x.meets_tolerance());
+  v("min_at_rad_s", x.min_at_rad_s());
+  v("intervals_from_rad_s", x.intervals_from_rad_s());
+  v("intervals_to_rad_s", x.intervals_to_rad_s());
+  v("intervals", x.intervals());
+  v("max_depth", x.max_depth());
+  v("low_asymptote", x.low_asymptote());
+  v("high_asymptote", x.high_asymptote());
+  v("orders_tried", x.orders_tried());
+  v("removed_pairs", x.removed_pairs());
+}
+template <typename V>
+void Visit(V& v, idl::WeightingInBand& x) {
+  v("method", x.method());
+  v("kp", x.kp());
+  v("b_prime", x.b_prime());
+  v("c1", x.c1());
+  v("c2", x.c2());
+  v("objective", x.objective());
+  v("min_margin", x.min_margin());
+  v("objective_ratio", x.objective_ratio());
   v("summary", x.summary());
 }
 template <typename V>
@@ -173,6 +228,7 @@ void Visit(V& v, idl::WeightingBaseline& x) {
   v("d", x.d());
   v("Wc", x.Wc());
   v("Wc_overbound_db", x.Wc_overbound_db());
+  v("Wc_bound", x.Wc_bound());
   v("Wtm", x.Wtm());
   v("Wc_summary", x.Wc_summary());
   v("kp_grid_size", x.kp_grid_size());
@@ -196,8 +252,10 @@ void Visit(V& v, idl::WeightingSolver& x) {
 template <typename V>
 void Visit(V& v, idl::WeightingTimings& x) {
   v("baseline", x.baseline());
+  v("baseline_wc", x.baseline_wc());
   v("ceres", x.ceres());
   v("errors", x.errors());
+  v("in_band", x.in_band());
   v("reference_grid", x.reference_grid());
   v("total", x.total());
   v("wc", x.wc());
@@ -220,12 +278,15 @@ void Visit(V& v, idl::WeightingResultBody& x) {
   v("worst_source", x.worst_source());
   v("Wc", x.Wc());
   v("Wc_overbound_db", x.Wc_overbound_db());
+  v("Wc_bound", x.Wc_bound());
   v("Wc_check", x.Wc_check());
   v("Wtm", x.Wtm());
   v("Wc_summary", x.Wc_summary());
   v("G0", x.G0());
   v("baseline", x.baseline());
   v("reference_grid", x.reference_grid());
+  v("kp_in_band", x.kp_in_band());
+  v("warnings", x.warnings());
   v("models", x.models());
   v("solver", x.solver());
   v("timing_ms", x.timing_ms());

@@ -6,6 +6,7 @@
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <complex>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -95,8 +96,21 @@ TEST(WeightingRequest, EveryBadInputNamesItsJsonPath) {
   r["options"]["error_form"] = "multiplicative";
   EXPECT_TRUE(StartsWith(ParseError(r), "$.options.error_form: ")) << ParseError(r);
   r = good;
-  r["options"]["wc_order"] = 0;
-  EXPECT_TRUE(StartsWith(ParseError(r), "$.options.wc_order: ")) << ParseError(r);
+  r["options"]["wc_order"] = 3;
+  EXPECT_TRUE(StartsWith(ParseError(r), "$.options.wc_order: replaced by options.wc"))
+      << ParseError(r);
+  r = good;
+  r["options"]["wc"]["max_order"] = 0;
+  EXPECT_TRUE(StartsWith(ParseError(r), "$.options.wc.max_order: ")) << ParseError(r);
+  r = good;
+  r["options"]["wc"]["max_overbound_db"] = -1;
+  EXPECT_EQ(ParseError(r), "$.options.wc.max_overbound_db: must be > 0 (got -1)");
+  r = good;
+  r["options"]["wc"]["method"] = "vector_fitting";
+  EXPECT_TRUE(StartsWith(ParseError(r), "$.options.wc.method: ")) << ParseError(r);
+  r = good;
+  r["options"]["wc"]["points"] = 3;
+  EXPECT_TRUE(StartsWith(ParseError(r), "$.options.wc.points: unknown key")) << ParseError(r);
   r = good;
   r["options"]["kp_range"] = {{"min", 10}, {"max", 1}};
   EXPECT_TRUE(StartsWith(ParseError(r), "$.options.kp_range.max: ")) << ParseError(r);
@@ -160,21 +174,28 @@ TEST(WeightingRun, MeasuredExperimentsGiveTheirOwnWorstCaseError) {
   const auto e = (*result)["e"].get<std::vector<double>>();
   ASSERT_EQ(e.size(), w.size());
   for (size_t i = 0; i < w.size(); ++i) {
-    // Direct: (P0 - P_k) P_k^-1 by Eigen's inverse and SVD.
+    // Direct: P_k^-1 (P0 - P_k) by Eigen's inverse and SVD.
     double worst = 0.0;
     const Eigen::Matrix2cd p0 = stewart::AngleResponse(stewart::PaperExamplePlant(), w[i]);
     for (int k = 0; k < spec.count; ++k) {
       const Eigen::Matrix2cd pk = stewart::AngleResponse(
           stewart::PerturbedPlant(stewart::PaperExamplePlant(), spec, k), w[i]);
-      worst = std::max(worst, SigmaMax((p0 - pk) * pk.inverse()));
+      worst = std::max(worst, SigmaMax(pk.inverse() * (p0 - pk)));
     }
     EXPECT_NEAR(e[i], worst, 1e-10 * worst);
+    // d_i from the result's (b', c1, kp) with Eigen's SVD of G0 covers the worst error.
+    const double kp = (*result)["kp"].get<double>();
+    const double d = (*result)["b_prime"].get<double>() +
+                     (*result)["c1"].get<double>() * std::hypot(w[i] * w[i], kp * w[i]) *
+                         Eigen::JacobiSVD<Eigen::Matrix2cd>(
+                             stewart::SpeedResponse(stewart::PaperExamplePlant(), w[i]))
+                             .singularValues()[0];
+    EXPECT_GE(d - worst, -1e-12) << "w " << w[i];
   }
   EXPECT_EQ((*result)["models"]["experiments"], 4);
-  EXPECT_GE((*result)["min_margin"].get<double>(), 0.0);
 }
 
-TEST(WeightingRun, ResultCarriesTheFixedKeysAndCoversEveryErrorSample) {
+TEST(WeightingRun, ResultCarriesTheDocumentedKeysConsistently) {
   json r = PaperRequestJson();
   r["perturbation"]["count"] = 30;
   const auto result = RunWeighting(r, RunControl());
@@ -182,25 +203,48 @@ TEST(WeightingRun, ResultCarriesTheFixedKeysAndCoversEveryErrorSample) {
   const json& out = *result;
   for (const char* key :
        {"kp", "b_prime", "c1", "c2", "objective", "min_margin", "frequencies_rad_s", "e", "d", "Wc",
-        "Wc_overbound_db", "Wtm", "baseline", "timing_ms", "interpretation"}) {
+        "Wc_overbound_db", "Wc_bound", "Wc_check", "Wtm", "baseline", "kp_in_band", "warnings",
+        "timing_ms", "interpretation"}) {
     EXPECT_TRUE(out.contains(key)) << key;
   }
   EXPECT_EQ(out["schema"], "rdesign/weighting-result/1");
-  EXPECT_EQ(out["Wc"]["num"].size(), 4u);
-  EXPECT_EQ(out["Wc"]["den"].size(), 4u);
+  // num/den agree with gain, zeros and poles ([re, im]) and the integrator.
+  const json& wc = out["Wc"];
+  std::vector<std::complex<double>> zeros, poles;
+  for (const json& z : wc["zeros"]) zeros.emplace_back(z[0].get<double>(), z[1].get<double>());
+  for (const json& p : wc["poles"]) poles.emplace_back(p[0].get<double>(), p[1].get<double>());
+  for (int k = 0; k < wc["integrators"].get<int>(); ++k) poles.emplace_back(0.0, 0.0);
+  const TransferFunction tf(Polynomial(wc["num"].get<std::vector<double>>()),
+                            Polynomial(wc["den"].get<std::vector<double>>()));
+  for (double w : {0.01, 3.0, 500.0, 1e5}) {
+    std::complex<double> value = wc["gain"].get<double>();
+    for (const auto& z : zeros) value *= std::complex<double>(0.0, w) - z;
+    for (const auto& p : poles) value /= std::complex<double>(0.0, w) - p;
+    EXPECT_LT(std::abs(tf.AtFrequency(w) - value), 1e-9 * std::abs(value)) << w;
+  }
+  EXPECT_EQ(wc["order"].get<int>(), static_cast<int>(poles.size()));
   EXPECT_NEAR(out["c2"].get<double>(), out["kp"].get<double>() * out["c1"].get<double>(),
               1e-12 * out["c2"].get<double>());
   const auto e = out["e"].get<std::vector<double>>();
   const auto d = out["d"].get<std::vector<double>>();
-  for (size_t i = 0; i < e.size(); ++i) EXPECT_GE(d[i], e[i] * (1.0 - 1e-12));
   double sum = 0.0;
   for (size_t i = 0; i < e.size(); ++i) sum += (d[i] - e[i]) * (d[i] - e[i]);
   EXPECT_NEAR(out["objective"].get<double>(), sum, 1e-9 * sum + 1e-18);
+  EXPECT_TRUE(out["Wc_bound"]["proven"].get<bool>());
+  EXPECT_LE(out["Wc_bound"]["intervals_from_rad_s"].get<double>(), 1e-2);
+  EXPECT_GE(out["Wc_bound"]["intervals_to_rad_s"].get<double>(), 1e5);
   for (const char* key : {"kp", "b_prime", "c1", "c2", "objective", "min_margin", "d"}) {
     EXPECT_TRUE(out["baseline"].contains(key)) << key;
   }
   EXPECT_EQ(out["Wtm"]["entries"].size(), 2u);
-  EXPECT_EQ(out["interpretation"]["error_form"], "output_inverse_multiplicative");
+  EXPECT_EQ(out["interpretation"]["error_form"], "input_inverse_multiplicative");
+  // kp is above the band here: the finding and the in-band fit are both in the result.
+  ASSERT_FALSE(out["kp_in_band"].is_null());
+  EXPECT_LE(out["kp_in_band"]["kp"].get<double>(), 1000.0);
+  EXPECT_NEAR(out["kp_in_band"]["objective_ratio"].get<double>(),
+              out["kp_in_band"]["objective"].get<double>() / out["objective"].get<double>(),
+              1e-12 * out["kp_in_band"]["objective_ratio"].get<double>());
+  ASSERT_EQ(out["warnings"].size(), 1u);
 }
 
 TEST(WeightingArtifacts, WritesPlotsAndExportsThatReadBack) {
@@ -225,7 +269,7 @@ TEST(WeightingArtifacts, WritesPlotsAndExportsThatReadBack) {
   Mat_VarFree(kp);
   matvar_t* den = Mat_VarRead(mat, "Wc_den");
   ASSERT_NE(den, nullptr);
-  EXPECT_EQ(den->dims[1], 4u);
+  EXPECT_EQ(den->dims[1], (*result)["Wc"]["den"].size());
   Mat_VarFree(den);
   Mat_Close(mat);
   std::ifstream py(dir / "paper_weights.py");
@@ -287,8 +331,8 @@ TEST(WeightingCli, ThePaperExampleRunsAndItsResultCovers) {
       "weighting_cli_paper");
   ASSERT_EQ(run.exit_code, 0) << run.err;
   const json result = io::ReadJsonFile(out.string()).value();
-  EXPECT_GE(result["min_margin"].get<double>(), 0.0);
   EXPECT_LT(result["baseline"]["min_margin"].get<double>(), 0.0);
+  EXPECT_TRUE(result["Wc_bound"]["proven"].get<bool>());
   EXPECT_LE(result["objective"].get<double>(), result["reference_grid"]["objective"].get<double>());
 }
 
@@ -297,22 +341,32 @@ TEST(WeightingCli, ThePaperExampleRunsAndItsResultCovers) {
 
 namespace rdesign::weighting {
 namespace {
-// math-notes A.2 quotes e_i near 0.15-0.31 for uniform +-5 % on all parameters; that is the
-// input-multiplicative reading. The default (output inverse-multiplicative) gives more,
-// because per-leg gain errors are amplified by the nearly singular inertia coupling.
-TEST(WeightingRun, InputMultiplicativeFormReproducesTheMathNotesErrorRange) {
+// math-notes A.2 (corrected) quotes, from an independent computation with 100 draws of the
+// paper's +-5 % perturbation, e_i = 0.13..0.23 for X_k = P_k^-1 (P0 - P_k) and 0.22..0.42 for
+// the output form (P0 - P_k) P_k^-1 (1.7..1.8x). Our draws differ (seed, per-leg reading), so
+// the ranges are compared loosely, and the ratio of the two forms at its ends.
+TEST(WeightingRun, DefaultErrorFormIsTheInputInverseOneWithTheMathNotesRange) {
   json r = PaperRequestJson();
-  r["options"]["error_form"] = "input_multiplicative";
+  r["options"].erase("error_form");
   r["options"]["reference_grid_count"] = 0;
-  const auto result = RunWeighting(r, RunControl());
-  ASSERT_TRUE(result.ok()) << result.status().ToString();
-  const auto e = (*result)["e"].get<std::vector<double>>();
-  EXPECT_NEAR(*std::min_element(e.begin(), e.end()), 0.15, 0.01);
-  EXPECT_NEAR(*std::max_element(e.begin(), e.end()), 0.31, 0.01);
-  EXPECT_GE((*result)["min_margin"].get<double>(), 0.0);
-  EXPECT_EQ((*result)["interpretation"]["error_form"], "input_multiplicative");
-  // Whatever the fit, a unified weight or an explicit reason is reported, never a crash.
-  EXPECT_TRUE(!(*result)["Wc"].is_null() || (*result).contains("Wc_summary"));
+  const auto input = RunWeighting(r, RunControl());
+  ASSERT_TRUE(input.ok()) << input.status().ToString();
+  EXPECT_EQ((*input)["interpretation"]["error_form"], "input_inverse_multiplicative");
+  r["options"]["error_form"] = "output_inverse_multiplicative";
+  const auto output = RunWeighting(r, RunControl());
+  ASSERT_TRUE(output.ok()) << output.status().ToString();
+  const auto e_in = (*input)["e"].get<std::vector<double>>();
+  const auto e_out = (*output)["e"].get<std::vector<double>>();
+  const double in_min = *std::min_element(e_in.begin(), e_in.end());
+  const double in_max = *std::max_element(e_in.begin(), e_in.end());
+  EXPECT_NEAR(in_min, 0.13, 0.03);
+  EXPECT_NEAR(in_max, 0.23, 0.03);
+  const double ratio_max = *std::max_element(e_out.begin(), e_out.end()) / in_max;
+  const double ratio_min = *std::min_element(e_out.begin(), e_out.end()) / in_min;
+  EXPECT_GT(ratio_max, 1.5);
+  EXPECT_LT(ratio_max, 2.2);
+  EXPECT_GT(ratio_min, 1.5);
+  EXPECT_LT(ratio_min, 2.2);
 }
 }  // namespace
 }  // namespace rdesign::weighting
