@@ -27,9 +27,9 @@ constexpr long kMinPairsPerThread = 16384;
 // What every model's error at w_i needs from the nominal, computed once.
 struct NominalAt {
   double omega = 0.0;
-  Eigen::Matrix2cd p0;              // P0(jw)
-  Eigen::Matrix2cd jw_p0;           // jw P0(jw) = G0(jw) diag(KV0)
-  Eigen::Matrix2cd inverse_over_jw; // P0(jw)^-1 / (jw) = A_0(jw)
+  Eigen::Matrix2cd p0;               // P0(jw)
+  Eigen::Matrix2cd jw_p0;            // jw P0(jw) = G0(jw) diag(KV0)
+  Eigen::Matrix2cd inverse_over_jw;  // P0(jw)^-1 / (jw) = A_0(jw)
 };
 
 // A(s) = diag(1/KV) Q(s): P(jw)^-1 = jw A(jw).
@@ -44,28 +44,86 @@ stewart::InverseSpeedPolynomial InverseAnglePolynomial(const stewart::DidoPlant&
   return a;
 }
 
+// sigma_max(X)^2 for the two forms that need P_k itself (the 2x2 inverse of A_k).
 template <ErrorForm kForm>
 double ErrorSquared(const stewart::InverseSpeedPolynomial& model, const NominalAt& n) {
-  const Eigen::Matrix2cd a = model.At(n.omega);
+  Eigen::Matrix2cd a_inverse;  // jw P_k
+  if (!Inverse2(model.At(n.omega), &a_inverse)) return kInf;
   Eigen::Matrix2cd x;
-  if constexpr (kForm == ErrorForm::kInputInverseMultiplicative) {
-    x.noalias() = a * n.jw_p0;
-    x -= Eigen::Matrix2cd::Identity();
-  } else if constexpr (kForm == ErrorForm::kOutputInverseMultiplicative) {
-    x.noalias() = n.jw_p0 * a;
+  if constexpr (kForm == ErrorForm::kInputMultiplicative) {
+    x.noalias() = n.inverse_over_jw * a_inverse;
     x -= Eigen::Matrix2cd::Identity();
   } else {
-    Eigen::Matrix2cd a_inverse;  // jw P_k
-    if (!Inverse2(a, &a_inverse)) return kInf;
-    if constexpr (kForm == ErrorForm::kInputMultiplicative) {
-      x.noalias() = n.inverse_over_jw * a_inverse;
-      x -= Eigen::Matrix2cd::Identity();
-    } else {
-      x = a_inverse / std::complex<double>(0.0, n.omega) - n.p0;
-    }
+    x = a_inverse / std::complex<double>(0.0, n.omega) - n.p0;
   }
   const double value = SigmaMax2Squared(x);
   return std::isnan(value) ? kInf : value;
+}
+
+// jw P0 at every frequency as real columns: the inner loop of the two inverse forms.
+struct NominalColumns {
+  std::vector<double> w, w2;
+  std::vector<double> m[8];  // re, im of entries 00, 01, 10, 11
+  explicit NominalColumns(const std::vector<NominalAt>& nominal) {
+    for (const NominalAt& n : nominal) {
+      w.push_back(n.omega);
+      w2.push_back(n.omega * n.omega);
+      for (int e = 0; e < 4; ++e) {
+        m[2 * e].push_back(n.jw_p0(e / 2, e % 2).real());
+        m[2 * e + 1].push_back(n.jw_p0(e / 2, e % 2).imag());
+      }
+    }
+  }
+};
+
+// One model's X = A M - I (kOutput: M A - I) at every frequency, written out in real
+// arithmetic; a frequency's maximum is replaced only when sigma_max^2 exceeds it, decided
+// without the square root (sigma^2 = (s + sqrt(D)) / 2 > E  <=>  D > (2E - s)^2 or 2E < s).
+template <bool kOutput>
+void SweepInverseForm(const stewart::InverseSpeedPolynomial& a, const NominalColumns& n, int k,
+                      double* e2, int* source) {
+  const double* m[8];
+  for (int e = 0; e < 8; ++e) m[e] = n.m[e].data();
+  const size_t count = n.w.size();
+  for (size_t i = 0; i < count; ++i) {
+    const double w = n.w[i], w2 = n.w2[i];
+    double ar[4], ai[4];
+    for (int e = 0; e < 4; ++e) {
+      ar[e] = a.q0(e / 2, e % 2) - w2 * a.q2(e / 2, e % 2);
+      ai[e] = w * a.q1(e / 2, e % 2);
+    }
+    // Left factor L, right factor R: (A, M) or (M, A).
+    double lr[4], li[4], rr[4], ri[4];
+    for (int e = 0; e < 4; ++e) {
+      lr[e] = kOutput ? m[2 * e][i] : ar[e];
+      li[e] = kOutput ? m[2 * e + 1][i] : ai[e];
+      rr[e] = kOutput ? ar[e] : m[2 * e][i];
+      ri[e] = kOutput ? ai[e] : m[2 * e + 1][i];
+    }
+    double xr[4], xi[4];
+    for (int row = 0; row < 2; ++row) {
+      for (int col = 0; col < 2; ++col) {
+        const int l0 = 2 * row, l1 = 2 * row + 1, r0 = col, r1 = 2 + col;
+        xr[2 * row + col] = lr[l0] * rr[r0] - li[l0] * ri[r0] + lr[l1] * rr[r1] - li[l1] * ri[r1];
+        xi[2 * row + col] = lr[l0] * ri[r0] + li[l0] * rr[r0] + lr[l1] * ri[r1] + li[l1] * rr[r1];
+      }
+    }
+    xr[0] -= 1.0;
+    xr[3] -= 1.0;
+    const double p = xr[0] * xr[0] + xi[0] * xi[0] + xr[1] * xr[1] + xi[1] * xi[1];
+    const double q = xr[2] * xr[2] + xi[2] * xi[2] + xr[3] * xr[3] + xi[3] * xi[3];
+    // r = x00 conj(x10) + x01 conj(x11)
+    const double r_re = xr[0] * xr[2] + xi[0] * xi[2] + xr[1] * xr[3] + xi[1] * xi[3];
+    const double r_im = xi[0] * xr[2] - xr[0] * xi[2] + xi[1] * xr[3] - xr[1] * xi[3];
+    const double sum = p + q, diff = p - q;
+    const double disc = diff * diff + 4.0 * (r_re * r_re + r_im * r_im);
+    const double gap = 2.0 * e2[i] - sum;
+    if (gap < 0.0 || !(disc <= gap * gap)) {
+      const double value = 0.5 * (sum + std::sqrt(disc));
+      e2[i] = std::isnan(value) ? kInf : value;
+      source[i] = k;
+    }
+  }
 }
 
 // The envelope of models [begin, end) as squared singular values.
@@ -76,9 +134,9 @@ struct Block {
 };
 
 template <ErrorForm kForm>
-void SweepBlock(const WeightingRequest& request, const std::vector<NominalAt>& nominal, int begin,
-                int end, bool report, const RunControl& control, std::atomic<bool>* stop,
-                Block* block) {
+void SweepBlock(const WeightingRequest& request, const std::vector<NominalAt>& nominal,
+                const NominalColumns& columns, int begin, int end, bool report,
+                const RunControl& control, std::atomic<bool>* stop, Block* block) {
   const size_t n = nominal.size();
   block->e2.assign(n, -1.0);
   block->source.assign(n, -1);
@@ -95,6 +153,12 @@ void SweepBlock(const WeightingRequest& request, const std::vector<NominalAt>& n
     }
     const stewart::InverseSpeedPolynomial a =
         InverseAnglePolynomial(stewart::PerturbedPlant(request.plant, spec, k));
+    if constexpr (kForm == ErrorForm::kInputInverseMultiplicative ||
+                  kForm == ErrorForm::kOutputInverseMultiplicative) {
+      SweepInverseForm<kForm == ErrorForm::kOutputInverseMultiplicative>(
+          a, columns, k, block->e2.data(), block->source.data());
+      continue;
+    }
     for (size_t i = 0; i < n; ++i) {
       const double v = ErrorSquared<kForm>(a, nominal[i]);
       if (v > block->e2[i]) {
@@ -118,6 +182,7 @@ Status SweepModels(const WeightingRequest& request, const std::vector<NominalAt>
                    const RunControl& control, ErrorEnvelope* envelope) {
   const int count = request.perturbation->count;
   const int threads = SweepThreads(request, nominal.size());
+  const NominalColumns columns(nominal);
   std::vector<Block> blocks(static_cast<size_t>(threads));
   std::atomic<bool> stop{false};
   auto run = [&](int t) {
@@ -127,17 +192,17 @@ Status SweepModels(const WeightingRequest& request, const std::vector<NominalAt>
     Block* block = &blocks[static_cast<size_t>(t)];
     switch (request.options.error_form) {
       case ErrorForm::kInputInverseMultiplicative:
-        return SweepBlock<ErrorForm::kInputInverseMultiplicative>(request, nominal, begin, end,
-                                                                  report, control, &stop, block);
+        return SweepBlock<ErrorForm::kInputInverseMultiplicative>(
+            request, nominal, columns, begin, end, report, control, &stop, block);
       case ErrorForm::kOutputInverseMultiplicative:
-        return SweepBlock<ErrorForm::kOutputInverseMultiplicative>(request, nominal, begin, end,
-                                                                   report, control, &stop, block);
+        return SweepBlock<ErrorForm::kOutputInverseMultiplicative>(
+            request, nominal, columns, begin, end, report, control, &stop, block);
       case ErrorForm::kInputMultiplicative:
-        return SweepBlock<ErrorForm::kInputMultiplicative>(request, nominal, begin, end, report,
-                                                           control, &stop, block);
+        return SweepBlock<ErrorForm::kInputMultiplicative>(request, nominal, columns, begin, end,
+                                                           report, control, &stop, block);
       case ErrorForm::kAdditive:
-        return SweepBlock<ErrorForm::kAdditive>(request, nominal, begin, end, report, control,
-                                                &stop, block);
+        return SweepBlock<ErrorForm::kAdditive>(request, nominal, columns, begin, end, report,
+                                                control, &stop, block);
     }
   };
   std::vector<std::thread> workers;

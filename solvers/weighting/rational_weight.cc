@@ -8,8 +8,8 @@
 #include <cmath>
 #include <limits>
 
-#include "weighting/wc_internal.h"
 #include "rdesign/weighting/wc.h"
+#include "weighting/wc_internal.h"
 
 namespace rdesign::weighting {
 namespace internal {
@@ -26,13 +26,9 @@ std::vector<Factor> Factors(const std::vector<std::complex<double>>& roots) {
   return factors;
 }
 
-bool IsReal(const std::complex<double>& r) {
-  return std::abs(r.imag()) <= 1e-12 * std::abs(r);
-}
+bool IsReal(const std::complex<double>& r) { return std::abs(r.imag()) <= 1e-12 * std::abs(r); }
 
-double Factor::At(double u) const {
-  return pair ? (m2 - u) * (m2 - u) + d2 * u : u + m2;
-}
+double Factor::At(double u) const { return pair ? (m2 - u) * (m2 - u) + d2 * u : u + m2; }
 
 double Factor::AtReversed(double v) const {
   return pair ? (m2 * v - 1.0) * (m2 * v - 1.0) + d2 * v : 1.0 + m2 * v;
@@ -57,10 +53,12 @@ std::pair<double, double> Factor::EncloseReversed(double v_lo, double v_hi) cons
 namespace {
 
 using internal::Factor;
-using internal::Factors;
 using internal::FactoredWeight;
+using internal::Factors;
 
-int Degree(const std::vector<std::complex<double>>& roots) { return static_cast<int>(roots.size()); }
+int Degree(const std::vector<std::complex<double>>& roots) {
+  return static_cast<int>(roots.size());
+}
 
 int Degree(const std::vector<Factor>& factors) {
   int degree = 0;
@@ -92,10 +90,16 @@ FactoredWeight::FactoredWeight(const RationalWeight& weight)
   std::vector<double> real_zeros, real_poles(static_cast<size_t>(weight.integrators), 0.0);
   std::vector<Factor> zero_sections, pole_sections;
   for (const Factor& f : Factors(weight.zeros)) {
-    if (f.pair) zero_sections.push_back(f); else real_zeros.push_back(f.m2);
+    if (f.pair)
+      zero_sections.push_back(f);
+    else
+      real_zeros.push_back(f.m2);
   }
   for (const Factor& f : Factors(weight.poles)) {
-    if (f.pair) pole_sections.push_back(f); else real_poles.push_back(f.m2);
+    if (f.pair)
+      pole_sections.push_back(f);
+    else
+      real_poles.push_back(f.m2);
   }
   std::sort(real_zeros.begin(), real_zeros.end());
   std::sort(real_poles.begin(), real_poles.end());
@@ -113,7 +117,8 @@ FactoredWeight::FactoredWeight(const RationalWeight& weight)
   std::sort(zero_sections.begin(), zero_sections.end(), by_size);
   std::sort(pole_sections.begin(), pole_sections.end(), by_size);
   const size_t sections = std::min(zero_sections.size(), pole_sections.size());
-  for (size_t k = 0; k < sections; ++k) section_pairs.emplace_back(zero_sections[k], pole_sections[k]);
+  for (size_t k = 0; k < sections; ++k)
+    section_pairs.emplace_back(zero_sections[k], pole_sections[k]);
   zeros.insert(zeros.end(), zero_sections.begin() + sections, zero_sections.end());
   poles.insert(poles.end(), pole_sections.begin() + sections, pole_sections.end());
   excess = Degree(zeros) - Degree(poles) - free_integrators;
@@ -144,8 +149,8 @@ std::pair<double, double> FactoredWeight::Enclose(double wa, double wb) const {
   for (const Factor& f : zeros) Times(f.EncloseReversed(va, vb), &v_lo, &v_hi);
   for (const Factor& f : poles) Over(f.EncloseReversed(va, vb), &v_lo, &v_hi);
   if (excess != 0) {
-    const double at_a = std::pow(ua, excess), at_b = std::isinf(ub) ? (excess > 0 ? ub : 0.0)
-                                                                   : std::pow(ub, excess);
+    const double at_a = std::pow(ua, excess),
+                 at_b = std::isinf(ub) ? (excess > 0 ? ub : 0.0) : std::pow(ub, excess);
     Times({std::min(at_a, at_b), std::max(at_a, at_b)}, &v_lo, &v_hi);
   }
   if (finite) {

@@ -41,8 +41,8 @@ Layout LayoutFor(int order, int integrators) {
 
 // The samples and what the residuals compare against.
 struct ShapeData {
-  std::vector<double> u;      // w_k^2
-  std::vector<double> log_f;  // log f_k
+  std::vector<double> u;                                       // w_k^2
+  std::vector<double> log_f;                                   // log f_k
   double log_low = std::numeric_limits<double>::quiet_NaN();   // log lim w^I f, if known
   double log_high = std::numeric_limits<double>::quiet_NaN();  // log lim f, if known
   int count() const {
@@ -69,7 +69,7 @@ class ShapeModel {
     int i = 0;
     auto prepare = [&](int sections, int reals) {
       for (int j = 0; j < sections; ++j, i += 2) {
-        coefficient[i] = std::exp(2.0 * theta[i]);  // a^2
+        coefficient[i] = std::exp(2.0 * theta[i]);    // a^2
         coefficient[i + 1] = std::exp(theta[i + 1]);  // b
       }
       for (int j = 0; j < reals; ++j, ++i) coefficient[i] = std::exp(2.0 * theta[i]);  // z^2
@@ -170,8 +170,13 @@ class LeastSquaresCost final : public ceres::CostFunction {
 class MinimaxCost final : public ceres::FirstOrderFunction {
  public:
   MinimaxCost(const ShapeModel& model, double beta, double lo, double hi)
-      : model_(model), beta_(beta), lo_(lo), hi_(hi), r_(model.residuals()),
-        p_(model.residuals()), q_(model.residuals()),
+      : model_(model),
+        beta_(beta),
+        lo_(lo),
+        hi_(hi),
+        r_(model.residuals()),
+        p_(model.residuals()),
+        q_(model.residuals()),
         jacobian_(static_cast<size_t>(model.residuals() * model.parameters())) {}
 
   bool Evaluate(const double* theta, double* cost, double* gradient) const override {
@@ -211,7 +216,8 @@ class MinimaxCost final : public ceres::FirstOrderFunction {
 };
 
 // theta from real roots (positive numbers: factors s + r), paired into sections in order.
-void PackRoots(const std::vector<double>& roots, int sections, int reals, std::vector<double>* theta) {
+void PackRoots(const std::vector<double>& roots, int sections, int reals,
+               std::vector<double>* theta) {
   for (int j = 0; j < sections; ++j) {
     const double r1 = roots[2 * j], r2 = roots[2 * j + 1];
     theta->push_back(std::log(r1 + r2));

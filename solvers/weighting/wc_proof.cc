@@ -85,8 +85,8 @@ class RatioProver {
 };
 
 void RatioProver::AddDecades(double from, double to, std::vector<Interval>* stack) const {
-  const int count =
-      std::max(1, static_cast<int>(std::ceil(std::log10(to / from) * options_.intervals_per_decade)));
+  const int count = std::max(
+      1, static_cast<int>(std::ceil(std::log10(to / from) * options_.intervals_per_decade)));
   const double ratio = std::pow(to / from, 1.0 / count);
   double a = from;
   for (int k = 0; k < count; ++k) {
@@ -105,7 +105,8 @@ void RatioProver::Refine(std::vector<Interval> stack) {
     const double mid = std::sqrt(interval.a * interval.b);
     SeePoint(mid);
     ++evaluated;
-    if (Acceptable(lo, hi) || evaluated + static_cast<int>(stack.size()) >= options_.max_intervals ||
+    if (Acceptable(lo, hi) ||
+        evaluated + static_cast<int>(stack.size()) >= options_.max_intervals ||
         !(mid > interval.a && mid < interval.b)) {
       if (!Acceptable(lo, hi)) proof_.complete = false;
       Record(lo, hi);

@@ -28,7 +28,8 @@ std::vector<double> FitGrid(const WcTarget& target, const std::vector<double>& b
   corners.push_back(band.back());
   const double lo = *std::min_element(corners.begin(), corners.end()) / 100.0;
   const double hi = *std::max_element(corners.begin(), corners.end()) * 100.0;
-  const int count = std::max(10, static_cast<int>(std::ceil(std::log10(hi / lo) * points_per_decade)) + 1);
+  const int count =
+      std::max(10, static_cast<int>(std::ceil(std::log10(hi / lo) * points_per_decade)) + 1);
   return MakeFrequencyGrid(lo, hi, count, GridSpacing::kLog);
 }
 
@@ -59,16 +60,17 @@ double SampledSpreadDb(const RationalWeight& w, const WcTarget& target,
 // The shape of one order: for the minimax fit the better of a fresh start and the previous
 // order's optimum (either can end in a poorer local minimum).
 StatusOr<Candidate> FitShape(const WcTarget& target, const std::vector<double>& grid,
-                             const std::vector<double>& f, int order, const RationalWeight* previous,
-                             const WcFitOptions& options) {
+                             const std::vector<double>& f, int order,
+                             const RationalWeight* previous, const WcFitOptions& options) {
   std::vector<RationalWeight> shapes;
   Status last = Status::Ok();
   if (options.method == WcMethod::kMinimax) {
     std::vector<const RationalWeight*> starts = {nullptr};
     if (previous != nullptr) starts.push_back(previous);
     for (const RationalWeight* start : starts) {
-      auto shape = FitMinimaxShape(grid, f, 1, target.LowFrequencyLimit(),
-                                   target.HighFrequencyLimit(), order, options.max_iterations, start);
+      auto shape =
+          FitMinimaxShape(grid, f, 1, target.LowFrequencyLimit(), target.HighFrequencyLimit(),
+                          order, options.max_iterations, start);
       if (shape.ok()) {
         shapes.push_back(*shape);
       } else {
@@ -90,9 +92,9 @@ StatusOr<Candidate> FitShape(const WcTarget& target, const std::vector<double>& 
     if (!best || c.sampled_spread_db < best->sampled_spread_db) best = c;
   }
   if (!best) {
-    return last.ok() ? InternalError("the order-" + std::to_string(order) +
-                                     " fit vanishes on the grid")
-                     : last;
+    return last.ok()
+               ? InternalError("the order-" + std::to_string(order) + " fit vanishes on the grid")
+               : last;
   }
   return *best;
 }

@@ -16,9 +16,7 @@
 namespace rdesign::weighting {
 namespace {
 
-double SpectralNorm(const Eigen::Matrix2d& a) {
-  return SigmaMax2(a.cast<std::complex<double>>());
-}
+double SpectralNorm(const Eigen::Matrix2d& a) { return SigmaMax2(a.cast<std::complex<double>>()); }
 
 // sigma_max of re + j im.
 double SigmaOf(const Eigen::Matrix2d& re, const Eigen::Matrix2d& im) {
@@ -51,8 +49,8 @@ double WcTarget::At(double omega) const {
 std::pair<double, double> WcTarget::EncloseSigma(double wa, double wb) const {
   const double wm = 0.5 * (wa + wb);
   const double sm = SigmaMax2(q_.At(wm));
-  const double d = std::max(wb * wb - wm * wm, wm * wm - wa * wa) * sigma_q2_ +
-                   0.5 * (wb - wa) * sigma_q1_;
+  const double d =
+      std::max(wb * wb - wm * wm, wm * wm - wa * wa) * sigma_q2_ + 0.5 * (wb - wa) * sigma_q1_;
   return {std::max(0.0, sm - d), sm + d};
 }
 
@@ -60,8 +58,8 @@ std::pair<double, double> WcTarget::Enclose(double wa, double wb) const {
   // g = sigma_max(Q(jw)) / |p(jw)| in the t-form, t in [1/wb, 1/wa] ...
   const double ta = std::isinf(wb) ? 0.0 : 1.0 / wb, tb = 1.0 / wa, tm = 0.5 * (ta + tb);
   const double st = SigmaOf(tm * tm * q_.q0 - q_.q2, tm * q_.q1);
-  const double dt = 0.5 * (tb - ta) * sigma_q1_ +
-                    std::max(tb * tb - tm * tm, tm * tm - ta * ta) * sigma_q0_;
+  const double dt =
+      0.5 * (tb - ta) * sigma_q1_ + std::max(tb * tb - tm * tm, tm * tm - ta * ta) * sigma_q0_;
   auto pt = [&](double t) { return std::sqrt(c1_ * c1_ + c2_ * c2_ * t * t); };
   double lo = std::max(0.0, st - dt) / pt(tb);
   double hi = (st + dt) / pt(ta);

@@ -9,5 +9,6 @@ add_dependencies(weighting_json_test rdesign)
 
 if(RDESIGN_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
-  rdesign_add_benchmark(weighting_benchmark weighting_benchmark.cc LIBS rdesign::weighting)
+  rdesign_add_benchmark(weighting_benchmark weighting_benchmark.cc LIBS rdesign::weighting_json)
+  target_compile_definitions(weighting_benchmark PRIVATE RDESIGN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()

@@ -211,16 +211,16 @@ TEST(WcFit, BothMethodsRecoverExactlyRationalTargetsIncludingAResonance) {
   auto real = [](double x) { return 3.0 * std::hypot(x, 50.0) / std::hypot(x, 2.0); };
   auto resonance = [](double x) {
     return std::abs(Complex(400.0 - x * x, 2.0 * 0.05 * 20.0 * x) /
-                    Complex(400.0 - x * x, 2.0 * 0.5 * 20.0 * x)) * 2.0;
+                    Complex(400.0 - x * x, 2.0 * 0.5 * 20.0 * x)) *
+           2.0;
   };
   for (int shape = 0; shape < 2; ++shape) {
     std::vector<double> f;
     for (double x : w) f.push_back(shape == 0 ? real(x) : resonance(x));
     const int order = shape == 0 ? 1 : 2;
     for (WcMethod method : {WcMethod::kMinimax, WcMethod::kLogChebyshevLp}) {
-      auto fit = method == WcMethod::kMinimax
-                     ? FitMinimaxShape(w, f, 0, 0.0, 0.0, order, 200)
-                     : FitLogChebyshevLp(w, f, 0, order);
+      auto fit = method == WcMethod::kMinimax ? FitMinimaxShape(w, f, 0, 0.0, 0.0, order, 200)
+                                              : FitLogChebyshevLp(w, f, 0, order);
       ASSERT_TRUE(fit.ok()) << fit.status().ToString();
       double lo = 1e300, hi = 0.0;
       for (size_t k = 0; k < w.size(); ++k) {
@@ -241,8 +241,7 @@ TEST(WcFit, BothMethodsRecoverExactlyRationalTargetsIncludingAResonance) {
 TEST(Wtm, EqualsWcTimesShapingTimesSwappedG0AndIsStableAndProper) {
   const WcFit& fit = PaperWc();
   const Bound b;
-  const TransferMatrix wtm =
-      MakeWtm(fit.weight, b.c1, b.c2, stewart::SpeedTransferMatrix(Plant()));
+  const TransferMatrix wtm = MakeWtm(fit.weight, b.c1, b.c2, stewart::SpeedTransferMatrix(Plant()));
   Eigen::Matrix2cd swap;
   swap << 0, 1, 1, 0;
   for (double w : {1e-4, 1.0, 30.0, 700.0, 1e6}) {

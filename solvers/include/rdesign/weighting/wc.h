@@ -112,16 +112,16 @@ struct WcProofOptions {
 
 // The certified range of |W(jw)| / f(w) over the whole axis (0, inf).
 struct WcProof {
-  bool complete = false;  // every interval met the tolerance (else the bounds are looser)
-  double ratio_lower = 0.0;  // min over w of |W|/f is >= this
-  double ratio_upper = 0.0;  // max over w of |W|/f is <= this
+  bool complete = false;        // every interval met the tolerance (else the bounds are looser)
+  double ratio_lower = 0.0;     // min over w of |W|/f is >= this
+  double ratio_upper = 0.0;     // max over w of |W|/f is <= this
   double ratio_min_seen = 0.0;  // the smallest ratio evaluated at a point (>= ratio_lower)
   double frequency_of_min = 0.0;
-  double tail_low_rad_s = 0.0;   // (0, tail_low] bounded from the coefficients
-  double tail_high_rad_s = 0.0;  // [tail_high, inf) bounded from the coefficients
-  int intervals = 0;  // leaves of the branch and bound between the tails
-  int max_depth = 0;  // most halvings of an initial interval
-  double low_limit_wc = 0.0, low_limit_f = 0.0;    // lim w |W|, lim w f as w -> 0
+  double tail_low_rad_s = 0.0;                   // (0, tail_low] bounded from the coefficients
+  double tail_high_rad_s = 0.0;                  // [tail_high, inf) bounded from the coefficients
+  int intervals = 0;                             // leaves of the branch and bound between the tails
+  int max_depth = 0;                             // most halvings of an initial interval
+  double low_limit_wc = 0.0, low_limit_f = 0.0;  // lim w |W|, lim w f as w -> 0
   double high_limit_wc = 0.0, high_limit_f = 0.0;  // lim |W|, lim f as w -> inf
 };
 // `start_low`, `start_high`: the first tail frequencies tried (each tail moves out by decades
@@ -196,8 +196,7 @@ WcFit FitWc(const WcTarget& target, const std::vector<double>& band, const WcFit
 StatusOr<RationalWeight> FitMinimaxShape(const std::vector<double>& frequencies,
                                          const std::vector<double>& target, int integrators,
                                          double low_limit, double high_limit, int order,
-                                         int max_iterations,
-                                         const RationalWeight* start = nullptr);
+                                         int max_iterations, const RationalWeight* start = nullptr);
 StatusOr<RationalWeight> FitLogChebyshevLp(const std::vector<double>& frequencies,
                                            const std::vector<double>& target, int integrators,
                                            int order);
