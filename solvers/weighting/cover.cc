@@ -174,7 +174,7 @@ std::vector<double> BoundBasis(const CoverProblem& problem, double kp) {
   std::vector<double> x(problem.e.size());
   for (size_t i = 0; i < x.size(); ++i) {
     const double w = problem.frequencies_rad_s[i];
-    x[i] = w * std::hypot(w, kp) * problem.sigma_g0[i];
+    x[i] = w * std::sqrt(w * w + kp * kp) * problem.sigma_g0[i];
   }
   return x;
 }
@@ -186,30 +186,44 @@ LinearFit SolveCoverLeastSquares(const std::vector<double>& x, const std::vector
   // Upper convex hull of the points (x_i, e_i), left to right (monotone chain). The active
   // line of h(c) = max_i (e_i - c x_i) for c >= 0 walks this hull from its highest vertex
   // towards the leftmost one; the breakpoints are the slopes of the hull edges.
-  std::vector<int> order(n);
-  std::iota(order.begin(), order.end(), 0);
-  auto before = [&](int a, int b) { return x[a] < x[b] || (x[a] == x[b] && e[a] > e[b]); };
-  if (!std::is_sorted(order.begin(), order.end(), before)) {
-    std::sort(order.begin(), order.end(), before);
+  struct Point {
+    double x, e;
+  };
+  std::vector<Point> points(n);
+  for (size_t i = 0; i < n; ++i) points[i] = {x[i], e[i]};
+  auto before = [](const Point& a, const Point& b) { return a.x < b.x || (a.x == b.x && a.e > b.e); };
+  // x_i(kp) is monotone in i, or made of a few monotone runs (w sigma_max(G0) is nearly flat
+  // over a band where the plant acts like an inertia): sort run by run and merge, O(n) then.
+  for (auto run = points.begin(); run != points.end();) {
+    auto end = std::is_sorted_until(run, points.end(), before);
+    auto down = std::is_sorted_until(run, points.end(), [&](const Point& a, const Point& b) {
+      return before(b, a);
+    });
+    if (down - run > end - run) {
+      std::reverse(run, down);
+      end = down;
+    }
+    std::inplace_merge(points.begin(), run, end, before);
+    run = end;
   }
-  std::vector<int> hull;
-  for (int idx : order) {
-    if (!hull.empty() && x[hull.back()] == x[idx]) continue;  // same x, lower e: dominated
+  std::vector<Point> hull;
+  for (const Point& point : points) {
+    if (!hull.empty() && hull.back().x == point.x) continue;  // same x, lower e: dominated
     while (hull.size() >= 2) {
-      const int o = hull[hull.size() - 2];
-      const int a = hull.back();
-      const double cross = (x[a] - x[o]) * (e[idx] - e[o]) - (e[a] - e[o]) * (x[idx] - x[o]);
+      const Point& o = hull[hull.size() - 2];
+      const Point& a = hull.back();
+      const double cross = (a.x - o.x) * (point.e - o.e) - (a.e - o.e) * (point.x - o.x);
       if (cross >= 0.0) {
         hull.pop_back();
       } else {
         break;
       }
     }
-    hull.push_back(idx);
+    hull.push_back(point);
   }
   size_t top = 0;
   for (size_t k = 1; k < hull.size(); ++k) {
-    if (e[hull[k]] > e[hull[top]]) top = k;
+    if (hull[k].e > hull[top].e) top = k;
   }
 
   // The reduced objective V(c) (b at its best for each c) is convex, so its minimiser is the
@@ -248,12 +262,12 @@ LinearFit SolveCoverLeastSquares(const std::vector<double>& x, const std::vector
   };
   double lo = 0.0;
   for (size_t k = top + 1; k-- > 0 && !found;) {
-    const int j = hull[k];
-    const double hi = k == 0 ? kInf : (e[j] - e[hull[k - 1]]) / (x[j] - x[hull[k - 1]]);
+    const Point& j = hull[k];
+    const double hi = k == 0 ? kInf : (j.e - hull[k - 1].e) / (j.x - hull[k - 1].x);
     if (hi > lo) {
       // Lower bound on b: max(e_j - x_j c, 0); it reaches 0 at c = e_j / x_j.
-      const double zero_at = e[j] / x[j];
-      if (zero_at > lo) walk(e[j], -x[j], lo, std::min(hi, zero_at));
+      const double zero_at = j.e / j.x;
+      if (zero_at > lo) walk(j.e, -j.x, lo, std::min(hi, zero_at));
       if (zero_at < hi && !found) walk(0.0, 0.0, std::max(lo, zero_at), hi);
       lo = hi;
     }
