@@ -77,7 +77,8 @@ Status WeightingRequest::Validate() const {
 }
 
 WcFit FitWcForBound(const stewart::DidoPlant& plant, const CoverFit& fit,
-                    const std::vector<double>& band, const WcFitOptions& options) {
+                    const std::vector<double>& band, const WcFitOptions& options,
+                    const RunControl& control) {
   WcFit wc;
   wc.method = std::string(WcMethodName(options.method));
   if (!(fit.b_prime >= 0.0 && fit.c1 > 0.0 && fit.c2 > 0.0)) {
@@ -87,7 +88,7 @@ WcFit FitWcForBound(const stewart::DidoPlant& plant, const CoverFit& fit,
   }
   if (fit.b_prime > 0.0) {
     return FitWc(WcTarget(fit.b_prime, fit.c1, fit.c2, stewart::InverseSpeedResponse(plant)), band,
-                 options);
+                 options, control);
   }
   // No delta' term: f(w) = 1 exactly, and so is W_c.
   wc.success = true;
@@ -169,7 +170,8 @@ StatusOr<WeightingResult> DesignWeighting(const WeightingRequest& request,
 
   t0 = Clock::now();
   result.g0 = stewart::SpeedTransferMatrix(request.plant);
-  result.wc = FitWcForBound(request.plant, result.ceres, w, options.wc);
+  result.wc = FitWcForBound(request.plant, result.ceres, w, options.wc, control);
+  RDESIGN_RETURN_IF_ERROR(control.Check("the W_c fit"));
   const bool wc_possible = result.ceres.c1 > 0.0 && result.ceres.b_prime >= 0.0;
   if (wc_possible && !result.wc.is_success()) {
     return InternalError("the W_c fit failed: " + result.wc.summary);
@@ -186,9 +188,9 @@ StatusOr<WeightingResult> DesignWeighting(const WeightingRequest& request,
     }
   }
   result.timing.wc_ms = MsSince(t0);
-  RDESIGN_RETURN_IF_ERROR(control.Check("the W_c fit"));
   t0 = Clock::now();
-  result.baseline_wc = FitWcForBound(request.plant, result.baseline, w, options.wc);
+  result.baseline_wc = FitWcForBound(request.plant, result.baseline, w, options.wc, control);
+  RDESIGN_RETURN_IF_ERROR(control.Check("the baseline's W_c fit"));
   if (result.baseline_wc.is_success()) {
     result.baseline_wtm =
         MakeWtm(result.baseline_wc.weight, result.baseline.c1, result.baseline.c2, result.g0);

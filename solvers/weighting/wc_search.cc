@@ -170,7 +170,8 @@ Status WcFitOptions::Validate() const {
   return Status::Ok();
 }
 
-WcFit FitWc(const WcTarget& target, const std::vector<double>& band, const WcFitOptions& options) {
+WcFit FitWc(const WcTarget& target, const std::vector<double>& band, const WcFitOptions& options,
+            const RunControl& control) {
   WcFit fit;
   fit.method = std::string(WcMethodName(options.method));
   if (Status s = options.Validate(); !s.ok()) {
@@ -188,6 +189,10 @@ WcFit FitWc(const WcTarget& target, const std::vector<double>& band, const WcFit
   std::optional<RationalWeight> previous;
   std::string failures;
   for (int order = first; order <= last; ++order) {
+    if (Status stop = control.Check("the W_c fit"); !stop.ok()) {
+      fit.summary = stop.ToString();
+      return fit;
+    }
     const Clock::time_point start = Clock::now();
     StatusOr<Candidate> c =
         FitShape(target, grid, f, order, previous ? &*previous : nullptr, options);

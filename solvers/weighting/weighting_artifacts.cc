@@ -189,7 +189,8 @@ StatusOr<fs::path> RenderFig4(const json& result, const std::vector<double>& w,
   return io::RenderFigure(fig, directory, stem + "_d_e");
 }
 
-// |W_c| against f on the check grid, and the over-bound in dB.
+// |W_c| against f on the fit grid (beyond the band, where the proof starts), and the over-bound
+// in dB.
 StatusOr<fs::path> RenderWcFigure(const json& result, const fs::path& directory,
                                   const std::string& stem) {
   RDESIGN_ASSIGN_OR_RETURN(std::vector<double> wc_w,

@@ -97,6 +97,7 @@ std::vector<double> RefineGrid(const std::vector<double>& grid, int factor);
 // gives f = 1 and W_c = 1; c1 = 0 or c2 = 0 (no unified weight) gives an unfitted result
 // saying so.
 WcFit FitWcForBound(const stewart::DidoPlant& plant, const CoverFit& fit,
-                    const std::vector<double>& band, const WcFitOptions& options);
+                    const std::vector<double>& band, const WcFitOptions& options,
+                    const RunControl& control = RunControl());
 
 }  // namespace rdesign::weighting

@@ -35,6 +35,7 @@
 #include <string>
 #include <vector>
 
+#include "rdesign/core/run_control.h"
 #include "rdesign/core/status.h"
 #include "rdesign/core/transfer_function.h"
 #include "rdesign/stewart/dido_plant.h"
@@ -184,8 +185,11 @@ struct WcFit {
   bool is_success() const { return success; }
 };
 
-// W_c for f with (b', c1, c2) > 0 and the nominal plant's Q, the band being `frequencies`.
-WcFit FitWc(const WcTarget& target, const std::vector<double>& band, const WcFitOptions& options);
+// W_c for f with (b', c1, c2) > 0 and the nominal plant's Q, `band` the data frequencies.
+// `control` is polled before each order (the LP baseline can take a while); when it stops the
+// search the fit fails with its status as summary.
+WcFit FitWc(const WcTarget& target, const std::vector<double>& band, const WcFitOptions& options,
+            const RunControl& control = RunControl());
 
 // The shape fits on their own (no proof), for any sampled magnitude target with `integrators`
 // poles at s = 0 (0 or 1). `low_limit` (lim w^I f) and `high_limit` (lim f) are used as two
