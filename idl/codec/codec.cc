@@ -169,7 +169,6 @@ void Visit(V& v, idl::WcOrderTrial& x) {
   v("order", x.order());
   v("overbound_max_db", x.overbound_max_db());
   v("proven", x.proven());
-  v("fit_ms", x.fit_ms());
 }
 template <typename V>
 void Visit(V& v, idl::WcLowAsymptote& x) {

@@ -1,6 +1,5 @@
 // FitWc: the fit grid from the target's corners, the order search, the proof and the gain.
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <optional>
@@ -10,8 +9,6 @@
 
 namespace rdesign::weighting {
 namespace {
-
-using Clock = std::chrono::steady_clock;
 
 // Relative margin kept above the certified minimum of |W_c| / f: far above the rounding of the
 // enclosures (a few tens of operations, ~1e-14), far below anything a user sees (1e-8 dB).
@@ -193,7 +190,6 @@ WcFit FitWc(const WcTarget& target, const std::vector<double>& band, const WcFit
       fit.summary = stop.ToString();
       return fit;
     }
-    const Clock::time_point start = Clock::now();
     StatusOr<Candidate> c =
         FitShape(target, grid, f, order, previous ? &*previous : nullptr, options);
     Status status = c.status();
@@ -203,12 +199,11 @@ WcFit FitWc(const WcTarget& target, const std::vector<double>& band, const WcFit
         status = Prove(target, grid, options, &*c);
       }
     }
-    const double ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
     if (!status.ok()) {
       failures += (failures.empty() ? "" : "; ") + status.message();
       continue;
     }
-    fit.trials.push_back({order, c->Key(), c->proven, ms});
+    fit.trials.push_back({order, c->Key(), c->proven});
     if (!best || c->Key() < best->Key()) best = *c;
     if (c->proven && c->overbound_max_db <= options.max_overbound_db) break;
   }

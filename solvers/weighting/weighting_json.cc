@@ -133,8 +133,8 @@ json WcBoundJson(const WcFit& wc) {
   const WcProof& p = wc.proof;
   json trials = json::array();
   for (const WcOrderTrial& t : wc.trials) {
-    trials.push_back({{"order", t.order}, {"overbound_max_db", t.overbound_max_db},
-                      {"proven", t.proven}, {"fit_ms", t.fit_ms}});
+    trials.push_back(
+        {{"order", t.order}, {"overbound_max_db", t.overbound_max_db}, {"proven", t.proven}});
   }
   return {{"method", wc.method},
           {"proven", p.ratio_lower >= 1.0},

@@ -247,6 +247,19 @@ TEST(WeightingRun, ResultCarriesTheDocumentedKeysConsistently) {
   ASSERT_EQ(out["warnings"].size(), 1u);
 }
 
+// The service's result cache and rdesign-load --verify take a result as a function of its
+// request: two runs must agree on everything but timing_ms (one thread and every core alike).
+TEST(WeightingRun, ResultsDifferOnlyInTimingMs) {
+  json r = PaperRequestJson();
+  r["perturbation"]["count"] = 40;
+  auto first = RunWeighting(r, RunControl());
+  auto second = RunWeighting(r, RunControl());
+  ASSERT_TRUE(first.ok() && second.ok());
+  first->erase("timing_ms");
+  second->erase("timing_ms");
+  EXPECT_EQ(first->dump(), second->dump());
+}
+
 TEST(WeightingArtifacts, WritesPlotsAndExportsThatReadBack) {
   json r = PaperRequestJson();
   r["perturbation"]["count"] = 10;

@@ -157,7 +157,6 @@ struct WcOrderTrial {
   // and the asymptotes, which the certified maximum can only exceed.
   double overbound_max_db = 0.0;
   bool proven = false;
-  double fit_ms = 0.0;
 };
 
 // A fitted W_c, starting failed.
