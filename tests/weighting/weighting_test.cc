@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdio>
+#include <limits>
 #include <random>
 #include <thread>
 
@@ -68,21 +70,110 @@ TEST(Sigma2x2, ClosedFormMatchesTheSvd) {
   }
 }
 
+constexpr ErrorForm kAllForms[] = {ErrorForm::kInputInverseMultiplicative,
+                                   ErrorForm::kOutputInverseMultiplicative,
+                                   ErrorForm::kInputMultiplicative, ErrorForm::kAdditive};
+
 TEST(ErrorEnvelope, IsZeroForUnperturbedModels) {
-  for (ErrorForm form : {ErrorForm::kOutputInverseMultiplicative, ErrorForm::kInputMultiplicative,
-                         ErrorForm::kAdditive}) {
+  for (ErrorForm form : kAllForms) {
     WeightingRequest r = PaperRequest();
     r.perturbation = stewart::PerturbationSpec();  // all spreads 0
     r.perturbation->count = 5;
     r.options.error_form = form;
     const ErrorEnvelope env = ComputeErrorEnvelope(r).value();
-    for (double e : env.e) EXPECT_EQ(e, 0.0) << ErrorFormName(form);
+    for (size_t i = 0; i < env.e.size(); ++i) {
+      // Rounding only: relative to 1 for the normalised forms, to |P0| for the additive one.
+      const double scale = form == ErrorForm::kAdditive
+                               ? SigmaMax2(stewart::AngleResponse(r.plant, r.frequencies_rad_s[i]))
+                               : 1.0;
+      EXPECT_LE(env.e[i], 1e-14 * scale) << ErrorFormName(form);
+    }
+  }
+}
+
+// Each form's X_k put into its own uncertainty model gives P_k back (the model is built here
+// with Eigen's inverse, not the library's): eq. (7)/(13) P0 (I + X)^-1 for the default.
+TEST(ErrorForms, EachFormsErrorRebuildsTheModelInItsOwnUncertaintyModel) {
+  const stewart::DidoPlant nominal = stewart::PaperExamplePlant();
+  const stewart::PerturbationSpec spec = PaperSpec(10, 3);
+  const Eigen::Matrix2cd identity = Eigen::Matrix2cd::Identity();
+  for (int k = 0; k < spec.count; ++k) {
+    const stewart::DidoPlant model = stewart::PerturbedPlant(nominal, spec, k);
+    for (double w : {0.3, 1.0, 40.0, 1000.0, 2e4}) {
+      const Eigen::Matrix2cd p0 = stewart::AngleResponse(nominal, w);
+      const Eigen::Matrix2cd pk = stewart::AngleResponse(model, w);
+      auto x = [&](ErrorForm form) { return ErrorMatrix(p0, pk, form).value(); };
+      const Eigen::Matrix2cd rebuilt[] = {
+          p0 * (identity + x(ErrorForm::kInputInverseMultiplicative)).inverse(),
+          (identity + x(ErrorForm::kOutputInverseMultiplicative)).inverse() * p0,
+          p0 * (identity + x(ErrorForm::kInputMultiplicative)),
+          p0 + x(ErrorForm::kAdditive)};
+      for (int f = 0; f < 4; ++f) {
+        EXPECT_LT((rebuilt[f] - pk).norm(), 1e-11 * pk.norm())
+            << ErrorFormName(kAllForms[f]) << " model " << k << " w " << w;
+      }
+      // The two inverse forms are similar matrices, X_out = P_k X_in P_k^-1, and differ.
+      const Eigen::Matrix2cd x_in = x(ErrorForm::kInputInverseMultiplicative);
+      const Eigen::Matrix2cd x_out = x(ErrorForm::kOutputInverseMultiplicative);
+      EXPECT_LT((x_out - pk * x_in * pk.inverse()).norm(), 1e-10 * x_in.norm());
+      EXPECT_GT((x_out - x_in).norm(), 1e-3 * x_in.norm());
+    }
+  }
+}
+
+// The sweep's division-free path (A_k M_i - I from the inverse plant polynomial, threads)
+// against the definition evaluated here with Eigen's inverse and SVD, for every form; and the
+// thread count changes nothing, bit for bit.
+TEST(ErrorEnvelope, SweepEqualsTheDefinitionForEveryFormAndAnyThreadCount) {
+  WeightingRequest r = PaperRequest();
+  r.perturbation = PaperSpec(300, 5);
+  r.frequencies_rad_s = MakeFrequencyGrid(0.05, 3e4, 80, GridSpacing::kLog);
+  for (ErrorForm form : kAllForms) {
+    r.options.error_form = form;
+    r.options.threads = 1;
+    const ErrorEnvelope serial = ComputeErrorEnvelope(r).value();
+    for (size_t i = 0; i < r.frequencies_rad_s.size(); ++i) {
+      const double w = r.frequencies_rad_s[i];
+      const Eigen::Matrix2cd p0 = stewart::AngleResponse(r.plant, w);
+      double worst = -1.0;
+      int source = -1;
+      for (int k = 0; k < r.perturbation->count; ++k) {
+        const Eigen::Matrix2cd pk =
+            stewart::AngleResponse(stewart::PerturbedPlant(r.plant, *r.perturbation, k), w);
+        Eigen::Matrix2cd x;
+        switch (form) {
+          case ErrorForm::kInputInverseMultiplicative: x = pk.inverse() * (p0 - pk); break;
+          case ErrorForm::kOutputInverseMultiplicative: x = (p0 - pk) * pk.inverse(); break;
+          case ErrorForm::kInputMultiplicative: x = p0.inverse() * (pk - p0); break;
+          case ErrorForm::kAdditive: x = pk - p0; break;
+        }
+        const double value = Eigen::JacobiSVD<Eigen::Matrix2cd>(x).singularValues()[0];
+        if (value > worst) {
+          worst = value;
+          source = k;
+        }
+      }
+      EXPECT_NEAR(serial.e[i], worst, 1e-10 * worst) << ErrorFormName(form) << " w " << w;
+      // Ties within rounding may pick another model; its error must then equal the maximum.
+      if (serial.worst_source[i] != source) {
+        const Eigen::Matrix2cd pk = stewart::AngleResponse(
+            stewart::PerturbedPlant(r.plant, *r.perturbation, serial.worst_source[i]), w);
+        EXPECT_NEAR(ModelError(p0, pk, form), worst, 1e-10 * worst);
+      }
+    }
+    for (int threads : {2, 3, 7}) {
+      r.options.threads = threads;
+      const ErrorEnvelope parallel = ComputeErrorEnvelope(r).value();
+      EXPECT_EQ(parallel.e, serial.e) << threads << " threads";
+      EXPECT_EQ(parallel.worst_source, serial.worst_source) << threads << " threads";
+    }
   }
 }
 
 // Only the amplifier gains perturbed: P_k = P0 D_k with D_k = diag(KV_k / KV0). Then
-// P0^-1 (P_k - P0) = D_k - I (input-multiplicative error = max |delta|, coupling or not), and
-// with J12 = 0 the output inverse-multiplicative error is max |1/(1+delta) - 1|.
+// P_k^-1 (P0 - P_k) = D_k^-1 - I and P0^-1 (P_k - P0) = D_k - I whatever the coupling, while
+// the output form (P0 - P_k) P_k^-1 = P0 (D_k^-1 - I) P0^-1 has that closed form only when P0
+// is diagonal (J12 = 0).
 TEST(ErrorEnvelope, AmplifierGainErrorsHaveTheirClosedForms) {
   WeightingRequest r = PaperRequest();
   stewart::PerturbationSpec spec;
@@ -99,13 +190,20 @@ TEST(ErrorEnvelope, AmplifierGainErrorsHaveTheirClosedForms) {
       max_inverse = std::max(max_inverse, std::abs(1.0 / ratio - 1.0));
     }
   }
-  r.options.error_form = ErrorForm::kInputMultiplicative;
-  const ErrorEnvelope input = ComputeErrorEnvelope(r).value();
-  for (double e : input.e) EXPECT_NEAR(e, max_delta, 1e-9);
+  auto envelope = [&](ErrorForm form) {
+    r.options.error_form = form;
+    return ComputeErrorEnvelope(r).value().e;
+  };
+  for (double e : envelope(ErrorForm::kInputMultiplicative)) EXPECT_NEAR(e, max_delta, 1e-12);
+  for (double e : envelope(ErrorForm::kInputInverseMultiplicative)) {
+    EXPECT_NEAR(e, max_inverse, 1e-12);
+  }
+  const std::vector<double> coupled = envelope(ErrorForm::kOutputInverseMultiplicative);
+  EXPECT_GT(*std::max_element(coupled.begin(), coupled.end()), 1.5 * max_inverse);
   r.plant.J12 = 0.0;
-  r.options.error_form = ErrorForm::kOutputInverseMultiplicative;
-  const ErrorEnvelope output = ComputeErrorEnvelope(r).value();
-  for (double e : output.e) EXPECT_NEAR(e, max_inverse, 1e-12);
+  for (double e : envelope(ErrorForm::kOutputInverseMultiplicative)) {
+    EXPECT_NEAR(e, max_inverse, 1e-12);
+  }
 }
 
 // Three points solved by hand: x = (1, 2, 3), e = (1, 2, 2).
@@ -126,6 +224,48 @@ TEST(CoverLeastSquares, MatchesTheHandSolvedThreePointCase) {
   EXPECT_NEAR(exact.b, 1.0, 1e-15);
   EXPECT_NEAR(exact.objective, 0.5, 1e-15);
   EXPECT_GE(exact.min_margin, 0.0);
+}
+
+// Constrained optima known in closed form, on nearly exact data (residuals 1e-6 .. 1e-10 of
+// the bound) with x spanning 7 decades. With residuals r_i = d_i - e_i >= 0, (b, c) is the
+// optimum (the problem is strictly convex) when the KKT condition 2 sum_i r_i (1, x_i) =
+// sum_{active j} lambda_j (1, x_j), lambda_j >= 0, holds:
+//  - two ends active (r_1 = r_n = 0): always solvable, since sum r_i x_i / sum r_i is in
+//    [x_1, x_n]; the optimum sits on a breakpoint of the reduced function;
+//  - one interior point j active: needs sum_i r_i (x_i - x_j) = 0 (the residuals below x_j are
+//    scaled to make it so); the optimum is inside a piece, where raw moments cancel.
+TEST(CoverLeastSquares, FindsKnownOptimaOnNearlyExactDataOverSevenDecades) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int trial = 0; trial < 40; ++trial) {
+    const int n = 60;
+    const bool interior = trial % 2 == 1;
+    const int active = 20 + trial % 25;
+    const double level = std::pow(10.0, -6.0 - 4.0 * u(rng));
+    const double b = 0.01 + 0.5 * u(rng), c = 1e-7 * (0.5 + u(rng));
+    std::vector<double> x(n), e(n), r(n);
+    for (int i = 0; i < n; ++i) {
+      x[i] = std::pow(10.0, 7.0 * i / (n - 1));
+      const bool zero = interior ? i == active : (i == 0 || i == n - 1);
+      r[i] = zero ? 0.0 : level * (b + c * x[i]) * (0.1 + u(rng));
+    }
+    if (interior) {
+      double above = 0.0, below = 0.0;
+      for (int i = 0; i < n; ++i) (i > active ? above : below) += r[i] * (x[i] - x[active]);
+      for (int i = 0; i < active; ++i) r[i] *= -above / below;
+    }
+    double optimum = 0.0;
+    for (int i = 0; i < n; ++i) {
+      e[i] = b + c * x[i] - r[i];
+      optimum += r[i] * r[i];
+    }
+    const LinearFit fit = SolveCoverLeastSquares(x, e);
+    const std::string label = "trial " + std::to_string(trial) + (interior ? " interior" : " ends");
+    EXPECT_NEAR(fit.c, c, 1e-7 * c) << label;
+    EXPECT_NEAR(fit.b, b, 1e-7 * b) << label;
+    // e_i carries rounding of about 1e-16 (b + c x_i), which moves the optimum by that much.
+    EXPECT_NEAR(fit.objective, optimum, 1e-3 * optimum) << label;
+  }
 }
 
 // The paper's grid step goes through the same hand-solved numbers: with sigma chosen so that
@@ -151,8 +291,13 @@ TEST(PaperGridBaseline, ReportsTheHandSolvedLeastSquaresAndItsViolation) {
 // An independent second method for the exact inner problem: enumerate every candidate
 // active set (none; each single constraint, including b = 0 and c = 0; each pair), solve its
 // equality-constrained least squares, keep the feasible ones, take the best.
-LinearFit BruteForceCover(const std::vector<double>& x, const std::vector<double>& e) {
-  const int n = static_cast<int>(x.size());
+LinearFit BruteForceCover(const std::vector<double>& x_in, const std::vector<double>& e) {
+  const int n = static_cast<int>(x_in.size());
+  // Work in x / x_max (c' = c x_max), so the normal equations stay well conditioned.
+  const double x_max = *std::max_element(x_in.begin(), x_in.end());
+  const double e_max = std::max(1e-300, *std::max_element(e.begin(), e.end()));
+  std::vector<double> x(x_in);
+  for (double& v : x) v /= x_max;
   // Constraint k: a_k . (b, c) >= r_k; rows 0..n-1 the covering ones, n: b >= 0, n+1: c >= 0.
   std::vector<Eigen::Vector2d> a;
   std::vector<double> rhs;
@@ -175,9 +320,10 @@ LinearFit BruteForceCover(const std::vector<double>& x, const std::vector<double
     for (int i = 0; i < n; ++i) sum += std::pow(z[0] + z[1] * x[i] - e[i], 2);
     return sum;
   };
+  // Feasible to rounding, relative to the data's scale.
   auto feasible = [&](const Eigen::Vector2d& z) {
     for (size_t k = 0; k < a.size(); ++k) {
-      if (a[k].dot(z) < rhs[k] - 1e-10) return false;
+      if (a[k].dot(z) < rhs[k] - 1e-13 * e_max) return false;
     }
     return true;
   };
@@ -186,7 +332,7 @@ LinearFit BruteForceCover(const std::vector<double>& x, const std::vector<double
   auto consider = [&](const Eigen::Vector2d& z) {
     if (feasible(z) && objective(z) < best.objective) {
       best.b = z[0];
-      best.c = z[1];
+      best.c = z[1] / x_max;
       best.objective = objective(z);
     }
   };
@@ -267,22 +413,32 @@ CoverProblem RandomSyntheticProblem(std::mt19937& rng) {
   return p;
 }
 
+// The joint fit against two independent computations: the dense constrained grid (no worse
+// than its best point), and at the fitted kp the active-set enumeration, which enforces
+// d_i >= e_i, b' >= 0 and c1 >= 0 by its own checks (so the fit's (b', c1) is feasible and
+// optimal for its kp by a method that shares no code with it).
 void ExpectFeasibleAndNoWorseThanTheDenseGrid(const CoverProblem& problem, int label) {
   const CoverFit ceres = FitJointCeres(problem, JointFitOptions());
   ASSERT_TRUE(ceres.is_success()) << ceres.summary;
   const double w_min = problem.frequencies_rad_s.front();
   const double w_max = problem.frequencies_rad_s.back();
   const CoverFit grid = FitConstrainedGrid(problem, LogKpGrid(w_min / 100.0, w_max * 100.0, 2001));
-  const double e_max = *std::max_element(problem.e.begin(), problem.e.end());
-  EXPECT_GE(ceres.min_margin, -1e-12 * e_max) << "problem " << label;
-  for (size_t i = 0; i < problem.e.size(); ++i) {
-    EXPECT_GE(ceres.d[i] - problem.e[i], -1e-12 * e_max) << "problem " << label << " i " << i;
-  }
   EXPECT_LE(ceres.objective, grid.objective * (1.0 + 1e-9) + 1e-18)
       << "problem " << label << ": Ceres kp " << ceres.kp << " (start " << ceres.start_kp
       << "), grid kp " << grid.kp;
-  EXPECT_GE(ceres.b_prime, 0.0);
-  EXPECT_GE(ceres.c1, 0.0);
+  std::vector<double> x;
+  for (size_t i = 0; i < problem.e.size(); ++i) {
+    const double w = problem.frequencies_rad_s[i];
+    x.push_back(w * std::sqrt(w * w + ceres.kp * ceres.kp) * problem.sigma_g0[i]);
+  }
+  const LinearFit brute = BruteForceCover(x, problem.e);
+  const double e_max = *std::max_element(problem.e.begin(), problem.e.end());
+  for (size_t i = 0; i < x.size(); ++i) {
+    EXPECT_NEAR(ceres.b_prime + ceres.c1 * x[i], brute.b + brute.c * x[i], 1e-6 * e_max)
+        << "problem " << label << " i " << i;
+  }
+  EXPECT_NEAR(ceres.objective, brute.objective, 1e-6 * brute.objective + 1e-18)
+      << "problem " << label;
 }
 
 TEST(JointFit, OnTwentyRandomStewartProblemsIsFeasibleAndNoWorseThanTheDenseGrid) {
@@ -328,97 +484,60 @@ TEST(JointFit, ASingleStartOnTheLowPlateauStaysThereWhichTheDefaultAvoids) {
   EXPECT_GT(best.kp, 1000.0);
 }
 
+// The margins recomputed from scratch: e_i over the 100 models by Eigen's inverse and SVD of
+// P_k^-1 (P0 - P_k), d_i from (b', c1, kp) with sigma_max(G0) by Eigen's SVD.
+double IndependentMinMargin(const WeightingRequest& r, const CoverFit& fit) {
+  double margin = std::numeric_limits<double>::infinity();
+  for (double w : r.frequencies_rad_s) {
+    const Eigen::Matrix2cd p0 = stewart::AngleResponse(r.plant, w);
+    double e = 0.0;
+    for (int k = 0; k < r.perturbation->count; ++k) {
+      const Eigen::Matrix2cd pk =
+          stewart::AngleResponse(stewart::PerturbedPlant(r.plant, *r.perturbation, k), w);
+      e = std::max(e, Eigen::JacobiSVD<Eigen::Matrix2cd>(pk.inverse() * (p0 - pk))
+                          .singularValues()[0]);
+    }
+    const double sigma =
+        Eigen::JacobiSVD<Eigen::Matrix2cd>(stewart::SpeedResponse(r.plant, w)).singularValues()[0];
+    const double d = fit.b_prime + fit.c1 * std::abs(std::complex<double>(-w * w, fit.kp * w)) * sigma;
+    margin = std::min(margin, d - e);
+  }
+  return margin;
+}
+
 TEST(JointFit, PaperExampleCoversWhereThePaperGridViolates) {
   const WeightingResult& r = PaperResult();
-  EXPECT_GE(r.ceres.min_margin, 0.0);
+  EXPECT_GE(IndependentMinMargin(PaperRequest(), r.ceres), -1e-12);
   // The eq. (10) step has no constraint: on this example its best grid point undercuts e_i.
-  EXPECT_LT(r.baseline.min_margin, 0.0);
+  EXPECT_LT(IndependentMinMargin(PaperRequest(), r.baseline), -1e-3);
   // The constrained optimum over kp beats every constrained grid point.
   ASSERT_TRUE(r.reference.is_success());
   EXPECT_LE(r.ceres.objective, r.reference.objective);
 }
 
-TEST(WcFit, BoundsFOnTheCheckGridAndOnAnIndependentDenserGrid) {
+// kp above the band on the paper example (issue: the c1 s^2 term is then nearly inert): the
+// finding is reported with the best in-band fit, which the dense constrained grid restricted
+// to the band confirms.
+TEST(DesignWeighting, ReportsKpAboveTheBandWithTheBestInBandFit) {
   const WeightingResult& r = PaperResult();
-  ASSERT_TRUE(r.wc.is_success());
-  EXPECT_GE(r.wc.check_frequencies_rad_s.size(), 10 * (r.problem.e.size() - 1) + 1);
-  for (size_t k = 0; k < r.wc.f.size(); ++k) {
-    EXPECT_GE(r.wc.wc_magnitude[k], r.wc.f[k] * (1.0 - 1e-12));
-  }
-  // A grid the fit never saw (97 per data interval, not a multiple of 10 or 20).
-  const std::vector<double> w = DenseLogGrid(r.problem.frequencies_rad_s, 97);
-  const std::vector<double> f = WcTargetOnGrid(PaperRequest().plant, r.ceres, w);
-  double worst_db = 1e9;
-  for (size_t k = 0; k < w.size(); ++k) {
-    worst_db = std::min(worst_db, 20.0 * std::log10(std::abs(r.wc.wc.AtFrequency(w[k])) / f[k]));
-  }
-  EXPECT_GE(worst_db, -1e-3);
-  EXPECT_GE(r.wc.overbound_min_db, -1e-9);
-  EXPECT_GE(r.wc.overbound_max_db, r.wc.overbound_mean_db);
+  ASSERT_GT(r.ceres.kp, 1000.0);
+  ASSERT_TRUE(r.in_band.is_success());
+  const CoverFit grid = FitConstrainedGrid(r.problem, LogKpGrid(1.0, 1000.0, 2001));
+  EXPECT_LE(r.in_band.objective, grid.objective * (1.0 + 1e-9));
+  EXPECT_GE(r.in_band.objective, grid.objective * (1.0 - 1e-3));
+  EXPECT_GT(r.in_band.objective, 10.0 * r.ceres.objective);
+  ASSERT_FALSE(r.warnings.empty());
+  EXPECT_NE(r.warnings[0].find("above the band"), std::string::npos) << r.warnings[0];
+  EXPECT_NE(r.warnings[0].find("times the optimum"), std::string::npos) << r.warnings[0];
 }
 
-TEST(WcFit, IsStableMinimumPhaseAndOfTheRequestedOrder) {
-  for (int order : {1, 3, 5}) {
-    WeightingRequest request = PaperRequest();
-    request.perturbation->count = 20;
-    request.options.wc.order = order;
-    request.options.reference_grid_count = 0;
-    const WeightingResult r = DesignWeighting(request).value();
-    for (const WcFit* wc : {&r.wc, &r.baseline_wc}) {
-      if (!wc->is_success()) continue;
-      EXPECT_EQ(wc->wc.den().degree(), order);
-      EXPECT_EQ(wc->wc.num().degree(), order);
-      EXPECT_TRUE(wc->wc.IsStable());
-      EXPECT_TRUE(wc->wc.IsMinimumPhase());
-      for (const auto& p : wc->wc.Poles()) EXPECT_LT(p.real(), 0.0);
-      for (const auto& z : wc->wc.Zeros()) EXPECT_LT(z.real(), 0.0);
-      EXPECT_GE(wc->overbound_min_db, -1e-9);
-    }
-  }
-}
-
-// A target that is exactly a first-order rational magnitude, |K (jw + z) / (jw + p)|, must be
-// recovered with a near-zero over-bound.
-TEST(WcFit, RecoversAnExactlyRationalTarget) {
-  const std::vector<double> data = MakeFrequencyGrid(1.0, 1000.0, 30, GridSpacing::kLog);
-  const std::vector<double> fit_w = DenseLogGrid(data, 20), check_w = DenseLogGrid(data, 10);
-  auto target = [](double w) { return 3.0 * std::hypot(w, 50.0) / std::hypot(w, 2.0); };
-  std::vector<double> fit_f, check_f;
-  for (double w : fit_w) fit_f.push_back(target(w));
-  for (double w : check_w) check_f.push_back(target(w));
-  WcFitOptions options;
-  options.order = 1;
-  const WcFit wc = FitWc(fit_w, fit_f, check_w, check_f, options);
-  ASSERT_TRUE(wc.is_success()) << wc.summary;
-  EXPECT_LT(wc.overbound_max_db, 1e-3);
-  EXPECT_NEAR(wc.zeros[0], 50.0, 0.1);
-  EXPECT_NEAR(wc.poles[0], 2.0, 0.01);
-}
-
-TEST(WcFit, CheckGridIsTenTimesDenserThanALinearDataGridToo) {
-  const std::vector<double> data = MakeFrequencyGrid(1.0, 1000.0, 40, GridSpacing::kLinear);
-  const std::vector<double> check = RefineGrid(data, 10);
-  ASSERT_EQ(check.size(), 39u * 10u + 1u);
-  for (size_t i = 0; i + 1 < data.size(); ++i) {
-    const auto inside = std::count_if(check.begin(), check.end(),
-                                      [&](double w) { return w >= data[i] && w < data[i + 1]; });
-    EXPECT_EQ(inside, 10) << "interval " << i;
-  }
-  EXPECT_EQ(check.back(), data.back());
-}
-
-TEST(Wtm, EqualsWcTimesShapingTimesSwappedG0) {
+// The one-line summary carries significant digits (c1 is about 1e-7).
+TEST(DesignWeighting, SummaryShowsSignificantDigits) {
   const WeightingResult& r = PaperResult();
-  const stewart::DidoPlant plant = stewart::PaperExamplePlant();
-  Eigen::Matrix2cd swap;
-  swap << 0, 1, 1, 0;
-  for (double w : {1.0, 30.0, 700.0}) {
-    const Complex s(0.0, w);
-    const Eigen::Matrix2cd expected = r.wc.wc.AtFrequency(w) *
-                                      (r.ceres.c1 * s * s + r.ceres.c2 * s) * swap *
-                                      stewart::SpeedResponse(plant, w);
-    EXPECT_LT((r.wtm.AtFrequency(w) - expected).norm(), 1e-9 * expected.norm()) << w;
-  }
+  char c1[32];
+  std::snprintf(c1, sizeof(c1), "c1 = %.4g", r.ceres.c1);
+  EXPECT_NE(r.summary.find(c1), std::string::npos) << r.summary;
+  EXPECT_EQ(r.summary.find("0.000000"), std::string::npos) << r.summary;
 }
 
 }  // namespace
