@@ -682,6 +682,13 @@ void Visit(V& v, idl::VerdictEffect& x) {
   v("shrink_pct", x.shrink_pct());
 }
 template <typename V>
+void Visit(V& v, idl::VerdictEvidence& x) {
+  v("gap_peak_sigma", x.gap_peak_sigma());
+  v("accept_ratio", x.accept_ratio());
+  v("refused_ratio", x.refused_ratio());
+  v("residual_peak_sigma", x.residual_peak_sigma());
+}
+template <typename V>
 void Visit(V& v, idl::DiagnosisVerdict& x) {
   v("status", x.status());
   v("effect", x.effect());
@@ -691,6 +698,7 @@ void Visit(V& v, idl::DiagnosisVerdict& x) {
   v("shrink_pct", x.shrink_pct());
   v("block_split_shrink_pct", x.block_split_shrink_pct());
   v("confidence", x.confidence());
+  v("evidence", x.evidence());
   v("contenders", x.contenders());
   v("reason", x.reason());
   v("search_notes", x.search_notes());

@@ -578,7 +578,6 @@ StatusOr<ArmModel> BuildArmModel(const ArmParameters& arm, int modes, const Moda
     model.mass(0, 1 + j) = model.mass(1 + j, 0) = M * B;
     model.mass(1 + j, 1 + j) = M;
     model.stiffness[1 + j] = M * A;
-    model.damping[1 + j] = 2.0 * arm.damping_ratio * std::sqrt(A) * M;
   }
   // Positive definite in exact arithmetic: the Schur complement m_r - sum M_j B_j^2 is the hub
   // inertia plus the rigid inertia that the truncated modes do not carry.
@@ -588,7 +587,41 @@ StatusOr<ArmModel> BuildArmModel(const ArmParameters& arm, int modes, const Moda
                            "the arm's mass matrix is not positive definite (hub_inertia too small "
                            "for the number of modes)");
   }
+  SetAssembledModalDamping(std::vector<double>(modes, arm.damping_ratio), &model);
   return model;
+}
+
+AssembledModes ComputeAssembledModes(const ArmModel& model) {
+  const Eigen::MatrixXd stiffness = model.stiffness.asDiagonal();
+  Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> solver(stiffness, model.mass);
+  AssembledModes out;
+  const int n = model.modes();
+  out.omega.resize(n);
+  out.shapes.resize(n + 1, n);
+  // Eigenvalue 0 is the free hub's rigid rotation; the elastic modes follow, ascending.
+  for (int i = 0; i < n; ++i) {
+    out.omega[i] = std::sqrt(std::max(0.0, solver.eigenvalues()[i + 1]));
+    out.shapes.col(i) = solver.eigenvectors().col(i + 1);
+  }
+  return out;
+}
+
+void SetAssembledModalDamping(const std::vector<double>& zetas, ArmModel* model) {
+  const int n = model->modes();
+  model->damping = Eigen::VectorXd::Zero(n + 1);
+  if (std::all_of(zetas.begin(), zetas.end(), [](double z) { return z == 0.0; })) return;
+  // A diagonal damping c_j on the clamped coordinates gives assembled mode i (mass-normalised
+  // shape v_i) the ratio sum_j c_j v_ij^2 / (2 omega_i) to first order in the damping: solve
+  // that for the stated ratios (non-negative, least squares if the system is singular).
+  const AssembledModes modes = ComputeAssembledModes(*model);
+  Eigen::MatrixXd a(n, n);
+  Eigen::VectorXd rhs(n);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) a(i, j) = modes.shapes(1 + j, i) * modes.shapes(1 + j, i);
+    rhs[i] = 2.0 * zetas[i] * modes.omega[i];
+  }
+  const Eigen::VectorXd c = a.colPivHouseholderQr().solve(rhs);
+  for (int j = 0; j < n; ++j) model->damping[1 + j] = std::max(0.0, c[j]);
 }
 
 ArmStateSpace LinearStateSpace(const ArmModel& model, const ArmLinearOptions& options) {

@@ -1,7 +1,7 @@
 # Sim-to-real gap diagnosis: gap localisation, the effect library as terms, Ceres fits, the
 # search for the combination, the verdict.
 rdesign_add_library(NAME diagnosis
-  SOURCES nominal.cc terms.cc model.cc search.cc gap.cc verdict.cc diagnosis.cc
+  SOURCES nominal.cc describing_functions.cc terms.cc model.cc search.cc gap.cc verdict.cc diagnosis.cc
   PUBLIC rdesign::core Eigen3::Eigen
   PRIVATE Ceres::ceres)
 

@@ -94,7 +94,8 @@ void AddInterpretation(const NominalModel& nominal, const Dataset& data,
       "noise is pooled within test and within training frequencies");
   result->interpretation.push_back(
       "search: greedy forward selection of up to " + std::to_string(options.max_effects) +
-      " effects; an effect is added when it lowers the cross-validation robust chi^2 by >= " +
+      " effects; an effect is added when it lowers the cross-validation criterion (out-of-fold "
+      "gap beyond the model set, Cauchy loss) by >= " +
       std::to_string(static_cast<int>(options.min_shrink_pct)) +
       " % (and >= 8); after each addition an earlier effect that no longer pays is dropped");
   result->interpretation.push_back(
@@ -232,7 +233,7 @@ DiagnosisResult Diagnose(const NominalModel& nominal, const FrequencyResponseDat
   data.omega = measured.frequencies_rad_s;
   data.min_snr = options.min_snr;
   data.huber_scale_sigma = options.huber_scale_sigma;
-  data.excess_cap = 4.0 * options.gap_threshold_sigma * options.gap_threshold_sigma;
+  data.excess_scale = 4.0 * options.gap_threshold_sigma * options.gap_threshold_sigma;
   if (Status s = EvaluateNominal(nominal, &data); !s.ok()) return Failed(s);
   const int n = static_cast<int>(data.omega.size());
   const std::vector<int> fold = internal::MakeFolds(n, options.split, options.holdout_fraction,
@@ -244,7 +245,8 @@ DiagnosisResult Diagnose(const NominalModel& nominal, const FrequencyResponseDat
 
   const internal::Library library = internal::MakeLibrary(
       nominal, internal::LibraryScope{options.effects, static_cast<int>(data.measured.size()),
-                                      internal::SmallestAmplitude(data), data.omega.front(),
+                                      internal::SmallestAmplitude(data),
+                                      internal::LargestMotion(data, folds.train), data.omega.front(),
                                       data.omega.back()});
   const internal::SearchSettings settings = SearchSettingsFor(options);
   internal::SearchTrace trace;

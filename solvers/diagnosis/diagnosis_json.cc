@@ -529,6 +529,10 @@ json VerdictToJson(const Verdict& v) {
   out["alternatives"] = alternatives;
   out["shrink_pct"] = v.shrink_pct;
   out["block_split_shrink_pct"] = v.block_shrink_pct;
+  out["evidence"] = {{"gap_peak_sigma", Finite(v.evidence.gap_peak_sigma)},
+                     {"accept_ratio", Finite(v.evidence.accept_ratio)},
+                     {"refused_ratio", Finite(v.evidence.refused_ratio)},
+                     {"residual_peak_sigma", Finite(v.evidence.residual_peak_sigma)}};
   out["confidence"] = v.confidence;
   out["contenders"] = v.contenders;
   out["reason"] = v.reason;

@@ -87,8 +87,11 @@ std::vector<Group> GroupsByAmplitude(const FrequencyResponseData& measured) {
     }
     it->experiments.push_back(static_cast<int>(k));
   }
-  std::sort(groups.begin(), groups.end(),
-            [](const Group& a, const Group& b) { return a.amplitude < b.amplitude; });
+  // Stated amplitudes ascending, the unstated group (NaN) last: a strict weak order.
+  std::sort(groups.begin(), groups.end(), [](const Group& a, const Group& b) {
+    if (std::isnan(a.amplitude) || std::isnan(b.amplitude)) return std::isnan(b.amplitude) && !std::isnan(a.amplitude);
+    return a.amplitude < b.amplitude;
+  });
   return groups;
 }
 
@@ -122,6 +125,26 @@ void EstimateNoise(const std::vector<std::vector<std::vector<double>>>& spread,
           sigma = Median(pooled) / SpreadToSigma(repeats);
         }
         data->noise[g][i](r, c) = std::max(sigma, floor);
+      }
+    }
+  }
+}
+
+// Where every experiment of a group states the standard deviation of its estimate (a response
+// estimated from a logged time series), that is the noise: the median over the group's
+// experiments, in place of the repeats' spread.
+void UseStatedNoise(const FrequencyResponseData& measured, const std::vector<int>& experiments,
+                    int g, Dataset* data) {
+  for (int e : experiments) {
+    if (measured.experiments[e].standard_deviation.size() != data->omega.size()) return;
+  }
+  for (size_t i = 0; i < data->omega.size(); ++i) {
+    for (int r = 0; r < data->rows; ++r) {
+      for (int c = 0; c < data->cols; ++c) {
+        std::vector<double> stated;
+        for (int e : experiments) stated.push_back(measured.experiments[e].standard_deviation[i](r, c));
+        const double sigma = Median(stated);
+        if (std::isfinite(sigma) && sigma > 0.0) data->noise[g][i](r, c) = sigma;
       }
     }
   }
@@ -212,6 +235,7 @@ void GroupRepeats(const FrequencyResponseData& measured, const std::vector<int>&
       }
     }
     EstimateNoise(spread, fold, repeats, options, static_cast<int>(g), data);
+    UseStatedNoise(measured, groups[g].experiments, static_cast<int>(g), data);
   }
   result->gap.noise_from_repeats = any_repeats;
   result->gap.amplitude_groups = static_cast<int>(groups.size());
@@ -372,12 +396,41 @@ double SmallestAmplitude(const Dataset& data) {
   return smallest;
 }
 
+double LargestMotion(const Dataset& data, const std::vector<Point>& train) {
+  double largest = 0.0;
+  for (const Point& p : train) {
+    const double a = data.group_amplitude[p.group];
+    if (!(std::isfinite(a) && a > 0.0)) continue;
+    const auto& h = data.measured[p.group][p.frequency];
+    for (int c = 0; c < std::min(data.rows, data.cols); ++c) {
+      largest = std::max(largest, a * Magnitude(h(c, c)));
+    }
+  }
+  return largest;
+}
+
 StartContextFn StartContextFor(const Dataset& data, const Folds& folds) {
   return [&data, &folds](const Model& model, const std::vector<double>& theta) {
     StartContext context;
     context.omega_min = data.omega.front();
     context.omega_max = data.omega.back();
     context.min_amplitude = SmallestAmplitude(data) > 0.0 ? SmallestAmplitude(data) : 1.0;
+    {
+      std::vector<double> sizes;
+      std::vector<double> rates;
+      for (const Point& p : folds.train) {
+        if (p.group != 0) continue;
+        for (int c = 0; c < std::min(data.rows, data.cols); ++c) {
+          const double size = context.min_amplitude * Magnitude(data.measured[0][p.frequency](c, c));
+          sizes.push_back(size);
+          rates.push_back(size * data.omega[p.frequency]);
+        }
+      }
+      if (!sizes.empty()) {
+        context.output_scale = std::max(Median(sizes), 1e-300);
+        context.velocity_scale = std::max(Median(rates), 1e-300);
+      }
+    }
     std::vector<SmallMatrix> values;
     if (!model.Evaluate(theta.data(), folds.train, &values)) return context;
     // Per training frequency: the excess (noise units) and the log-magnitude ratio of the

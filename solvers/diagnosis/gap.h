@@ -49,6 +49,9 @@ ChannelExcess ExcessOf(const Dataset& data,
                        const std::vector<std::vector<Eigen::MatrixXcd>>& values);
 
 double SmallestAmplitude(const Dataset& data);  // 0 when no amplitude is stated
+// The largest |y_c| = amplitude |H_cc| of a drive's own output at the training points (0 when
+// no amplitude is stated).
+double LargestMotion(const Dataset& data, const std::vector<Point>& train);
 
 // The starts' view of the training data against the current model.
 StartContextFn StartContextFor(const Dataset& data, const Folds& folds);

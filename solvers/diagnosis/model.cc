@@ -120,16 +120,19 @@ SmallMatrix Model::Compose(const double* theta, const SmallMatrix& plant, double
   Composition c(data_->rows, data_->cols);
   for (size_t k = 0; k < terms_.size(); ++k) terms_[k]->Apply(theta + offsets_[k], omega, &c);
   SmallMatrix p = plant;
-  const bool nonlinear = (c.friction.array() > 0.0).any() || (c.half_width.array() > 0.0).any();
-  if (nonlinear && std::isfinite(amplitude)) {
+  if (c.nonlinear() && std::isfinite(amplitude)) {
     SmallMatrix driven = p;
     for (int j = 0; j < data_->cols; ++j) {
       const double a = amplitude * Magnitude(c.input_factor(j));
-      driven.col(j) *= BacklashDescribingFunction(a, c.half_width(j));
+      driven.col(j) *= BacklashDescribingFunction(a, c.play(j));
     }
     for (int j = 0; j < data_->cols; ++j) {
       const double a = amplitude * Magnitude(c.input_factor(j));
-      p.col(j) = FrictionColumn(driven, j, a, c.friction);
+      p.col(j) = FrictionColumn(driven, j, a, omega, c.friction);
+      if (c.gear_play(j) > 0.0) {
+        p.col(j) *= GearBacklashFactor(p(j, j), a, c.gear_play(j), c.gear_motor_share(j),
+                                       c.gear_load_side);
+      }
     }
   }
   for (int j = 0; j < data_->cols; ++j) p.col(j) *= c.input_factor(j);
@@ -243,7 +246,7 @@ Score Evaluate(const Model& model, const Dataset& data, const std::vector<Point>
     }
     score.squared += fit;
     score.robust += robust(fit);
-    score.excess += data.excess_cap * (1.0 - std::exp(-excess / data.excess_cap));
+    score.excess += data.excess_scale * std::log1p(excess / data.excess_scale);
   }
   return score;
 }

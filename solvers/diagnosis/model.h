@@ -29,7 +29,7 @@ struct Dataset {
   std::vector<std::vector<Eigen::MatrixXd>> noise;      // [group][frequency], sigma per component
   double min_snr = 3.0;
   double huber_scale_sigma = 3.0;
-  double excess_cap = 64.0;  // the bounded loss of Score::excess
+  double excess_scale = 36.0;  // C of the Cauchy loss of Score::excess
 };
 
 // The distance of a model value from a measurement beyond the model set and the noise floor,
@@ -90,11 +90,13 @@ FitOutcome Fit(const Model& model, const Dataset& data, const std::vector<Point>
                const FitSettings& settings);
 
 // Scores of `model` at `theta` on `points`: the fit's objective (robust chi^2 of FitResidual),
-// the gap beyond the model set (ExcessResidual) under a bounded loss, C (1 - exp(-s / C)) per
-// point with C = (2 x the gap threshold)^2 (what the search's cross-validation asks an effect
-// to shrink: a point the model misses costs at most C, so a few unpredictable points, a sharp
-// peak between grid frequencies or a wild repeat, cannot hide what the model gets right), and
-// the plain sum of squared fit residuals.
+// the gap beyond the model set (ExcessResidual) under a Cauchy loss, C ln(1 + s / C) per point
+// with C = (2 x the gap threshold)^2 (what the search's cross-validation asks an effect to
+// shrink: quadratic within a few sigma, logarithmic beyond, so that a few unpredictable points,
+// a sharp peak between grid frequencies or a wild repeat, cannot hide what the model gets
+// right, while a gap of hundreds of sigma that an effect cuts tenfold still counts (a loss
+// bounded at C would charge such a point C before and after), and the plain sum of squared fit
+// residuals.
 struct Score {
   double robust = 0.0;
   double excess = 0.0;

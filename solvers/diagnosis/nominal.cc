@@ -1,6 +1,6 @@
 #include "rdesign/diagnosis/nominal.h"
 
-#include "diagnosis/small_matrix.h"
+#include "diagnosis/describing_functions.h"
 
 #include <Eigen/Dense>
 #include <cmath>
@@ -147,9 +147,10 @@ StatusOr<NominalModel> SelectChannels(const NominalModel& nominal,
 
 Eigen::VectorXcd FrictionColumnResponse(const Eigen::MatrixXcd& plant, int column,
                                         double amplitude, const std::vector<double>& levels) {
-  internal::SmallReals small_levels(levels.size());
-  for (size_t c = 0; c < levels.size(); ++c) small_levels(c) = levels[c];
-  return internal::FrictionColumn(plant, column, amplitude, small_levels);
+  internal::FrictionLaws laws = internal::FrictionLaws::Zero(plant.cols(), 3);
+  for (size_t c = 0; c < levels.size(); ++c) laws(c, 0) = levels[c];
+  laws.col(2).setOnes();
+  return internal::FrictionColumn(plant, column, amplitude, 1.0, laws);
 }
 
 Eigen::VectorXcd FrictionColumnResponse(const Eigen::MatrixXcd& plant, int column,
@@ -158,61 +159,6 @@ Eigen::VectorXcd FrictionColumnResponse(const Eigen::MatrixXcd& plant, int colum
                                 std::vector<double>(plant.cols(), friction));
 }
 
-namespace internal {
-
-SmallVector FrictionColumn(const SmallMatrix& plant, int column, double amplitude,
-                           const SmallReals& levels) {
-  const int n_out = static_cast<int>(plant.rows());
-  const int n_in = static_cast<int>(plant.cols());
-  bool any = false;
-  for (int c = 0; c < n_in && c < n_out; ++c) any = any || levels(c) > 0.0;
-  if (!any || !(amplitude > 0.0)) return plant.col(column);
-  // The friction force at input c is F_c sign(v_c), v_c the velocity of output c; its describing
-  // function on the velocity amplitude V_c = omega Y_c is 4 F_c / (pi V_c), so
-  // f_c = j (4 F_c / (pi Y_c)) y_c and y = P (u - f).
-  if (n_in == 1) {
-    // |Y + j kappa P_0| = a |P_0| solved for Y > 0; sticking (no real root) gives no motion.
-    const double kappa = 4.0 * levels(0) / kPi;
-    const cd p = plant(0, 0);
-    const double disc = amplitude * amplitude * std::norm(p) - kappa * kappa * p.real() * p.real();
-    const double y = disc > 0.0 ? kappa * p.imag() + std::sqrt(disc) : 0.0;
-    if (y <= 0.0) return SmallVector::Zero(n_out);
-    const cd y0 = amplitude * p / (1.0 + cd(0.0, kappa) * p / y);
-    const cd force = cd(0.0, kappa / y) * y0;
-    return plant.col(0) * ((amplitude - force) / amplitude);
-  }
-  // Several inputs: a relaxed fixed point on the amplitudes of the outputs at the frictions.
-  // Near sticking it converges slowly; 80 steps bound the cost and are deterministic, so the
-  // fits' numeric derivatives stay consistent.
-  const SmallVector linear = plant.col(column) * amplitude;
-  SmallReals amplitudes(n_in);
-  for (int c = 0; c < n_in; ++c) amplitudes(c) = Magnitude(linear(c));
-  double peak = 0.0;
-  for (int r = 0; r < n_out; ++r) peak = std::max(peak, Magnitude(linear(r)));
-  const double floor = 1e-9 * std::max(peak, 1e-300);
-  SmallVector y = linear;
-  for (int iteration = 0; iteration < 80; ++iteration) {
-    SmallMatrix system = SmallMatrix::Identity(n_out, n_out);
-    for (int c = 0; c < n_in; ++c) {
-      if (!(levels(c) > 0.0)) continue;
-      const double kappa = 4.0 * levels(c) / kPi;
-      system.col(c) += plant.col(c) * cd(0.0, kappa / std::max(amplitudes(c), floor));
-    }
-    y = system.partialPivLu().solve(linear);
-    double change = 0.0;
-    double size = 0.0;
-    for (int c = 0; c < n_in; ++c) {
-      const double next = Magnitude(y(c));
-      change += (next - amplitudes(c)) * (next - amplitudes(c));
-      size += amplitudes(c) * amplitudes(c);
-      amplitudes(c) = 0.2 * amplitudes(c) + 0.8 * next;
-    }
-    if (change <= 1e-20 * std::max(size, floor * floor)) break;
-  }
-  return y / amplitude;
-}
-
-}  // namespace internal
 
 std::complex<double> BacklashDescribingFunction(double amplitude, double half_width) {
   if (half_width <= 0.0) return 1.0;

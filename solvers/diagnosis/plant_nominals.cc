@@ -93,20 +93,30 @@ StatusOr<NominalModel> MakeArmNominal(const arm::ArmParameters& arm, int modes,
                           std::to_string(members->size()) +
                           " arms); allowance = largest deviation");
   }
-  // truncated_mode: mode `modes + 1` added, its frequency scaled by exp(p0), damping exp(p1).
+  // truncated_mode: mode `modes + 1` added, its clamped stiffness scaled by exp(2 p0), the
+  // damping ratio of the assembled arm's last mode exp(p1) (the others keep the stated one).
+  // Reported: that mode's frequency and damping ratio in the assembled arm, what a measurement
+  // of the rig shows.
   {
-    const double omega_next = std::sqrt(extended.modal.A.back());
-    const double mass_next = extended.modal.M.empty() ? 1.0 : extended.modal.M.back();
+    const double omega_clamped = std::sqrt(extended.modal.A.back());
+    const double mass_next = extended.modal.M.back();
+    const double zeta = arm.damping_ratio;
+    auto build = [extended, omega_clamped, mass_next, zeta](const double* p) {
+      arm::ArmModel m = extended;
+      const int j = m.modes();
+      const double f = std::exp(p[0]);
+      m.stiffness[j] = mass_next * omega_clamped * omega_clamped * f * f;
+      std::vector<double> zetas(j, zeta);
+      zetas.back() = std::exp(p[1]);
+      arm::SetAssembledModalDamping(zetas, &m);
+      return m;
+    };
+    auto assembled_frequency = [build](const double* p) {
+      return arm::ComputeAssembledModes(build(p)).omega.tail(1)(0);
+    };
+    const double omega_next = assembled_frequency(std::vector<double>{0.0, 0.0}.data());
     NominalVariation v;
-    v.prepare = Preparer(
-        [extended, omega_next, mass_next](const double* p) -> StatusOr<arm::ArmModel> {
-          arm::ArmModel m = extended;
-          const int j = m.modes();
-          const double f = std::exp(p[0]);
-          m.stiffness[j] = mass_next * omega_next * omega_next * f * f;
-          m.damping[j] = 2.0 * std::exp(p[1]) * omega_next * f * mass_next;
-          return m;
-        });
+    v.prepare = Preparer([build](const double* p) -> StatusOr<arm::ArmModel> { return build(p); });
     v.effect = Effect::kTruncatedMode;
     v.parameter_names = {"natural_frequency", "damping_ratio"};
     v.parameter_units = {"rad/s", ""};
@@ -114,14 +124,20 @@ StatusOr<NominalModel> MakeArmNominal(const arm::ArmParameters& arm, int modes,
                 {0.0, std::log(0.1)},
                 {std::log(0.9), std::log(0.03)},
                 {std::log(1.1), std::log(0.03)}};
-    v.physical = [omega_next](const double* p, std::vector<double>* value,
-                              std::vector<double>* slope) {
-      value->assign({omega_next * std::exp(p[0]), std::exp(p[1])});
-      slope->assign({omega_next * std::exp(p[0]), std::exp(p[1])});
+    v.physical = [assembled_frequency](const double* p, std::vector<double>* value,
+                                       std::vector<double>* slope) {
+      const double w = assembled_frequency(p);
+      const double step = 1e-6;
+      const double shifted[2] = {p[0] + step, p[1]};
+      value->assign({w, std::exp(p[1])});
+      slope->assign({(assembled_frequency(shifted) - w) / step, std::exp(p[1])});
     };
-    v.where = "mode " + std::to_string(modes + 1) + " (nominal " +
-              std::to_string(static_cast<int>(std::lround(omega_next))) + " rad/s)";
+    v.where = "mode " + std::to_string(modes + 1);
     model.variations.push_back(std::move(v));
+    model.notes.push_back("truncated_mode: mode " + std::to_string(modes + 1) +
+                          " of the arm added (nominal " +
+                          std::to_string(static_cast<int>(std::lround(omega_next))) +
+                          " rad/s in the assembled arm)");
   }
   // payload_mismatch: tip mass = reference * exp(p0).
   {
@@ -142,7 +158,7 @@ StatusOr<NominalModel> MakeArmNominal(const arm::ArmParameters& arm, int modes,
       value->assign({reference * std::exp(p[0])});
       slope->assign({reference * std::exp(p[0])});
     };
-    v.where = "tip mass (nominal " + std::to_string(arm.tip_mass) + " kg)";
+    v.where = "tip mass";
     model.variations.push_back(std::move(v));
   }
   return model;

@@ -208,7 +208,13 @@ void FindAlternatives(const Dataset& data, const Folds& folds, const SearchSetti
                                 settings);
     if (!alternative) continue;
     const double required = RequiredDrop(std::max(alternative->cv, chosen.cv), settings);
-    if (std::abs(alternative->bic - chosen.bic) < settings.ambiguity_delta_bic &&
+    // A rival with more parameters must buy a better training fit with them, at least the chi^2
+    // a useless parameter brings (1 each); otherwise the smaller combination suffices (e.g. a
+    // gear play wide enough to stay disengaged fits a gain change as well, with one more).
+    const int extra = Model(nullptr, alternative->terms).num_parameters() -
+                      Model(nullptr, chosen.terms).num_parameters();
+    const bool pays_for_itself = extra <= 0 || alternative->fit.chi2 <= chosen.fit.chi2 - extra;
+    if (pays_for_itself && std::abs(alternative->bic - chosen.bic) < settings.ambiguity_delta_bic &&
         std::abs(alternative->cv - chosen.cv) < required) {
       trace->alternatives.push_back(std::move(*alternative));
     }

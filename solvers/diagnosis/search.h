@@ -34,7 +34,7 @@ struct FittedModel {
   FitOutcome fit;
   double bic = 0.0;  // training robust chi^2 + k ln n
   // Cross-validation: per fold the parameters refitted without the fold, and the sum over the
-  // folds of the robust chi^2 on the fold.
+  // folds of Score::excess on the fold.
   std::vector<std::vector<double>> fold_theta;
   double cv = 0.0;
   bool ok() const { return fit.ok(); }

@@ -17,9 +17,4 @@ using SmallReals = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxChannels, 1>;
 // |z| without hypot's care for overflow (values here are far from it).
 inline double Magnitude(cd z) { return std::sqrt(std::norm(z)); }
 
-// Coulomb friction's describing function (nominal.h, FrictionColumnResponse) on small
-// matrices: `levels[c]` at input c, 0 for none.
-SmallVector FrictionColumn(const SmallMatrix& plant, int column, double amplitude,
-                           const SmallReals& levels);
-
 }  // namespace rdesign::diagnosis::internal

@@ -266,58 +266,129 @@ class CouplingTerm : public Term {
   std::vector<std::string> names_;
 };
 
-// Coulomb friction at one input or every input (describing function in the composition).
+// The inputs a drive-side term acts on: one, or every one.
+template <typename Action>
+void AtInputs(const Location& at, int inputs, const Action& action) {
+  if (at.side == Side::kInput) {
+    action(at.index);
+    return;
+  }
+  for (int j = 0; j < inputs; ++j) action(j);
+}
+
+// Friction at one input or every input: Coulomb, or with the Stribeck drop from a static level
+// (describing_functions.h).
 class FrictionTerm : public Term {
  public:
-  FrictionTerm(Location at, std::string where)
-      : Term(Effect::kCoulombFriction, "describing_function", at, std::move(where), 1) {}
+  FrictionTerm(bool stribeck, Location at, std::string where)
+      : Term(Effect::kCoulombFriction, stribeck ? "stribeck" : "coulomb", at, std::move(where),
+             stribeck ? 3 : 1),
+        stribeck_(stribeck) {}
   void Apply(const double* p, double, Composition* c) const override {
-    const double level = std::exp(p[0]);
-    if (location().side == Side::kInput) {
-      c->friction[location().index] += level;
-    } else {
-      for (auto& f : c->friction) f += level;
-    }
+    const double coulomb = std::exp(p[0]);
+    const double excess = stribeck_ ? coulomb * ratio_.Value(p[1]) : 0.0;
+    const double velocity = stribeck_ ? std::exp(p[2]) : 1.0;
+    AtInputs(location(), static_cast<int>(c->friction.rows()), [&](int j) {
+      c->friction(j, 0) += coulomb;
+      c->friction(j, 1) += excess;
+      c->friction(j, 2) = velocity;
+    });
   }
   std::vector<std::vector<double>> Starts(const StartContext& c) const override {
-    return {{std::log(0.05 * c.min_amplitude)},
-            {std::log(0.2 * c.min_amplitude)},
-            {std::log(0.5 * c.min_amplitude)}};
+    std::vector<std::vector<double>> starts;
+    for (double level : {0.05, 0.15, 0.3, 0.5}) {
+      const double coulomb = std::log(level * c.min_amplitude);
+      if (!stribeck_) {
+        starts.push_back({coulomb});
+        continue;
+      }
+      for (double velocity : {0.1, 1.0, 10.0}) {
+        starts.push_back({coulomb, ratio_.Internal(0.4), std::log(velocity * c.velocity_scale)});
+      }
+    }
+    return starts;
   }
   void Describe(const double* p, std::vector<FittedParameter>* out,
                 std::vector<double>* slope) const override {
     out->push_back({"friction_level", "input units", std::exp(p[0]), 0.0});
     slope->push_back(std::exp(p[0]));
-  }
-};
-
-// Backlash (play) at one input or every input, its half-width below the smallest amplitude.
-class BacklashTerm : public Term {
- public:
-  BacklashTerm(Location at, std::string where, double reference_amplitude)
-      : Term(Effect::kBacklash, "describing_function", at, std::move(where), 1),
-        width_{0.0, reference_amplitude} {}
-  void Apply(const double* p, double, Composition* c) const override {
-    const double b = width_.Value(p[0]);
-    if (location().side == Side::kInput) {
-      c->half_width[location().index] = std::max(c->half_width[location().index], b);
-    } else {
-      for (auto& w : c->half_width) w = std::max(w, b);
-    }
-  }
-  std::vector<std::vector<double>> Starts(const StartContext&) const override {
-    return {{width_.Internal(0.05 * width_.hi)},
-            {width_.Internal(0.2 * width_.hi)},
-            {width_.Internal(0.5 * width_.hi)}};
-  }
-  void Describe(const double* p, std::vector<FittedParameter>* out,
-                std::vector<double>* slope) const override {
-    out->push_back({"half_width", "input units", width_.Value(p[0]), 0.0});
-    slope->push_back(width_.Slope(p[0]));
+    if (!stribeck_) return;
+    out->push_back({"static_to_coulomb_ratio", "", 1.0 + ratio_.Value(p[1]), 0.0});
+    out->push_back({"stribeck_velocity", "output units/s", std::exp(p[2]), 0.0});
+    slope->push_back(ratio_.Slope(p[1]));
+    slope->push_back(std::exp(p[2]));
   }
 
  private:
+  bool stribeck_;
+  Bounded ratio_{0.0, 2.0};  // (Fs - Fc) / Fc
+};
+
+// Backlash at one input or every input: play between the drive and the plant (its half-width
+// below the smallest amplitude), or a two-mass gear whose load follows the motor through the
+// play, measured on the motor side or the load side (describing_functions.h). A gear's play is
+// below the largest motion measured: a wider one never engages, and a motor free of its load is
+// a gain change (1 / motor share), not something the data can call backlash.
+class BacklashTerm : public Term {
+ public:
+  enum class Kind { kInputPlay, kGearMotorSide, kGearLoadSide };
+  BacklashTerm(Kind kind, Location at, std::string where, double reference_amplitude,
+               double largest_motion)
+      : Term(Effect::kBacklash,
+             kind == Kind::kInputPlay       ? "input_play"
+             : kind == Kind::kGearMotorSide ? "gear_motor_side"
+                                            : "gear_load_side",
+             at, std::move(where), kind == Kind::kInputPlay ? 1 : 2),
+        kind_(kind),
+        width_{0.0, reference_amplitude},
+        gear_width_{0.0, largest_motion > 0.0 ? largest_motion : 1.0} {}
+  void Apply(const double* p, double, Composition* c) const override {
+    const int inputs = static_cast<int>(c->play.size());
+    if (kind_ == Kind::kInputPlay) {
+      const double b = width_.Value(p[0]);
+      AtInputs(location(), inputs, [&](int j) { c->play(j) = std::max(c->play(j), b); });
+      return;
+    }
+    const double b = gear_width_.Value(p[0]);
+    const double share = share_.Value(p[1]);
+    AtInputs(location(), inputs, [&](int j) {
+      c->gear_play(j) = b;
+      c->gear_motor_share(j) = share;
+    });
+    c->gear_load_side = kind_ == Kind::kGearLoadSide;
+  }
+  std::vector<std::vector<double>> Starts(const StartContext& c) const override {
+    std::vector<std::vector<double>> starts;
+    if (kind_ == Kind::kInputPlay) {
+      for (double f : {0.05, 0.2, 0.5}) starts.push_back({width_.Internal(f * width_.hi)});
+      return starts;
+    }
+    for (double f : {0.003, 0.01, 0.03, 0.1, 0.3}) {
+      for (double share : {0.3, 0.6}) {
+        const double width = std::min(f * c.output_scale, 0.5 * gear_width_.hi);
+        starts.push_back({gear_width_.Internal(width), share_.Internal(share)});
+      }
+    }
+    return starts;
+  }
+  void Describe(const double* p, std::vector<FittedParameter>* out,
+                std::vector<double>* slope) const override {
+    if (kind_ == Kind::kInputPlay) {
+      out->push_back({"half_width", "input units", width_.Value(p[0]), 0.0});
+      slope->push_back(width_.Slope(p[0]));
+      return;
+    }
+    out->push_back({"half_width", "output units", gear_width_.Value(p[0]), 0.0});
+    out->push_back({"motor_inertia_share", "", share_.Value(p[1]), 0.0});
+    slope->push_back(gear_width_.Slope(p[0]));
+    slope->push_back(share_.Slope(p[1]));
+  }
+
+ private:
+  Kind kind_;
   Bounded width_;
+  Bounded gear_width_;
+  Bounded share_{0.02, 0.98};
 };
 
 class PlantTerm : public Term {
@@ -388,17 +459,24 @@ void AddNonlinearTerms(const NominalModel& n, const LibraryScope& scope, Library
           {effect, "needs experiments at two or more stated excitation amplitudes"});
       continue;
     }
-    if (effect == Effect::kCoulombFriction && n.num_inputs() > n.num_outputs()) {
+    if (n.num_inputs() > n.num_outputs()) {
       library->skipped.push_back(
-          {effect, "needs inputs <= outputs (friction at input c acts on output c)"});
+          {effect, "needs inputs <= outputs (the effect at input c acts on output c's motion)"});
       continue;
     }
     for (const Place& place : ScalarPlaces(n, true, false, false)) {
       if (effect == Effect::kCoulombFriction) {
-        library->terms.push_back(std::make_shared<FrictionTerm>(place.location, place.where));
-      } else {
-        library->terms.push_back(
-            std::make_shared<BacklashTerm>(place.location, place.where, scope.min_amplitude));
+        for (bool stribeck : {false, true}) {
+          library->terms.push_back(
+              std::make_shared<FrictionTerm>(stribeck, place.location, place.where));
+        }
+        continue;
+      }
+      for (auto kind : {BacklashTerm::Kind::kInputPlay, BacklashTerm::Kind::kGearMotorSide,
+                        BacklashTerm::Kind::kGearLoadSide}) {
+        library->terms.push_back(std::make_shared<BacklashTerm>(kind, place.location, place.where,
+                                                                scope.min_amplitude,
+                                                                scope.largest_motion));
       }
     }
   }
@@ -411,8 +489,17 @@ Composition::Composition(int outputs, int inputs)
       output_factor(SmallVector::Ones(outputs)),
       input_mix(SmallMatrix::Identity(inputs, inputs)),
       output_mix(SmallMatrix::Identity(outputs, outputs)),
-      friction(SmallReals::Zero(inputs)),
-      half_width(SmallReals::Zero(inputs)) {}
+      friction(FrictionLaws::Zero(inputs, 3)),
+      play(SmallReals::Zero(inputs)),
+      gear_play(SmallReals::Zero(inputs)),
+      gear_motor_share(SmallReals::Ones(inputs)) {
+  friction.col(2).setOnes();
+}
+
+bool Composition::nonlinear() const {
+  return (friction.col(0).array() > 0.0).any() || (play.array() > 0.0).any() ||
+         (gear_play.array() > 0.0).any();
+}
 
 Library MakeLibrary(const NominalModel& n, const LibraryScope& scope) {
   Library library;

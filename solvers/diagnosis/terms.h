@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "diagnosis/describing_functions.h"
 #include "diagnosis/small_matrix.h"
 #include "rdesign/diagnosis/diagnosis.h"
 #include "rdesign/diagnosis/nominal.h"
@@ -36,16 +37,21 @@ struct Location {
 
 // What the terms contribute at one frequency; the model composes it as
 //   M = diag(output_factor) (I + C_out) P_nl diag(input_factor) (I + C_in)
-// where P_nl is the (possibly re-parametrised) plant with backlash and friction at its inputs,
-// driven at the excitation amplitude times |input_factor|.
+// where P_nl is the (possibly re-parametrised) plant with play, friction and gear backlash at
+// its inputs (describing_functions.h), driven at the excitation amplitude times
+// |input_factor|.
 struct Composition {
   explicit Composition(int outputs, int inputs);
   SmallVector input_factor;
   SmallVector output_factor;
-  SmallMatrix input_mix;   // I + C_in
-  SmallMatrix output_mix;  // I + C_out
-  SmallReals friction;     // Coulomb level per input (0: none)
-  SmallReals half_width;   // backlash half-width per input (0: none)
+  SmallMatrix input_mix;       // I + C_in
+  SmallMatrix output_mix;      // I + C_out
+  FrictionLaws friction;       // per input (zero: none)
+  SmallReals play;             // play between drive and plant, half-width per input
+  SmallReals gear_play;        // gear play per input, in units of its own output (motor angle)
+  SmallReals gear_motor_share; // the motor's share of the inertia behind the gear
+  bool gear_load_side = false; // the output is the load's angle, not the motor's
+  bool nonlinear() const;
 };
 
 // The training data a term's starts are derived from.
@@ -56,6 +62,10 @@ struct StartContext {
   // the log-magnitude ratio, largest first).
   std::vector<double> feature_frequencies;
   double min_amplitude = 1.0;  // smallest stated excitation amplitude
+  // Typical size of the drives' own outputs at the smallest amplitude, and of their rates
+  // (medians over the training frequencies): scales for play and Stribeck velocity.
+  double output_scale = 1.0;
+  double velocity_scale = 1.0;
 };
 
 // A varied plant for given parameters (kPlant terms): its response at omega.
@@ -104,6 +114,7 @@ struct LibraryScope {
   std::vector<Effect> effects;  // empty: every effect
   int amplitude_groups = 1;
   double min_amplitude = 0.0;     // smallest stated amplitude (0: none stated)
+  double largest_motion = 0.0;    // largest measured output amplitude of a drive (0: unknown)
   double omega_min = 1.0;         // the measured band
   double omega_max = 10.0;
 };

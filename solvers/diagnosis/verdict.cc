@@ -258,9 +258,10 @@ void Summarise(DiagnosisResult* result) {
 
 }  // namespace
 
-double Confidence(const ConfidenceFeatures& f) {
+double Confidence(VerdictStatus status, int effects, const VerdictEvidence& f) {
   auto logistic = [](double x) { return 1.0 / (1.0 + std::exp(-x)); };
-  switch (f.status) {
+  (void)effects;
+  switch (status) {
     case VerdictStatus::kNone:
       return logistic(3.0 - 0.5 * f.gap_peak_sigma);
     case VerdictStatus::kUnexplained:
@@ -285,8 +286,8 @@ void BuildVerdict(const Dataset& data, const Folds& folds, const Folds& block_fo
   result->group_amplitudes = data.group_amplitude;
   result->measured = data.measured;
   Rank(data, folds, library, trace, result);
-  ConfidenceFeatures features;
-  features.gap_peak_sigma = NominalPeakSigma(result->gap);
+  VerdictEvidence& evidence = verdict.evidence;
+  evidence.gap_peak_sigma = NominalPeakSigma(result->gap);
   const NominalModel& nominal = *data.nominal;
   if (!gap) {
     verdict.status = VerdictStatus::kNone;
@@ -295,8 +296,7 @@ void BuildVerdict(const Dataset& data, const Folds& folds, const Folds& block_fo
         "the training frequencies lie within the model set and the noise (no " +
         std::to_string(options.min_band_points) + " in a row beyond " +
         Number(options.gap_threshold_sigma) + " sigma, no amplitude dependence)";
-    features.status = verdict.status;
-    verdict.confidence = Confidence(features);
+    verdict.confidence = Confidence(verdict.status, 0, evidence);
     Summarise(result);
     return;
   }
@@ -308,9 +308,8 @@ void BuildVerdict(const Dataset& data, const Folds& folds, const Folds& block_fo
     verdict.status = VerdictStatus::kUnexplained;
     verdict.where = GapBandsText(nominal, result->gap, false);
     verdict.reason = "no effect of the library lowers the cross-validation criterion enough to pay";
-    features.status = verdict.status;
-    features.residual_peak_sigma = features.gap_peak_sigma;
-    verdict.confidence = Confidence(features);
+    evidence.residual_peak_sigma = evidence.gap_peak_sigma;
+    verdict.confidence = Confidence(verdict.status, 0, evidence);
     Summarise(result);
     return;
   }
@@ -350,10 +349,9 @@ void BuildVerdict(const Dataset& data, const Folds& folds, const Folds& block_fo
   }
   const Leftover leftover =
       ResidualGap(data, result->fold, result->steps.back(), out_of_fold, options, result);
-  features.accept_ratio = trace.last_accept_ratio;
-  features.refused_ratio = trace.best_refused_ratio;
-  features.residual_peak_sigma = leftover.peak_sigma;
-  features.effects = static_cast<int>(chosen.terms.size());
+  evidence.accept_ratio = trace.last_accept_ratio;
+  evidence.refused_ratio = trace.best_refused_ratio;
+  evidence.residual_peak_sigma = leftover.peak_sigma;
   verdict.effect = verdict.effects.front().effect;
   const std::string left = GapBandsText(nominal, result->gap, true);
   if (!verdict.alternatives.empty()) {
@@ -371,8 +369,8 @@ void BuildVerdict(const Dataset& data, const Folds& folds, const Folds& block_fo
   }
   verdict.where = verdict.effects.front().where;
   if (verdict.status == VerdictStatus::kPartial && !left.empty()) verdict.where += "; left: " + left;
-  features.status = verdict.status;
-  verdict.confidence = Confidence(features);
+  verdict.confidence =
+      Confidence(verdict.status, static_cast<int>(chosen.terms.size()), evidence);
   Summarise(result);
 }
 

@@ -13,14 +13,6 @@ void BuildVerdict(const Dataset& data, const Folds& folds, const Folds& block_fo
                   DiagnosisResult* result);
 
 // Features the confidence is computed from (also reported, for the calibration).
-struct ConfidenceFeatures {
-  VerdictStatus status = VerdictStatus::kNone;
-  double gap_peak_sigma = 0.0;     // largest excess of the nominal (none: how close to a gap)
-  double accept_ratio = 0.0;       // cross-validation drop of the last addition / required
-  double refused_ratio = 0.0;      // the same for the best refused addition
-  double residual_peak_sigma = 0.0;  // largest out-of-fold excess the combination leaves
-  int effects = 0;
-};
-double Confidence(const ConfidenceFeatures& features);
+double Confidence(VerdictStatus status, int effects, const VerdictEvidence& evidence);
 
 }  // namespace rdesign::diagnosis::internal

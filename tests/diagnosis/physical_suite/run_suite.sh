@@ -34,7 +34,7 @@ mkdir -p "$dir/results"
 diagnose_one() {  # $1 = request file
   local stem
   stem=$(basename "$1" .request.json)
-  if ! "$RDESIGN" diagnose "$1" --local --output "$RESULTS/$stem.result.json" \
+  if ! "$RDESIGN" diagnose "$1" --local --no-artifacts --output "$RESULTS/$stem.result.json" \
        > "$RESULTS/$stem.log" 2>&1; then
     mv "$RESULTS/$stem.log" "$RESULTS/$stem.failed"
     rm -f "$RESULTS/$stem.result.json"

@@ -38,7 +38,9 @@ struct ArmParameters {
   double tip_mass = 0.0;       // payload at the tip [kg], >= 0
   double hub_inertia = 0.0;    // hub (motor) inertia [kg m^2], >= 0
   double g = 9.80665;          // gravitational acceleration [m/s^2], >= 0
-  double damping_ratio = 0.0;  // modal (structural) damping ratio, in [0, 1); the paper has 0
+  // Damping ratio of every elastic mode of the assembled arm (free hub: what a ring-down on the
+  // rig measures), in [0, 1); the paper has 0.
+  double damping_ratio = 0.0;
 
   // mu = m_tip / (rho_a l), the ratio in the frequency equation.
   double MassRatio() const { return tip_mass / (rho_a * length); }
@@ -197,7 +199,7 @@ struct ArmModel {
   double gravity_moment = 0.0;  // (rho_a l^2 / 2 + m l) g: hub gravity torque amplitude
   Eigen::MatrixXd mass;         // (n+1)x(n+1), coordinates [theta, q_1..q_n]
   Eigen::VectorXd stiffness;    // diag, n+1 (0 for theta)
-  Eigen::VectorXd damping;      // diag, n+1 (2 zeta omega_j M_j; 0 for theta)
+  Eigen::VectorXd damping;      // diag, n+1 (0 for theta): see SetAssembledModalDamping
   // Gravity on the modes: the potential has the term sum_j G_j q_j cos(theta). The paper's
   // G_j = M_j B_j g / l and the Euler-Bernoulli beam's G_j = g (rho_a int phi_j + m phi_j(l))
   // differ (lab arm: 0.340 vs 0.407, -0.050 vs -0.212, 0.017 vs 0.123). `modal_gravity` is
@@ -215,6 +217,20 @@ struct ArmModel {
 
 StatusOr<ArmModel> BuildArmModel(const ArmParameters& arm, int modes,
                                  const ModalOptions& options = {});
+
+// The undamped elastic modes of the assembled arm (the hub free), ascending: natural
+// frequencies and mass-normalised shapes in the coordinates [theta, q_1..q_n].
+struct AssembledModes {
+  Eigen::VectorXd omega;   // n [rad/s]
+  Eigen::MatrixXd shapes;  // (n+1) x n
+};
+AssembledModes ComputeAssembledModes(const ArmModel& model);
+
+// Sets the model's damping (diagonal on the clamped coordinates q_j, none on theta) so that
+// assembled elastic mode i has damping ratio zetas[i], to first order in the damping (the
+// diagonal form keeps the clamped-mode equations of the sliding-mode design; off-diagonal
+// modal damping is of second order for light damping).
+void SetAssembledModalDamping(const std::vector<double>& zetas, ArmModel* model);
 
 // Linear state-space model of the free arm, x = [theta, q_1..q_n, theta', q_1'..q_n'],
 // input hub torque [N m], outputs y = [hub angle theta [rad], tip deflection w(l) [m]].

@@ -25,6 +25,10 @@ struct FrdExperiment {
   std::string id;
   std::optional<double> amplitude;  // excitation amplitude, where the experiment states one
   std::vector<Eigen::MatrixXcd> response;
+  // Standard deviation of each component (real and imaginary part alike) of the response at
+  // each frequency, where the data come with one (an estimate from a logged time series);
+  // empty otherwise (the spread of repeated experiments is then the noise).
+  std::vector<Eigen::MatrixXd> standard_deviation;
 };
 
 struct FrequencyResponseData {

@@ -67,8 +67,9 @@ struct DiagnosisOptions {
   double min_snr = 3.0;
   // Huber loss scale, in noise standard deviations; default 3.
   double huber_scale_sigma = 3.0;
-  // An effect is added only when it lowers the cross-validation criterion (robust chi^2) by at
-  // least this percent of it (and by 8 at least); default 10.
+  // An effect is added only when it lowers the cross-validation criterion (the out-of-fold gap
+  // beyond the model set under a Cauchy loss) by at least this percent of it (and by 8 at
+  // least); default 10.
   double min_shrink_pct = 10.0;
   // Combinations within this training BIC of the chosen one whose cross-validation criteria
   // differ by less than an addition must bring are indistinguishable (ambiguous); default 6.
@@ -137,7 +138,7 @@ struct EffectFit {
   std::vector<FittedParameter> parameters;
   int num_parameters = 0;
   double training_cost = 0.0;   // robust chi^2 on the training frequencies
-  double validation_cost = 0.0; // cross-validation robust chi^2
+  double validation_cost = 0.0; // cross-validation criterion (NaN: not shortlisted)
   double heldout_before = 0.0;  // RMS |H - N| / noise on the test fold
   double heldout_after = 0.0;   // the same with this effect
   double shrink_pct = 0.0;      // 100 (1 - after / before)
@@ -166,10 +167,17 @@ enum class VerdictStatus {
 };
 std::string_view VerdictStatusName(VerdictStatus status);
 
+// What `confidence` is computed from, so that a user can judge it.
+struct VerdictEvidence {
+  double gap_peak_sigma = 0.0;       // largest excess of the nominal over the model set (sigma)
+  double accept_ratio = 0.0;         // cross-validation drop of the last addition / required
+  double refused_ratio = 0.0;        // the same for the best addition refused
+  double residual_peak_sigma = 0.0;  // largest out-of-fold excess the combination leaves
+};
+
 struct Verdict {
   VerdictStatus status = VerdictStatus::kUnexplained;
-  // The first effect's name, or "none" / "unexplained" (and "ambiguous" for an ambiguous
-  // first effect).
+  // The first effect's name, or "none" / "unexplained".
   std::string effect = "unexplained";
   std::string where;
   std::vector<VerdictEffect> effects;  // in the order they were added
@@ -179,6 +187,7 @@ struct Verdict {
   double shrink_pct = 0.0;        // total test-fold shrink of the combination
   double block_shrink_pct = 0.0;  // the same with a contiguous-block split (extrapolation)
   double confidence = 0.0;        // probability that the verdict is right (calibrated)
+  VerdictEvidence evidence;
   std::string reason;
   std::vector<std::string> search_notes;
 };

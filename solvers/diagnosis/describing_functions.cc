@@ -1,0 +1,171 @@
+#include "diagnosis/describing_functions.h"
+
+#include <Eigen/LU>
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+#include "rdesign/diagnosis/nominal.h"
+
+namespace rdesign::diagnosis::internal {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kTableEnd = 10.0;
+constexpr int kTableSteps = 2000;
+
+// D on [0, 10] at kTableSteps + 1 points, integrated from the ODE D' = 1 - 2 x D by RK4 on a
+// grid ten times finer (error far below what the fits resolve).
+const std::array<double, kTableSteps + 1>& DawsonTable() {
+  static const std::array<double, kTableSteps + 1> table = [] {
+    std::array<double, kTableSteps + 1> t{};
+    const int refine = 10;
+    const double h = kTableEnd / (kTableSteps * refine);
+    auto f = [](double x, double d) { return 1.0 - 2.0 * x * d; };
+    double x = 0.0;
+    double d = 0.0;
+    t[0] = 0.0;
+    for (int i = 1; i <= kTableSteps; ++i) {
+      for (int k = 0; k < refine; ++k) {
+        const double k1 = f(x, d);
+        const double k2 = f(x + 0.5 * h, d + 0.5 * h * k1);
+        const double k3 = f(x + 0.5 * h, d + 0.5 * h * k2);
+        const double k4 = f(x + h, d + h * k3);
+        d += h * (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0;
+        x += h;
+      }
+      t[i] = d;
+    }
+    return t;
+  }();
+  return table;
+}
+
+// y = P (u - f) for column excitation at `amplitude`, f_c = j kappa_c / Y_c y_c, the kappas
+// from the laws at the current output amplitudes: a relaxed fixed point on the amplitudes.
+// Near sticking it converges slowly; 80 steps bound the cost and are deterministic, so the
+// fits' numeric derivatives stay consistent.
+SmallVector SeveralInputs(const SmallMatrix& plant, int column, double amplitude, double omega,
+                          const FrictionLaws& laws) {
+  const int n_out = static_cast<int>(plant.rows());
+  const int n_in = static_cast<int>(plant.cols());
+  const SmallVector linear = plant.col(column) * amplitude;
+  SmallReals amplitudes(n_in);
+  for (int c = 0; c < n_in; ++c) amplitudes(c) = Magnitude(linear(c));
+  double peak = 0.0;
+  for (int r = 0; r < n_out; ++r) peak = std::max(peak, Magnitude(linear(r)));
+  const double floor = 1e-9 * std::max(peak, 1e-300);
+  SmallVector y = linear;
+  for (int iteration = 0; iteration < 80; ++iteration) {
+    SmallMatrix system = SmallMatrix::Identity(n_out, n_out);
+    for (int c = 0; c < n_in; ++c) {
+      const FrictionLaw law{laws(c, 0), laws(c, 1), laws(c, 2)};
+      if (!law.active()) continue;
+      const double a = std::max(amplitudes(c), floor);
+      const double kappa = 4.0 * law.Effective(omega * a) / kPi;
+      system.col(c) += plant.col(c) * cd(0.0, kappa / a);
+    }
+    y = system.partialPivLu().solve(linear);
+    double change = 0.0;
+    double size = 0.0;
+    for (int c = 0; c < n_in; ++c) {
+      const double next = Magnitude(y(c));
+      change += (next - amplitudes(c)) * (next - amplitudes(c));
+      size += amplitudes(c) * amplitudes(c);
+      amplitudes(c) = 0.2 * amplitudes(c) + 0.8 * next;
+    }
+    if (change <= 1e-20 * std::max(size, floor * floor)) break;
+  }
+  return y / amplitude;
+}
+
+// One input: |Y + j kappa(Y) P| = a |P| for the output amplitude Y > 0, by a damped fixed point
+// (kappa depends on Y through the law; for Coulomb it is one closed-form step). No real root:
+// the drive cannot overcome the friction, no motion.
+SmallVector OneInput(const SmallMatrix& plant, double amplitude, double omega,
+                     const FrictionLaw& law) {
+  const int n_out = static_cast<int>(plant.rows());
+  const cd p = plant(0, 0);
+  double y = amplitude * Magnitude(p);
+  double kappa = 0.0;
+  const bool velocity_dependent = law.excess > 0.0;
+  for (int iteration = 0; iteration < (velocity_dependent ? 60 : 1); ++iteration) {
+    kappa = 4.0 * law.Effective(omega * y) / kPi;
+    const double disc = amplitude * amplitude * std::norm(p) - kappa * kappa * p.real() * p.real();
+    const double next = disc > 0.0 ? kappa * p.imag() + std::sqrt(disc) : 0.0;
+    if (next <= 0.0) return SmallVector::Zero(n_out);
+    const double previous = y;
+    y = velocity_dependent ? 0.5 * (y + next) : next;
+    if (std::abs(y - previous) <= 1e-12 * y) break;
+  }
+  const cd y0 = amplitude * p / (1.0 + cd(0.0, kappa) * p / y);
+  const cd force = cd(0.0, kappa / y) * y0;
+  return plant.col(0) * ((amplitude - force) / amplitude);
+}
+
+}  // namespace
+
+double Dawson(double x) {
+  if (std::isnan(x)) return x;  // a trial point of a fit can be NaN; never index the table with it
+  if (x < 0.0) return -Dawson(-x);
+  if (x >= kTableEnd) {
+    const double r = 1.0 / (x * x);
+    return (0.5 / x) * (1.0 + 0.5 * r * (1.0 + 1.5 * r * (1.0 + 2.5 * r)));
+  }
+  const auto& t = DawsonTable();
+  const double h = kTableEnd / kTableSteps;
+  const int i = std::min(static_cast<int>(x / h), kTableSteps - 1);
+  const double x0 = i * h;
+  const double s = (x - x0) / h;
+  const double d0 = t[i];
+  const double d1 = t[i + 1];
+  const double m0 = (1.0 - 2.0 * x0 * d0) * h;
+  const double m1 = (1.0 - 2.0 * (x0 + h) * d1) * h;
+  // Cubic Hermite with the exact slopes of the ODE.
+  const double s2 = s * s;
+  const double s3 = s2 * s;
+  return (2 * s3 - 3 * s2 + 1) * d0 + (s3 - 2 * s2 + s) * m0 + (-2 * s3 + 3 * s2) * d1 +
+         (s3 - s2) * m1;
+}
+
+double FrictionLaw::Effective(double velocity_amplitude) const {
+  if (!(excess > 0.0)) return coulomb;
+  const double x = velocity_amplitude / stribeck_velocity;
+  // D(x) / x -> 1 as x -> 0 (the static level at rest).
+  const double ratio = x < 1e-6 ? 1.0 - 2.0 * x * x / 3.0 : Dawson(x) / x;
+  return coulomb + excess * ratio;
+}
+
+SmallVector FrictionColumn(const SmallMatrix& plant, int column, double amplitude, double omega,
+                           const FrictionLaws& laws) {
+  const int n_out = static_cast<int>(plant.rows());
+  const int n_in = static_cast<int>(plant.cols());
+  bool any = false;
+  for (int c = 0; c < n_in && c < n_out; ++c) any = any || FrictionLaw{laws(c, 0), laws(c, 1), laws(c, 2)}.active();
+  if (!any || !(amplitude > 0.0)) return plant.col(column);
+  if (n_in == 1) return OneInput(plant, amplitude, omega, {laws(0, 0), laws(0, 1), laws(0, 2)});
+  return SeveralInputs(plant, column, amplitude, omega, laws);
+}
+
+cd GearBacklashFactor(cd response, double amplitude, double half_width, double motor_share,
+                      bool load_side) {
+  const double engaged = amplitude * Magnitude(response);
+  if (!(half_width > 0.0) || !(engaged > 0.0)) return 1.0;
+  auto factor = [&](double motor_amplitude) {
+    return 1.0 / (motor_share +
+                  (1.0 - motor_share) * BacklashDescribingFunction(motor_amplitude, half_width));
+  };
+  // The motor amplitude A solves A = engaged |factor(A)|, increasing in A minus a decreasing
+  // term: bisection between the engaged and the free-motor amplitude.
+  double lo = engaged;
+  double hi = engaged / motor_share;
+  for (int k = 0; k < 60; ++k) {
+    const double mid = 0.5 * (lo + hi);
+    (mid - engaged * Magnitude(factor(mid)) > 0.0 ? hi : lo) = mid;
+  }
+  const double motor_amplitude = 0.5 * (lo + hi);
+  const cd f = factor(motor_amplitude);
+  return load_side ? f * BacklashDescribingFunction(motor_amplitude, half_width) : f;
+}
+
+}  // namespace rdesign::diagnosis::internal
