@@ -137,6 +137,7 @@ SmallMatrix Model::Compose(const double* theta, const SmallMatrix& plant, double
   }
   for (int j = 0; j < data_->cols; ++j) p.col(j) *= c.input_factor(j);
   for (int i = 0; i < data_->rows; ++i) p.row(i) *= c.output_factor(i);
+  p = p.cwiseProduct(c.channel_factor);
   return c.output_mix * p * c.input_mix;
 }
 

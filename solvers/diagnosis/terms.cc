@@ -57,6 +57,10 @@ void MultiplyAt(const Location& at, bool output_side_when_common, cd factor, Com
     case Side::kOutput:
       c->output_factor[at.index] *= factor;
       return;
+    case Side::kChannel:
+      c->channel_factor(at.index / c->channel_factor.cols(), at.index % c->channel_factor.cols()) *=
+          factor;
+      return;
     case Side::kEveryChannel:
       if (output_side_when_common) {
         for (auto& f : c->output_factor) f *= factor;
@@ -489,6 +493,7 @@ Composition::Composition(int outputs, int inputs)
       output_factor(SmallVector::Ones(outputs)),
       input_mix(SmallMatrix::Identity(inputs, inputs)),
       output_mix(SmallMatrix::Identity(outputs, outputs)),
+      channel_factor(SmallMatrix::Ones(outputs, inputs)),
       friction(FrictionLaws::Zero(inputs, 3)),
       play(SmallReals::Zero(inputs)),
       gear_play(SmallReals::Zero(inputs)),
@@ -527,6 +532,17 @@ Library MakeLibrary(const NominalModel& n, const LibraryScope& scope) {
   if (Wanted(scope, Effect::kGainError)) {
     for (const Place& p : ScalarPlaces(n, true, true, false)) {
       library.terms.push_back(std::make_shared<GainTerm>(p.location, p.where));
+    }
+    // One entry alone (a channel's own sensor or cabling gain) where inputs and outputs are
+    // both several; otherwise it is one of the places above.
+    if (n.num_inputs() > 1 && n.num_outputs() > 1) {
+      for (int i = 0; i < n.num_outputs(); ++i) {
+        for (int j = 0; j < n.num_inputs(); ++j) {
+          library.terms.push_back(std::make_shared<GainTerm>(
+              Location{Side::kChannel, i * n.num_inputs() + j},
+              "channel " + n.outputs[i] + " <- " + n.inputs[j]));
+        }
+      }
     }
   }
   if (Wanted(scope, Effect::kCrossCoupling)) {

@@ -24,19 +24,20 @@ enum class Side {
   kEveryChannel,    // one scalar factor on the whole plant
   kBetweenInputs,   // P (I + C)
   kBetweenOutputs,  // (I + C) P
+  kChannel,         // one entry of the plant, index = output * inputs + input
   kPlant,           // a re-parametrised nominal (arm payload, next mode)
 };
 
 struct Location {
   Side side = Side::kEveryChannel;
-  int index = -1;  // the input or output of kInput / kOutput
+  int index = -1;  // the input or output of kInput / kOutput, the entry of kChannel
   bool operator==(const Location& other) const {
     return side == other.side && index == other.index;
   }
 };
 
 // What the terms contribute at one frequency; the model composes it as
-//   M = diag(output_factor) (I + C_out) P_nl diag(input_factor) (I + C_in)
+//   M = (I + C_out) [channel_factor .* (diag(output_factor) P_nl diag(input_factor))] (I + C_in)
 // where P_nl is the (possibly re-parametrised) plant with play, friction and gear backlash at
 // its inputs (describing_functions.h), driven at the excitation amplitude times
 // |input_factor|.
@@ -46,6 +47,7 @@ struct Composition {
   SmallVector output_factor;
   SmallMatrix input_mix;       // I + C_in
   SmallMatrix output_mix;      // I + C_out
+  SmallMatrix channel_factor;  // per entry (ones: none)
   FrictionLaws friction;       // per input (zero: none)
   SmallReals play;             // play between drive and plant, half-width per input
   SmallReals gear_play;        // gear play per input, in units of its own output (motor angle)

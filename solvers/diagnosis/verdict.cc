@@ -70,19 +70,42 @@ std::vector<std::vector<Eigen::MatrixXcd>> Curves(const Dataset& data, const Fit
   return out;
 }
 
+// Standard errors: the larger of the Gauss-Newton one (the covariance of the training fit, when
+// it covers every parameter) and the grouped jackknife over the cross-validation folds,
+// (K - 1) / K sum_k (v_k - mean v)^2 of the physical value refitted without fold k, which also
+// sees what a misspecified model's curvature does not (a fit that leans on a few frequencies).
 std::vector<FittedParameter> PhysicalParameters(const FittedModel& m, size_t term) {
   const Model model(nullptr, m.terms);
   const int begin = model.offset(term);
   std::vector<FittedParameter> out;
   std::vector<double> slope;
   m.terms[term]->Describe(m.fit.theta.data() + begin, &out, &slope);
+  const bool full_covariance =
+      m.fit.covariance.rows() == static_cast<Eigen::Index>(m.fit.theta.size());
+  std::vector<std::vector<FittedParameter>> folds;
+  for (const auto& theta : m.fold_theta) {
+    if (theta.size() != m.fit.theta.size()) continue;
+    std::vector<double> unused;
+    folds.emplace_back();
+    m.terms[term]->Describe(theta.data() + begin, &folds.back(), &unused);
+  }
   for (size_t q = 0; q < out.size(); ++q) {
     const int i = begin + static_cast<int>(q);
-    const double variance =
-        m.fit.covariance.rows() > i ? m.fit.covariance(i, i) : std::numeric_limits<double>::quiet_NaN();
-    // NaN (reported as null) where the fit does not determine the parameter.
-    out[q].std_error = variance >= 0.0 ? std::abs(slope[q]) * std::sqrt(variance)
-                                       : std::numeric_limits<double>::quiet_NaN();
+    double se = std::numeric_limits<double>::quiet_NaN();  // reported as null: not determined
+    if (full_covariance && m.fit.covariance(i, i) >= 0.0) {
+      se = std::abs(slope[q]) * std::sqrt(m.fit.covariance(i, i));
+    }
+    if (folds.size() >= 2) {
+      double mean = 0.0;
+      for (const auto& f : folds) mean += f[q].value;
+      mean /= static_cast<double>(folds.size());
+      double sum = 0.0;
+      for (const auto& f : folds) sum += (f[q].value - mean) * (f[q].value - mean);
+      const double k = static_cast<double>(folds.size());
+      const double jackknife = std::sqrt((k - 1.0) / k * sum);
+      if (std::isfinite(jackknife) && !(se >= jackknife)) se = jackknife;
+    }
+    out[q].std_error = se;
   }
   return out;
 }
@@ -258,20 +281,27 @@ void Summarise(DiagnosisResult* result) {
 
 }  // namespace
 
+// P(the verdict is right): a logistic regression per status on the evidence, fitted by
+// tests/diagnosis/physical_suite/calibrate_confidence.py on the physical suite's tuning seed
+// (seed 1, 312 cases; "right" as its scorer counts it: a partial or unexplained verdict is
+// right when the truth lies outside the library). The README reports how it carries over to
+// the frozen seed.
 double Confidence(VerdictStatus status, int effects, const VerdictEvidence& f) {
   auto logistic = [](double x) { return 1.0 / (1.0 + std::exp(-x)); };
-  (void)effects;
   switch (status) {
     case VerdictStatus::kNone:
-      return logistic(3.0 - 0.5 * f.gap_peak_sigma);
-    case VerdictStatus::kUnexplained:
-    case VerdictStatus::kPartial:
-      return logistic(1.0 + 0.2 * f.residual_peak_sigma);
-    case VerdictStatus::kAmbiguous:
-      return 0.5;
+      return logistic(4.3645 - 0.3698 * std::log1p(f.gap_peak_sigma));
     case VerdictStatus::kExplained:
-      return logistic(1.0 + std::log(std::max(f.accept_ratio, 1e-3)) -
-                      2.0 * std::max(0.0, f.refused_ratio - 0.5));
+      return logistic(1.3766 + 2.5133 * std::log(std::max(f.accept_ratio, 1e-3)) -
+                      2.0704 * std::log1p(f.refused_ratio) - 3.4058 * effects +
+                      0.0975 * std::log1p(f.residual_peak_sigma));
+    case VerdictStatus::kPartial:
+    case VerdictStatus::kUnexplained:
+      return logistic(-2.8487 - 0.0578 * std::log1p(f.residual_peak_sigma) +
+                      0.3215 * std::log1p(f.gap_peak_sigma) -
+                      1.5214 * (status == VerdictStatus::kUnexplained ? 1.0 : 0.0));
+    case VerdictStatus::kAmbiguous:
+      return logistic(-2.6470);
   }
   return 0.5;
 }
