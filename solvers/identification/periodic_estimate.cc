@@ -1,0 +1,181 @@
+// The periodic estimate: the DFT of every whole period at the exact lines, averaged; noise
+// from the period-to-period variation (Pintelon & Schoukens 2012, sec. 2.4 and 13.2).
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "identification/estimation_internal.h"
+
+namespace rdesign::identification::internal {
+namespace {
+
+using cd = std::complex<double>;
+
+// Lines 1 .. (P - 1) / 2 of every period of every column: result[c] is lines x periods.
+std::vector<Eigen::MatrixXcd> PeriodSpectra(const Eigen::MatrixXd& x, int period, Dft& dft) {
+  const Eigen::Index periods = x.rows() / period;
+  const int lines = (period - 1) / 2;
+  std::vector<Eigen::MatrixXcd> out(x.cols(), Eigen::MatrixXcd(lines, periods));
+  for (Eigen::Index c = 0; c < x.cols(); ++c) {
+    for (Eigen::Index m = 0; m < periods; ++m) {
+      const Eigen::VectorXcd spectrum = dft.ForwardReal(x.col(c).segment(m * period, period), period);
+      out[c].col(m) = spectrum.segment(1, lines);
+    }
+  }
+  return out;
+}
+
+// Distortion per band of equal log width between the lowest and highest excited line in
+// range. y[o] holds lines 1 .. (P - 1) / 2 by periods; `lines` are the lines in range.
+std::vector<DistortionBand> DistortionReport(const std::vector<Eigen::MatrixXcd>& y,
+                                             const std::vector<int>& lines,
+                                             const std::vector<bool>& excited,
+                                             const std::vector<double>& omega, int period,
+                                             int bands) {
+  int first = -1, last = -1;
+  for (size_t i = 0; i < lines.size(); ++i) {
+    if (!excited[i]) continue;
+    if (first < 0) first = static_cast<int>(i);
+    last = static_cast<int>(i);
+  }
+  if (first < 0) return {};
+  const double k_lo = lines[first];
+  const double k_hi = lines[last];
+  const int outputs = static_cast<int>(y.size());
+  const double periods = static_cast<double>(y[0].cols());
+  struct Sums {
+    Eigen::VectorXd excited, odd, even, noise;
+    int lines = 0;
+  };
+  std::vector<DistortionBand> report(bands);
+  std::vector<Sums> sums(bands, {Eigen::VectorXd::Zero(outputs), Eigen::VectorXd::Zero(outputs),
+                                 Eigen::VectorXd::Zero(outputs), Eigen::VectorXd::Zero(outputs)});
+  for (int i = first; i <= last; ++i) {
+    const int k = lines[i];
+    const int b = k_hi > k_lo ? std::min(bands - 1, static_cast<int>(bands * std::log(k / k_lo) /
+                                                                      std::log(k_hi / k_lo)))
+                              : 0;
+    DistortionBand& band = report[b];
+    Sums& s = sums[b];
+    if (s.lines++ == 0) band.min_rad_s = omega[i];
+    band.max_rad_s = omega[i];
+    int& count = excited[i] ? band.excited_lines : k % 2 == 1 ? band.odd_detection_lines : band.even_lines;
+    ++count;
+    Eigen::VectorXd& power = excited[i] ? s.excited : k % 2 == 1 ? s.odd : s.even;
+    for (int o = 0; o < outputs; ++o) {
+      const auto row = y[o].row(k - 1);
+      const cd mean = row.mean();
+      power[o] += std::norm(mean);
+      s.noise[o] += (row.array() - mean).abs2().sum() / (periods * (periods - 1.0));
+    }
+  }
+  const double scale = 2.0 / period;
+  auto level = [scale](const Eigen::VectorXd& power, int n) -> Eigen::VectorXd {
+    if (n == 0) return Eigen::VectorXd::Constant(power.size(), std::numeric_limits<double>::quiet_NaN());
+    return scale * (power / n).cwiseSqrt();
+  };
+  std::vector<DistortionBand> out;
+  for (int b = 0; b < bands; ++b) {
+    if (sums[b].lines == 0) continue;
+    DistortionBand& band = report[b];
+    band.excited_level = level(sums[b].excited, band.excited_lines);
+    band.odd_level = level(sums[b].odd, band.odd_detection_lines);
+    band.even_level = level(sums[b].even, band.even_lines);
+    band.noise_level = level(sums[b].noise, sums[b].lines);
+    out.push_back(std::move(band));
+  }
+  return out;
+}
+
+}  // namespace
+
+StatusOr<NativeEstimate> EstimatePeriodic(const TimeSeriesExperiment& e, const std::string& path,
+                                          double sample_time_s, int period, double mismatch,
+                                          const EstimationOptions& options, Dft& dft) {
+  if (e.u.cols() != 1) {
+    return InvalidArgument(path + ".u",
+                           "the periodic estimate takes one input (got " + std::to_string(e.u.cols()) +
+                               "): several inputs excited at once need uncorrelated random signals "
+                               "and the welch method");
+  }
+  const int n = static_cast<int>(e.u.rows());
+  const int whole = n / period;
+  const int periods = whole - options.periodic.discard_periods;
+  if (period < 3 || periods < 2) {
+    return InvalidArgument(
+        path + ".u", std::to_string(n) + " samples hold " + std::to_string(whole) +
+                         " whole period(s) of " + std::to_string(period) + " samples" +
+                         (options.periodic.discard_periods > 0
+                              ? " (" + std::to_string(options.periodic.discard_periods) + " discarded)"
+                              : std::string()) +
+                         ": at least two are needed (the noise is measured from period to period)");
+  }
+  NativeEstimate out;
+  ExperimentEstimate& r = out.report;
+  r.id = e.id;
+  r.method = EstimationMethod::kPeriodic;
+  r.period_samples = period;
+  r.periods = periods;
+  r.period_mismatch = mismatch;
+  r.samples_used = periods * period;
+  r.samples_skipped = n - r.samples_used;
+  Eigen::MatrixXd u = e.u.bottomRows(r.samples_used);
+  Eigen::MatrixXd y = e.y.bottomRows(r.samples_used);
+  if (options.detrend == Detrend::kLinear) RemovePeriodicRamp(u, period);
+  if (options.detrend == Detrend::kLinear || options.detrend == Detrend::kDrift) {
+    RemovePeriodicRamp(y, period);
+  }
+  const Eigen::MatrixXcd uk = PeriodSpectra(u, period, dft)[0];
+  const std::vector<Eigen::MatrixXcd> yk = PeriodSpectra(y, period, dft);
+  const Eigen::VectorXcd u_mean = uk.rowwise().mean();
+  const double strongest = u_mean.cwiseAbs2().maxCoeff();
+  if (!(strongest > 0.0)) return InvalidArgument(path + ".u", "the input carries no excitation");
+
+  const double omega0 = 2.0 * M_PI / (period * sample_time_s);
+  std::vector<int> lines;
+  for (int k = 1; k <= (period - 1) / 2; ++k) {
+    const double w = k * omega0;
+    if (w < options.min_frequency_rad_s || w > options.max_frequency_rad_s) continue;
+    lines.push_back(k);
+    r.frequencies_rad_s.push_back(w);
+  }
+  const int outputs = static_cast<int>(yk.size());
+  bool all_odd = true;
+  int excited_count = 0;
+  for (int k = 1; k <= (period - 1) / 2; ++k) {
+    if (std::norm(u_mean[k - 1]) >= options.excitation_floor * strongest) {
+      ++excited_count;
+      if (k % 2 == 0) all_odd = false;
+    }
+  }
+  for (size_t i = 0; i < lines.size(); ++i) {
+    const int row = lines[i] - 1;
+    const cd um = u_mean[row];
+    const bool excited = std::norm(um) >= options.excitation_floor * strongest;
+    Eigen::MatrixXcd g = Eigen::MatrixXcd::Zero(outputs, 1);
+    Eigen::MatrixXd sd = Eigen::MatrixXd::Zero(outputs, 1);
+    double snr = excited ? std::numeric_limits<double>::infinity() : 0.0;
+    if (excited) {
+      for (int o = 0; o < outputs; ++o) {
+        g(o, 0) = yk[o].row(row).mean() / um;
+        const double variance = (yk[o].row(row) - g(o, 0) * uk.row(row)).cwiseAbs2().sum() /
+                                (periods * (periods - 1.0) * std::norm(um));
+        sd(o, 0) = std::sqrt(0.5 * variance);
+        if (variance > 0.0) snr = std::min(snr, std::norm(g(o, 0)) / variance);
+      }
+    }
+    r.excited.push_back(excited);
+    r.snr.push_back(snr);
+    r.usable.push_back(excited && snr >= options.min_snr);
+    out.response.push_back(g);
+    out.standard_deviation.push_back(sd);
+  }
+  r.odd_multisine = all_odd && excited_count >= 2;
+  if (r.odd_multisine) {
+    r.distortion = DistortionReport(yk, lines, r.excited, r.frequencies_rad_s, period,
+                                    options.distortion_bands);
+  }
+  return out;
+}
+
+}  // namespace rdesign::identification::internal
