@@ -37,6 +37,12 @@ StatusOr<std::vector<internal::PeriodSearch>> FindPeriods(const TimeSeries& seri
   for (size_t i = 0; i < series.experiments.size(); ++i) {
     const Eigen::MatrixXd& u = series.experiments[i].u;
     internal::PeriodSearch search;
+    if (p.period_samples > 0 && 2 * static_cast<Eigen::Index>(p.period_samples) > u.rows()) {
+      return InvalidArgument(ExperimentPath(series, i) + ".u",
+                             std::to_string(u.rows()) + " samples hold fewer than two periods of " +
+                                 std::to_string(p.period_samples) +
+                                 " (the noise is measured from period to period)");
+    }
     if (p.period_samples > 0) {
       search.mismatch = internal::PeriodMismatch(u, p.period_samples);
       if (search.mismatch <= p.period_tolerance) search.period = p.period_samples;
@@ -47,10 +53,6 @@ StatusOr<std::vector<internal::PeriodSearch>> FindPeriods(const TimeSeries& seri
     const bool required = options.method == EstimationMethod::kPeriodic || p.period_samples > 0;
     if (required && search.period == 0) {
       const std::string path = ExperimentPath(series, i) + ".u";
-      if (p.period_samples > 0 && 2 * p.period_samples > u.rows()) {
-        return InvalidArgument(path, std::to_string(u.rows()) + " samples hold fewer than two periods of " +
-                                         std::to_string(p.period_samples));
-      }
       std::ostringstream m;
       m << "the input is not periodic" << (p.period_samples > 0 ? " with " + std::to_string(p.period_samples) + " samples" : "")
         << " (mismatch " << search.mismatch << " > period_tolerance " << p.period_tolerance

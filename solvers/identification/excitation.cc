@@ -15,6 +15,9 @@ using cd = std::complex<double>;
 // mt19937_64's sequence, not uniform_real_distribution's).
 double Uniform(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
 
+// The clip level of crest factor reduction, relative to the best crest factor met so far.
+constexpr double kClipFraction = 0.9;
+
 struct Timing {
   int samples_per_period = 0;
   int periods = 0;
@@ -47,7 +50,46 @@ std::vector<int> BandLines(const ExcitationOptions& o, int period) {
   return lines;
 }
 
-// One period of the random-phase odd multisine with unit line amplitude, and its lines.
+// u[n] = sum_k cos(2 pi k n / P + phi_k): the inverse DFT of (P / 2) e^{i phi} at k and P - k.
+Eigen::VectorXd Synthesize(const std::vector<int>& lines, const std::vector<double>& phases,
+                           int period, internal::Dft& dft) {
+  Eigen::VectorXcd spectrum = Eigen::VectorXcd::Zero(period);
+  for (size_t i = 0; i < lines.size(); ++i) {
+    const cd line = std::polar(0.5 * period, phases[i]);
+    spectrum[lines[i]] = line;
+    spectrum[period - lines[i]] = std::conj(line);
+  }
+  return dft.Inverse(spectrum).real();
+}
+
+double CrestFactor(const Eigen::VectorXd& x) {
+  return x.cwiseAbs().maxCoeff() / std::sqrt(x.squaredNorm() / static_cast<double>(x.size()));
+}
+
+// Clipping at a level that falls with the best crest factor met, then back to the equal line
+// amplitudes with the clipped signal's phases: the classic time/frequency alternation.
+Eigen::VectorXd ReduceCrestFactor(const std::vector<int>& lines, std::vector<double> phases,
+                                  int period, int iterations, internal::Dft& dft) {
+  Eigen::VectorXd best = Synthesize(lines, phases, period, dft);
+  double best_crest = CrestFactor(best);
+  Eigen::VectorXd x = best;
+  for (int it = 0; it < iterations; ++it) {
+    const double rms = std::sqrt(x.squaredNorm() / period);
+    const double level = kClipFraction * best_crest * rms;
+    const Eigen::VectorXd clipped = x.cwiseMax(-level).cwiseMin(level);
+    const Eigen::VectorXcd spectrum = dft.ForwardReal(clipped, period);
+    for (size_t i = 0; i < lines.size(); ++i) phases[i] = std::arg(spectrum[lines[i]]);
+    x = Synthesize(lines, phases, period, dft);
+    const double crest = CrestFactor(x);
+    if (crest < best_crest) {
+      best_crest = crest;
+      best = x;
+    }
+  }
+  return best;
+}
+
+// One period of the odd multisine with unit line amplitude, and its lines.
 Eigen::VectorXd OddMultisinePeriod(const ExcitationOptions& o, int period, Excitation* out) {
   std::mt19937_64 rng(o.seed);
   std::vector<int> odd;
@@ -64,15 +106,11 @@ Eigen::VectorXd OddMultisinePeriod(const ExcitationOptions& o, int period, Excit
       (i == left_out ? out->detection_lines : out->excited_lines).push_back(odd[i]);
     }
   }
-  // u[n] = sum_k cos(2 pi k n / P + phi_k): the inverse DFT of (P / 2) e^{i phi} at k and P - k.
-  Eigen::VectorXcd spectrum = Eigen::VectorXcd::Zero(period);
-  for (int k : out->excited_lines) {
-    const cd line = std::polar(0.5 * period, 2.0 * M_PI * Uniform(rng));
-    spectrum[k] = line;
-    spectrum[period - k] = std::conj(line);
-  }
+  std::vector<double> phases;
+  for (size_t i = 0; i < out->excited_lines.size(); ++i) phases.push_back(2.0 * M_PI * Uniform(rng));
   internal::Dft dft;
-  return dft.Inverse(spectrum).real();
+  return ReduceCrestFactor(out->excited_lines, std::move(phases), period,
+                           o.crest_factor_iterations, dft);
 }
 
 Eigen::VectorXd ChirpPeriod(const ExcitationOptions& o, int period, Excitation* out) {
@@ -111,6 +149,9 @@ Status ExcitationOptions::Validate() const {
   }
   if (!(amplitude > 0.0) || !std::isfinite(amplitude)) {
     return InvalidArgument("amplitude", "must be a finite number > 0");
+  }
+  if (crest_factor_iterations < 0) {
+    return InvalidArgument("crest_factor_iterations", "must be >= 0");
   }
   if (detection_group == 1 || detection_group < 0) {
     return InvalidArgument("detection_group", "must be 0 (no detection lines) or >= 2");

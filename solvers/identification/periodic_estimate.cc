@@ -108,7 +108,7 @@ StatusOr<NativeEstimate> EstimatePeriodic(const TimeSeriesExperiment& e, const s
                          (options.periodic.discard_periods > 0
                               ? " (" + std::to_string(options.periodic.discard_periods) + " discarded)"
                               : std::string()) +
-                         ": at least two are needed (the noise is measured from period to period)");
+                         ": fewer than two periods remain (the noise is measured from period to period)");
   }
   NativeEstimate out;
   ExperimentEstimate& r = out.report;

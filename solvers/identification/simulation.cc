@@ -67,7 +67,7 @@ double Nrmse(const Eigen::VectorXd& measured, const Eigen::VectorXd& simulated) 
   return 100.0 * (1.0 - (measured - simulated).norm() / spread);
 }
 
-Eigen::VectorXd Nrmse(const Eigen::MatrixXd& measured, const Eigen::MatrixXd& simulated) {
+Eigen::VectorXd NrmsePerColumn(const Eigen::MatrixXd& measured, const Eigen::MatrixXd& simulated) {
   Eigen::VectorXd out = Eigen::VectorXd::Constant(measured.cols(), std::numeric_limits<double>::quiet_NaN());
   if (measured.rows() != simulated.rows() || measured.cols() != simulated.cols()) return out;
   for (Eigen::Index c = 0; c < measured.cols(); ++c) out[c] = Nrmse(Eigen::VectorXd(measured.col(c)), Eigen::VectorXd(simulated.col(c)));

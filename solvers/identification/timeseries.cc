@@ -1,7 +1,9 @@
 #include "rdesign/identification/timeseries.h"
 
+#include <algorithm>
 #include <cmath>
 #include <set>
+#include <sstream>
 
 namespace rdesign::identification {
 namespace {
@@ -76,6 +78,39 @@ Status ValidateTimeSeries(const TimeSeries& series) {
     }
   }
   return Status::Ok();
+}
+
+StatusOr<double> UniformSampleTime(const std::vector<double>& t,
+                                   const std::function<std::string(size_t)>& where,
+                                   double jitter) {
+  if (t.size() < 2) return InvalidArgument(where(0), "a time column needs at least 2 samples");
+  for (size_t i = 0; i < t.size(); ++i) {
+    if (!std::isfinite(t[i])) return InvalidArgument(where(i), "the time must be a finite number");
+    if (i > 0 && !(t[i] > t[i - 1])) {
+      std::ostringstream m;
+      m.precision(12);
+      m << "the time does not increase (" << t[i] << " after " << t[i - 1] << ")";
+      return InvalidArgument(where(i), m.str());
+    }
+  }
+  // Steps are checked one by one against the median step, so that the error names the gap
+  // itself and not a sample where accumulated deviation first shows.
+  std::vector<double> steps(t.size() - 1);
+  for (size_t i = 1; i < t.size(); ++i) steps[i - 1] = t[i] - t[i - 1];
+  std::vector<double> sorted = steps;
+  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+  const double median = sorted[sorted.size() / 2];
+  for (size_t i = 1; i < t.size(); ++i) {
+    if (std::abs(steps[i - 1] - median) > jitter * median) {
+      std::ostringstream m;
+      m.precision(12);
+      m << "the sampling is not uniform: a step of " << steps[i - 1] << " s ("
+        << steps[i - 1] / median << " sample times of " << median << " s) from the previous sample";
+      return InvalidArgument(where(i), m.str());
+    }
+  }
+  const double step = (t.back() - t.front()) / static_cast<double>(t.size() - 1);
+  return step;
 }
 
 }  // namespace rdesign::identification

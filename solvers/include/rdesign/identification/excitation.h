@@ -40,6 +40,12 @@ struct ExcitationOptions {
   // (no odd detection lines); 0 or >= 2; default 3 (Pintelon & Schoukens' random-odd multisine).
   int detection_group = 3;
   ChirpSweep sweep = ChirpSweep::kLogarithmic;
+  // Multisine: iterations of crest factor reduction by clipping (Van der Ouderaa, Schoukens
+  // and Renneboog 1988): clip the period, keep the phases of its excited lines, restore their
+  // equal amplitudes; the lowest crest factor met is kept. The lines and amplitudes stay
+  // exact, the phases are no longer independent and uniform. >= 0; default 0 (random phases,
+  // the signal the nonlinear-distortion theory assumes).
+  int crest_factor_iterations = 0;
 
   // Field names as in the JSON form ("band_rad_s", "samples_per_period", ...).
   Status Validate() const;

@@ -35,7 +35,7 @@ StatusOr<Eigen::MatrixXd> SimulateLinear(
 // Fit in percent, 100 (1 - ||y - y_hat|| / ||y - mean(y)||): 100 is a perfect fit, 0 no better
 // than the mean, negative worse. NaN when the sizes differ or y is constant.
 double Nrmse(const Eigen::VectorXd& measured, const Eigen::VectorXd& simulated);
-// Per column.
-Eigen::VectorXd Nrmse(const Eigen::MatrixXd& measured, const Eigen::MatrixXd& simulated);
+// Per column (the fit of each output).
+Eigen::VectorXd NrmsePerColumn(const Eigen::MatrixXd& measured, const Eigen::MatrixXd& simulated);
 
 }  // namespace rdesign::identification

@@ -2,6 +2,7 @@
 // outputs, one or more experiments on the same channels.
 #pragma once
 
+#include <functional>
 #include <map>
 #include <optional>
 #include <string>
@@ -44,5 +45,14 @@ std::string ExperimentPath(const TimeSeries& series, size_t index);
 // names, at least one experiment, each with u and y of the channels' widths, the same number
 // of rows (at least 2) and finite values. Errors name the experiment's path.
 Status ValidateTimeSeries(const TimeSeries& series);
+
+// The sample time of a logged time column: (t.back() - t.front()) / (N - 1), when every step
+// t[i] - t[i - 1] is within `jitter` times the median step of it (default 0.01: a clock's
+// jitter and the rounding of a printed time pass, a dropped sample does not). Errors name the first offending
+// sample through `where(i)` ("line 14", "t[13]"): a time that does not increase, a gap, a
+// non-finite time, fewer than 2 samples.
+StatusOr<double> UniformSampleTime(const std::vector<double>& t,
+                                   const std::function<std::string(size_t)>& where,
+                                   double jitter = 0.01);
 
 }  // namespace rdesign::identification
