@@ -1,0 +1,8 @@
+# The identification numerics: estimates against systems simulated here (difference equations
+# and Runge-Kutta integration written in the tests, not the module's own simulation).
+rdesign_add_test(identification_estimation_test estimation_test.cc
+  LIBS rdesign::identification LABELS identification)
+rdesign_add_test(identification_signals_test signals_test.cc
+  LIBS rdesign::identification LABELS identification)
+# The signals test checks the internal transform against a direct DFT.
+target_include_directories(identification_signals_test PRIVATE ${PROJECT_SOURCE_DIR}/solvers)
