@@ -183,7 +183,8 @@ Status EstimationOptions::Validate() const {
 }
 
 StatusOr<EstimatedResponse> EstimateFrequencyResponse(const TimeSeries& series,
-                                                      const EstimationOptions& options) {
+                                                      const EstimationOptions& options,
+                                                      const RunControl& control) {
   RDESIGN_RETURN_IF_ERROR(options.Validate());
   RDESIGN_RETURN_IF_ERROR(ValidateTimeSeries(series));
   internal::Dft dft;
@@ -194,7 +195,7 @@ StatusOr<EstimatedResponse> EstimateFrequencyResponse(const TimeSeries& series,
     periodic = std::all_of(periods.begin(), periods.end(),
                            [](const internal::PeriodSearch& p) { return p.period > 0; });
   } else if (periodic) {
-    return InvalidArgument("inputs", "the periodic estimate takes one input (got " +
+    return InvalidArgument(SeriesPath(series, "inputs"), "the periodic estimate takes one input (got " +
                                          std::to_string(series.num_inputs()) +
                                          "): several inputs need uncorrelated random signals and "
                                          "the welch method");
@@ -203,6 +204,8 @@ StatusOr<EstimatedResponse> EstimateFrequencyResponse(const TimeSeries& series,
                                                         : AutoSegmentLength(series);
   std::vector<NativeEstimate> estimates;
   for (size_t i = 0; i < series.experiments.size(); ++i) {
+    RDESIGN_RETURN_IF_ERROR(control.Check("the frequency-response estimate"));
+    control.Report(static_cast<double>(i) / series.experiments.size(), "frequency-response estimate");
     const TimeSeriesExperiment& e = series.experiments[i];
     const std::string path = ExperimentPath(series, i);
     StatusOr<NativeEstimate> estimate =
@@ -220,7 +223,7 @@ StatusOr<EstimatedResponse> EstimateFrequencyResponse(const TimeSeries& series,
   }
   const std::vector<std::vector<size_t>> picks = CommonUsable(estimates);
   if (picks[0].empty()) {
-    return InvalidArgument("experiments",
+    return InvalidArgument(SeriesPath(series, "experiments"),
                            "the experiments share no usable frequency: log them with the same "
                            "excitation grid (period or segment length), or estimate them apart");
   }

@@ -35,21 +35,27 @@ Status CheckFinite(const Eigen::MatrixXd& values, const std::string& path) {
 
 }  // namespace
 
+std::string SeriesPath(const TimeSeries& series, const std::string& field) {
+  return series.source.empty() ? field : series.source + "." + field;
+}
+
 std::string ExperimentPath(const TimeSeries& series, size_t index) {
   if (index < series.experiments.size() && !series.experiments[index].source.empty()) {
     return series.experiments[index].source;
   }
-  return "experiments[" + std::to_string(index) + "]";
+  return SeriesPath(series, "experiments[" + std::to_string(index) + "]");
 }
 
 Status ValidateTimeSeries(const TimeSeries& series) {
   if (!(series.sample_time_s > 0.0) || !std::isfinite(series.sample_time_s)) {
-    return InvalidArgument("sample_time_s", "must be a finite number > 0");
+    return InvalidArgument(SeriesPath(series, "sample_time_s"), "must be a finite number > 0");
   }
   std::set<std::string> seen;
-  RDESIGN_RETURN_IF_ERROR(CheckNames(series.inputs, "inputs", &seen));
-  RDESIGN_RETURN_IF_ERROR(CheckNames(series.outputs, "outputs", &seen));
-  if (series.experiments.empty()) return InvalidArgument("experiments", "needs at least one");
+  RDESIGN_RETURN_IF_ERROR(CheckNames(series.inputs, SeriesPath(series, "inputs"), &seen));
+  RDESIGN_RETURN_IF_ERROR(CheckNames(series.outputs, SeriesPath(series, "outputs"), &seen));
+  if (series.experiments.empty()) {
+    return InvalidArgument(SeriesPath(series, "experiments"), "needs at least one");
+  }
   for (size_t i = 0; i < series.experiments.size(); ++i) {
     const TimeSeriesExperiment& e = series.experiments[i];
     const std::string path = ExperimentPath(series, i);

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <functional>
 #include <iostream>
@@ -85,7 +86,7 @@ TEST(PeriodicEstimate, NoiseFreeMultisineInSteadyStateGivesTheExactResponseAtIts
   const TimeSeries log = Siso(T, u, plant.Filter(u));
   EstimationOptions options;
   options.periodic.discard_periods = 2;  // the transient (poles at radius 0.85) is gone after
-  auto estimate = EstimateFrequencyResponse(log, options);
+  auto estimate = EstimateFrequencyResponse(log, options, RunControl{});
   ASSERT_TRUE(estimate.ok()) << estimate.status().ToString();
   const ExperimentEstimate& r = estimate->experiments[0];
   EXPECT_EQ(r.method, EstimationMethod::kPeriodic);
@@ -109,7 +110,7 @@ TEST(PeriodicEstimate, APrimePeriodLengthIsEstimatedExactlyToo) {
   const Eigen::VectorXd u = ms.Sample(T, 5 * P);
   EstimationOptions options;
   options.periodic.discard_periods = 2;
-  auto estimate = EstimateFrequencyResponse(Siso(T, u, plant.Filter(u)), options);
+  auto estimate = EstimateFrequencyResponse(Siso(T, u, plant.Filter(u)), options, RunControl{});
   ASSERT_TRUE(estimate.ok()) << estimate.status().ToString();
   EXPECT_EQ(estimate->experiments[0].period_samples, P);
   EXPECT_FALSE(estimate->experiments[0].odd_multisine);
@@ -132,7 +133,7 @@ TEST(PeriodicEstimate, ContinuousPlantIntegratedInTimeGivesItsAnalyticResponse) 
   const Eigen::VectorXd y = plant.Simulate(ms, T, 6 * P, 10);
   EstimationOptions options;
   options.periodic.discard_periods = 3;  // e^{-zeta wn 15 s} = 1e-13
-  auto estimate = EstimateFrequencyResponse(Siso(T, ms.Sample(T, 6 * P), y), options);
+  auto estimate = EstimateFrequencyResponse(Siso(T, ms.Sample(T, 6 * P), y), options, RunControl{});
   ASSERT_TRUE(estimate.ok()) << estimate.status().ToString();
   EXPECT_EQ(estimate->data.num_frequencies(), 40);
   EXPECT_LT(LargestRelativeError(estimate->data, [&](double w) { return plant.Response(w); }), 1e-6);
@@ -147,7 +148,7 @@ TEST(PeriodicEstimate, NoisyOutputGivesErrorsOfTheStatedStandardDeviation) {
   const Eigen::VectorXd y = plant.Filter(u) + WhiteNoise(u.size(), 0.3, 99);
   EstimationOptions options;
   options.periodic.discard_periods = 2;
-  auto estimate = EstimateFrequencyResponse(Siso(T, u, y), options);
+  auto estimate = EstimateFrequencyResponse(Siso(T, u, y), options, RunControl{});
   ASSERT_TRUE(estimate.ok()) << estimate.status().ToString();
   ASSERT_EQ(estimate->data.num_frequencies(), 100);
   const Calibration c =
@@ -176,14 +177,14 @@ TEST(PeriodicEstimate, DriftOfAnIntegratingPlantIsRemovedByDetrending) {
   EstimationOptions options;
   options.periodic.discard_periods = 2;
   options.detrend = Detrend::kDrift;
-  auto detrended = EstimateFrequencyResponse(Siso(T, u, y), options);
+  auto detrended = EstimateFrequencyResponse(Siso(T, u, y), options, RunControl{});
   ASSERT_TRUE(detrended.ok()) << detrended.status().ToString();
   EXPECT_EQ(detrended->data.num_frequencies(), 21);
   EXPECT_LT(LargestRelativeError(detrended->data, truth), 1e-6);
   // Without it, the ramp leaks into every line (tens of percent at the lowest).
   options.detrend = Detrend::kNone;
   options.min_snr = 0.0;  // the ramp differs from period to period: keep every line to compare
-  auto raw = EstimateFrequencyResponse(Siso(T, u, y), options);
+  auto raw = EstimateFrequencyResponse(Siso(T, u, y), options, RunControl{});
   ASSERT_TRUE(raw.ok()) << raw.status().ToString();
   EXPECT_GT(LargestRelativeError(raw->data, truth), 0.05);
 }
@@ -202,7 +203,7 @@ TEST(PeriodicEstimate, LinesWithoutExcitationAreLeftOut) {
   const Eigen::VectorXd y = plant.Filter(u) + WhiteNoise(u.size(), 0.1, 8);
   EstimationOptions options;
   options.periodic.discard_periods = 2;
-  auto estimate = EstimateFrequencyResponse(Siso(T, u, y), options);
+  auto estimate = EstimateFrequencyResponse(Siso(T, u, y), options, RunControl{});
   ASSERT_TRUE(estimate.ok()) << estimate.status().ToString();
   const ExperimentEstimate& r = estimate->experiments[0];
   const double omega0 = 2.0 * M_PI / (P * T);
@@ -244,7 +245,7 @@ TEST(PeriodicEstimate, ExperimentsAtTwoAmplitudesStaySeparateGroups) {
   EstimationOptions options;
   options.periodic.discard_periods = 2;
   options.min_snr = 0.0;  // noise-free: keep every excited line
-  auto estimate = EstimateFrequencyResponse(log, options);
+  auto estimate = EstimateFrequencyResponse(log, options, RunControl{});
   ASSERT_TRUE(estimate.ok()) << estimate.status().ToString();
   ASSERT_EQ(estimate->data.experiments.size(), 2u);
   EXPECT_EQ(estimate->data.experiments[0].amplitude, 0.05);
@@ -277,7 +278,7 @@ EstimatedResponse DistortionRun(double quadratic, double cubic) {
                             cubic * x.array().cube().matrix() + WhiteNoise(x.size(), 0.01, 17);
   EstimationOptions options;
   options.periodic.discard_periods = 2;
-  auto estimate = EstimateFrequencyResponse(Siso(0.01, signal->u, y), options);
+  auto estimate = EstimateFrequencyResponse(Siso(0.01, signal->u, y), options, RunControl{});
   EXPECT_TRUE(estimate.ok()) << estimate.status().ToString();
   EXPECT_EQ(estimate->experiments[0].period_samples, 1024);
   EXPECT_TRUE(estimate->experiments[0].odd_multisine);
@@ -306,6 +307,47 @@ TEST(PeriodicEstimate, OddMultisineSeparatesOddAndEvenDistortionFromNoise) {
   }
 }
 
+TEST(PeriodicEstimate, ARepeatedChirpLoggedWithInputNoiseIsRecognisedAsPeriodic) {
+  ExcitationOptions excitation;
+  excitation.signal = ExcitationSignal::kChirp;
+  excitation.sample_time_s = 0.002;
+  excitation.samples_per_period = 2000;
+  excitation.periods = 4;
+  excitation.min_frequency_rad_s = 2.0;
+  excitation.max_frequency_rad_s = 300.0;
+  auto signal = GenerateExcitation(excitation);
+  ASSERT_TRUE(signal.ok()) << signal.status().ToString();
+  const DifferenceEquation plant = testing::Resonance(0.9, 0.3);
+  // The logged input carries sensor noise 30 dB below the chirp.
+  const Eigen::VectorXd measured_u = signal->u + WhiteNoise(signal->u.size(), 0.022, 3);
+  const Eigen::VectorXd y = plant.Filter(signal->u) + WhiteNoise(signal->u.size(), 0.01, 4);
+  EstimationOptions options;
+  options.periodic.discard_periods = 1;
+  auto estimate = EstimateFrequencyResponse(Siso(0.002, measured_u, y), options, RunControl{});
+  ASSERT_TRUE(estimate.ok()) << estimate.status().ToString();
+  const ExperimentEstimate& r = estimate->experiments[0];
+  EXPECT_EQ(r.method, EstimationMethod::kPeriodic);
+  EXPECT_EQ(r.period_samples, 2000);
+  EXPECT_LT(r.period_mismatch, 0.01);
+  EXPECT_FALSE(r.odd_multisine);
+  // The band the chirp swept and the skirt of its spectrum (the sweep's ends), not the rest of
+  // the band up to Nyquist (1571 rad/s), where only noise is.
+  EXPECT_LT(r.usable_min_rad_s, 3.0);
+  EXPECT_GT(r.usable_max_rad_s, 250.0);
+  EXPECT_LT(r.usable_max_rad_s, 600.0);
+}
+
+TEST(PeriodicEstimate, ACancelledRunStopsWithCancelled) {
+  const Multisine ms = Multisine::Random(OddLines(1, 21), 1.0, 1);
+  const Eigen::VectorXd u = ms.Sample(0.01, 400);
+  std::atomic<bool> cancel{true};
+  RunControl control;
+  control.cancel_flag = &cancel;
+  auto estimate = EstimateFrequencyResponse(Siso(0.01, u, u), EstimationOptions{}, control);
+  ASSERT_FALSE(estimate.ok());
+  EXPECT_EQ(estimate.status().code(), StatusCode::kCancelled);
+}
+
 // ---------------------------------------------------------------- Welch (H1)
 
 TEST(WelchEstimate, WhiteNoiseInputGivesErrorsOfTheStatedStandardDeviation) {
@@ -320,7 +362,7 @@ TEST(WelchEstimate, WhiteNoiseInputGivesErrorsOfTheStatedStandardDeviation) {
     EstimationOptions options;
     options.welch.segment_samples = 512;
     options.welch.overlap = overlap;
-    auto estimate = EstimateFrequencyResponse(Siso(T, u, y), options);
+    auto estimate = EstimateFrequencyResponse(Siso(T, u, y), options, RunControl{});
     ASSERT_TRUE(estimate.ok()) << estimate.status().ToString();
     const ExperimentEstimate& r = estimate->experiments[0];
     EXPECT_EQ(r.method, EstimationMethod::kWelch);  // noise does not repeat
@@ -355,7 +397,7 @@ TEST(WelchEstimate, CoherenceMarksBinsWithoutExcitationUnusable) {
   EstimationOptions options;
   options.welch.segment_samples = 512;
   options.excitation_floor = 1e-15;
-  auto estimate = EstimateFrequencyResponse(Siso(T, u, y), options);
+  auto estimate = EstimateFrequencyResponse(Siso(T, u, y), options, RunControl{});
   ASSERT_TRUE(estimate.ok()) << estimate.status().ToString();
   const ExperimentEstimate& r = estimate->experiments[0];
   int in_band = 0, usable_in_band = 0;
@@ -394,7 +436,7 @@ TEST(WelchEstimate, TwoUncorrelatedInputsGiveEveryChannelWithinItsStandardDeviat
   log.experiments.push_back(std::move(e));
   EstimationOptions options;
   options.welch.segment_samples = 512;
-  auto estimate = EstimateFrequencyResponse(log, options);
+  auto estimate = EstimateFrequencyResponse(log, options, RunControl{});
   ASSERT_TRUE(estimate.ok()) << estimate.status().ToString();
   EXPECT_GT(estimate->data.num_frequencies(), 150);
   const Calibration c = Standardise(estimate->data, 0, [&](double w, int o, int i) {
@@ -420,7 +462,7 @@ TEST(EstimateErrors, CoherentInputsAreRefusedNamingTheExperimentsInput) {
   e.u.col(1) = -2.0 * noise;
   e.y = noise + WhiteNoise(4096, 0.1, 2);
   log.experiments.push_back(std::move(e));
-  auto estimate = EstimateFrequencyResponse(log, EstimationOptions{});
+  auto estimate = EstimateFrequencyResponse(log, EstimationOptions{}, RunControl{});
   ASSERT_FALSE(estimate.ok());
   EXPECT_EQ(estimate.status().field_path(), "experiments[0].u");
   EXPECT_NE(estimate.status().message().find("coherent"), std::string::npos)
@@ -429,16 +471,16 @@ TEST(EstimateErrors, CoherentInputsAreRefusedNamingTheExperimentsInput) {
 
 TEST(EstimateErrors, OutputWithOtherSampleCountNamesTheOutput) {
   TimeSeries log = Siso(0.01, WhiteNoise(100, 1.0, 1), WhiteNoise(99, 1.0, 2));
-  auto estimate = EstimateFrequencyResponse(log, EstimationOptions{});
+  auto estimate = EstimateFrequencyResponse(log, EstimationOptions{}, RunControl{});
   ASSERT_FALSE(estimate.ok());
   EXPECT_EQ(estimate.status().field_path(), "experiments[0].y");
 }
 
-TEST(EstimateErrors, NanNamesTheSampleAndChannelUnderTheExperimentsSource) {
+TEST(EstimateErrors, NanNamesTheSampleAndChannelUnderTheSeriesPath) {
   TimeSeries log = Siso(0.01, WhiteNoise(100, 1.0, 1), WhiteNoise(100, 1.0, 2));
-  log.experiments[0].source = "$.measured.experiments[0]";
+  log.source = "$.measured";
   log.experiments[0].u(37, 0) = std::numeric_limits<double>::quiet_NaN();
-  auto estimate = EstimateFrequencyResponse(log, EstimationOptions{});
+  auto estimate = EstimateFrequencyResponse(log, EstimationOptions{}, RunControl{});
   ASSERT_FALSE(estimate.ok());
   EXPECT_EQ(estimate.status().field_path(), "$.measured.experiments[0].u[37][0]");
 }
@@ -448,7 +490,7 @@ TEST(EstimateErrors, FewerThanTwoStatedPeriodsIsAnError) {
   const Eigen::VectorXd u = ms.Sample(0.01, 150);
   EstimationOptions options;
   options.periodic.period_samples = 100;
-  auto estimate = EstimateFrequencyResponse(Siso(0.01, u, u), options);
+  auto estimate = EstimateFrequencyResponse(Siso(0.01, u, u), options, RunControl{});
   ASSERT_FALSE(estimate.ok());
   EXPECT_EQ(estimate.status().field_path(), "experiments[0].u");
   EXPECT_NE(estimate.status().message().find("fewer than two periods"), std::string::npos)
@@ -460,7 +502,7 @@ TEST(EstimateErrors, OnePeriodLeftAfterTheDiscardedOnesIsAnError) {
   const Eigen::VectorXd u = ms.Sample(0.01, 300);
   EstimationOptions options;
   options.periodic.discard_periods = 2;
-  auto estimate = EstimateFrequencyResponse(Siso(0.01, u, u), options);
+  auto estimate = EstimateFrequencyResponse(Siso(0.01, u, u), options, RunControl{});
   ASSERT_FALSE(estimate.ok());
   EXPECT_EQ(estimate.status().field_path(), "experiments[0].u");
   EXPECT_NE(estimate.status().message().find("fewer than two periods"), std::string::npos)
@@ -471,7 +513,7 @@ TEST(EstimateErrors, PeriodicMethodOnANonPeriodicInputSaysSo) {
   const Eigen::VectorXd u = WhiteNoise(1000, 1.0, 5);
   EstimationOptions options;
   options.method = EstimationMethod::kPeriodic;
-  auto estimate = EstimateFrequencyResponse(Siso(0.01, u, u), options);
+  auto estimate = EstimateFrequencyResponse(Siso(0.01, u, u), options, RunControl{});
   ASSERT_FALSE(estimate.ok());
   EXPECT_EQ(estimate.status().field_path(), "experiments[0].u");
   EXPECT_NE(estimate.status().message().find("not periodic"), std::string::npos)
@@ -480,7 +522,7 @@ TEST(EstimateErrors, PeriodicMethodOnANonPeriodicInputSaysSo) {
 
 TEST(EstimateErrors, AnInputWithoutExcitationIsAnError) {
   auto estimate = EstimateFrequencyResponse(
-      Siso(0.01, Eigen::VectorXd::Constant(1000, 2.0), WhiteNoise(1000, 1.0, 5)), EstimationOptions{});
+      Siso(0.01, Eigen::VectorXd::Constant(1000, 2.0), WhiteNoise(1000, 1.0, 5)), EstimationOptions{}, RunControl{});
   ASSERT_FALSE(estimate.ok());
   EXPECT_EQ(estimate.status().field_path(), "experiments[0].u");
 }
@@ -489,19 +531,19 @@ TEST(EstimateErrors, InvalidOptionsNameTheirField) {
   const TimeSeries log = Siso(0.01, WhiteNoise(1000, 1.0, 1), WhiteNoise(1000, 1.0, 2));
   EstimationOptions options;
   options.welch.overlap = 0.95;
-  EXPECT_EQ(EstimateFrequencyResponse(log, options).status().field_path(), "welch.overlap");
+  EXPECT_EQ(EstimateFrequencyResponse(log, options, RunControl{}).status().field_path(), "welch.overlap");
   options = EstimationOptions{};
   options.min_coherence = 1.0;
-  EXPECT_EQ(EstimateFrequencyResponse(log, options).status().field_path(), "min_coherence");
+  EXPECT_EQ(EstimateFrequencyResponse(log, options, RunControl{}).status().field_path(), "min_coherence");
   options = EstimationOptions{};
   options.max_frequency_rad_s = 0.0;
-  EXPECT_EQ(EstimateFrequencyResponse(log, options).status().field_path(), "max_frequency_rad_s");
+  EXPECT_EQ(EstimateFrequencyResponse(log, options, RunControl{}).status().field_path(), "max_frequency_rad_s");
   TimeSeries bad = log;
   bad.sample_time_s = 0.0;
-  EXPECT_EQ(EstimateFrequencyResponse(bad, EstimationOptions{}).status().field_path(), "sample_time_s");
+  EXPECT_EQ(EstimateFrequencyResponse(bad, EstimationOptions{}, RunControl{}).status().field_path(), "sample_time_s");
   bad = log;
   bad.outputs = {"u"};
-  EXPECT_EQ(EstimateFrequencyResponse(bad, EstimationOptions{}).status().field_path(), "outputs[0]");
+  EXPECT_EQ(EstimateFrequencyResponse(bad, EstimationOptions{}, RunControl{}).status().field_path(), "outputs[0]");
 }
 
 }  // namespace

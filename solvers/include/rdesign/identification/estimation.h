@@ -2,7 +2,7 @@
 // estimate (docs/identification.md).
 //
 //   EstimationOptions options;  // documented defaults
-//   StatusOr<EstimatedResponse> estimate = EstimateFrequencyResponse(series, options);
+//   StatusOr<EstimatedResponse> estimate = EstimateFrequencyResponse(series, options, control);
 //
 // Methods (Pintelon & Schoukens, System Identification, 2nd ed., ch. 2 and 13; Bendat & Piersol,
 // Random Data, ch. 9):
@@ -28,6 +28,7 @@
 #include <Eigen/Core>
 
 #include "rdesign/core/frequency.h"
+#include "rdesign/core/run_control.h"
 #include "rdesign/core/status.h"
 #include "rdesign/identification/timeseries.h"
 
@@ -144,7 +145,9 @@ struct EstimatedResponse {
   std::string summary;
 };
 
+// Option errors name the option's field ("welch.overlap"); data errors the series' paths.
 StatusOr<EstimatedResponse> EstimateFrequencyResponse(const TimeSeries& series,
-                                                      const EstimationOptions& options);
+                                                      const EstimationOptions& options,
+                                                      const RunControl& control);
 
 }  // namespace rdesign::identification

@@ -22,12 +22,15 @@ struct TimeSeriesExperiment {
   // Time of u.row(0) from the start of the log: the samples before it were dropped (a
   // transient); a whole number of sample times.
   double start_s = 0;
-  // Where the experiment came from, for messages ("$.measured.experiments[1]", a file name);
-  // empty: "experiments[i]".
+  // Where the experiment came from, for messages (a file name); empty: the series' field
+  // path of it ("$.measured.experiments[1]").
   std::string source;
 };
 
 struct TimeSeries {
+  // The path of the series in messages ("$.measured"); its fields are named below it
+  // ("$.measured.sample_time_s"). Empty: the bare field names.
+  std::string source;
   double sample_time_s = 0;
   std::vector<std::string> inputs;
   std::vector<std::string> outputs;
@@ -38,7 +41,10 @@ struct TimeSeries {
   int num_outputs() const { return static_cast<int>(outputs.size()); }
 };
 
-// The path that names experiment `index` in messages (its `source`, or "experiments[index]").
+// The path of `field` of the series in messages: "<source>.<field>", or `field` alone.
+std::string SeriesPath(const TimeSeries& series, const std::string& field);
+// The path that names experiment `index` in messages (its `source`, or the series' path of
+// "experiments[index]").
 std::string ExperimentPath(const TimeSeries& series, size_t index);
 
 // Finite positive sample time, at least one input and one output with distinct non-empty
