@@ -450,6 +450,15 @@ TEST(WelchEstimate, TwoUncorrelatedInputsGiveEveryChannelWithinItsStandardDeviat
 
 // ---------------------------------------------------------------- bad input
 
+void ExpectInvalid(const StatusOr<EstimatedResponse>& estimate, const std::string& path,
+                   const std::string& fragment) {
+  ASSERT_FALSE(estimate.ok());
+  EXPECT_EQ(estimate.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(estimate.status().field_path(), path);
+  EXPECT_NE(estimate.status().message().find(fragment), std::string::npos)
+      << estimate.status().message();
+}
+
 TEST(EstimateErrors, CoherentInputsAreRefusedNamingTheExperimentsInput) {
   TimeSeries log;
   log.sample_time_s = 0.01;
@@ -462,27 +471,22 @@ TEST(EstimateErrors, CoherentInputsAreRefusedNamingTheExperimentsInput) {
   e.u.col(1) = -2.0 * noise;
   e.y = noise + WhiteNoise(4096, 0.1, 2);
   log.experiments.push_back(std::move(e));
-  auto estimate = EstimateFrequencyResponse(log, EstimationOptions{}, RunControl{});
-  ASSERT_FALSE(estimate.ok());
-  EXPECT_EQ(estimate.status().field_path(), "experiments[0].u");
-  EXPECT_NE(estimate.status().message().find("coherent"), std::string::npos)
-      << estimate.status().message();
+  ExpectInvalid(EstimateFrequencyResponse(log, EstimationOptions{}, RunControl{}),
+                "experiments[0].u", "coherent");
 }
 
 TEST(EstimateErrors, OutputWithOtherSampleCountNamesTheOutput) {
   TimeSeries log = Siso(0.01, WhiteNoise(100, 1.0, 1), WhiteNoise(99, 1.0, 2));
-  auto estimate = EstimateFrequencyResponse(log, EstimationOptions{}, RunControl{});
-  ASSERT_FALSE(estimate.ok());
-  EXPECT_EQ(estimate.status().field_path(), "experiments[0].y");
+  ExpectInvalid(EstimateFrequencyResponse(log, EstimationOptions{}, RunControl{}),
+                "experiments[0].y", "99 samples, u has 100");
 }
 
 TEST(EstimateErrors, NanNamesTheSampleAndChannelUnderTheSeriesPath) {
   TimeSeries log = Siso(0.01, WhiteNoise(100, 1.0, 1), WhiteNoise(100, 1.0, 2));
   log.source = "$.measured";
   log.experiments[0].u(37, 0) = std::numeric_limits<double>::quiet_NaN();
-  auto estimate = EstimateFrequencyResponse(log, EstimationOptions{}, RunControl{});
-  ASSERT_FALSE(estimate.ok());
-  EXPECT_EQ(estimate.status().field_path(), "$.measured.experiments[0].u[37][0]");
+  ExpectInvalid(EstimateFrequencyResponse(log, EstimationOptions{}, RunControl{}),
+                "$.measured.experiments[0].u[37][0]", "finite");
 }
 
 TEST(EstimateErrors, FewerThanTwoStatedPeriodsIsAnError) {
@@ -490,11 +494,8 @@ TEST(EstimateErrors, FewerThanTwoStatedPeriodsIsAnError) {
   const Eigen::VectorXd u = ms.Sample(0.01, 150);
   EstimationOptions options;
   options.periodic.period_samples = 100;
-  auto estimate = EstimateFrequencyResponse(Siso(0.01, u, u), options, RunControl{});
-  ASSERT_FALSE(estimate.ok());
-  EXPECT_EQ(estimate.status().field_path(), "experiments[0].u");
-  EXPECT_NE(estimate.status().message().find("fewer than two periods"), std::string::npos)
-      << estimate.status().message();
+  ExpectInvalid(EstimateFrequencyResponse(Siso(0.01, u, u), options, RunControl{}),
+                "experiments[0].u", "fewer than two periods");
 }
 
 TEST(EstimateErrors, OnePeriodLeftAfterTheDiscardedOnesIsAnError) {
@@ -502,29 +503,22 @@ TEST(EstimateErrors, OnePeriodLeftAfterTheDiscardedOnesIsAnError) {
   const Eigen::VectorXd u = ms.Sample(0.01, 300);
   EstimationOptions options;
   options.periodic.discard_periods = 2;
-  auto estimate = EstimateFrequencyResponse(Siso(0.01, u, u), options, RunControl{});
-  ASSERT_FALSE(estimate.ok());
-  EXPECT_EQ(estimate.status().field_path(), "experiments[0].u");
-  EXPECT_NE(estimate.status().message().find("fewer than two periods"), std::string::npos)
-      << estimate.status().message();
+  ExpectInvalid(EstimateFrequencyResponse(Siso(0.01, u, u), options, RunControl{}),
+                "experiments[0].u", "fewer than two periods");
 }
 
 TEST(EstimateErrors, PeriodicMethodOnANonPeriodicInputSaysSo) {
   const Eigen::VectorXd u = WhiteNoise(1000, 1.0, 5);
   EstimationOptions options;
   options.method = EstimationMethod::kPeriodic;
-  auto estimate = EstimateFrequencyResponse(Siso(0.01, u, u), options, RunControl{});
-  ASSERT_FALSE(estimate.ok());
-  EXPECT_EQ(estimate.status().field_path(), "experiments[0].u");
-  EXPECT_NE(estimate.status().message().find("not periodic"), std::string::npos)
-      << estimate.status().message();
+  ExpectInvalid(EstimateFrequencyResponse(Siso(0.01, u, u), options, RunControl{}),
+                "experiments[0].u", "not periodic");
 }
 
 TEST(EstimateErrors, AnInputWithoutExcitationIsAnError) {
-  auto estimate = EstimateFrequencyResponse(
-      Siso(0.01, Eigen::VectorXd::Constant(1000, 2.0), WhiteNoise(1000, 1.0, 5)), EstimationOptions{}, RunControl{});
-  ASSERT_FALSE(estimate.ok());
-  EXPECT_EQ(estimate.status().field_path(), "experiments[0].u");
+  const TimeSeries log = Siso(0.01, Eigen::VectorXd::Constant(1000, 2.0), WhiteNoise(1000, 1.0, 5));
+  ExpectInvalid(EstimateFrequencyResponse(log, EstimationOptions{}, RunControl{}),
+                "experiments[0].u", "no excitation");
 }
 
 TEST(EstimateErrors, InvalidOptionsNameTheirField) {
