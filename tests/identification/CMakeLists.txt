@@ -6,3 +6,5 @@ rdesign_add_test(identification_signals_test signals_test.cc
   LIBS rdesign::identification LABELS identification)
 # The signals test checks the internal transform against a direct DFT.
 target_include_directories(identification_signals_test PRIVATE ${PROJECT_SOURCE_DIR}/solvers)
+rdesign_add_test(identification_json_test timeseries_json_test.cc
+  LIBS rdesign::identification_json LABELS identification)

@@ -1,0 +1,283 @@
+#include "rdesign/identification/timeseries_json.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <map>
+#include <optional>
+#include <set>
+#include <sstream>
+
+namespace rdesign::identification {
+namespace {
+
+using io::JsonCursor;
+using io::NumberRule;
+
+// An N x width matrix from [N][width] numbers; a ragged row is named.
+Eigen::MatrixXd ReadSamples(const JsonCursor& cursor, size_t width) {
+  const size_t rows = cursor.ExpectArraySize(2);
+  Eigen::MatrixXd out(static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(width));
+  for (size_t r = 0; r < rows && cursor.ok(); ++r) {
+    const std::vector<double> row = cursor.Element(r).AsNumberArray(NumberRule::Any(), width, width);
+    for (size_t c = 0; c < row.size(); ++c) {
+      out(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c)) = row[c];
+    }
+  }
+  return cursor.ok() ? out : Eigen::MatrixXd();
+}
+
+// The number of samples before `start_s`, or -1 after recording an error at `where`.
+Eigen::Index SamplesBefore(const JsonCursor& where, double start_s, double sample_time_s,
+                           Eigen::Index samples) {
+  const double steps = start_s / sample_time_s;
+  const double whole = std::round(steps);
+  if (std::abs(steps - whole) > 1e-6 * std::max(1.0, whole)) {
+    where.Fail("must be a whole number of sample times (" + io::FormatNumber(steps) + " of " +
+               io::FormatNumber(sample_time_s) + " s)");
+    return -1;
+  }
+  if (whole > static_cast<double>(samples - 2)) {
+    where.Fail("leaves fewer than 2 of the " + std::to_string(samples) + " samples");
+    return -1;
+  }
+  return static_cast<Eigen::Index>(whole);
+}
+
+std::map<std::string, std::string> ReadUnits(const JsonCursor& units, const TimeSeries& series) {
+  std::map<std::string, std::string> out;
+  if (!units.IsObject()) {
+    units.Fail("expected an object {channel: unit}");
+    return out;
+  }
+  std::set<std::string> channels(series.inputs.begin(), series.inputs.end());
+  channels.insert(series.outputs.begin(), series.outputs.end());
+  for (const auto& item : units.raw()->items()) {
+    const JsonCursor unit = units.Member(item.key());
+    if (!unit.Require(channels.count(item.key()) > 0, "is not a channel of inputs or outputs")) break;
+    out[item.key()] = unit.AsString();
+  }
+  return out;
+}
+
+// `series_start` is the series' start_s, where it states one.
+TimeSeriesExperiment ReadExperiment(const JsonCursor& e, const TimeSeries& series,
+                                    const std::optional<JsonCursor>& series_start) {
+  e.ExpectOnlyKeys({"id", "amplitude", "start_s", "u", "y"});
+  TimeSeriesExperiment out;
+  out.id = e.Member("id").AsString();
+  if (auto a = e.OptionalMember("amplitude")) out.amplitude = a->AsNumber(NumberRule::Positive());
+  out.u = ReadSamples(e.Member("u"), series.inputs.size());
+  out.y = ReadSamples(e.Member("y"), series.outputs.size());
+  std::optional<JsonCursor> start = e.OptionalMember("start_s");
+  if (!start) start = series_start;
+  if (!start || !e.ok()) return out;
+  const double start_s = start->AsNumber(NumberRule::NonNegative());
+  if (!e.ok() || start_s == 0.0) return out;
+  const Eigen::Index drop = SamplesBefore(*start, start_s, series.sample_time_s, out.u.rows());
+  if (drop < 0) return out;
+  out.start_s = static_cast<double>(drop) * series.sample_time_s;
+  out.u = out.u.bottomRows(out.u.rows() - drop).eval();
+  // y may have another length: ValidateTimeSeries names it afterwards.
+  out.y = out.y.bottomRows(out.y.rows() - std::min(drop, out.y.rows())).eval();
+  return out;
+}
+
+// Fields separated by commas, semicolons or tabs (spaces around them trimmed), or by spaces
+// alone when the line has none of those.
+std::vector<std::string> SplitFields(std::string line) {
+  if (!line.empty() && line.back() == '\r') line.pop_back();
+  const bool delimited = line.find_first_of(",;\t") != std::string::npos;
+  std::vector<std::string> fields;
+  std::string field;
+  std::istringstream in(line);
+  if (!delimited) {
+    while (in >> field) fields.push_back(field);
+    return fields;
+  }
+  for (char ch : line) {
+    if (ch == ',' || ch == ';' || ch == '\t') {
+      fields.push_back(field);
+      field.clear();
+    } else {
+      field.push_back(ch);
+    }
+  }
+  fields.push_back(field);
+  for (std::string& f : fields) {
+    const size_t first = f.find_first_not_of(' ');
+    f = first == std::string::npos ? std::string() : f.substr(first, f.find_last_not_of(' ') - first + 1);
+  }
+  return fields;
+}
+
+// Column index of every name in `names` in the header, or an error naming the missing one.
+StatusOr<std::vector<size_t>> Columns(const std::vector<std::string>& header,
+                                      const std::vector<std::string>& names, int line,
+                                      const std::string& path) {
+  std::vector<size_t> out;
+  for (const std::string& name : names) {
+    const auto it = std::find(header.begin(), header.end(), name);
+    if (it == header.end()) {
+      return InvalidArgument(path, "line " + std::to_string(line) + ": the header names no column \"" +
+                                       name + "\"");
+    }
+    if (std::find(it + 1, header.end(), name) != header.end()) {
+      return InvalidArgument(path, "line " + std::to_string(line) + ": the header names \"" + name +
+                                       "\" twice");
+    }
+    out.push_back(static_cast<size_t>(it - header.begin()));
+  }
+  return out;
+}
+
+}  // namespace
+
+StatusOr<TimeSeries> ReadTimeSeries(const JsonCursor& cursor) {
+  TimeSeries series;
+  series.source = cursor.path();
+  if (!cursor.IsObject()) {
+    cursor.Fail("expected a timeseries/1 object");
+    return cursor.status();
+  }
+  cursor.ExpectOnlyKeys({"format", "sample_time_s", "inputs", "outputs", "units", "start_s",
+                         "experiments"});
+  cursor.Member("format").AsEnum({"timeseries/1"});
+  series.sample_time_s = cursor.Member("sample_time_s").AsNumber(NumberRule::Positive());
+  series.inputs = cursor.Member("inputs").AsStringArray(1);
+  series.outputs = cursor.Member("outputs").AsStringArray(1);
+  const std::optional<JsonCursor> start = cursor.OptionalMember("start_s");
+  if (auto units = cursor.OptionalMember("units")) series.units = ReadUnits(*units, series);
+  const JsonCursor experiments = cursor.Member("experiments");
+  const size_t count = experiments.ExpectArraySize(1);
+  for (size_t k = 0; k < count && cursor.ok(); ++k) {
+    series.experiments.push_back(ReadExperiment(experiments.Element(k), series, start));
+  }
+  RDESIGN_RETURN_IF_ERROR(cursor.status());
+  RDESIGN_RETURN_IF_ERROR(ValidateTimeSeries(series));
+  return series;
+}
+
+StatusOr<CsvTimeSeries> ParseTimeSeriesCsv(std::string_view text,
+                                           const std::vector<std::string>& inputs,
+                                           const std::vector<std::string>& outputs,
+                                           const std::string& path) {
+  std::istringstream in{std::string(text)};
+  std::string line;
+  int line_number = 0;
+  std::vector<size_t> t_column, u_columns, y_columns;
+  size_t width = 0;
+  std::vector<double> t;
+  std::vector<int> lines;
+  std::vector<std::vector<double>> u_rows, y_rows;
+  while (std::getline(in, line)) {
+    ++line_number;
+    const std::vector<std::string> fields = SplitFields(line);
+    if (fields.empty() || (fields.size() == 1 && fields[0].empty()) || fields[0].rfind('#', 0) == 0) {
+      continue;
+    }
+    if (width == 0) {  // the header
+      width = fields.size();
+      RDESIGN_ASSIGN_OR_RETURN(t_column, Columns(fields, {"t"}, line_number, path));
+      RDESIGN_ASSIGN_OR_RETURN(u_columns, Columns(fields, inputs, line_number, path));
+      RDESIGN_ASSIGN_OR_RETURN(y_columns, Columns(fields, outputs, line_number, path));
+      continue;
+    }
+    const std::string where = "line " + std::to_string(line_number);
+    if (fields.size() != width) {
+      return InvalidArgument(path, where + ": " + std::to_string(fields.size()) +
+                                       " fields, the header has " + std::to_string(width));
+    }
+    std::vector<double> row(width);
+    for (size_t k = 0; k < width; ++k) {
+      char* end = nullptr;
+      row[k] = std::strtod(fields[k].c_str(), &end);
+      if (fields[k].empty() || *end != '\0' || !std::isfinite(row[k])) {
+        return InvalidArgument(path, where + ", column " + std::to_string(k + 1) +
+                                         ": not a finite number (\"" + fields[k] + "\")");
+      }
+    }
+    t.push_back(row[t_column[0]]);
+    lines.push_back(line_number);
+    std::vector<double> u, y;
+    for (size_t c : u_columns) u.push_back(row[c]);
+    for (size_t c : y_columns) y.push_back(row[c]);
+    u_rows.push_back(std::move(u));
+    y_rows.push_back(std::move(y));
+  }
+  if (width == 0) return InvalidArgument(path, "no header line (naming t and the channels)");
+  if (t.size() < 2) return InvalidArgument(path, "fewer than 2 samples");
+  const StatusOr<double> step =
+      UniformSampleTime(t, [&](size_t i) { return "line " + std::to_string(lines[i]); });
+  if (!step.ok()) {
+    return InvalidArgument(path, step.status().field_path() + ": " + step.status().message());
+  }
+  CsvTimeSeries out;
+  out.sample_time_s = *step;
+  out.start_time_s = t.front();
+  out.u.resize(static_cast<Eigen::Index>(t.size()), static_cast<Eigen::Index>(inputs.size()));
+  out.y.resize(static_cast<Eigen::Index>(t.size()), static_cast<Eigen::Index>(outputs.size()));
+  for (size_t r = 0; r < t.size(); ++r) {
+    for (size_t c = 0; c < inputs.size(); ++c) out.u(r, c) = u_rows[r][c];
+    for (size_t c = 0; c < outputs.size(); ++c) out.y(r, c) = y_rows[r][c];
+  }
+  return out;
+}
+
+StatusOr<EstimationOptions> ReadEstimationOptions(const JsonCursor& cursor) {
+  EstimationOptions o;
+  if (!cursor.IsObject()) {
+    cursor.Fail("expected an object of estimation options");
+    return cursor.status();
+  }
+  cursor.ExpectOnlyKeys({"method", "detrend", "welch", "periodic", "excitation_floor",
+                         "min_coherence", "min_snr", "min_input_independence", "band_rad_s",
+                         "distortion_bands"});
+  if (auto m = cursor.OptionalMember("method")) {
+    const std::string v = m->AsEnum({"auto", "welch", "periodic"});
+    o.method = v == "welch" ? EstimationMethod::kWelch
+               : v == "periodic" ? EstimationMethod::kPeriodic
+                                 : EstimationMethod::kAuto;
+  }
+  if (auto d = cursor.OptionalMember("detrend")) {
+    const std::string v = d->AsEnum({"none", "mean", "linear", "drift"});
+    o.detrend = v == "none" ? Detrend::kNone
+                : v == "linear" ? Detrend::kLinear
+                : v == "drift"  ? Detrend::kDrift
+                                : Detrend::kMean;
+  }
+  if (auto w = cursor.OptionalMember("welch")) {
+    w->ExpectOnlyKeys({"segment_samples", "overlap"});
+    if (auto s = w->OptionalMember("segment_samples")) o.welch.segment_samples = static_cast<int>(s->AsInteger(0, 100000000));
+    if (auto v = w->OptionalMember("overlap")) o.welch.overlap = v->AsNumber();
+  }
+  if (auto p = cursor.OptionalMember("periodic")) {
+    p->ExpectOnlyKeys({"period_samples", "period_tolerance", "discard_periods"});
+    if (auto s = p->OptionalMember("period_samples")) o.periodic.period_samples = static_cast<int>(s->AsInteger(0, 100000000));
+    if (auto v = p->OptionalMember("period_tolerance")) o.periodic.period_tolerance = v->AsNumber();
+    if (auto d = p->OptionalMember("discard_periods")) o.periodic.discard_periods = static_cast<int>(d->AsInteger(0, 100000000));
+  }
+  if (auto v = cursor.OptionalMember("excitation_floor")) o.excitation_floor = v->AsNumber();
+  if (auto v = cursor.OptionalMember("min_coherence")) o.min_coherence = v->AsNumber();
+  if (auto v = cursor.OptionalMember("min_snr")) o.min_snr = v->AsNumber();
+  if (auto v = cursor.OptionalMember("min_input_independence")) o.min_input_independence = v->AsNumber();
+  if (auto b = cursor.OptionalMember("band_rad_s")) {
+    const std::vector<double> band = b->AsNumberArray(NumberRule::NonNegative(), 2, 2);
+    if (band.size() == 2) {
+      o.min_frequency_rad_s = band[0];
+      o.max_frequency_rad_s = band[1];
+    }
+  }
+  if (auto v = cursor.OptionalMember("distortion_bands")) o.distortion_bands = static_cast<int>(v->AsInteger(1, 100));
+  RDESIGN_RETURN_IF_ERROR(cursor.status());
+  const Status valid = o.Validate();
+  if (!valid.ok()) {
+    std::string field = valid.field_path();
+    if (field == "min_frequency_rad_s") field = "band_rad_s[0]";
+    if (field == "max_frequency_rad_s") field = "band_rad_s[1]";
+    return InvalidArgument(cursor.path() + "." + field, valid.message());
+  }
+  return o;
+}
+
+}  // namespace rdesign::identification
