@@ -13,6 +13,7 @@
 
 #include "rdesign/arm/arm_json.h"
 #include "rdesign/diagnosis/plant_nominals.h"
+#include "rdesign/identification/timeseries_json.h"
 #include "rdesign/io/json_cursor.h"
 #include "rdesign/io/plot.h"
 #include "rdesign/stewart/stewart_json.h"
@@ -289,8 +290,36 @@ std::optional<std::string> SourceBytes(const JsonCursor& m, const std::string& f
   return ReadDataFile(m.Member("file"), file, access);
 }
 
-std::optional<FrequencyResponseData> ReadMeasuredSource(const JsonCursor& m,
-                                                        const DataFileAccess& access) {
+// One measured source: a frequency response, or a logged run to estimate one from.
+struct MeasuredPart {
+  std::optional<FrequencyResponseData> frd;
+  std::optional<identification::TimeSeries> log;
+};
+
+bool IsTimeSeriesFormat(const JsonCursor& m) {
+  return m.IsObject() && m.Has("format") && m.Member("format").IsString() &&
+         m.Member("format").AsString() == "timeseries/1";
+}
+
+// A logged run: inline timeseries/1 or its CSV form (`file` or `text`). Every error is in the
+// cursors' sink.
+std::optional<MeasuredPart> ReadTimeSeriesSource(const JsonCursor& m, const DataFileAccess& access) {
+  const auto read_file = [&access](const JsonCursor& source, const std::string& file) {
+    return SourceBytes(source, file, access);
+  };
+  auto series = m.Has("file") || m.Has("text")
+                    ? identification::ReadTimeSeriesCsvSource(m, read_file)
+                    : identification::ReadTimeSeries(m);
+  if (!series.ok()) {
+    if (m.ok()) m.Fail(series.status().ToString());  // a broken invariant of the reader
+    return std::nullopt;
+  }
+  return MeasuredPart{std::nullopt, std::move(*series)};
+}
+
+std::optional<MeasuredPart> ReadMeasuredSource(const JsonCursor& m,
+                                               const DataFileAccess& access) {
+  if (IsTimeSeriesFormat(m)) return ReadTimeSeriesSource(m, access);
   if (!m.IsObject()) {
     m.Fail("expected an frd/1 object, {\"file\": PATH} or a CSV source");
     return std::nullopt;
@@ -351,7 +380,7 @@ std::optional<FrequencyResponseData> ReadMeasuredSource(const JsonCursor& m,
       m.Fail(data.status().message());
       return std::nullopt;
     }
-    return *data;
+    return MeasuredPart{std::move(*data), std::nullopt};
   }
   if (!file.empty()) {
     m.ExpectOnlyKeys({"file", "content"});
@@ -364,64 +393,128 @@ std::optional<FrequencyResponseData> ReadMeasuredSource(const JsonCursor& m,
       return std::nullopt;
     }
     const JsonCursor inner = JsonCursor::Root(*doc);
-    FrequencyResponseData data = io::ReadFrd(inner);
+    MeasuredPart part;
+    if (IsTimeSeriesFormat(inner)) {
+      auto series = identification::ReadTimeSeries(inner);
+      if (series.ok()) {
+        // Named in messages as the file reference, then the path inside the file.
+        for (size_t i = 0; i < series->experiments.size(); ++i) {
+          series->experiments[i].source =
+              m.ChildPath("file") + ":" + identification::ExperimentPath(*series, i);
+        }
+        part.log = std::move(*series);
+      }
+    } else {
+      part.frd = io::ReadFrd(inner);
+    }
     if (!inner.ok()) {
       m.Member("file").Fail("in \"" + file + "\" at " + inner.status().field_path() + ": " +
                             inner.status().message());
       return std::nullopt;
     }
-    return data;
+    return part;
   }
   FrequencyResponseData data = io::ReadFrd(m);
   if (!m.ok()) return std::nullopt;
-  return data;
+  return MeasuredPart{std::move(data), std::nullopt};
 }
 
-std::optional<FrequencyResponseData> ReadMeasured(const JsonCursor& root,
-                                                  const DataFileAccess& access) {
+// Adds the logged run `part`, read at `where`, to `merged` (channels and sample time must
+// agree); each experiment keeps the path it was read at.
+void MergeLog(identification::TimeSeries part, const JsonCursor& where,
+              std::optional<identification::TimeSeries>* merged) {
+  for (size_t i = 0; i < part.experiments.size(); ++i) {
+    part.experiments[i].source = identification::ExperimentPath(part, i);
+  }
+  if (!*merged) {
+    *merged = std::move(part);
+    return;
+  }
+  identification::TimeSeries& m = **merged;
+  if (!where.Require(part.inputs == m.inputs && part.outputs == m.outputs,
+                     "channels differ from those of measured[0]")) {
+    return;
+  }
+  if (!where.Require(std::abs(part.sample_time_s - m.sample_time_s) <= 1e-9 * m.sample_time_s,
+                     "sample time " + io::FormatNumber(part.sample_time_s) +
+                         " s differs from measured[0]'s " + io::FormatNumber(m.sample_time_s) +
+                         " s")) {
+    return;
+  }
+  for (auto& e : part.experiments) m.experiments.push_back(std::move(e));
+  m.units.insert(part.units.begin(), part.units.end());
+}
+
+// Measured data as read: frequency responses, or logged runs still to be estimated.
+struct MeasuredData {
+  FrequencyResponseData frd;
+  std::optional<identification::TimeSeries> log;
+};
+
+std::optional<MeasuredData> ReadMeasured(const JsonCursor& root, const DataFileAccess& access) {
   const JsonCursor m = root.Member("measured");
   if (!m.valid()) return std::nullopt;
-  if (!m.IsArray()) return ReadMeasuredSource(m, access);
-  const size_t count = m.ExpectArraySize(1, 64);
+  const bool array = m.IsArray();
+  const size_t count = array ? m.ExpectArraySize(1, 64) : 1;
   std::optional<FrequencyResponseData> merged;
+  std::optional<identification::TimeSeries> log;
   for (size_t k = 0; k < count && root.ok(); ++k) {
-    auto part = ReadMeasuredSource(m.Element(k), access);
+    const JsonCursor source = array ? m.Element(k) : m;
+    auto part = ReadMeasuredSource(source, access);
     if (!part) return std::nullopt;
-    if (!merged) {
-      merged = std::move(part);
+    if (!source.Require(k == 0 || part->log.has_value() == log.has_value(),
+                        "mixes a logged run (timeseries/1) with frequency-response data: "
+                        "estimate them apart")) {
+      return std::nullopt;
+    }
+    if (part->log) {
+      MergeLog(std::move(*part->log), source, &log);
       continue;
     }
-    if (part->inputs != merged->inputs || part->outputs != merged->outputs) {
-      m.Element(k).Fail("channels differ from those of measured[0]");
+    if (!merged) {
+      merged = std::move(part->frd);
+      continue;
+    }
+    if (part->frd->inputs != merged->inputs || part->frd->outputs != merged->outputs) {
+      source.Fail("channels differ from those of measured[0]");
       return std::nullopt;
     }
-    if (part->frequencies_rad_s.size() != merged->frequencies_rad_s.size()) {
-      m.Element(k).Fail("has " + std::to_string(part->frequencies_rad_s.size()) +
-                        " frequencies, measured[0] has " +
-                        std::to_string(merged->frequencies_rad_s.size()));
+    const auto& w = part->frd->frequencies_rad_s;
+    if (w.size() != merged->frequencies_rad_s.size()) {
+      source.Fail("has " + std::to_string(w.size()) + " frequencies, measured[0] has " +
+                  std::to_string(merged->frequencies_rad_s.size()));
       return std::nullopt;
     }
-    for (size_t i = 0; i < part->frequencies_rad_s.size(); ++i) {
-      const double a = part->frequencies_rad_s[i];
+    for (size_t i = 0; i < w.size(); ++i) {
+      const double a = w[i];
       const double b = merged->frequencies_rad_s[i];
       if (std::abs(a - b) > 1e-9 * std::max(std::abs(a), std::abs(b))) {
-        m.Element(k).Fail("frequency " + std::to_string(i) + " differs from measured[0]");
+        source.Fail("frequency " + std::to_string(i) + " differs from measured[0]");
         return std::nullopt;
       }
     }
-    for (auto& e : part->experiments) merged->experiments.push_back(std::move(e));
+    for (auto& e : part->frd->experiments) merged->experiments.push_back(std::move(e));
   }
-  return merged;
+  if (!root.ok()) return std::nullopt;
+  MeasuredData out;
+  if (log) {
+    log->source = m.path();
+    out.log = std::move(log);
+  } else {
+    out.frd = std::move(*merged);
+  }
+  return out;
 }
 
 DiagnosisOptions ReadOptions(const JsonCursor& root) {
   DiagnosisOptions options;
   const auto o = root.OptionalMember("options");
   if (!o) return options;
+  // "estimation" (a logged run's frequency-response estimate) is read with the data.
   o->ExpectOnlyKeys({"effects", "split", "gap_threshold_sigma", "min_band_points",
                      "assumed_noise_relative", "noise_floor_fraction", "huber_scale_sigma",
                      "min_shrink_pct", "ambiguity_delta_bic", "max_iterations", "min_snr",
-                     "max_effects"});
+                     "max_effects", "estimation"});
   if (auto e = o->OptionalMember("effects")) {
     const std::vector<std::string> names = e->AsStringArray(1, 32);
     for (size_t k = 0; k < names.size() && root.ok(); ++k) {
@@ -695,11 +788,22 @@ StatusOr<DiagnoseRequest> ReadDiagnoseRequest(const nlohmann::json& request,
   RDESIGN_RETURN_IF_ERROR(root.status());
   auto nominal = ReadNominal(root);
   RDESIGN_RETURN_IF_ERROR(root.status());
-  auto measured = ReadMeasured(root, access);
+  auto read = ReadMeasured(root, access);
   RDESIGN_RETURN_IF_ERROR(root.status());
   DiagnosisOptions options = ReadOptions(root);
   RDESIGN_RETURN_IF_ERROR(root.status());
   const JsonCursor m = root.Member("measured");
+  DiagnoseRequest out;
+  if (read->log) {
+    identification::EstimationOptions estimation;
+    if (auto o = root.Member("options").OptionalMember("estimation")) {
+      RDESIGN_ASSIGN_OR_RETURN(estimation, identification::ReadEstimationOptions(*o));
+    }
+    RDESIGN_ASSIGN_OR_RETURN(out.estimate, identification::EstimateFrequencyResponse(
+                                               *read->log, estimation, RunControl{}));
+    read->frd = out.estimate->data;
+  }
+  const FrequencyResponseData* measured = &read->frd;
   auto selected = SelectChannels(*nominal, measured->outputs, measured->inputs);
   if (!selected.ok()) {
     const std::string base = m.IsArray() ? m.ElementPath(0) : m.path();
@@ -707,11 +811,15 @@ StatusOr<DiagnoseRequest> ReadDiagnoseRequest(const nlohmann::json& request,
                            selected.status().message());
   }
   if (Status s = CheckMeasuredData(*selected, *measured); !s.ok()) {
+    if (read->log) {
+      return InvalidArgument(m.path(), "the frequency response estimated from the log (" +
+                                           out.estimate->summary + "): " + s.field_path() + " " +
+                                           s.message());
+    }
     return InvalidArgument(m.path() + "." + s.field_path(), s.message());
   }
-  DiagnoseRequest out;
   out.nominal = std::move(*selected);
-  out.measured = std::move(*measured);
+  out.measured = std::move(read->frd);
   out.options = options;
   out.measured_source = m.IsObject() && m.Has("file") ? m.Member("file").AsString() : "inline";
   return out;
@@ -764,6 +872,9 @@ nlohmann::json DiagnosisResultToJson(const DiagnosisResult& result,
   out["inputs"] = nominal.inputs;
   out["outputs"] = nominal.outputs;
   out["measured_source"] = request.measured_source;
+  if (request.estimate) {
+    out["measured_estimate"] = identification::EstimateReportToJson(*request.estimate);
+  }
   json gap;
   json channels = json::array();
   for (const auto& ch : result.gap.channels) {

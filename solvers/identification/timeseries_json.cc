@@ -131,6 +131,31 @@ StatusOr<std::vector<size_t>> Columns(const std::vector<std::string>& header,
   return out;
 }
 
+// What ValidateTimeSeries checks, recorded at the cursors (so that every error of the reader
+// reaches the caller through the cursors' sink): channel names, sample counts, ids.
+void CheckRead(const JsonCursor& cursor, const TimeSeries& series) {
+  std::set<std::string> names;
+  for (const char* key : {"inputs", "outputs"}) {
+    const JsonCursor list = cursor.Member(key);
+    const std::vector<std::string>& channels = std::string(key) == "inputs" ? series.inputs : series.outputs;
+    for (size_t i = 0; i < channels.size() && cursor.ok(); ++i) {
+      list.Element(i).Require(!channels[i].empty(), "must not be empty");
+      list.Element(i).Require(names.insert(channels[i]).second,
+                              "channel \"" + channels[i] + "\" is named twice");
+    }
+  }
+  const JsonCursor experiments = cursor.Member("experiments");
+  std::set<std::string> ids;
+  for (size_t k = 0; k < series.experiments.size() && cursor.ok(); ++k) {
+    const TimeSeriesExperiment& e = series.experiments[k];
+    experiments.Element(k).Member("y").Require(
+        e.y.rows() == e.u.rows(), "has " + std::to_string(e.y.rows()) + " samples, u has " +
+                                      std::to_string(e.u.rows()));
+    experiments.Element(k).Member("id").Require(ids.insert(e.id).second,
+                                                "\"" + e.id + "\" names two experiments");
+  }
+}
+
 }  // namespace
 
 StatusOr<TimeSeries> ReadTimeSeries(const JsonCursor& cursor) {
@@ -153,7 +178,57 @@ StatusOr<TimeSeries> ReadTimeSeries(const JsonCursor& cursor) {
   for (size_t k = 0; k < count && cursor.ok(); ++k) {
     series.experiments.push_back(ReadExperiment(experiments.Element(k), series, start));
   }
+  CheckRead(cursor, series);
   RDESIGN_RETURN_IF_ERROR(cursor.status());
+  // Everything ValidateTimeSeries checks was checked above at its cursor; this is the backstop.
+  RDESIGN_RETURN_IF_ERROR(ValidateTimeSeries(series));
+  return series;
+}
+
+StatusOr<TimeSeries> ReadTimeSeriesCsvSource(const JsonCursor& cursor, const ReadSourceFile& read_file) {
+  TimeSeries series;
+  series.source = cursor.path();
+  cursor.ExpectOnlyKeys({"format", "file", "content", "text", "inputs", "outputs", "id",
+                         "amplitude", "start_s", "sample_time_s", "units"});
+  cursor.Member("format").AsEnum({"timeseries/1"});
+  series.inputs = cursor.Member("inputs").AsStringArray(1);
+  series.outputs = cursor.Member("outputs").AsStringArray(1);
+  TimeSeriesExperiment e;
+  if (auto id = cursor.OptionalMember("id")) e.id = id->AsString();
+  if (auto a = cursor.OptionalMember("amplitude")) e.amplitude = a->AsNumber(NumberRule::Positive());
+  if (auto units = cursor.OptionalMember("units")) series.units = ReadUnits(*units, series);
+  if (cursor.Has("text") && cursor.Has("file")) cursor.Member("text").Fail("give either file or text, not both");
+  RDESIGN_RETURN_IF_ERROR(cursor.status());
+  const JsonCursor data = cursor.Has("text") ? cursor.Member("text") : cursor.Member("file");
+  std::optional<std::string> text;
+  if (cursor.Has("text")) {
+    text = data.AsString();
+  } else {
+    const std::string file = data.AsString();
+    if (cursor.ok()) text = read_file(cursor, file);
+  }
+  RDESIGN_RETURN_IF_ERROR(cursor.status());
+  if (!text) return InternalError("the reader of " + data.path() + " gave no bytes and no error");
+  auto log = ParseTimeSeriesCsv(*text, series.inputs, series.outputs, data.path());
+  if (!log.ok()) data.Fail(log.status().message());
+  RDESIGN_RETURN_IF_ERROR(cursor.status());
+  series.sample_time_s = log->sample_time_s;
+  if (auto stated = cursor.OptionalMember("sample_time_s")) {
+    const double t = stated->AsNumber(NumberRule::Positive());
+    stated->Require(!cursor.ok() || std::abs(t - log->sample_time_s) <= 1e-3 * t,
+                    "differs from the time column's " + io::FormatNumber(log->sample_time_s) + " s");
+  }
+  Eigen::Index drop = 0;
+  if (auto start = cursor.OptionalMember("start_s")) {
+    const double start_s = start->AsNumber(NumberRule::NonNegative());
+    if (cursor.ok()) drop = SamplesBefore(*start, start_s, log->sample_time_s, log->u.rows());
+  }
+  RDESIGN_RETURN_IF_ERROR(cursor.status());
+  e.source = data.path();
+  e.start_s = static_cast<double>(drop) * log->sample_time_s;
+  e.u = log->u.bottomRows(log->u.rows() - drop);
+  e.y = log->y.bottomRows(log->y.rows() - drop);
+  series.experiments.push_back(std::move(e));
   RDESIGN_RETURN_IF_ERROR(ValidateTimeSeries(series));
   return series;
 }
@@ -278,6 +353,65 @@ StatusOr<EstimationOptions> ReadEstimationOptions(const JsonCursor& cursor) {
     return InvalidArgument(cursor.path() + "." + field, valid.message());
   }
   return o;
+}
+
+namespace {
+
+nlohmann::json Levels(const Eigen::VectorXd& levels) {
+  nlohmann::json out = nlohmann::json::array();
+  for (Eigen::Index o = 0; o < levels.size(); ++o) {
+    if (std::isfinite(levels[o])) {
+      out.push_back(levels[o]);
+    } else {
+      out.push_back(nullptr);
+    }
+  }
+  return out;
+}
+
+nlohmann::json ExperimentReportToJson(const ExperimentEstimate& r) {
+  nlohmann::json e;
+  e["id"] = r.id;
+  e["method"] = std::string(EstimationMethodName(r.method));
+  e["samples_used"] = r.samples_used;
+  e["samples_skipped"] = r.samples_skipped;
+  if (r.method == EstimationMethod::kPeriodic) {
+    e["period_samples"] = r.period_samples;
+    e["periods"] = r.periods;
+    e["period_mismatch"] = r.period_mismatch;
+    e["odd_multisine"] = r.odd_multisine;
+    nlohmann::json bands = nlohmann::json::array();
+    for (const DistortionBand& b : r.distortion) {
+      bands.push_back({{"band_rad_s", {b.min_rad_s, b.max_rad_s}},
+                       {"excited_lines", b.excited_lines},
+                       {"odd_detection_lines", b.odd_detection_lines},
+                       {"even_lines", b.even_lines},
+                       {"excited_level", Levels(b.excited_level)},
+                       {"odd_level", Levels(b.odd_level)},
+                       {"even_level", Levels(b.even_level)},
+                       {"noise_level", Levels(b.noise_level)}});
+    }
+    e["distortion"] = bands;
+  } else {
+    e["segment_samples"] = r.segment_samples;
+    e["segments"] = r.segments;
+    e["effective_segments"] = r.effective_segments;
+  }
+  e["usable_frequencies"] = r.usable_count;
+  e["usable_band_rad_s"] = {r.usable_min_rad_s, r.usable_max_rad_s};
+  return e;
+}
+
+}  // namespace
+
+nlohmann::json EstimateReportToJson(const EstimatedResponse& estimate) {
+  nlohmann::json out;
+  out["summary"] = estimate.summary;
+  out["outputs"] = estimate.data.outputs;  // the order of every level array
+  nlohmann::json experiments = nlohmann::json::array();
+  for (const ExperimentEstimate& r : estimate.experiments) experiments.push_back(ExperimentReportToJson(r));
+  out["experiments"] = experiments;
+  return out;
 }
 
 }  // namespace rdesign::identification

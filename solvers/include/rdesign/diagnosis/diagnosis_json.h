@@ -12,6 +12,7 @@
 
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -20,6 +21,7 @@
 #include "rdesign/core/run_control.h"
 #include "rdesign/core/status.h"
 #include "rdesign/diagnosis/diagnosis.h"
+#include "rdesign/identification/estimation.h"
 #include "rdesign/io/design_registry.h"
 
 namespace rdesign::diagnosis {
@@ -29,6 +31,9 @@ struct DiagnoseRequest {
   FrequencyResponseData measured;
   DiagnosisOptions options;
   std::string measured_source;  // "inline", a file name
+  // When `measured` holds logged runs (timeseries/1, inline, as a JSON file or CSV): the
+  // estimate they gave (`measured` is its data) and what was done (docs/identification.md).
+  std::optional<identification::EstimatedResponse> estimate;
 };
 
 // Everything is checked here; errors carry the JSON path ("$.measured.frequencies_rad_s[3]").

@@ -2,6 +2,8 @@
 // options. Above the numerics: errors carry the JSON path, or the line of the CSV text.
 #pragma once
 
+#include <functional>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -19,7 +21,8 @@ namespace rdesign::identification {
 // `start_s` (the experiment's, else the series', default 0) drops the samples logged before
 // it, a transient: a whole number of sample times that leaves at least 2 samples. The keys of
 // the issue are fixed; `units` and `start_s` are additions. Errors name the JSON path
-// ("$.measured.experiments[0].u[17]" for a ragged row); the series' `source` is its path.
+// ("$.measured.experiments[0].u[17]" for a ragged row), all recorded in the cursor's error
+// sink as well as returned; the series' `source` is the cursor's path.
 StatusOr<TimeSeries> ReadTimeSeries(const io::JsonCursor& cursor);
 
 // One experiment logged as CSV text: a header line naming `t` and every channel of `inputs` and
@@ -38,6 +41,16 @@ StatusOr<CsvTimeSeries> ParseTimeSeriesCsv(std::string_view text,
                                            const std::vector<std::string>& outputs,
                                            const std::string& path);
 
+// The CSV form as a measured source, one experiment: {"format": "timeseries/1", "file" | "text",
+// "inputs", "outputs", "id"?, "amplitude"?, "start_s"? (from the first sample),
+// "sample_time_s"? (checked against the time column, 0.1 %), "units"?}. `read_file(cursor,
+// name)` returns the bytes of the file the source names, or nullopt after recording its error
+// at the cursor. CSV errors are named at "<path>.file" (or ".text") with the line.
+using ReadSourceFile =
+    std::function<std::optional<std::string>(const io::JsonCursor& source, const std::string& file)>;
+StatusOr<TimeSeries> ReadTimeSeriesCsvSource(const io::JsonCursor& cursor,
+                                             const ReadSourceFile& read_file);
+
 // The estimate's options, every one optional with EstimationOptions' default:
 // {"method": "auto"|"welch"|"periodic", "detrend": "none"|"mean"|"linear"|"drift",
 //  "welch": {"segment_samples", "overlap"}, "periodic": {"period_samples", "period_tolerance",
@@ -45,5 +58,14 @@ StatusOr<CsvTimeSeries> ParseTimeSeriesCsv(std::string_view text,
 //  "band_rad_s": [min, max], "distortion_bands"}. Validate()'s errors are named under the
 // cursor's path.
 StatusOr<EstimationOptions> ReadEstimationOptions(const io::JsonCursor& cursor);
+
+// What an estimate did, for a result: {"summary", "outputs", "experiments": [{"id", "method",
+// "samples_used", "samples_skipped", "period_samples", "periods", "period_mismatch",
+// "odd_multisine", "segment_samples", "segments", "effective_segments", "usable_frequencies",
+// "usable_band_rad_s": [min, max], "distortion": [{"band_rad_s", "excited_lines",
+// "odd_detection_lines", "even_lines", "excited_level", "odd_level", "even_level",
+// "noise_level"}] (levels per output; null where a band has no such line)}]}. Periodic
+// experiments carry the period fields and the distortion, Welch ones the segment fields.
+nlohmann::json EstimateReportToJson(const EstimatedResponse& estimate);
 
 }  // namespace rdesign::identification

@@ -1,0 +1,184 @@
+// `diagnose` fed with logged runs (timeseries/1): the request layer estimates the frequency
+// response (solvers/identification) and the engine diagnoses it. The rig is simulated here, by
+// RK4 integration of the plant with its input delayed, not by the diagnoser's models.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <iostream>
+#include <sstream>
+
+#include "identification/test_systems.h"
+#include "rdesign/diagnosis/diagnosis_json.h"
+
+namespace rdesign::diagnosis {
+namespace {
+
+using identification::testing::ContinuousSystem;
+using identification::testing::Multisine;
+using identification::testing::OddLines;
+using identification::testing::WhiteNoise;
+using nlohmann::json;
+
+constexpr double kT = 0.002;   // s
+constexpr int kPeriod = 2000;  // samples: lines 1.57 rad/s apart
+constexpr double kDelay = 0.008;
+
+// The nominal 28.98 / (s^2 + 17.93 s + 48.3) as a state-space model.
+ContinuousSystem NominalPlant() {
+  ContinuousSystem plant;
+  plant.A = (Eigen::Matrix2d() << 0.0, 1.0, -48.3, -17.93).finished();
+  plant.B = Eigen::Vector2d(0.0, 28.98);
+  plant.C = Eigen::RowVector2d(1.0, 0.0);
+  return plant;
+}
+
+json Nominal() {
+  return {{"type", "transfer_function"},
+          {"num", {28.98}},
+          {"den", {1.0, 17.93, 48.3}},
+          {"inputs", {"u"}},
+          {"outputs", {"y"}}};
+}
+
+struct Log {
+  Eigen::VectorXd u, y;
+};
+
+// Five periods of an odd multisine up to 250 rad/s through the nominal with a delay, with
+// output noise 0.1 % of the output's rms.
+Log RigLog(double amplitude, uint64_t seed) {
+  Multisine ms = Multisine::Random(OddLines(1, 159), kPeriod * kT, seed);
+  ms.amplitude = amplitude;
+  const auto delayed = [&](double t) { return t < kDelay ? 0.0 : ms(t - kDelay); };
+  Log log;
+  log.u = ms.Sample(kT, 5 * kPeriod);
+  log.y = NominalPlant().Simulate(delayed, kT, 5 * kPeriod, 4);
+  const double rms = std::sqrt(log.y.squaredNorm() / log.y.size());
+  log.y += WhiteNoise(log.y.size(), 1e-3 * rms, seed + 100);
+  return log;
+}
+
+json InlineSeries(const Log& log, double amplitude) {
+  json u = json::array(), y = json::array();
+  for (Eigen::Index n = 0; n < log.u.size(); ++n) {
+    u.push_back({log.u[n]});
+    y.push_back({log.y[n]});
+  }
+  return {{"format", "timeseries/1"},
+          {"sample_time_s", kT},
+          {"inputs", {"u"}},
+          {"outputs", {"y"}},
+          {"start_s", 2 * kPeriod * kT},
+          {"experiments", {{{"id", "run"}, {"amplitude", amplitude}, {"u", u}, {"y", y}}}}};
+}
+
+std::string Csv(const Log& log) {
+  std::ostringstream s;
+  s.precision(17);
+  s << "t,u,y\n";
+  for (Eigen::Index n = 0; n < log.u.size(); ++n) s << n * kT << "," << log.u[n] << "," << log.y[n] << "\n";
+  return s.str();
+}
+
+json CsvSource(const Log& log, double amplitude) {
+  return {{"format", "timeseries/1"}, {"text", Csv(log)},    {"inputs", {"u"}},
+          {"outputs", {"y"}},         {"id", "a" + std::to_string(amplitude)},
+          {"amplitude", amplitude},   {"start_s", 2 * kPeriod * kT}};
+}
+
+void ExpectInvalid(const json& request, const std::string& path, const std::string& fragment) {
+  const auto read = ReadDiagnoseRequest(request);
+  ASSERT_FALSE(read.ok());
+  EXPECT_EQ(read.status().code(), StatusCode::kInvalidArgument) << read.status().ToString();
+  EXPECT_EQ(read.status().field_path(), path) << read.status().ToString();
+  EXPECT_NE(read.status().message().find(fragment), std::string::npos) << read.status().ToString();
+}
+
+TEST(DiagnoseTimeSeries, AnInlineLogIsEstimatedWithItsStandardDeviations) {
+  const json request = {{"nominal", Nominal()}, {"measured", InlineSeries(RigLog(1.0, 1), 1.0)}};
+  auto read = ReadDiagnoseRequest(request);
+  ASSERT_TRUE(read.ok()) << read.status().ToString();
+  ASSERT_TRUE(read->estimate.has_value());
+  EXPECT_EQ(read->estimate->experiments[0].periods, 3);
+  EXPECT_EQ(read->measured.num_frequencies(), 80);
+  ASSERT_EQ(read->measured.experiments.size(), 1u);
+  EXPECT_EQ(read->measured.experiments[0].standard_deviation.size(), 80u);
+  EXPECT_EQ(read->measured.experiments[0].amplitude, 1.0);
+  // The estimate is the delayed nominal, within a few of its standard deviations.
+  const ContinuousSystem plant = NominalPlant();
+  for (int f = 0; f < 80; f += 7) {
+    const double w = read->measured.frequencies_rad_s[f];
+    const std::complex<double> truth = plant.Response(w) * std::polar(1.0, -w * kDelay);
+    const std::complex<double> got = read->measured.experiments[0].response[f](0, 0);
+    const double sd = read->measured.experiments[0].standard_deviation[f](0, 0);
+    EXPECT_LT(std::abs(got - truth), 5.0 * sd + 1e-6 * std::abs(truth)) << w << " rad/s";
+  }
+}
+
+TEST(DiagnoseTimeSeries, TheDelayOfTheRigIsFoundFromItsLog) {
+  const json request = {{"nominal", Nominal()}, {"measured", InlineSeries(RigLog(1.0, 1), 1.0)}};
+  auto result = RunDiagnoseRequest(request, RunControl{});
+  ASSERT_TRUE(result.ok()) << result.status().ToString();
+  const json& verdict = result->at("verdict");
+  std::cout << "verdict: " << verdict.at("status") << ", effects " << verdict.at("effects").dump()
+            << "\n";
+  EXPECT_EQ(verdict.at("effect"), "delay") << verdict.dump(1);
+  ASSERT_FALSE(verdict.at("effects").empty());
+  const json& parameter = verdict.at("effects")[0].at("parameters")[0];
+  EXPECT_NEAR(parameter.at("value").get<double>(), kDelay, 0.05 * kDelay) << parameter.dump();
+  // The result says how the response was obtained.
+  const json& estimate = result->at("measured_estimate");
+  EXPECT_EQ(estimate.at("experiments")[0].at("method"), "periodic");
+  EXPECT_EQ(estimate.at("experiments")[0].at("period_samples"), kPeriod);
+}
+
+TEST(DiagnoseTimeSeries, CsvLogsAtTwoAmplitudesStayTwoGroupsOnOneGrid) {
+  const json request = {{"nominal", Nominal()},
+                        {"measured", {CsvSource(RigLog(1.0, 1), 1.0), CsvSource(RigLog(2.0, 1), 2.0)}}};
+  auto read = ReadDiagnoseRequest(request);
+  ASSERT_TRUE(read.ok()) << read.status().ToString();
+  ASSERT_EQ(read->measured.experiments.size(), 2u);
+  EXPECT_EQ(read->measured.experiments[0].amplitude, 1.0);
+  EXPECT_EQ(read->measured.experiments[1].amplitude, 2.0);
+  EXPECT_EQ(read->measured.num_frequencies(), 80);
+}
+
+TEST(DiagnoseTimeSeries, BadLogsAreNamedByTheirJsonPath) {
+  const Log log = RigLog(1.0, 1);
+  json ragged = InlineSeries(log, 1.0);
+  ragged["experiments"][0]["u"][17] = {1.0, 2.0};
+  ExpectInvalid({{"nominal", Nominal()}, {"measured", ragged}}, "$.measured.experiments[0].u[17]", "1");
+
+  std::string text = Csv(log);
+  const size_t line_5 = [&] {
+    size_t at = 0;
+    for (int k = 0; k < 4; ++k) at = text.find('\n', at) + 1;
+    return at;
+  }();
+  text.erase(line_5, text.find('\n', line_5) + 1 - line_5);  // drop the sample of line 5
+  json gap = CsvSource(log, 1.0);
+  gap["text"] = text;
+  ExpectInvalid({{"nominal", Nominal()}, {"measured", {CsvSource(log, 1.0), gap}}},
+                "$.measured[1].text", "line 5: the sampling is not uniform");
+
+  const json frd = {{"format", "frd/1"},
+                    {"inputs", {"u"}},
+                    {"outputs", {"y"}},
+                    {"frequencies_rad_s", {1.0, 2.0}},
+                    {"experiments", {{{"id", "a"}, {"re", {{{1.0}}, {{1.0}}}}, {"im", {{{0.0}}, {{0.0}}}}}}}};
+  ExpectInvalid({{"nominal", Nominal()}, {"measured", {CsvSource(log, 1.0), frd}}}, "$.measured[1]",
+                "mixes a logged run");
+
+  json short_log = InlineSeries(log, 1.0);
+  short_log.erase("start_s");
+  json options = {{"estimation", {{"periodic", {{"period_samples", 6000}}}}}};
+  ExpectInvalid({{"nominal", Nominal()}, {"measured", short_log}, {"options", options}},
+                "$.measured.experiments[0].u", "fewer than two periods");
+
+  options = {{"estimation", {{"welch", {{"overlap", 0.99}}}}}};
+  ExpectInvalid({{"nominal", Nominal()}, {"measured", InlineSeries(log, 1.0)}, {"options", options}},
+                "$.options.estimation.welch.overlap", "[0, 0.9]");
+}
+
+}  // namespace
+}  // namespace rdesign::diagnosis
