@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 #include <iostream>
 #include <sstream>
 
@@ -141,6 +142,49 @@ TEST(DiagnoseTimeSeries, CsvLogsAtTwoAmplitudesStayTwoGroupsOnOneGrid) {
   EXPECT_EQ(read->measured.experiments[0].amplitude, 1.0);
   EXPECT_EQ(read->measured.experiments[1].amplitude, 2.0);
   EXPECT_EQ(read->measured.num_frequencies(), 80);
+}
+
+void WriteFile(const std::string& path, const std::string& bytes) {
+  std::ofstream out(path, std::ios::binary);
+  out << bytes;
+}
+
+TEST(DiagnoseTimeSeries, JsonAndCsvFilesGiveTheInlineDataAndEmbedForTheService) {
+  const Log log = RigLog(1.0, 1);
+  const std::string dir = std::string(RDESIGN_BINARY_DIR) + "/tests";
+  const std::string json_file = dir + "/diagnose_timeseries_log.json";
+  const std::string csv_file = dir + "/diagnose_timeseries_log.csv";
+  WriteFile(json_file, InlineSeries(log, 1.0).dump());
+  WriteFile(csv_file, Csv(log));
+  auto inline_read = ReadDiagnoseRequest({{"nominal", Nominal()}, {"measured", InlineSeries(log, 1.0)}});
+  ASSERT_TRUE(inline_read.ok()) << inline_read.status().ToString();
+  json csv_source = CsvSource(log, 1.0);
+  csv_source.erase("text");
+  csv_source["file"] = csv_file;
+  for (const json& measured : {json{{"file", json_file}}, csv_source}) {
+    const json request = {{"nominal", Nominal()}, {"measured", measured}};
+    auto read = ReadDiagnoseRequest(request);
+    ASSERT_TRUE(read.ok()) << read.status().ToString();
+    ASSERT_EQ(read->measured.num_frequencies(), inline_read->measured.num_frequencies());
+    // The CSV's printed samples round at 17 digits: the same estimate to rounding.
+    for (int f = 0; f < read->measured.num_frequencies(); ++f) {
+      EXPECT_NEAR(std::abs(read->measured.experiments[0].response[f](0, 0) -
+                           inline_read->measured.experiments[0].response[f](0, 0)),
+                  0.0, 1e-12);
+    }
+    // A service is sent the bytes and reads no file.
+    auto embedded = EmbedDataFiles(request);
+    ASSERT_TRUE(embedded.ok()) << embedded.status().ToString();
+    auto remote = ReadDiagnoseRequest(*embedded, DataFileAccess::Refuse());
+    ASSERT_TRUE(remote.ok()) << remote.status().ToString();
+    EXPECT_EQ(remote->measured.num_frequencies(), read->measured.num_frequencies());
+  }
+  // A log inside a JSON file names the file reference and the path inside it.
+  json bad = InlineSeries(log, 1.0);
+  bad["experiments"][0]["y"].erase(3);
+  WriteFile(json_file, bad.dump());
+  ExpectInvalid({{"nominal", Nominal()}, {"measured", {{"file", json_file}}}}, "$.measured.file",
+                "at $.experiments[0].y");
 }
 
 TEST(DiagnoseTimeSeries, BadLogsAreNamedByTheirJsonPath) {
