@@ -8,6 +8,9 @@
 // any path, relative ones against the working directory, as scripts/run-examples.sh relies on;
 // rdesignd: none, or only inside its --data-dir). A source that also carries `"content"` (the
 // file's bytes, embedded by the client) is read from the request and no file is touched.
+// `measured` may also hold logged runs (`timeseries/1`, docs/diagnosis.md): they are estimated
+// to a frequency response here (identification::EstimateFrequencyResponse with
+// `options.estimation`), and the estimate's report travels in DiagnoseRequest::estimate.
 #pragma once
 
 #include <filesystem>
