@@ -2,6 +2,8 @@
 // exact document (number types included), through CDR serialisation too.
 #include <fastdds/rtps/common/SerializedPayload.h>
 #include <gtest/gtest.h>
+
+#include <cmath>
 #include <malloc.h>
 
 #include <atomic>
@@ -444,6 +446,44 @@ TEST(IdlCodec, WrongTypedDiagnoseValueRoundTripsAndTheRegistryNamesItsPath) {
     EXPECT_EQ(validation.code(), StatusCode::kInvalidArgument) << validation.ToString();
     EXPECT_EQ(validation.field_path(), c.path) << validation.ToString();
   }
+}
+
+// A logged run (timeseries/1) has no typed fields yet: its samples travel as extensions, and
+// request and result come back exactly, so the service diagnoses what the client sent.
+TEST(IdlCodec, DiagnoseRequestWithALoggedRunAndItsResultComeBackExactly) {
+  json u = json::array(), y = json::array();
+  for (int n = 0; n < 1200; ++n) {
+    double input = 0.0;
+    for (int k = 1; k < 60; k += 2) input += std::cos(2.0 * M_PI * k * n / 200.0 + 0.7 * k * k);
+    u.push_back({input});
+    y.push_back({0.0});
+  }
+  // y: the first-order lag y[n] = 0.8 y[n - 1] + 0.2 u[n - 1], in periodic steady state after
+  // the first two periods (dropped by start_s).
+  for (int n = 1; n < 1200; ++n) y[n][0] = 0.8 * y[n - 1][0].get<double>() + 0.2 * u[n - 1][0].get<double>();
+  const json request = {
+      {"nominal", {{"type", "transfer_function"}, {"num", {44.6}}, {"den", {1.0, 44.6}}}},
+      {"measured",
+       {{"format", "timeseries/1"},
+        {"sample_time_s", 0.005},
+        {"inputs", {"u"}},
+        {"outputs", {"y"}},
+        {"start_s", 2.0},
+        {"experiments", {{{"id", "a"}, {"amplitude", 1.0}, {"u", u}, {"y", y}}}}}},
+      {"options", {{"estimation", {{"method", "periodic"}}}}}};
+  const idl::DiagnoseRequest sent = DiagnoseRequestThroughCdr(request);
+  auto request_back = Decode(sent.body(), sent.envelope());
+  ASSERT_TRUE(request_back.ok()) << request_back.status().ToString();
+  EXPECT_EQ(request_back->dump(), request.dump());
+  const io::DesignKind* kind = io::FindDesignKind("diagnose");
+  ASSERT_NE(kind, nullptr);
+  auto result = kind->run(*request_back, RunControl());
+  ASSERT_TRUE(result.ok()) << result.status().ToString();
+  ASSERT_TRUE(result->contains("measured_estimate"));
+  const idl::DiagnoseReply reply = DiagnoseReplyThroughCdr(*result);
+  auto result_back = Decode(reply.result(), reply.envelope());
+  ASSERT_TRUE(result_back.ok()) << result_back.status().ToString();
+  EXPECT_EQ(result_back->dump(), result->dump());
 }
 
 TEST(IdlCodec, DiagnoseOneOfsTravelInTheirVariant) {
