@@ -378,6 +378,35 @@ TEST(WelchEstimate, WhiteNoiseInputGivesErrorsOfTheStatedStandardDeviation) {
   }
 }
 
+TEST(WelchEstimate, ASingleChirpGivesErrorsOfTheStatedStandardDeviationInItsBand) {
+  // One sweep (not repeated): no period to find, so Welch's method.
+  ExcitationOptions excitation;
+  excitation.signal = ExcitationSignal::kChirp;
+  excitation.sample_time_s = 0.001;
+  excitation.samples_per_period = 65536;
+  excitation.periods = 1;
+  excitation.min_frequency_rad_s = 20.0;
+  excitation.max_frequency_rad_s = 2000.0;
+  auto chirp = GenerateExcitation(excitation);
+  ASSERT_TRUE(chirp.ok()) << chirp.status().ToString();
+  const DifferenceEquation plant = testing::Resonance();
+  const Eigen::VectorXd y = plant.Filter(chirp->u) + WhiteNoise(chirp->u.size(), 0.05, 51);
+  EstimationOptions options;
+  options.welch.segment_samples = 512;
+  auto estimate = EstimateFrequencyResponse(Siso(0.001, chirp->u, y), options, RunControl{});
+  ASSERT_TRUE(estimate.ok()) << estimate.status().ToString();
+  EXPECT_EQ(estimate->experiments[0].method, EstimationMethod::kWelch);
+  EXPECT_GT(estimate->experiments[0].usable_min_rad_s, 10.0);
+  EXPECT_LT(estimate->experiments[0].usable_max_rad_s, 2500.0);
+  EXPECT_GT(estimate->data.num_frequencies(), 100);
+  const Calibration c = Standardise(estimate->data, 0, [&](double w, int, int) {
+    return plant.Response(w, 0.001);
+  });
+  EXPECT_GT(c.mean_square, 0.6);
+  EXPECT_LT(c.mean_square, 1.6);
+  EXPECT_GT(c.within_95, 0.88);
+}
+
 TEST(WelchEstimate, CoherenceMarksBinsWithoutExcitationUnusable) {
   // The input: 300 sinusoids at random frequencies below 0.3 of Nyquist; above, only noise
   // reaches the output. The excitation floor is set aside so that coherence alone decides.
