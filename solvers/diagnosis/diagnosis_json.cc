@@ -317,6 +317,41 @@ std::optional<MeasuredPart> ReadTimeSeriesSource(const JsonCursor& m, const Data
   return MeasuredPart{std::nullopt, std::move(*series)};
 }
 
+// `{"file": PATH}`: an frd/1 or a timeseries/1 JSON file.
+std::optional<MeasuredPart> ReadJsonFileSource(const JsonCursor& m, const std::string& file,
+                                               const DataFileAccess& access) {
+  m.ExpectOnlyKeys({"file", "content"});
+  if (!m.ok()) return std::nullopt;
+  auto bytes = SourceBytes(m, file, access);
+  if (!bytes) return std::nullopt;
+  auto doc = io::ParseJsonText(*bytes, file);
+  if (!doc.ok()) {
+    m.Member("file").Fail(doc.status().message());
+    return std::nullopt;
+  }
+  const JsonCursor inner = JsonCursor::Root(*doc);
+  MeasuredPart part;
+  if (IsTimeSeriesFormat(inner)) {
+    auto series = identification::ReadTimeSeries(inner);
+    if (series.ok()) {
+      // Named in messages as the file reference, then the path inside the file.
+      for (size_t i = 0; i < series->experiments.size(); ++i) {
+        series->experiments[i].source =
+            m.ChildPath("file") + ":" + identification::ExperimentPath(*series, i);
+      }
+      part.log = std::move(*series);
+    }
+  } else {
+    part.frd = io::ReadFrd(inner);
+  }
+  if (!inner.ok()) {
+    m.Member("file").Fail("in \"" + file + "\" at " + inner.status().field_path() + ": " +
+                          inner.status().message());
+    return std::nullopt;
+  }
+  return part;
+}
+
 std::optional<MeasuredPart> ReadMeasuredSource(const JsonCursor& m,
                                                const DataFileAccess& access) {
   if (IsTimeSeriesFormat(m)) return ReadTimeSeriesSource(m, access);
@@ -382,38 +417,7 @@ std::optional<MeasuredPart> ReadMeasuredSource(const JsonCursor& m,
     }
     return MeasuredPart{std::move(*data), std::nullopt};
   }
-  if (!file.empty()) {
-    m.ExpectOnlyKeys({"file", "content"});
-    if (!m.ok()) return std::nullopt;
-    auto bytes = SourceBytes(m, file, access);
-    if (!bytes) return std::nullopt;
-    auto doc = io::ParseJsonText(*bytes, file);
-    if (!doc.ok()) {
-      m.Member("file").Fail(doc.status().message());
-      return std::nullopt;
-    }
-    const JsonCursor inner = JsonCursor::Root(*doc);
-    MeasuredPart part;
-    if (IsTimeSeriesFormat(inner)) {
-      auto series = identification::ReadTimeSeries(inner);
-      if (series.ok()) {
-        // Named in messages as the file reference, then the path inside the file.
-        for (size_t i = 0; i < series->experiments.size(); ++i) {
-          series->experiments[i].source =
-              m.ChildPath("file") + ":" + identification::ExperimentPath(*series, i);
-        }
-        part.log = std::move(*series);
-      }
-    } else {
-      part.frd = io::ReadFrd(inner);
-    }
-    if (!inner.ok()) {
-      m.Member("file").Fail("in \"" + file + "\" at " + inner.status().field_path() + ": " +
-                            inner.status().message());
-      return std::nullopt;
-    }
-    return part;
-  }
+  if (!file.empty()) return ReadJsonFileSource(m, file, access);
   FrequencyResponseData data = io::ReadFrd(m);
   if (!m.ok()) return std::nullopt;
   return MeasuredPart{std::move(data), std::nullopt};

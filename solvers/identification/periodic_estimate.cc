@@ -87,6 +87,38 @@ std::vector<DistortionBand> DistortionReport(const std::vector<Eigen::MatrixXcd>
   return out;
 }
 
+// G = mean Y / mean U at each of `lines` whose input power is at least `floor`, its standard
+// deviation per component from the period-to-period variation, and the smallest SNR.
+void EstimateAtLines(const Eigen::MatrixXcd& uk, const std::vector<Eigen::MatrixXcd>& yk,
+                     const std::vector<int>& lines, double floor, double min_snr,
+                     NativeEstimate* out) {
+  const int outputs = static_cast<int>(yk.size());
+  const double periods = static_cast<double>(uk.cols());
+  ExperimentEstimate& r = out->report;
+  for (int line : lines) {
+    const int row = line - 1;
+    const cd um = uk.row(row).mean();
+    const bool excited = std::norm(um) >= floor;
+    Eigen::MatrixXcd g = Eigen::MatrixXcd::Zero(outputs, 1);
+    Eigen::MatrixXd sd = Eigen::MatrixXd::Zero(outputs, 1);
+    double snr = excited ? std::numeric_limits<double>::infinity() : 0.0;
+    if (excited) {
+      for (int o = 0; o < outputs; ++o) {
+        g(o, 0) = yk[o].row(row).mean() / um;
+        const double variance = (yk[o].row(row) - g(o, 0) * uk.row(row)).cwiseAbs2().sum() /
+                                (periods * (periods - 1.0) * std::norm(um));
+        sd(o, 0) = std::sqrt(0.5 * variance);
+        if (variance > 0.0) snr = std::min(snr, std::norm(g(o, 0)) / variance);
+      }
+    }
+    r.excited.push_back(excited);
+    r.snr.push_back(snr);
+    r.usable.push_back(excited && snr >= min_snr);
+    out->response.push_back(g);
+    out->standard_deviation.push_back(sd);
+  }
+}
+
 }  // namespace
 
 StatusOr<NativeEstimate> EstimatePeriodic(const TimeSeriesExperiment& e, const std::string& path,
@@ -139,7 +171,6 @@ StatusOr<NativeEstimate> EstimatePeriodic(const TimeSeriesExperiment& e, const s
     lines.push_back(k);
     r.frequencies_rad_s.push_back(w);
   }
-  const int outputs = static_cast<int>(yk.size());
   bool all_odd = true;
   int excited_count = 0;
   for (int k = 1; k <= (period - 1) / 2; ++k) {
@@ -148,28 +179,7 @@ StatusOr<NativeEstimate> EstimatePeriodic(const TimeSeriesExperiment& e, const s
       if (k % 2 == 0) all_odd = false;
     }
   }
-  for (size_t i = 0; i < lines.size(); ++i) {
-    const int row = lines[i] - 1;
-    const cd um = u_mean[row];
-    const bool excited = std::norm(um) >= options.excitation_floor * strongest;
-    Eigen::MatrixXcd g = Eigen::MatrixXcd::Zero(outputs, 1);
-    Eigen::MatrixXd sd = Eigen::MatrixXd::Zero(outputs, 1);
-    double snr = excited ? std::numeric_limits<double>::infinity() : 0.0;
-    if (excited) {
-      for (int o = 0; o < outputs; ++o) {
-        g(o, 0) = yk[o].row(row).mean() / um;
-        const double variance = (yk[o].row(row) - g(o, 0) * uk.row(row)).cwiseAbs2().sum() /
-                                (periods * (periods - 1.0) * std::norm(um));
-        sd(o, 0) = std::sqrt(0.5 * variance);
-        if (variance > 0.0) snr = std::min(snr, std::norm(g(o, 0)) / variance);
-      }
-    }
-    r.excited.push_back(excited);
-    r.snr.push_back(snr);
-    r.usable.push_back(excited && snr >= options.min_snr);
-    out.response.push_back(g);
-    out.standard_deviation.push_back(sd);
-  }
+  EstimateAtLines(uk, yk, lines, options.excitation_floor * strongest, options.min_snr, &out);
   r.odd_multisine = all_odd && excited_count >= 2;
   if (r.odd_multisine) {
     r.distortion = DistortionReport(yk, lines, r.excited, r.frequencies_rad_s, period,

@@ -92,6 +92,50 @@ double InputIndependence(const Eigen::MatrixXcd& suu) {
   return Eigen::SelfAdjointEigenSolver<Eigen::MatrixXcd>(c, Eigen::EigenvaluesOnly).eigenvalues()[0];
 }
 
+// H1, its standard deviation per component and the coherence at every bin; whether any bin
+// had independent inputs.
+bool EstimateAtBins(const Spectra& s, const Eigen::VectorXd& strongest, double n_eff,
+                    const EstimationOptions& options, NativeEstimate* out) {
+  const int nu = static_cast<int>(strongest.size());
+  ExperimentEstimate& r = out->report;
+  bool any_independent = false;
+  for (size_t b = 0; b < s.suu.size(); ++b) {
+    const Eigen::MatrixXcd& suu = s.suu[b];
+    bool excited = true;
+    for (int j = 0; j < nu; ++j) {
+      excited = excited && suu(j, j).real() >= options.excitation_floor * strongest[j];
+    }
+    const double independence = excited ? InputIndependence(suu) : 0.0;
+    const bool independent = excited && independence >= options.min_input_independence;
+    any_independent = any_independent || independent;
+    Eigen::MatrixXcd g = Eigen::MatrixXcd::Zero(s.syu[b].rows(), nu);
+    Eigen::MatrixXd sd = Eigen::MatrixXd::Zero(s.syu[b].rows(), nu);
+    double coherence = 0.0;
+    if (independent) {
+      const Eigen::LLT<Eigen::MatrixXcd> llt(suu);
+      g = llt.solve(s.syu[b].adjoint()).adjoint();  // S_uu is Hermitian
+      const Eigen::VectorXd suu_inv_diag =
+          llt.solve(Eigen::MatrixXcd::Identity(nu, nu)).diagonal().real();
+      const Eigen::VectorXd explained = (g * s.syu[b].adjoint()).diagonal().real();
+      coherence = 1.0;
+      for (Eigen::Index i = 0; i < g.rows(); ++i) {
+        const double syy = s.syy[b][i];
+        const double snn = std::max(0.0, syy - explained[i]);
+        coherence = std::min(coherence, syy > 0.0 ? 1.0 - snn / syy : 0.0);
+        for (int j = 0; j < nu; ++j) {
+          sd(i, j) = std::sqrt(0.5 * snn * suu_inv_diag[j] / (n_eff - nu));
+        }
+      }
+    }
+    r.excited.push_back(excited);
+    r.coherence.push_back(coherence);
+    r.usable.push_back(independent && coherence >= options.min_coherence);
+    out->response.push_back(g);
+    out->standard_deviation.push_back(sd);
+  }
+  return any_independent;
+}
+
 }  // namespace
 
 StatusOr<NativeEstimate> EstimateWelch(const TimeSeriesExperiment& e, const std::string& path,
@@ -140,41 +184,7 @@ StatusOr<NativeEstimate> EstimateWelch(const TimeSeriesExperiment& e, const std:
                                               "excited at once, by uncorrelated signals)");
     }
   }
-  bool any_independent = false;
-  for (size_t b = 0; b < bins.size(); ++b) {
-    const Eigen::MatrixXcd& suu = s.suu[b];
-    bool excited = true;
-    for (int j = 0; j < nu; ++j) {
-      excited = excited && suu(j, j).real() >= options.excitation_floor * strongest[j];
-    }
-    const double independence = excited ? InputIndependence(suu) : 0.0;
-    const bool independent = excited && independence >= options.min_input_independence;
-    any_independent = any_independent || independent;
-    Eigen::MatrixXcd g = Eigen::MatrixXcd::Zero(s.syu[b].rows(), nu);
-    Eigen::MatrixXd sd = Eigen::MatrixXd::Zero(s.syu[b].rows(), nu);
-    double coherence = 0.0;
-    if (independent) {
-      const Eigen::LLT<Eigen::MatrixXcd> llt(suu);
-      g = llt.solve(s.syu[b].adjoint()).adjoint();  // S_uu is Hermitian
-      const Eigen::VectorXd suu_inv_diag =
-          llt.solve(Eigen::MatrixXcd::Identity(nu, nu)).diagonal().real();
-      const Eigen::VectorXd explained = (g * s.syu[b].adjoint()).diagonal().real();
-      coherence = 1.0;
-      for (Eigen::Index i = 0; i < g.rows(); ++i) {
-        const double syy = s.syy[b][i];
-        const double snn = std::max(0.0, syy - explained[i]);
-        coherence = std::min(coherence, syy > 0.0 ? 1.0 - snn / syy : 0.0);
-        for (int j = 0; j < nu; ++j) {
-          sd(i, j) = std::sqrt(0.5 * snn * suu_inv_diag[j] / (n_eff - nu));
-        }
-      }
-    }
-    r.excited.push_back(excited);
-    r.coherence.push_back(coherence);
-    r.usable.push_back(independent && coherence >= options.min_coherence);
-    out.response.push_back(g);
-    out.standard_deviation.push_back(sd);
-  }
+  const bool any_independent = EstimateAtBins(s, strongest, n_eff, options, &out);
   if (nu > 1 && !any_independent) {
     return InvalidArgument(path + ".u",
                            "the inputs are coherent with each other at every excited frequency: "
