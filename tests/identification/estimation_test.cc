@@ -101,6 +101,36 @@ TEST(PeriodicEstimate, NoiseFreeMultisineInSteadyStateGivesTheExactResponseAtIts
   EXPECT_LT(LargestRelativeError(estimate->data, [&](double w) { return plant.Response(w, T); }), 1e-10);
 }
 
+TEST(PeriodicEstimate, EveryOutputOfOneInputGetsItsOwnResponse) {
+  const double T = 0.01;
+  const int P = 240;
+  const Multisine ms = Multisine::Random(OddLines(1, 71), P * T, 12);
+  const DifferenceEquation first = testing::Resonance(0.85, 0.4);
+  const DifferenceEquation second = {{0.0, 0.5}, {1.0, -0.5}};  // a lag with a sample of delay
+  TimeSeries log;
+  log.sample_time_s = T;
+  log.inputs = {"u"};
+  log.outputs = {"y1", "y2"};
+  TimeSeriesExperiment e;
+  e.u = ms.Sample(T, 5 * P);
+  e.y.resize(e.u.rows(), 2);
+  e.y.col(0) = first.Filter(e.u.col(0));
+  e.y.col(1) = second.Filter(e.u.col(0));
+  log.experiments.push_back(std::move(e));
+  EstimationOptions options;
+  options.periodic.discard_periods = 2;
+  auto estimate = EstimateFrequencyResponse(log, options, RunControl{});
+  ASSERT_TRUE(estimate.ok()) << estimate.status().ToString();
+  ASSERT_EQ(estimate->data.num_frequencies(), 36);
+  for (int f = 0; f < 36; ++f) {
+    const double w = estimate->data.frequencies_rad_s[f];
+    const Eigen::MatrixXcd& g = estimate->data.experiments[0].response[f];
+    ASSERT_EQ(g.rows(), 2);
+    EXPECT_LT(std::abs(g(0, 0) - first.Response(w, T)), 1e-10 * std::abs(first.Response(w, T)));
+    EXPECT_LT(std::abs(g(1, 0) - second.Response(w, T)), 1e-10 * std::abs(second.Response(w, T)));
+  }
+}
+
 TEST(PeriodicEstimate, APrimePeriodLengthIsEstimatedExactlyToo) {
   // 251 samples: no fast factorisation, the transform goes through Bluestein's algorithm.
   const double T = 0.002;
