@@ -108,6 +108,7 @@ std::string Summary(const EstimatedResponse& result) {
     s << (r.id.empty() ? "#" + std::to_string(i + 1) : r.id) << " ";
     if (r.method == EstimationMethod::kPeriodic) {
       s << r.periods << " periods of " << r.period_samples << " samples";
+      if (r.transient_periods > 0) s << " (" << r.transient_periods << " more dropped: transient)";
       if (r.odd_multisine) s << " (odd multisine)";
     } else {
       s << r.segments << " segments of " << r.segment_samples << " samples";
@@ -154,8 +155,8 @@ Status EstimationOptions::Validate() const {
   if (!(periodic.period_tolerance > 0.0 && periodic.period_tolerance < 0.5)) {
     return InvalidArgument("periodic.period_tolerance", "must be in (0, 0.5)");
   }
-  if (periodic.discard_periods < 0) {
-    return InvalidArgument("periodic.discard_periods", "must be >= 0");
+  if (periodic.discard_periods < -1) {
+    return InvalidArgument("periodic.discard_periods", "must be >= 0, or -1 (found from the output)");
   }
   if (!(excitation_floor > 0.0 && excitation_floor < 1.0)) {
     return InvalidArgument("excitation_floor", "must be in (0, 1)");

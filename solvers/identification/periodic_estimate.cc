@@ -119,6 +119,32 @@ void EstimateAtLines(const Eigen::MatrixXcd& uk, const std::vector<Eigen::Matrix
   }
 }
 
+// The output's transient in whole periods: the leading periods that differ from the next one
+// by more than twice what the later periods do (or, noise-free, by more than 1e-12 of the
+// signal's energy), for any output. Differences lose their mean first, so an integrating
+// plant's ramp and an offset are no transient. y holds M >= 3 whole periods; at most M - 2 go.
+int TransientPeriods(const Eigen::MatrixXd& y, int period) {
+  const int periods = static_cast<int>(y.rows() / period);
+  int transient = 0;
+  for (Eigen::Index o = 0; o < y.cols(); ++o) {
+    std::vector<double> change(periods - 1);  // ||d_m - mean d_m||^2, d_m = y_{m+1} - y_m
+    for (int m = 0; m + 1 < periods; ++m) {
+      Eigen::VectorXd d = y.col(o).segment((m + 1) * period, period) - y.col(o).segment(m * period, period);
+      d.array() -= d.mean();
+      change[m] = d.squaredNorm();
+    }
+    // The later half of the changes is the steady state's (noise): its median is the reference.
+    std::vector<double> later(change.begin() + change.size() / 2, change.end());
+    std::nth_element(later.begin(), later.begin() + later.size() / 2, later.end());
+    const Eigen::VectorXd last = y.col(o).tail(period).array() - y.col(o).tail(period).mean();
+    const double threshold = std::max(2.0 * later[later.size() / 2], 1e-12 * last.squaredNorm());
+    int leading = 0;
+    while (leading < periods - 2 && change[leading] > threshold) ++leading;
+    transient = std::max(transient, leading);
+  }
+  return transient;
+}
+
 }  // namespace
 
 StatusOr<NativeEstimate> EstimatePeriodic(const TimeSeriesExperiment& e, const std::string& path,
@@ -132,14 +158,16 @@ StatusOr<NativeEstimate> EstimatePeriodic(const TimeSeriesExperiment& e, const s
   }
   const int n = static_cast<int>(e.u.rows());
   const int whole = n / period;
-  const int periods = whole - options.periodic.discard_periods;
+  const int stated = options.periodic.discard_periods;
+  const int discarded =
+      stated >= 0 || whole < 3 ? std::max(stated, 0)
+                               : TransientPeriods(e.y.bottomRows(static_cast<Eigen::Index>(whole) * period), period);
+  const int periods = whole - discarded;
   if (period < 3 || periods < 2) {
     return InvalidArgument(
         path + ".u", std::to_string(n) + " samples hold " + std::to_string(whole) +
                          " whole period(s) of " + std::to_string(period) + " samples" +
-                         (options.periodic.discard_periods > 0
-                              ? " (" + std::to_string(options.periodic.discard_periods) + " discarded)"
-                              : std::string()) +
+                         (stated > 0 ? " (" + std::to_string(stated) + " discarded)" : std::string()) +
                          ": fewer than two periods remain (the noise is measured from period to period)");
   }
   NativeEstimate out;
@@ -148,6 +176,7 @@ StatusOr<NativeEstimate> EstimatePeriodic(const TimeSeriesExperiment& e, const s
   r.method = EstimationMethod::kPeriodic;
   r.period_samples = period;
   r.periods = periods;
+  r.transient_periods = stated >= 0 ? 0 : discarded;
   r.period_mismatch = mismatch;
   r.samples_used = periods * period;
   r.samples_skipped = n - r.samples_used;

@@ -330,7 +330,11 @@ StatusOr<EstimationOptions> ReadEstimationOptions(const JsonCursor& cursor) {
     p->ExpectOnlyKeys({"period_samples", "period_tolerance", "discard_periods"});
     if (auto s = p->OptionalMember("period_samples")) o.periodic.period_samples = static_cast<int>(s->AsInteger(0, 100000000));
     if (auto v = p->OptionalMember("period_tolerance")) o.periodic.period_tolerance = v->AsNumber();
-    if (auto d = p->OptionalMember("discard_periods")) o.periodic.discard_periods = static_cast<int>(d->AsInteger(0, 100000000));
+    if (auto d = p->OptionalMember("discard_periods")) {
+      o.periodic.discard_periods = d->IsString() && d->AsEnum({"auto"}) == "auto"
+                                       ? -1
+                                       : static_cast<int>(d->AsInteger(0, 100000000));
+    }
   }
   if (auto v = cursor.OptionalMember("excitation_floor")) o.excitation_floor = v->AsNumber();
   if (auto v = cursor.OptionalMember("min_coherence")) o.min_coherence = v->AsNumber();
@@ -378,6 +382,7 @@ nlohmann::json ExperimentReportToJson(const ExperimentEstimate& r) {
   if (r.method == EstimationMethod::kPeriodic) {
     e["period_samples"] = r.period_samples;
     e["periods"] = r.periods;
+    e["transient_periods"] = r.transient_periods;
     e["period_mismatch"] = r.period_mismatch;
     e["odd_multisine"] = r.odd_multisine;
     nlohmann::json bands = nlohmann::json::array();

@@ -191,6 +191,56 @@ TEST(PeriodicEstimate, NoisyOutputGivesErrorsOfTheStatedStandardDeviation) {
   EXPECT_LT(c.within_95, 0.99);
 }
 
+TEST(PeriodicEstimate, TheTransientIsFoundAndDroppedWhenNoDiscardIsStated) {
+  // A slow resonance (radius 0.97: the start-up transient lasts about one period of 256).
+  const double T = 0.01;
+  const int P = 256;
+  const Multisine ms = Multisine::Random(OddLines(1, 101), P * T, 13);
+  const DifferenceEquation plant = testing::Resonance(0.97, 0.3);
+  const Eigen::VectorXd u = ms.Sample(T, 8 * P);
+  const Eigen::VectorXd y = plant.Filter(u) + WhiteNoise(u.size(), 0.05, 14);
+  const auto truth = [&](double w, int, int) { return plant.Response(w, T); };
+  EstimationOptions options;  // discard_periods: found from the output
+  auto found = EstimateFrequencyResponse(Siso(T, u, y), options, RunControl{});
+  ASSERT_TRUE(found.ok()) << found.status().ToString();
+  EXPECT_EQ(found->experiments[0].transient_periods, 1);
+  EXPECT_EQ(found->experiments[0].periods, 7);
+  const Calibration c = Standardise(found->data, 0, truth);
+  EXPECT_GT(c.mean_square, 0.7);
+  EXPECT_LT(c.mean_square, 1.5);
+  // Kept, the transient is counted as noise: larger standard deviations (and errors).
+  options.periodic.discard_periods = 0;
+  options.min_snr = 0.0;
+  auto kept = EstimateFrequencyResponse(Siso(T, u, y), options, RunControl{});
+  ASSERT_TRUE(kept.ok()) << kept.status().ToString();
+  EXPECT_EQ(kept->experiments[0].transient_periods, 0);
+  const Calibration k = Standardise(kept->data, 0, truth);
+  double found_sd = 0, kept_sd = 0;
+  for (int f = 0; f < found->data.num_frequencies(); ++f) found_sd += found->data.experiments[0].standard_deviation[f](0, 0);
+  for (int f = 0; f < kept->data.num_frequencies(); ++f) kept_sd += kept->data.experiments[0].standard_deviation[f](0, 0);
+  std::cout << "mean standard deviation: transient dropped " << found_sd / found->data.num_frequencies()
+            << ", kept " << kept_sd / kept->data.num_frequencies() << " (mean z^2 " << k.mean_square << ")\n";
+  EXPECT_GT(kept_sd / kept->data.num_frequencies(), 1.5 * found_sd / found->data.num_frequencies());
+}
+
+TEST(PeriodicEstimate, AStationaryLogLosesNoPeriodToTheTransientSearch) {
+  // Steady state from the first sample (the log starts after the transient), white noise:
+  // no period differs from the others.
+  const double T = 0.01;
+  const int P = 256;
+  const Multisine ms = Multisine::Random(OddLines(1, 101), P * T, 15);
+  const DifferenceEquation plant = testing::Resonance();
+  const Eigen::VectorXd u = ms.Sample(T, 10 * P);
+  const Eigen::VectorXd settled = plant.Filter(u).tail(6 * P);
+  for (uint64_t seed : {1, 2, 3, 4, 5}) {
+    const Eigen::VectorXd y = settled + WhiteNoise(settled.size(), 0.05, seed);
+    auto estimate = EstimateFrequencyResponse(Siso(T, u.tail(6 * P), y), EstimationOptions{}, RunControl{});
+    ASSERT_TRUE(estimate.ok()) << estimate.status().ToString();
+    EXPECT_EQ(estimate->experiments[0].transient_periods, 0) << "seed " << seed;
+    EXPECT_EQ(estimate->experiments[0].periods, 6) << "seed " << seed;
+  }
+}
+
 TEST(PeriodicEstimate, DriftOfAnIntegratingPlantIsRemovedByDetrending) {
   // G(s) = K / (s (tau s + 1)) with an input offset: the output ramps by K offset per second.
   const double T = 0.01, K = 2.0, tau = 0.2;

@@ -235,6 +235,13 @@ TEST(ReadEstimationOptions, ReadsEveryOptionAndKeepsDefaultsForTheRest) {
   EXPECT_EQ(o->min_coherence, 0.8);
   EXPECT_EQ(o->min_snr, EstimationOptions{}.min_snr);
   EXPECT_EQ(o->periodic.period_tolerance, EstimationOptions{}.periodic.period_tolerance);
+  EXPECT_EQ(o->periodic.discard_periods, -1);  // found from the output
+  EXPECT_EQ(Options({{"periodic", {{"discard_periods", 2}}}})->periodic.discard_periods, 2);
+  EXPECT_EQ(Options({{"periodic", {{"discard_periods", "auto"}}}})->periodic.discard_periods, -1);
+  EXPECT_EQ(Options({{"periodic", {{"discard_periods", "all"}}}}).status().field_path(),
+            "$.estimation.periodic.discard_periods");
+  EXPECT_EQ(Options({{"periodic", {{"discard_periods", -1}}}}).status().field_path(),
+            "$.estimation.periodic.discard_periods");
 }
 
 TEST(ReadEstimationOptions, ValuesOutOfRangeAreNamedByTheirJsonPath) {

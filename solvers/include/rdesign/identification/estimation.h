@@ -61,9 +61,12 @@ struct PeriodicOptions {
   // The input repeats when sum (u[k + P] - u[k])^2 / sum (u[k + P]^2 + u[k]^2) (mean removed,
   // summed over inputs) is at most this; in (0, 0.5); default 0.01 (input SNR about 20 dB).
   double period_tolerance = 0.01;
-  // Whole periods dropped at the start of each experiment (a transient), >= 0; default 0.
-  // Partial periods are always dropped at the start.
-  int discard_periods = 0;
+  // Whole periods dropped at the start of each experiment (a transient), >= 0; or -1
+  // (default): found from the output, the leading periods that differ from the next by more
+  // than twice what the later periods do (a ramp and an offset do not count), keeping at least
+  // two (with only two whole periods nothing is dropped: state it or log more). Partial
+  // periods are always dropped at the start.
+  int discard_periods = -1;
 };
 
 struct EstimationOptions {
@@ -119,6 +122,7 @@ struct ExperimentEstimate {
   // Periodic.
   int period_samples = 0;
   int periods = 0;
+  int transient_periods = 0;   // of samples_skipped: periods found to hold the transient
   double period_mismatch = 0;  // the detection measure at the period (0: exactly periodic)
   bool odd_multisine = false;  // every excited line odd
   std::vector<DistortionBand> distortion;

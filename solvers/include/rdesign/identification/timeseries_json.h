@@ -54,13 +54,14 @@ StatusOr<TimeSeries> ReadTimeSeriesCsvSource(const io::JsonCursor& cursor,
 // The estimate's options, every one optional with EstimationOptions' default:
 // {"method": "auto"|"welch"|"periodic", "detrend": "none"|"mean"|"linear"|"drift",
 //  "welch": {"segment_samples", "overlap"}, "periodic": {"period_samples", "period_tolerance",
-//  "discard_periods"}, "excitation_floor", "min_coherence", "min_snr", "min_input_independence",
+//  "discard_periods" (a count, or "auto")}, "excitation_floor", "min_coherence", "min_snr", "min_input_independence",
 //  "band_rad_s": [min, max], "distortion_bands"}. Validate()'s errors are named under the
 // cursor's path.
 StatusOr<EstimationOptions> ReadEstimationOptions(const io::JsonCursor& cursor);
 
 // What an estimate did, for a result: {"summary", "outputs", "experiments": [{"id", "method",
-// "samples_used", "samples_skipped", "period_samples", "periods", "period_mismatch",
+// "samples_used", "samples_skipped", "period_samples", "periods", "transient_periods",
+// "period_mismatch",
 // "odd_multisine", "segment_samples", "segments", "effective_segments", "usable_frequencies",
 // "usable_band_rad_s": [min, max], "distortion": [{"band_rad_s", "excited_lines",
 // "odd_detection_lines", "even_lines", "excited_level", "odd_level", "even_level",
