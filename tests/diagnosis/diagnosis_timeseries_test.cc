@@ -59,6 +59,32 @@ Log RigLog(double amplitude, uint64_t seed) {
   return log;
 }
 
+// `first` then `second` (SISO state-space models in series).
+ContinuousSystem Series(const ContinuousSystem& first, const ContinuousSystem& second) {
+  const Eigen::Index n1 = first.A.rows(), n2 = second.A.rows();
+  ContinuousSystem out;
+  out.A = Eigen::MatrixXd::Zero(n1 + n2, n1 + n2);
+  out.A.topLeftCorner(n1, n1) = first.A;
+  out.A.bottomRightCorner(n2, n2) = second.A;
+  out.A.bottomLeftCorner(n2, n1) = second.B * first.C;
+  out.B = Eigen::VectorXd::Zero(n1 + n2);
+  out.B.head(n1) = first.B;
+  out.C = Eigen::RowVectorXd::Zero(n1 + n2);
+  out.C.tail(n2) = second.C;
+  return out;
+}
+
+// Five periods of the same multisine through `rig`, output noise 0.1 % of its rms.
+Log RigLogOf(const ContinuousSystem& rig, uint64_t seed) {
+  const Multisine ms = Multisine::Random(OddLines(1, 159), kPeriod * kT, seed);
+  Log log;
+  log.u = ms.Sample(kT, 5 * kPeriod);
+  log.y = rig.Simulate(ms, kT, 5 * kPeriod, 4);
+  const double rms = std::sqrt(log.y.squaredNorm() / log.y.size());
+  log.y += WhiteNoise(log.y.size(), 1e-3 * rms, seed + 100);
+  return log;
+}
+
 json InlineSeries(const Log& log, double amplitude) {
   json u = json::array(), y = json::array();
   for (Eigen::Index n = 0; n < log.u.size(); ++n) {
@@ -131,6 +157,58 @@ TEST(DiagnoseTimeSeries, TheDelayOfTheRigIsFoundFromItsLog) {
   const json& estimate = result->at("measured_estimate");
   EXPECT_EQ(estimate.at("experiments")[0].at("method"), "periodic");
   EXPECT_EQ(estimate.at("experiments")[0].at("period_samples"), kPeriod);
+}
+
+json Verdict(const Log& log) {
+  auto result = RunDiagnoseRequest({{"nominal", Nominal()}, {"measured", InlineSeries(log, 1.0)}},
+                                   RunControl{});
+  EXPECT_TRUE(result.ok()) << result.status().ToString();
+  if (!result.ok()) return json::object();
+  std::cout << "verdict: " << result->at("verdict").at("status") << ", effects "
+            << result->at("verdict").at("effects").dump() << "; reason: "
+            << result->at("verdict").at("reason") << "\n";
+  return result->at("verdict");
+}
+
+double Parameter(const json& effect, const std::string& name) {
+  for (const json& p : effect.at("parameters")) {
+    if (p.at("name") == name) return p.at("value").get<double>();
+  }
+  ADD_FAILURE() << "no parameter " << name << " in " << effect.dump();
+  return 0.0;
+}
+
+TEST(DiagnoseTimeSeries, TheNominalRigsLogShowsNoEffect) {
+  const json verdict = Verdict(RigLogOf(NominalPlant(), 2));
+  EXPECT_EQ(verdict.at("status"), "none") << verdict.dump(1);
+  EXPECT_TRUE(verdict.at("effects").empty()) << verdict.dump(1);
+}
+
+// The status is not checked for the lag and the mode: it is "partial" today, a "structured
+// gap" above 150 rad/s where the estimate's own relative standard deviation (3 to 4 %, errors
+// of the same size) exceeds the 2 % the engine assumes without repeats; the engine does not
+// read FrdExperiment::standard_deviation yet.
+TEST(DiagnoseTimeSeries, AnActuatorLagOfTheRigIsFoundFromItsLog) {
+  ContinuousSystem lag;  // 1 / (tau s + 1), tau = 12.5 ms, before the plant
+  lag.A = Eigen::MatrixXd::Constant(1, 1, -80.0);
+  lag.B = Eigen::VectorXd::Constant(1, 80.0);
+  lag.C = Eigen::RowVectorXd::Constant(1, 1.0);
+  const json verdict = Verdict(RigLogOf(Series(lag, NominalPlant()), 3));
+  ASSERT_EQ(verdict.at("effects").size(), 1u) << verdict.dump(1);
+  EXPECT_EQ(verdict.at("effects")[0].at("effect"), "actuator_lag");
+  EXPECT_NEAR(Parameter(verdict.at("effects")[0], "time_constant"), 0.0125, 0.1 * 0.0125);
+}
+
+TEST(DiagnoseTimeSeries, AResonanceOfTheRigIsFoundFromItsLog) {
+  ContinuousSystem mode;  // w^2 / (s^2 + 2 zeta w s + w^2), w = 60 rad/s, zeta = 0.05, after it
+  mode.A = (Eigen::Matrix2d() << 0.0, 1.0, -3600.0, -6.0).finished();
+  mode.B = Eigen::Vector2d(0.0, 3600.0);
+  mode.C = Eigen::RowVector2d(1.0, 0.0);
+  const json verdict = Verdict(RigLogOf(Series(NominalPlant(), mode), 4));
+  ASSERT_EQ(verdict.at("effects").size(), 1u) << verdict.dump(1);
+  EXPECT_EQ(verdict.at("effects")[0].at("effect"), "resonance");
+  EXPECT_NEAR(Parameter(verdict.at("effects")[0], "natural_frequency"), 60.0, 0.05 * 60.0);
+  EXPECT_NEAR(Parameter(verdict.at("effects")[0], "damping_ratio"), 0.05, 0.2 * 0.05);
 }
 
 TEST(DiagnoseTimeSeries, CsvLogsAtTwoAmplitudesStayTwoGroupsOnOneGrid) {
