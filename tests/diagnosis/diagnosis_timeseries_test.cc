@@ -121,6 +121,20 @@ void ExpectInvalid(const json& request, const std::string& path, const std::stri
   EXPECT_NE(read.status().message().find(fragment), std::string::npos) << read.status().ToString();
 }
 
+// The fitted parameter `name` of `effect` is the rig's `truth` within 3 of its stated
+// standard errors (the estimate's standard deviations are the noise the engine fits with).
+void ExpectParameter(const json& effect, const std::string& name, double truth) {
+  for (const json& p : effect.at("parameters")) {
+    if (p.at("name") != name) continue;
+    const double value = p.at("value").get<double>();
+    const double std_error = p.at("std_error").get<double>();
+    EXPECT_GT(std_error, 0.0) << p.dump();
+    EXPECT_LE(std::abs(value - truth), 3.0 * std_error) << p.dump() << " truth " << truth;
+    return;
+  }
+  ADD_FAILURE() << "no parameter " << name << " in " << effect.dump();
+}
+
 TEST(DiagnoseTimeSeries, AnInlineLogIsEstimatedWithItsStandardDeviations) {
   const json request = {{"nominal", Nominal()}, {"measured", InlineSeries(RigLog(1.0, 1), 1.0)}};
   auto read = ReadDiagnoseRequest(request);
@@ -149,10 +163,10 @@ TEST(DiagnoseTimeSeries, TheDelayOfTheRigIsFoundFromItsLog) {
   const json& verdict = result->at("verdict");
   std::cout << "verdict: " << verdict.at("status") << ", effects " << verdict.at("effects").dump()
             << "\n";
+  EXPECT_EQ(verdict.at("status"), "explained") << verdict.dump(1);
   EXPECT_EQ(verdict.at("effect"), "delay") << verdict.dump(1);
-  ASSERT_FALSE(verdict.at("effects").empty());
-  const json& parameter = verdict.at("effects")[0].at("parameters")[0];
-  EXPECT_NEAR(parameter.at("value").get<double>(), kDelay, 0.05 * kDelay) << parameter.dump();
+  ASSERT_EQ(verdict.at("effects").size(), 1u) << verdict.dump(1);
+  ExpectParameter(verdict.at("effects")[0], "delay", kDelay);
   // The result says how the response was obtained.
   const json& estimate = result->at("measured_estimate");
   EXPECT_EQ(estimate.at("experiments")[0].at("method"), "periodic");
@@ -170,33 +184,23 @@ json Verdict(const Log& log) {
   return result->at("verdict");
 }
 
-double Parameter(const json& effect, const std::string& name) {
-  for (const json& p : effect.at("parameters")) {
-    if (p.at("name") == name) return p.at("value").get<double>();
-  }
-  ADD_FAILURE() << "no parameter " << name << " in " << effect.dump();
-  return 0.0;
-}
-
 TEST(DiagnoseTimeSeries, TheNominalRigsLogShowsNoEffect) {
   const json verdict = Verdict(RigLogOf(NominalPlant(), 2));
   EXPECT_EQ(verdict.at("status"), "none") << verdict.dump(1);
   EXPECT_TRUE(verdict.at("effects").empty()) << verdict.dump(1);
 }
 
-// The status is not checked for the lag and the mode: it is "partial" today, a "structured
-// gap" above 150 rad/s where the estimate's own relative standard deviation (3 to 4 %, errors
-// of the same size) exceeds the 2 % the engine assumes without repeats; the engine does not
-// read FrdExperiment::standard_deviation yet.
 TEST(DiagnoseTimeSeries, AnActuatorLagOfTheRigIsFoundFromItsLog) {
   ContinuousSystem lag;  // 1 / (tau s + 1), tau = 12.5 ms, before the plant
   lag.A = Eigen::MatrixXd::Constant(1, 1, -80.0);
   lag.B = Eigen::VectorXd::Constant(1, 80.0);
   lag.C = Eigen::RowVectorXd::Constant(1, 1.0);
   const json verdict = Verdict(RigLogOf(Series(lag, NominalPlant()), 3));
+  EXPECT_EQ(verdict.at("status"), "explained") << verdict.dump(1);
   ASSERT_EQ(verdict.at("effects").size(), 1u) << verdict.dump(1);
   EXPECT_EQ(verdict.at("effects")[0].at("effect"), "actuator_lag");
-  EXPECT_NEAR(Parameter(verdict.at("effects")[0], "time_constant"), 0.0125, 0.1 * 0.0125);
+  EXPECT_EQ(verdict.at("effects")[0].at("variant"), "first_order");
+  ExpectParameter(verdict.at("effects")[0], "time_constant", 0.0125);
 }
 
 TEST(DiagnoseTimeSeries, AResonanceOfTheRigIsFoundFromItsLog) {
@@ -205,10 +209,12 @@ TEST(DiagnoseTimeSeries, AResonanceOfTheRigIsFoundFromItsLog) {
   mode.B = Eigen::Vector2d(0.0, 3600.0);
   mode.C = Eigen::RowVector2d(1.0, 0.0);
   const json verdict = Verdict(RigLogOf(Series(NominalPlant(), mode), 4));
+  EXPECT_EQ(verdict.at("status"), "explained") << verdict.dump(1);
   ASSERT_EQ(verdict.at("effects").size(), 1u) << verdict.dump(1);
   EXPECT_EQ(verdict.at("effects")[0].at("effect"), "resonance");
-  EXPECT_NEAR(Parameter(verdict.at("effects")[0], "natural_frequency"), 60.0, 0.05 * 60.0);
-  EXPECT_NEAR(Parameter(verdict.at("effects")[0], "damping_ratio"), 0.05, 0.2 * 0.05);
+  EXPECT_EQ(verdict.at("effects")[0].at("where"), "output y");
+  ExpectParameter(verdict.at("effects")[0], "natural_frequency", 60.0);
+  ExpectParameter(verdict.at("effects")[0], "damping_ratio", 0.05);
 }
 
 TEST(DiagnoseTimeSeries, CsvLogsAtTwoAmplitudesStayTwoGroupsOnOneGrid) {
