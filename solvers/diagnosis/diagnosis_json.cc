@@ -800,7 +800,8 @@ StatusOr<DiagnoseRequest> ReadDiagnoseRequest(const nlohmann::json& request,
   DiagnoseRequest out;
   if (read->log) {
     identification::EstimationOptions estimation;
-    if (auto o = root.Member("options").OptionalMember("estimation")) {
+    const auto options_cursor = root.OptionalMember("options");
+    if (auto o = options_cursor ? options_cursor->OptionalMember("estimation") : std::nullopt) {
       RDESIGN_ASSIGN_OR_RETURN(estimation, identification::ReadEstimationOptions(*o));
     }
     RDESIGN_ASSIGN_OR_RETURN(out.estimate, identification::EstimateFrequencyResponse(
