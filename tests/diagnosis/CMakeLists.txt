@@ -26,4 +26,4 @@ add_subdirectory(physical_suite)
 
 # diagnose fed with logged runs (timeseries/1); the rig simulated by the test's own RK4.
 rdesign_add_test(diagnosis_timeseries_test diagnosis_timeseries_test.cc
-  LIBS rdesign::diagnosis_json LABELS "diagnosis;identification" TIMEOUT 300)
+  LIBS rdesign::diagnosis_json LABELS diagnosis TIMEOUT 300)
