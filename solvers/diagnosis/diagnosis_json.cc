@@ -21,6 +21,12 @@
 namespace rdesign::diagnosis {
 namespace {
 
+// Payloads of the arm's model set when a request names none: 9 x {EI_lo, EI_hi} arms, a cheap
+// envelope (placement's default of 33 is for its worst case over the set); a request may ask
+// for up to 101.
+constexpr int kDiagnosisArmGridPoints = 9;
+
+
 using io::JsonCursor;
 using io::NumberRule;
 using nlohmann::json;
@@ -122,6 +128,7 @@ std::optional<NominalModel> ReadNominal(const JsonCursor& root) {
     arm::ArmUncertainty u;
     u.tip_mass_lo = u.tip_mass_hi = arm.tip_mass;
     u.EI_lo = u.EI_hi = arm.EI;
+    u.grid_points = kDiagnosisArmGridPoints;
     if (auto m = uncertainty->OptionalMember("tip_mass")) {
       std::tie(u.tip_mass_lo, u.tip_mass_hi) = arm::ReadInterval(*m, NumberRule::NonNegative());
     }

@@ -72,7 +72,7 @@ StatusOr<NominalModel> MakeArmNominal(const arm::ArmParameters& arm, int modes,
   model.response = [nominal_eval](double w) { return nominal_eval->At(w); };
   if (uncertainty) {
     auto members = std::make_shared<std::vector<ArmEvaluator>>();
-    const int points = std::max(2, std::min(uncertainty->grid_points, 9));
+    const int points = uncertainty->grid_points;
     for (int i = 0; i < points; ++i) {
       for (double ei : {uncertainty->EI_lo, uncertainty->EI_hi}) {
         arm::ArmParameters member = arm;
