@@ -110,7 +110,13 @@ double Dawson(double x) {
   if (x < 0.0) return -Dawson(-x);
   if (x >= kTableEnd) {
     const double r = 1.0 / (x * x);
-    return (0.5 / x) * (1.0 + 0.5 * r * (1.0 + 1.5 * r * (1.0 + 2.5 * r)));
+    // The asymptotic series sum_k (2k - 1)!! / (2 x^2)^k to k = 6: its first omitted term is
+    // below 2e-10 relative at x = 10.
+    return (0.5 / x) *
+           (1.0 + 0.5 * r *
+                      (1.0 + 1.5 * r *
+                                 (1.0 + 2.5 * r *
+                                            (1.0 + 3.5 * r * (1.0 + 4.5 * r * (1.0 + 5.5 * r))))));
   }
   const auto& t = DawsonTable();
   const double h = kTableEnd / kTableSteps;
@@ -155,15 +161,36 @@ cd GearBacklashFactor(cd response, double amplitude, double half_width, double m
     return 1.0 / (motor_share +
                   (1.0 - motor_share) * BacklashDescribingFunction(motor_amplitude, half_width));
   };
-  // The motor amplitude A solves A = engaged |factor(A)|, increasing in A minus a decreasing
-  // term: bisection between the engaged and the free-motor amplitude.
+  // The motor amplitude A solves g(A) = A - engaged |factor(A)| = 0, A minus a decreasing
+  // term: g(engaged) <= 0 <= g(engaged / motor_share). Regula falsi with the Illinois step
+  // (superlinear; the bracket is kept), |factor| without a complex division.
+  auto g = [&](double motor_amplitude) {
+    const cd d = motor_share +
+                 (1.0 - motor_share) * BacklashDescribingFunction(motor_amplitude, half_width);
+    return motor_amplitude - engaged / std::abs(d);
+  };
   double lo = engaged;
   double hi = engaged / motor_share;
-  for (int k = 0; k < 60; ++k) {
-    const double mid = 0.5 * (lo + hi);
-    (mid - engaged * Magnitude(factor(mid)) > 0.0 ? hi : lo) = mid;
+  double g_lo = g(lo);
+  double g_hi = g(hi);
+  double motor_amplitude = g_lo >= 0.0 ? lo : hi;
+  int side = 0;
+  for (int k = 0; k < 100 && g_lo < 0.0 && g_hi > 0.0; ++k) {
+    motor_amplitude = (lo * g_hi - hi * g_lo) / (g_hi - g_lo);
+    const double g_mid = g(motor_amplitude);
+    if (std::abs(g_mid) <= 1e-13 * motor_amplitude) break;
+    if (g_mid > 0.0) {
+      hi = motor_amplitude;
+      g_hi = g_mid;
+      if (side == 1) g_lo *= 0.5;
+      side = 1;
+    } else {
+      lo = motor_amplitude;
+      g_lo = g_mid;
+      if (side == -1) g_hi *= 0.5;
+      side = -1;
+    }
   }
-  const double motor_amplitude = 0.5 * (lo + hi);
   const cd f = factor(motor_amplitude);
   return load_side ? f * BacklashDescribingFunction(motor_amplitude, half_width) : f;
 }

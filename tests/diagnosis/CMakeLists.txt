@@ -15,6 +15,10 @@ rdesign_add_test(diagnosis_test diagnosis_test.cc
   LIBS diagnosis_blind_cases rdesign::designs LABELS diagnosis TIMEOUT 300)
 # The CLI test runs the real binary.
 add_dependencies(diagnosis_test rdesign)
+rdesign_add_test(diagnosis_describing_functions_test describing_functions_test.cc
+  LIBS rdesign::diagnosis LABELS diagnosis)
+# The internal describing functions (solvers/diagnosis/describing_functions.h).
+target_include_directories(diagnosis_describing_functions_test PRIVATE ${PROJECT_SOURCE_DIR}/solvers)
 
 if(RDESIGN_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
