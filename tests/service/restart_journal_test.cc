@@ -184,7 +184,12 @@ TEST_F(RestartJournalTest, SigkillMidRunNeverComputesAgainARequestWhoseReplyWasW
   for (const std::string& key : before) {
     EXPECT_EQ(after.count(key), 0u) << key << " was computed by both instances";
   }
-  EXPECT_GE(before.size() + after.size(), 120u);
+  // Every request computed once: the first instance's log may lack the line of a reply that was
+  // written when the kill came (the line follows the write), at most one per worker; the client
+  // got those (ok == 120 above) and the restarted instance answered their retries from the
+  // journal, not by computing them again.
+  constexpr size_t kWorkers = 2;
+  EXPECT_GE(before.size() + after.size() + kWorkers, 120u);
   // Replayed: at least every reply the first instance wrote (a record whose reply was not yet
   // written at the kill may be there too).
   std::smatch replayed;
