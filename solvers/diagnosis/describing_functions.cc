@@ -157,17 +157,16 @@ cd GearBacklashFactor(cd response, double amplitude, double half_width, double m
                       bool load_side) {
   const double engaged = amplitude * Magnitude(response);
   if (!(half_width > 0.0) || !(engaged > 0.0)) return 1.0;
-  auto factor = [&](double motor_amplitude) {
-    return 1.0 / (motor_share +
-                  (1.0 - motor_share) * BacklashDescribingFunction(motor_amplitude, half_width));
+  // factor(A) = 1 / denominator(A).
+  auto denominator = [&](double motor_amplitude) {
+    return motor_share +
+           (1.0 - motor_share) * BacklashDescribingFunction(motor_amplitude, half_width);
   };
   // The motor amplitude A solves g(A) = A - engaged |factor(A)| = 0, A minus a decreasing
   // term: g(engaged) <= 0 <= g(engaged / motor_share). Regula falsi with the Illinois step
   // (superlinear; the bracket is kept), |factor| without a complex division.
   auto g = [&](double motor_amplitude) {
-    const cd d = motor_share +
-                 (1.0 - motor_share) * BacklashDescribingFunction(motor_amplitude, half_width);
-    return motor_amplitude - engaged / std::abs(d);
+    return motor_amplitude - engaged / std::abs(denominator(motor_amplitude));
   };
   double lo = engaged;
   double hi = engaged / motor_share;
@@ -191,7 +190,7 @@ cd GearBacklashFactor(cd response, double amplitude, double half_width, double m
       side = -1;
     }
   }
-  const cd f = factor(motor_amplitude);
+  const cd f = 1.0 / denominator(motor_amplitude);
   return load_side ? f * BacklashDescribingFunction(motor_amplitude, half_width) : f;
 }
 

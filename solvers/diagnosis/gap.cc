@@ -89,7 +89,9 @@ std::vector<Group> GroupsByAmplitude(const FrequencyResponseData& measured) {
   }
   // Stated amplitudes ascending, the unstated group (NaN) last: a strict weak order.
   std::sort(groups.begin(), groups.end(), [](const Group& a, const Group& b) {
-    if (std::isnan(a.amplitude) || std::isnan(b.amplitude)) return std::isnan(b.amplitude) && !std::isnan(a.amplitude);
+    if (std::isnan(a.amplitude) || std::isnan(b.amplitude)) {
+      return std::isnan(b.amplitude) && !std::isnan(a.amplitude);
+    }
     return a.amplitude < b.amplitude;
   });
   return groups;
@@ -410,27 +412,27 @@ double LargestMotion(const Dataset& data, const std::vector<Point>& train) {
 }
 
 StartContextFn StartContextFor(const Dataset& data, const Folds& folds) {
-  return [&data, &folds](const Model& model, const std::vector<double>& theta) {
-    StartContext context;
-    context.omega_min = data.omega.front();
-    context.omega_max = data.omega.back();
-    context.min_amplitude = SmallestAmplitude(data) > 0.0 ? SmallestAmplitude(data) : 1.0;
-    {
-      std::vector<double> sizes;
-      std::vector<double> rates;
-      for (const Point& p : folds.train) {
-        if (p.group != 0) continue;
-        for (int c = 0; c < std::min(data.rows, data.cols); ++c) {
-          const double size = context.min_amplitude * Magnitude(data.measured[0][p.frequency](c, c));
-          sizes.push_back(size);
-          rates.push_back(size * data.omega[p.frequency]);
-        }
-      }
-      if (!sizes.empty()) {
-        context.output_scale = std::max(Median(sizes), 1e-300);
-        context.velocity_scale = std::max(Median(rates), 1e-300);
-      }
+  // What depends on the data alone, once; the closure adds what the current model leaves.
+  StartContext fixed;
+  fixed.omega_min = data.omega.front();
+  fixed.omega_max = data.omega.back();
+  fixed.min_amplitude = SmallestAmplitude(data) > 0.0 ? SmallestAmplitude(data) : 1.0;
+  std::vector<double> sizes;
+  std::vector<double> rates;
+  for (const Point& p : folds.train) {
+    if (p.group != 0) continue;
+    for (int c = 0; c < std::min(data.rows, data.cols); ++c) {
+      const double size = fixed.min_amplitude * Magnitude(data.measured[0][p.frequency](c, c));
+      sizes.push_back(size);
+      rates.push_back(size * data.omega[p.frequency]);
     }
+  }
+  if (!sizes.empty()) {
+    fixed.output_scale = std::max(Median(sizes), 1e-300);
+    fixed.velocity_scale = std::max(Median(rates), 1e-300);
+  }
+  return [&data, &folds, fixed](const Model& model, const std::vector<double>& theta) {
+    StartContext context = fixed;
     std::vector<SmallMatrix> values;
     if (!model.Evaluate(theta.data(), folds.train, &values)) return context;
     // Per training frequency: the excess (noise units) and the log-magnitude ratio of the
