@@ -14,6 +14,9 @@ constexpr double kPi = 3.14159265358979323846;
 constexpr double kTableEnd = 10.0;
 constexpr int kTableSteps = 2000;
 
+// The law of input c from its row of `laws` (Coulomb level, Stribeck excess, Stribeck velocity).
+FrictionLaw LawAt(const FrictionLaws& laws, int c) { return {laws(c, 0), laws(c, 1), laws(c, 2)}; }
+
 // D on [0, 10] at kTableSteps + 1 points, integrated from the ODE D' = 1 - 2 x D by RK4 on a
 // grid ten times finer (error far below what the fits resolve).
 const std::array<double, kTableSteps + 1>& DawsonTable() {
@@ -59,7 +62,7 @@ SmallVector SeveralInputs(const SmallMatrix& plant, int column, double amplitude
   for (int iteration = 0; iteration < 80; ++iteration) {
     SmallMatrix system = SmallMatrix::Identity(n_out, n_out);
     for (int c = 0; c < n_in; ++c) {
-      const FrictionLaw law{laws(c, 0), laws(c, 1), laws(c, 2)};
+      const FrictionLaw law = LawAt(laws, c);
       if (!law.active()) continue;
       const double a = std::max(amplitudes(c), floor);
       const double kappa = 4.0 * law.Effective(omega * a) / kPi;
@@ -147,9 +150,9 @@ SmallVector FrictionColumn(const SmallMatrix& plant, int column, double amplitud
   const int n_out = static_cast<int>(plant.rows());
   const int n_in = static_cast<int>(plant.cols());
   bool any = false;
-  for (int c = 0; c < n_in && c < n_out; ++c) any = any || FrictionLaw{laws(c, 0), laws(c, 1), laws(c, 2)}.active();
+  for (int c = 0; c < n_in && c < n_out; ++c) any = any || LawAt(laws, c).active();
   if (!any || !(amplitude > 0.0)) return plant.col(column);
-  if (n_in == 1) return OneInput(plant, amplitude, omega, {laws(0, 0), laws(0, 1), laws(0, 2)});
+  if (n_in == 1) return OneInput(plant, amplitude, omega, LawAt(laws, 0));
   return SeveralInputs(plant, column, amplitude, omega, laws);
 }
 
