@@ -1,6 +1,7 @@
 #include "diagnosis/describing_functions.h"
 
 #include <Eigen/LU>
+#include <Eigen/Cholesky>
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -44,40 +45,83 @@ const std::array<double, kTableSteps + 1>& DawsonTable() {
   return table;
 }
 
-// y = P (u - f) for column excitation at `amplitude`, f_c = j kappa_c / Y_c y_c, the kappas
-// from the laws at the current output amplitudes: a relaxed fixed point on the amplitudes.
-// Near sticking it converges slowly; 80 steps bound the cost and are deterministic, so the
-// fits' numeric derivatives stay consistent.
+// Solves system * y = rhs; the 2 x 2 systems of the Stewart pairs by Eigen's closed form, which
+// avoids the pivot search's complex magnitudes (most of the cost at this size).
+SmallVector SolveSmall(const SmallMatrix& system, const SmallVector& rhs) {
+  if (system.rows() == 2) {
+    const Eigen::Matrix2cd s = system;
+    const Eigen::Vector2cd b = rhs;
+    return s.inverse() * b;
+  }
+  return system.partialPivLu().solve(rhs);
+}
+
+// The outputs for given input amplitudes: y = P (u - f), f_c = j kappa_c / a_c y_c with kappa_c
+// from the law at the velocity amplitude omega a_c.
+SmallVector OutputsAt(const SmallMatrix& plant, const SmallVector& linear, const SmallReals& a,
+                      double omega, const FrictionLaws& laws) {
+  const int n_out = static_cast<int>(plant.rows());
+  SmallMatrix system = SmallMatrix::Identity(n_out, n_out);
+  for (int c = 0; c < a.size(); ++c) {
+    const FrictionLaw law = LawAt(laws, c);
+    if (!law.active()) continue;
+    const double kappa = 4.0 * law.Effective(omega * a(c)) / kPi;
+    system.col(c) += plant.col(c) * cd(0.0, kappa / a(c));
+  }
+  return SolveSmall(system, linear);
+}
+
+// y = P (u - f) for column excitation at `amplitude`, the kappas from the laws at the output
+// amplitudes: a fixed point a = |y(a)| on the amplitudes, solved by Anderson acceleration
+// (depth kDepth) of the damped iteration, which alone converges slowly or oscillates near
+// sticking. A step that would leave the amplitudes non-positive restarts the history with a
+// damped step. Deterministic, so the fits' numeric derivatives stay consistent.
 SmallVector SeveralInputs(const SmallMatrix& plant, int column, double amplitude, double omega,
                           const FrictionLaws& laws) {
+  constexpr int kDepth = 3;
+  constexpr int kMaxIterations = 80;
+  constexpr double kDamping = 0.8;
   const int n_out = static_cast<int>(plant.rows());
   const int n_in = static_cast<int>(plant.cols());
   const SmallVector linear = plant.col(column) * amplitude;
-  SmallReals amplitudes(n_in);
-  for (int c = 0; c < n_in; ++c) amplitudes(c) = Magnitude(linear(c));
   double peak = 0.0;
   for (int r = 0; r < n_out; ++r) peak = std::max(peak, Magnitude(linear(r)));
   const double floor = 1e-9 * std::max(peak, 1e-300);
+  using History = Eigen::Matrix<double, Eigen::Dynamic, kDepth, 0, kMaxChannels, kDepth>;
+  SmallReals x(n_in);
+  for (int c = 0; c < n_in; ++c) x(c) = std::max(Magnitude(linear(c)), floor);
+  History dx(n_in, kDepth), df(n_in, kDepth);
+  SmallReals previous_x, previous_f, f(n_in);
+  int added = 0;
   SmallVector y = linear;
-  for (int iteration = 0; iteration < 80; ++iteration) {
-    SmallMatrix system = SmallMatrix::Identity(n_out, n_out);
-    for (int c = 0; c < n_in; ++c) {
-      const FrictionLaw law = LawAt(laws, c);
-      if (!law.active()) continue;
-      const double a = std::max(amplitudes(c), floor);
-      const double kappa = 4.0 * law.Effective(omega * a) / kPi;
-      system.col(c) += plant.col(c) * cd(0.0, kappa / a);
+  for (int iteration = 0; iteration < kMaxIterations; ++iteration) {
+    y = OutputsAt(plant, linear, x, omega, laws);
+    for (int c = 0; c < n_in; ++c) f(c) = std::max(Magnitude(y(c)), floor) - x(c);
+    if (f.squaredNorm() <= 1e-20 * std::max(x.squaredNorm(), floor * floor)) break;
+    if (iteration > 0) {
+      dx.col(added % kDepth) = x - previous_x;
+      df.col(added % kDepth) = f - previous_f;
+      ++added;
     }
-    y = system.partialPivLu().solve(linear);
-    double change = 0.0;
-    double size = 0.0;
-    for (int c = 0; c < n_in; ++c) {
-      const double next = Magnitude(y(c));
-      change += (next - amplitudes(c)) * (next - amplitudes(c));
-      size += amplitudes(c) * amplitudes(c);
-      amplitudes(c) = 0.2 * amplitudes(c) + 0.8 * next;
+    previous_x = x;
+    previous_f = f;
+    SmallReals next = x + kDamping * f;
+    const int m = std::min(added, kDepth);
+    if (m > 0) {
+      // The least-squares mixing weights from the m x m normal equations, lightly regularised:
+      // differences can be nearly parallel close to convergence.
+      Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kDepth, kDepth> gram =
+          df.leftCols(m).transpose() * df.leftCols(m);
+      gram.diagonal().array() += 1e-12 * gram.trace() + 1e-300;
+      const Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kDepth, 1> gamma =
+          gram.ldlt().solve(df.leftCols(m).transpose() * f);
+      next -= (dx.leftCols(m) + kDamping * df.leftCols(m)) * gamma;
     }
-    if (change <= 1e-20 * std::max(size, floor * floor)) break;
+    if (!next.allFinite() || !(next.minCoeff() > 0.0)) {
+      next = x + kDamping * f;
+      added = 0;
+    }
+    x = next.cwiseMax(floor);
   }
   return y / amplitude;
 }

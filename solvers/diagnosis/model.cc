@@ -23,28 +23,25 @@ double HuberScale(double squared_norm, double c) {
 // Residuals of every point (2 per channel), Huber-scaled per point when `robust`.
 bool PointResiduals(const Model& model, const Dataset& data, const std::vector<Point>& points,
                     const double* theta, bool robust, double* residuals) {
-  std::vector<SmallMatrix> values;
-  if (!model.Evaluate(theta, points, &values)) return false;
   const int per_point = 2 * data.rows * data.cols;
   const double c = data.huber_scale_sigma * std::sqrt(static_cast<double>(data.rows * data.cols));
-  for (size_t k = 0; k < points.size(); ++k) {
+  return model.ForEachPoint(theta, points, [&](size_t k, const SmallMatrix& value) {
     const Point& p = points[k];
     double* r = residuals + k * per_point;
     int q = 0;
     for (int row = 0; row < data.rows; ++row) {
       for (int col = 0; col < data.cols; ++col, q += 2) {
-        FitResidual(data.measured[p.group][p.frequency](row, col), values[k](row, col),
+        FitResidual(data.measured[p.group][p.frequency](row, col), value(row, col),
                     data.allowance[p.frequency](row, col),
                     data.noise[p.group][p.frequency](row, col), data.min_snr, r + q);
       }
     }
-    if (!robust) continue;
+    if (!robust) return;
     double s = 0.0;
     for (int i = 0; i < per_point; ++i) s += r[i] * r[i];
     const double scale = HuberScale(s, c);
     for (int i = 0; i < per_point; ++i) r[i] *= scale;
-  }
-  return true;
+  });
 }
 
 // The fit's residual block: every point at once (a kPlant term is rebuilt once per parameter
@@ -120,29 +117,38 @@ SmallMatrix Model::Compose(const double* theta, const SmallMatrix& plant, double
   Composition c(data_->rows, data_->cols);
   for (size_t k = 0; k < terms_.size(); ++k) terms_[k]->Apply(theta + offsets_[k], omega, &c);
   SmallMatrix p = plant;
-  if (c.nonlinear() && std::isfinite(amplitude)) {
+  const AmplitudeDependence* n = c.nonlinear();
+  if (n != nullptr && std::isfinite(amplitude)) {
     SmallMatrix driven = p;
     for (int j = 0; j < data_->cols; ++j) {
       const double a = amplitude * Magnitude(c.input_factor(j));
-      driven.col(j) *= BacklashDescribingFunction(a, c.play(j));
+      driven.col(j) *= BacklashDescribingFunction(a, n->play(j));
     }
     for (int j = 0; j < data_->cols; ++j) {
       const double a = amplitude * Magnitude(c.input_factor(j));
-      p.col(j) = FrictionColumn(driven, j, a, omega, c.friction);
-      if (c.gear_play(j) > 0.0) {
-        p.col(j) *= GearBacklashFactor(p(j, j), a, c.gear_play(j), c.gear_motor_share(j),
-                                       c.gear_load_side);
+      p.col(j) = FrictionColumn(driven, j, a, omega, n->friction);
+      if (n->gear_play(j) > 0.0) {
+        p.col(j) *= GearBacklashFactor(p(j, j), a, n->gear_play(j), n->gear_motor_share(j),
+                                       n->gear_load_side);
       }
     }
   }
   for (int j = 0; j < data_->cols; ++j) p.col(j) *= c.input_factor(j);
   for (int i = 0; i < data_->rows; ++i) p.row(i) *= c.output_factor(i);
-  p = p.cwiseProduct(c.channel_factor);
-  return c.output_mix * p * c.input_mix;
+  if (c.channel_factor()) p = p.cwiseProduct(*c.channel_factor());
+  if (c.output_mix()) p = *c.output_mix() * p;
+  if (c.input_mix()) p = p * *c.input_mix();
+  return p;
 }
 
 bool Model::Evaluate(const double* theta, const std::vector<Point>& points,
                      std::vector<SmallMatrix>* out) const {
+  out->resize(points.size());
+  return ForEachPoint(theta, points, [out](size_t k, const SmallMatrix& v) { (*out)[k] = v; });
+}
+
+bool Model::ForEachPoint(const double* theta, const std::vector<Point>& points,
+                         const PointVisitor& visit) const {
   PlantResponse varied;
   for (size_t k = 0; k < terms_.size(); ++k) {
     PlantResponse prepared = terms_[k]->PreparePlant(theta + offsets_[k]);
@@ -152,7 +158,6 @@ bool Model::Evaluate(const double* theta, const std::vector<Point>& points,
       std::any_of(terms_.begin(), terms_.end(),
                   [](const TermPtr& t) { return t->location().side == Side::kPlant; });
   if (needs_varied && !varied) return false;
-  out->resize(points.size());
   // Frequencies repeat across amplitude groups: the varied plant is computed once each.
   int last_frequency = -1;
   SmallMatrix plant;
@@ -163,8 +168,10 @@ bool Model::Evaluate(const double* theta, const std::vector<Point>& points,
                      : SmallMatrix(data_->nominal_response[p.frequency]);
       last_frequency = p.frequency;
     }
-    (*out)[k] = Compose(theta, plant, data_->omega[p.frequency], data_->group_amplitude[p.group]);
-    if (!(*out)[k].allFinite()) return false;
+    const SmallMatrix value =
+        Compose(theta, plant, data_->omega[p.frequency], data_->group_amplitude[p.group]);
+    if (!value.allFinite()) return false;
+    visit(k, value);
   }
   return true;
 }

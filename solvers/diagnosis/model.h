@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <limits>
+#include <functional>
 #include <vector>
 
 #include "diagnosis/terms.h"
@@ -56,6 +57,11 @@ class Model {
   // The model at each point; false when it is not finite somewhere.
   bool Evaluate(const double* theta, const std::vector<Point>& points,
                 std::vector<SmallMatrix>* out) const;
+  // The same, handed to `visit(k, value)` point by point without storing them; stops with false
+  // at the first value that is not finite.
+  using PointVisitor = std::function<void(size_t, const SmallMatrix&)>;
+  bool ForEachPoint(const double* theta, const std::vector<Point>& points,
+                    const PointVisitor& visit) const;
 
  private:
   SmallMatrix Compose(const double* theta, const SmallMatrix& plant, double omega,

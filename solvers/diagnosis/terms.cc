@@ -58,8 +58,7 @@ void MultiplyAt(const Location& at, bool output_side_when_common, cd factor, Com
       c->output_factor[at.index] *= factor;
       return;
     case Side::kChannel:
-      c->channel_factor(at.index / c->channel_factor.cols(), at.index % c->channel_factor.cols()) *=
-          factor;
+      c->ChannelFactor()(at.index / c->inputs(), at.index % c->inputs()) *= factor;
       return;
     case Side::kEveryChannel:
       if (output_side_when_common) {
@@ -240,8 +239,7 @@ class CouplingTerm : public Term {
              static_cast<int>(names.size() * (names.size() - 1))),
         names_(std::move(names)) {}
   void Apply(const double* p, double, Composition* c) const override {
-    SmallMatrix& mix =
-        location().side == Side::kBetweenOutputs ? c->output_mix : c->input_mix;
+    SmallMatrix& mix = location().side == Side::kBetweenOutputs ? c->OutputMix() : c->InputMix();
     const int n = static_cast<int>(names_.size());
     int k = 0;
     for (int r = 0; r < n; ++r) {
@@ -292,10 +290,11 @@ class FrictionTerm : public Term {
     const double coulomb = std::exp(p[0]);
     const double excess = stribeck_ ? coulomb * ratio_.Value(p[1]) : 0.0;
     const double velocity = stribeck_ ? std::exp(p[2]) : 1.0;
-    AtInputs(location(), static_cast<int>(c->friction.rows()), [&](int j) {
-      c->friction(j, 0) += coulomb;
-      c->friction(j, 1) += excess;
-      c->friction(j, 2) = velocity;
+    FrictionLaws& friction = c->Nonlinear().friction;
+    AtInputs(location(), c->inputs(), [&](int j) {
+      friction(j, 0) += coulomb;
+      friction(j, 1) += excess;
+      friction(j, 2) = velocity;
     });
   }
   std::vector<std::vector<double>> Starts(const StartContext& c) const override {
@@ -347,19 +346,19 @@ class BacklashTerm : public Term {
         width_{0.0, reference_amplitude},
         gear_width_{0.0, largest_motion > 0.0 ? largest_motion : 1.0} {}
   void Apply(const double* p, double, Composition* c) const override {
-    const int inputs = static_cast<int>(c->play.size());
+    AmplitudeDependence& n = c->Nonlinear();
     if (kind_ == Kind::kInputPlay) {
       const double b = width_.Value(p[0]);
-      AtInputs(location(), inputs, [&](int j) { c->play(j) = std::max(c->play(j), b); });
+      AtInputs(location(), c->inputs(), [&](int j) { n.play(j) = std::max(n.play(j), b); });
       return;
     }
     const double b = gear_width_.Value(p[0]);
     const double share = share_.Value(p[1]);
-    AtInputs(location(), inputs, [&](int j) {
-      c->gear_play(j) = b;
-      c->gear_motor_share(j) = share;
+    AtInputs(location(), c->inputs(), [&](int j) {
+      n.gear_play(j) = b;
+      n.gear_motor_share(j) = share;
     });
-    c->gear_load_side = kind_ == Kind::kGearLoadSide;
+    n.gear_load_side = kind_ == Kind::kGearLoadSide;
   }
   std::vector<std::vector<double>> Starts(const StartContext& c) const override {
     std::vector<std::vector<double>> starts;
@@ -491,20 +490,46 @@ void AddNonlinearTerms(const NominalModel& n, const LibraryScope& scope, Library
 Composition::Composition(int outputs, int inputs)
     : input_factor(SmallVector::Ones(inputs)),
       output_factor(SmallVector::Ones(outputs)),
-      input_mix(SmallMatrix::Identity(inputs, inputs)),
-      output_mix(SmallMatrix::Identity(outputs, outputs)),
-      channel_factor(SmallMatrix::Ones(outputs, inputs)),
-      friction(FrictionLaws::Zero(inputs, 3)),
+      outputs_(outputs),
+      inputs_(inputs) {}
+
+SmallMatrix& Composition::InputMix() {
+  if (!input_mix_) input_mix_ = SmallMatrix::Identity(inputs_, inputs_);
+  return *input_mix_;
+}
+
+SmallMatrix& Composition::OutputMix() {
+  if (!output_mix_) output_mix_ = SmallMatrix::Identity(outputs_, outputs_);
+  return *output_mix_;
+}
+
+SmallMatrix& Composition::ChannelFactor() {
+  if (!channel_factor_) channel_factor_ = SmallMatrix::Ones(outputs_, inputs_);
+  return *channel_factor_;
+}
+
+AmplitudeDependence& Composition::Nonlinear() {
+  if (!nonlinear_) nonlinear_.emplace(inputs_);
+  return *nonlinear_;
+}
+
+const AmplitudeDependence* Composition::nonlinear() const {
+  return nonlinear_ && nonlinear_->active() ? &*nonlinear_ : nullptr;
+}
+
+AmplitudeDependence::AmplitudeDependence(int inputs)
+    : friction(FrictionLaws::Zero(inputs, 3)),
       play(SmallReals::Zero(inputs)),
       gear_play(SmallReals::Zero(inputs)),
       gear_motor_share(SmallReals::Ones(inputs)) {
   friction.col(2).setOnes();
 }
 
-bool Composition::nonlinear() const {
+bool AmplitudeDependence::active() const {
   return (friction.col(0).array() > 0.0).any() || (play.array() > 0.0).any() ||
          (gear_play.array() > 0.0).any();
 }
+
 
 Library MakeLibrary(const NominalModel& n, const LibraryScope& scope) {
   Library library;

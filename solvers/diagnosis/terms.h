@@ -8,6 +8,7 @@
 #include <complex>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -40,20 +41,42 @@ struct Location {
 //   M = (I + C_out) [channel_factor .* (diag(output_factor) P_nl diag(input_factor))] (I + C_in)
 // where P_nl is the (possibly re-parametrised) plant with play, friction and gear backlash at
 // its inputs (describing_functions.h), driven at the excitation amplitude times
-// |input_factor|.
-struct Composition {
-  explicit Composition(int outputs, int inputs);
+// |input_factor|. A part no term writes stays empty (identity, ones, linear): it is made on a
+// term's first write, so composing a model costs only what its terms use.
+struct AmplitudeDependence {
+  explicit AmplitudeDependence(int inputs);
+  FrictionLaws friction;        // per input (zero: none)
+  SmallReals play;              // play between drive and plant, half-width per input
+  SmallReals gear_play;         // gear play per input, in units of its own output (motor angle)
+  SmallReals gear_motor_share;  // the motor's share of the inertia behind the gear
+  bool gear_load_side = false;  // the output is the load's angle, not the motor's
+  bool active() const;
+};
+
+class Composition {
+ public:
+  Composition(int outputs, int inputs);
+  int outputs() const { return outputs_; }
+  int inputs() const { return inputs_; }
   SmallVector input_factor;
   SmallVector output_factor;
-  SmallMatrix input_mix;       // I + C_in
-  SmallMatrix output_mix;      // I + C_out
-  SmallMatrix channel_factor;  // per entry (ones: none)
-  FrictionLaws friction;       // per input (zero: none)
-  SmallReals play;             // play between drive and plant, half-width per input
-  SmallReals gear_play;        // gear play per input, in units of its own output (motor angle)
-  SmallReals gear_motor_share; // the motor's share of the inertia behind the gear
-  bool gear_load_side = false; // the output is the load's angle, not the motor's
-  bool nonlinear() const;
+  SmallMatrix& InputMix();       // I + C_in
+  SmallMatrix& OutputMix();      // I + C_out
+  SmallMatrix& ChannelFactor();  // per entry
+  AmplitudeDependence& Nonlinear();
+  const std::optional<SmallMatrix>& input_mix() const { return input_mix_; }
+  const std::optional<SmallMatrix>& output_mix() const { return output_mix_; }
+  const std::optional<SmallMatrix>& channel_factor() const { return channel_factor_; }
+  // The amplitude-dependent part, when a term wrote a non-zero one.
+  const AmplitudeDependence* nonlinear() const;
+
+ private:
+  int outputs_;
+  int inputs_;
+  std::optional<SmallMatrix> input_mix_;
+  std::optional<SmallMatrix> output_mix_;
+  std::optional<SmallMatrix> channel_factor_;
+  std::optional<AmplitudeDependence> nonlinear_;
 };
 
 // The training data a term's starts are derived from.
