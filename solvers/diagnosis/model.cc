@@ -188,7 +188,7 @@ FitOutcome Fit(const Model& model, const Dataset& data, const std::vector<Point>
   const int n_residuals = static_cast<int>(points.size()) * 2 * data.rows * data.cols;
   std::vector<double> x;
   for (int i : functor->free_index) x.push_back(theta[i]);
-  auto* cost = new ceres::DynamicNumericDiffCostFunction<FreeParameterResiduals, ceres::CENTRAL>(
+  auto* cost = new ceres::DynamicNumericDiffCostFunction<FreeParameterResiduals, ceres::FORWARD>(
       functor);
   cost->AddParameterBlock(k_free);
   cost->SetNumResiduals(n_residuals);
