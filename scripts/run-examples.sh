@@ -9,7 +9,8 @@ cd "$(dirname "$0")/.."
 # RDESIGN_BUILD_DIR picks the build tree (default build/); RDESIGN_SKIP_BUILD=1 reuses it as is.
 if [[ "${RDESIGN_SKIP_BUILD:-0}" != 1 ]]; then
   scripts/install-deps.sh
-  scripts/build.sh
+  # Only what the main job runs; the test command builds the tests and benchmarks.
+  scripts/build.sh rdesign rdesignd
 fi
 BIN=${RDESIGN_BUILD_DIR:-build}/bin
 OUT=out/examples
