@@ -3,8 +3,16 @@ add_library(rdesign::cli_common ALIAS rdesign_cli_common)
 target_include_directories(rdesign_cli_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(rdesign_cli_common PUBLIC rdesign::core nlohmann_json::nlohmann_json)
 
+# Batches of jobs from a JSON-lines file, with their outcomes streamed (rdesign batch).
+add_library(rdesign_batch STATIC common/batch.cc)
+add_library(rdesign::batch ALIAS rdesign_batch)
+target_include_directories(rdesign_batch PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(rdesign_batch PUBLIC rdesign::core nlohmann_json::nlohmann_json
+                      PRIVATE rdesign::designs rdesign::io Threads::Threads)
+
 add_executable(rdesign rdesign/main.cc)
-target_link_libraries(rdesign PRIVATE rdesign::cli_common rdesign::designs CLI11::CLI11)
+target_link_libraries(rdesign PRIVATE rdesign::cli_common rdesign::batch rdesign::designs
+                      CLI11::CLI11)
 
 if(TARGET rdesign_dds)
   # The service client: instance choice from the status topic, matching, retries, failover.

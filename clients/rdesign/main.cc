@@ -1,5 +1,6 @@
 // rdesign: the command-line client. `rdesign KIND REQUEST.json --local --output RESULT.json`
 // runs a design in-process; the same request goes to the service without --local.
+// `rdesign batch JOBS.jsonl --output OUTCOMES.jsonl` runs many (common/batch.h).
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -7,8 +8,13 @@
 #include <csignal>
 #include <cstdio>
 #include <iostream>
+#include <chrono>
 #include <mutex>
+#include <set>
+#include <sstream>
+#include <thread>
 
+#include "common/batch.h"
 #include "common/cli_common.h"
 #include "rdesign/io/design_registry.h"
 #include "rdesign/io/json_cursor.h"
@@ -88,6 +94,28 @@ rdesign::StatusOr<nlohmann::json> RunRemote(const rdesign::io::DesignKind& kind,
 }
 #endif
 
+#ifdef RDESIGN_HAVE_SERVICE
+// The options of every command that talks to the service.
+void AddServiceOptions(CLI::App* sub, rdesign::client::ClientOptions* client) {
+  sub->add_option("--domain", client->dds.domain, "DDS domain id (env RDESIGN_DOMAIN)")
+      ->each([client](const std::string&) { client->dds.invalid_domain_text.clear(); });
+  sub->add_option("--profile", client->dds.profile,
+                  "DDS participant profile (env RDESIGN_DDS_PROFILE)");
+  sub->add_option("--profiles-file", client->dds.profiles_file,
+                  "DDS XML profiles (env RDESIGN_DDS_PROFILES_FILE)");
+  sub->add_option("--instance", client->target_instance,
+                  "send to this rdesignd instance only (default: the least loaded)");
+  sub->add_option("--client-id", client->client_id,
+                  "this client's id, naming its reply partition (default: "
+                  "<host>-<pid>-<random>); with DDS Security NAME or NAME-..., NAME the "
+                  "certificate's CN")
+      ->envname("RDESIGN_CLIENT_ID");
+  sub->add_option("--failover-timeout", client->failover_timeout_s,
+                  "seconds to wait for a live service (at start and after a loss)")
+      ->capture_default_str();
+}
+#endif
+
 int RunKind(const rdesign::io::DesignKind& kind, const Options& options) {
   using rdesign::Status;
   using rdesign::StatusOr;
@@ -141,6 +169,162 @@ int RunKind(const rdesign::io::DesignKind& kind, const Options& options) {
   }
   return 0;
 }
+
+// `rdesign batch`: the jobs of a JSON-lines file, in this process or over one service client.
+struct BatchCommand {
+  std::string jobs_path;
+  rdesign::batch::BatchOptions batch;
+  std::string figures;  // comma-separated JSON pointers
+  bool local = false;
+  int jobs = 2;  // --local: jobs at once
+#ifdef RDESIGN_HAVE_SERVICE
+  rdesign::client::ClientOptions client;
+  double timeout_s = 0;
+  int retries = 2;
+#endif
+};
+
+rdesign::batch::Outcome RunJobLocally(const rdesign::batch::Job& job) {
+  rdesign::RunControl control;
+  control.cancel_flag = &g_cancel;
+  control.data_files = rdesign::DataFileAccess::AnyPath();
+  const auto start = std::chrono::steady_clock::now();
+  rdesign::StatusOr<nlohmann::json> result = rdesign::io::RunDesign(job.kind, job.request, control);
+  rdesign::batch::Outcome outcome;
+  outcome.run_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  outcome.instance = "local";
+  outcome.status = result.ok() ? rdesign::Status() : result.status();
+  if (result.ok()) outcome.result = std::move(*result);
+  return outcome;
+}
+
+#ifdef RDESIGN_HAVE_SERVICE
+// Errors after which the same request id is sent again: the service may answer it then, and
+// answers an already computed one from its cache.
+bool Retryable(rdesign::StatusCode code) {
+  return code == rdesign::StatusCode::kUnavailable ||
+         code == rdesign::StatusCode::kResourceExhausted ||
+         code == rdesign::StatusCode::kShuttingDown;
+}
+
+rdesign::batch::Outcome RunJobRemotely(rdesign::client::ServiceClient& service,
+                                       const rdesign::batch::Job& job, const BatchCommand& c) {
+  rdesign::batch::Outcome outcome;
+  outcome.attempts = 0;
+  const rdesign::io::DesignKind& kind = *rdesign::io::FindDesignKind(job.kind);
+  rdesign::StatusOr<nlohmann::json> to_send =
+      rdesign::io::EmbedDataFiles(kind, job.request, rdesign::DataFileAccess::AnyPath());
+  if (!to_send.ok()) {
+    outcome.status = to_send.status();
+    return outcome;
+  }
+  rdesign::client::CallOptions call;
+  call.timeout_s = c.timeout_s;
+  call.cancel = &g_cancel;
+  call.request_id = service.NewRequestId();
+  for (int attempt = 0;; ++attempt) {
+    rdesign::client::CallResult reply = service.Call(job.kind, *to_send, call);
+    outcome.attempts += reply.attempts;
+    outcome.status = reply.status;
+    if (reply.status.ok()) {
+      outcome.result = std::move(reply.result);
+      outcome.instance = reply.header.instance_id();
+      outcome.run_ms = reply.header.timings().run_ms();
+      return outcome;
+    }
+    if (!Retryable(reply.status.code()) || attempt >= c.retries || g_cancel.load()) return outcome;
+    std::this_thread::sleep_for(std::chrono::milliseconds(500 << attempt));
+  }
+}
+#endif
+
+std::vector<std::string> SplitList(const std::string& text) {
+  std::vector<std::string> items;
+  std::stringstream in(text);
+  for (std::string item; std::getline(in, item, ',');) {
+    if (!item.empty()) items.push_back(item);
+  }
+  return items;
+}
+
+rdesign::StatusOr<rdesign::batch::BatchSummary> RunBatchCommand(BatchCommand& c) {
+  RDESIGN_ASSIGN_OR_RETURN(const std::vector<rdesign::batch::Job> jobs,
+                           rdesign::batch::ReadJobs(c.jobs_path));
+  c.batch.figures = SplitList(c.figures);
+  for (const auto& pointer : c.batch.figures) {
+    if (pointer.front() != '/') {
+      return rdesign::InvalidArgument("--figures", "\"" + pointer +
+                                                       "\" is not a JSON pointer (starts with /)");
+    }
+  }
+  c.batch.cancel = &g_cancel;
+  if (c.local) {
+    if (c.jobs < 1) return rdesign::InvalidArgument("--jobs", "must be >= 1");
+    c.batch.concurrency = c.jobs;
+    return rdesign::batch::RunBatch(jobs, RunJobLocally, c.batch);
+  }
+#ifdef RDESIGN_HAVE_SERVICE
+  if (c.batch.concurrency < 1) return rdesign::InvalidArgument("--concurrency", "must be >= 1");
+  if (c.retries < 0) return rdesign::InvalidArgument("--retries", "must be >= 0");
+  std::set<std::string> kinds;
+  for (const auto& job : jobs) kinds.insert(job.kind);
+  c.client.kinds.assign(kinds.begin(), kinds.end());
+  RDESIGN_ASSIGN_OR_RETURN(auto service, rdesign::client::ServiceClient::Create(c.client));
+  return rdesign::batch::RunBatch(
+      jobs, [&](const rdesign::batch::Job& job) { return RunJobRemotely(*service, job, c); },
+      c.batch);
+#else
+  return rdesign::Status(rdesign::StatusCode::kUnavailable,
+                         "this build has no service transport; run with --local");
+#endif
+}
+
+int RunBatchAndReport(BatchCommand& c) {
+  rdesign::StatusOr<rdesign::batch::BatchSummary> summary = RunBatchCommand(c);
+  if (!summary.ok()) {
+    rdesign::cli::PrintError("rdesign", summary.status());
+    return rdesign::cli::ExitCodeFor(summary.status());
+  }
+  std::cerr << "rdesign: batch of " << summary->total << " jobs: " << summary->ok << " ok, "
+            << summary->failed << " failed, " << summary->skipped << " answered before, "
+            << summary->not_run << " not run; outcomes in " << c.batch.output.string() << "\n";
+  if (summary->not_run > 0) return rdesign::cli::ExitCodeFor(rdesign::Status(
+                                       rdesign::StatusCode::kCancelled, "cancelled"));
+  return summary->failed > 0 ? 1 : 0;
+}
+
+void AddBatchCommand(CLI::App& app, BatchCommand* c, int* exit_code) {
+  CLI::App* sub = app.add_subcommand(
+      "batch", "run the jobs of a JSON-lines file ({\"id\", \"kind\", \"request\" or "
+               "\"request_file\"} a line), outcomes streamed to a JSON-lines file");
+  sub->add_option("jobs", c->jobs_path, "jobs file (JSON lines)")->required();
+  sub->add_option("-o,--output", c->batch.output, "outcomes file (JSON lines, appended)")
+      ->required();
+  sub->add_option("--results-dir", c->batch.results_dir,
+                  "keep each full result there as ID.result.json");
+  sub->add_flag("--resume", c->batch.resume, "skip the ids the output file already answered");
+  sub->add_flag("--retry-failed", c->batch.retry_failed,
+                "with --resume, run the jobs that failed again");
+  sub->add_option("--figures", c->figures,
+                  "JSON pointers of the result figures each outcome line carries, comma-"
+                  "separated (default: each kind's key figures)");
+  sub->add_flag("--local", c->local, "run in this process instead of on the service");
+  sub->add_option("--jobs", c->jobs, "with --local: jobs at once")->capture_default_str();
+  sub->add_flag("--progress", c->batch.progress, "progress bar even if stderr is no terminal");
+  sub->add_flag("--no-progress", c->batch.no_progress, "no progress output");
+#ifdef RDESIGN_HAVE_SERVICE
+  AddServiceOptions(sub, &c->client);
+  sub->add_option("--concurrency", c->batch.concurrency, "requests in flight to the service")
+      ->capture_default_str();
+  sub->add_option("--timeout", c->timeout_s, "give up on a job after this many seconds (0: never)");
+  sub->add_option("--retries", c->retries,
+                  "re-sends of a job's request id after UNAVAILABLE, RESOURCE_EXHAUSTED or "
+                  "SHUTTING_DOWN")
+      ->capture_default_str();
+#endif
+  sub->callback([c, exit_code]() { *exit_code = RunBatchAndReport(*c); });
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -167,30 +351,17 @@ int main(int argc, char** argv) {
                     "where plots and exports go (default: beside the result)");
     sub->add_flag("--no-artifacts", options.no_artifacts, "write the result JSON only");
 #ifdef RDESIGN_HAVE_SERVICE
-    sub->add_option("--domain", options.client.dds.domain, "DDS domain id (env RDESIGN_DOMAIN)")
-        ->each([&](const std::string&) { options.client.dds.invalid_domain_text.clear(); });
-    sub->add_option("--profile", options.client.dds.profile,
-                    "DDS participant profile (env RDESIGN_DDS_PROFILE)");
-    sub->add_option("--profiles-file", options.client.dds.profiles_file,
-                    "DDS XML profiles (env RDESIGN_DDS_PROFILES_FILE)");
-    sub->add_option("--instance", options.client.target_instance,
-                    "send to this rdesignd instance only (default: the least loaded)");
-    sub->add_option("--client-id", options.client.client_id,
-                    "this client's id, naming its reply partition (default: "
-                    "<host>-<pid>-<random>); with DDS Security NAME or NAME-..., NAME the "
-                    "certificate's CN")
-        ->envname("RDESIGN_CLIENT_ID");
+    AddServiceOptions(sub, &options.client);
     sub->add_option("--timeout", options.timeout_s, "give up after this many seconds (0: never)");
     sub->add_option("--deadline-ms", options.deadline_ms,
                     "deadline the service enforces for this request (0: none)");
-    sub->add_option("--failover-timeout", options.client.failover_timeout_s,
-                    "seconds to wait for a live service (at start and after a loss)")
-        ->capture_default_str();
     sub->add_flag("--progress", options.progress, "show progress even if stderr is no terminal");
     sub->add_flag("--no-progress", options.no_progress, "never show progress");
 #endif
     sub->callback([&options, &kind, &exit_code]() { exit_code = RunKind(kind, options); });
   }
+  BatchCommand batch;
+  AddBatchCommand(app, &batch, &exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {

@@ -46,3 +46,9 @@ if(RDESIGN_BUILD_BENCHMARKS)
   rdesign_add_benchmark(result_cache_benchmark bench/result_cache_benchmark.cc
     LIBS rdesign::result_cache spdlog::spdlog)
 endif()
+
+# rdesign batch: bad lines refused, outcomes as single runs, --resume after a partial line and
+# after a SIGKILL over two real rdesignd instances.
+rdesign_add_test(batch_test batch_test.cc
+  LIBS rdesign_service_testing rdesign::batch rdesign::io LABELS service TIMEOUT 300)
+add_dependencies(batch_test rdesignd rdesign)

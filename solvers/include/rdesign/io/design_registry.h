@@ -37,6 +37,9 @@ struct DesignKind {
   std::function<StatusOr<nlohmann::json>(const nlohmann::json& request,
                                          const DataFileAccess& access)>
       embed_data_files;
+  // JSON pointers into the result of the figures a batch or sweep reports per job (beside the
+  // summary), in the order shown.
+  std::vector<std::string> key_figures;
   // Writes plots and exports for a finished result into `directory`, file names starting with
   // `stem`; returns the files written.
   std::function<StatusOr<std::vector<std::filesystem::path>>(
