@@ -128,6 +128,31 @@ Status PrepareOutput(const BatchOptions& options, std::set<std::string>* skip) {
   return Status();
 }
 
+bool ReadWhole(const std::filesystem::path& path, std::string* content) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return false;
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  *content = buffer.str();
+  return true;
+}
+
+// Calls `f` with each complete line of `content` that is an outcome (an object with string id
+// and status); returns the length up to the end of the last complete line.
+std::size_t ForEachOutcome(const std::string& content,
+                           const std::function<void(const nlohmann::json&)>& f) {
+  std::size_t start = 0;
+  for (std::size_t end; (end = content.find('\n', start)) != std::string::npos; start = end + 1) {
+    const nlohmann::json line =
+        nlohmann::json::parse(content.substr(start, end - start), nullptr, false);
+    if (line.is_object() && line.contains("id") && line["id"].is_string() &&
+        line.contains("status") && line["status"].is_string()) {
+      f(line);
+    }
+  }
+  return start;
+}
+
 }  // namespace
 
 StatusOr<std::vector<Job>> ReadJobs(const std::filesystem::path& path) {
@@ -152,26 +177,11 @@ StatusOr<std::vector<Job>> ReadJobs(const std::filesystem::path& path) {
 
 StatusOr<std::map<std::string, std::string>> ReadAnswered(const std::filesystem::path& path) {
   std::map<std::string, std::string> answered;
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return answered;
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  const std::string content = buffer.str();
-  std::size_t start = 0;
-  std::size_t complete = 0;  // bytes up to the end of the last complete line
-  while (start < content.size()) {
-    const std::size_t end = content.find('\n', start);
-    if (end == std::string::npos) break;
-    const nlohmann::json line =
-        nlohmann::json::parse(content.substr(start, end - start), nullptr, false);
-    if (line.is_object() && line.contains("id") && line["id"].is_string() &&
-        line.contains("status") && line["status"].is_string()) {
-      answered[line["id"].get<std::string>()] = line["status"].get<std::string>();
-    }
-    start = end + 1;
-    complete = start;
-  }
-  in.close();
+  std::string content;
+  if (!ReadWhole(path, &content)) return answered;
+  const std::size_t complete = ForEachOutcome(content, [&](const nlohmann::json& line) {
+    answered[line["id"].get<std::string>()] = line["status"].get<std::string>();
+  });
   if (complete < content.size()) {
     std::error_code error;
     std::filesystem::resize_file(path, complete, error);
@@ -181,6 +191,18 @@ StatusOr<std::map<std::string, std::string>> ReadAnswered(const std::filesystem:
     }
   }
   return answered;
+}
+
+StatusOr<std::map<std::string, nlohmann::json>> ReadOutcomes(const std::filesystem::path& path) {
+  std::string content;
+  if (!ReadWhole(path, &content)) {
+    return Status(StatusCode::kUnavailable, "cannot read " + path.string(), "--output");
+  }
+  std::map<std::string, nlohmann::json> outcomes;
+  ForEachOutcome(content, [&](const nlohmann::json& line) {
+    outcomes[line["id"].get<std::string>()] = line;
+  });
+  return outcomes;
 }
 
 nlohmann::json OutcomeLine(const Job& job, const Outcome& outcome,

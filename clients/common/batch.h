@@ -39,6 +39,9 @@ StatusOr<std::vector<Job>> ReadJobs(const std::filesystem::path& path);
 // continues on a line boundary. A missing file is an empty map.
 StatusOr<std::map<std::string, std::string>> ReadAnswered(const std::filesystem::path& path);
 
+// The complete outcome lines of `path`, by id (the last one of an id when there are several).
+StatusOr<std::map<std::string, nlohmann::json>> ReadOutcomes(const std::filesystem::path& path);
+
 // The outcome line of a finished job: id, kind, line, status (and message, field_path when it
 // failed), the result's summary, the chosen figures (JSON pointer -> value, those present), the
 // path of the full result when kept, and where and how long it ran. The summary is the result's

@@ -16,6 +16,7 @@
 
 #include "common/batch.h"
 #include "common/cli_common.h"
+#include "common/sweep.h"
 #include "rdesign/io/design_registry.h"
 #include "rdesign/io/json_cursor.h"
 #ifdef RDESIGN_HAVE_SERVICE
@@ -172,7 +173,11 @@ int RunKind(const rdesign::io::DesignKind& kind, const Options& options) {
 
 // `rdesign batch`: the jobs of a JSON-lines file, in this process or over one service client.
 struct BatchCommand {
-  std::string jobs_path;
+  std::string jobs_path;   // batch
+  std::string sweep_path;  // sweep
+  std::string table;       // sweep: comma-separated JSON pointers of the table's figures
+  std::string table_file;  // sweep: the CSV (default: beside the output, .csv)
+  bool no_plots = false;   // sweep
   rdesign::batch::BatchOptions batch;
   std::string figures;  // comma-separated JSON pointers
   bool local = false;
@@ -248,16 +253,20 @@ std::vector<std::string> SplitList(const std::string& text) {
   return items;
 }
 
-rdesign::StatusOr<rdesign::batch::BatchSummary> RunBatchCommand(BatchCommand& c) {
-  RDESIGN_ASSIGN_OR_RETURN(const std::vector<rdesign::batch::Job> jobs,
-                           rdesign::batch::ReadJobs(c.jobs_path));
-  c.batch.figures = SplitList(c.figures);
-  for (const auto& pointer : c.batch.figures) {
+rdesign::StatusOr<std::vector<std::string>> Pointers(const std::string& list,
+                                                    const std::string& option) {
+  std::vector<std::string> pointers = SplitList(list);
+  for (const auto& pointer : pointers) {
     if (pointer.front() != '/') {
-      return rdesign::InvalidArgument("--figures", "\"" + pointer +
-                                                       "\" is not a JSON pointer (starts with /)");
+      return rdesign::InvalidArgument(option, "\"" + pointer +
+                                                  "\" is not a JSON pointer (starts with /)");
     }
   }
+  return pointers;
+}
+
+rdesign::StatusOr<rdesign::batch::BatchSummary> RunJobs(
+    const std::vector<rdesign::batch::Job>& jobs, BatchCommand& c) {
   c.batch.cancel = &g_cancel;
   if (c.local) {
     if (c.jobs < 1) return rdesign::InvalidArgument("--jobs", "must be >= 1");
@@ -280,13 +289,48 @@ rdesign::StatusOr<rdesign::batch::BatchSummary> RunBatchCommand(BatchCommand& c)
 #endif
 }
 
-int RunBatchAndReport(BatchCommand& c) {
-  rdesign::StatusOr<rdesign::batch::BatchSummary> summary = RunBatchCommand(c);
+rdesign::StatusOr<rdesign::batch::BatchSummary> RunBatchCommand(BatchCommand& c) {
+  RDESIGN_ASSIGN_OR_RETURN(const std::vector<rdesign::batch::Job> jobs,
+                           rdesign::batch::ReadJobs(c.jobs_path));
+  RDESIGN_ASSIGN_OR_RETURN(c.batch.figures, Pointers(c.figures, "--figures"));
+  return RunJobs(jobs, c);
+}
+
+// The sweep's jobs as a batch, then its table and plots (the figures: --table, else the
+// kind's key figures).
+rdesign::StatusOr<rdesign::batch::BatchSummary> RunSweepCommand(BatchCommand& c) {
+  RDESIGN_ASSIGN_OR_RETURN(const rdesign::sweep::Sweep sweep,
+                           rdesign::sweep::ReadSweep(c.sweep_path));
+  RDESIGN_ASSIGN_OR_RETURN(std::vector<std::string> table, Pointers(c.table, "--table"));
+  if (table.empty()) table = rdesign::io::FindDesignKind(sweep.kind)->key_figures;
+  c.batch.figures = table;
+  const std::vector<rdesign::batch::Job> jobs = rdesign::sweep::Expand(sweep);
+  RDESIGN_ASSIGN_OR_RETURN(const rdesign::batch::BatchSummary summary, RunJobs(jobs, c));
+  std::filesystem::path csv = c.table_file;
+  if (csv.empty()) csv = std::filesystem::path(c.batch.output).replace_extension(".csv");
+  RDESIGN_RETURN_IF_ERROR(rdesign::sweep::WriteTable(sweep, jobs, c.batch.output, table, csv));
+  std::cout << "wrote " << csv.string() << "\n";
+  if (c.no_plots) return summary;
+  const std::filesystem::path output = c.batch.output;
+  auto plots = rdesign::sweep::PlotFigures(
+      sweep, jobs, output, table, output.has_parent_path() ? output.parent_path() : ".",
+      output.stem().string());
+  if (!plots.ok()) {
+    // The outcomes and the table are on disk; a missing gnuplot must not hide them.
+    rdesign::cli::PrintError("rdesign", plots.status().WithContext("plots not written"));
+    return summary;
+  }
+  for (const auto& f : *plots) std::cout << "wrote " << f.string() << "\n";
+  return summary;
+}
+
+int ReportBatch(const rdesign::StatusOr<rdesign::batch::BatchSummary>& summary,
+                const BatchCommand& c) {
   if (!summary.ok()) {
     rdesign::cli::PrintError("rdesign", summary.status());
     return rdesign::cli::ExitCodeFor(summary.status());
   }
-  std::cerr << "rdesign: batch of " << summary->total << " jobs: " << summary->ok << " ok, "
+  std::cerr << "rdesign: " << summary->total << " jobs: " << summary->ok << " ok, "
             << summary->failed << " failed, " << summary->skipped << " answered before, "
             << summary->not_run << " not run; outcomes in " << c.batch.output.string() << "\n";
   if (summary->not_run > 0) return rdesign::cli::ExitCodeFor(rdesign::Status(
@@ -294,11 +338,8 @@ int RunBatchAndReport(BatchCommand& c) {
   return summary->failed > 0 ? 1 : 0;
 }
 
-void AddBatchCommand(CLI::App& app, BatchCommand* c, int* exit_code) {
-  CLI::App* sub = app.add_subcommand(
-      "batch", "run the jobs of a JSON-lines file ({\"id\", \"kind\", \"request\" or "
-               "\"request_file\"} a line), outcomes streamed to a JSON-lines file");
-  sub->add_option("jobs", c->jobs_path, "jobs file (JSON lines)")->required();
+// Options shared by batch and sweep: where outcomes go, resuming, and how the jobs run.
+void AddJobOptions(CLI::App* sub, BatchCommand* c) {
   sub->add_option("-o,--output", c->batch.output, "outcomes file (JSON lines, appended)")
       ->required();
   sub->add_option("--results-dir", c->batch.results_dir,
@@ -306,9 +347,6 @@ void AddBatchCommand(CLI::App& app, BatchCommand* c, int* exit_code) {
   sub->add_flag("--resume", c->batch.resume, "skip the ids the output file already answered");
   sub->add_flag("--retry-failed", c->batch.retry_failed,
                 "with --resume, run the jobs that failed again");
-  sub->add_option("--figures", c->figures,
-                  "JSON pointers of the result figures each outcome line carries, comma-"
-                  "separated (default: each kind's key figures)");
   sub->add_flag("--local", c->local, "run in this process instead of on the service");
   sub->add_option("--jobs", c->jobs, "with --local: jobs at once")->capture_default_str();
   sub->add_flag("--progress", c->batch.progress, "progress bar even if stderr is no terminal");
@@ -323,8 +361,32 @@ void AddBatchCommand(CLI::App& app, BatchCommand* c, int* exit_code) {
                   "SHUTTING_DOWN")
       ->capture_default_str();
 #endif
-  sub->callback([c, exit_code]() { *exit_code = RunBatchAndReport(*c); });
 }
+
+void AddBatchCommands(CLI::App& app, BatchCommand* c, int* exit_code) {
+  CLI::App* batch = app.add_subcommand(
+      "batch", "run the jobs of a JSON-lines file ({\"id\", \"kind\", \"request\" or "
+               "\"request_file\"} a line), outcomes streamed to a JSON-lines file");
+  batch->add_option("jobs", c->jobs_path, "jobs file (JSON lines)")->required();
+  batch->add_option("--figures", c->figures,
+                    "JSON pointers of the result figures each outcome line carries, comma-"
+                    "separated (default: each kind's key figures)");
+  AddJobOptions(batch, c);
+  batch->callback([c, exit_code]() { *exit_code = ReportBatch(RunBatchCommand(*c), *c); });
+
+  CLI::App* sweep = app.add_subcommand(
+      "sweep", "a base request with parameters varied (JSON pointers; values, ranges or seeded "
+               "draws; grid or zipped), run as a batch, with a table and plots of the results");
+  sweep->add_option("sweep", c->sweep_path, "sweep file (JSON; docs/cli.md)")->required();
+  sweep->add_option("--table", c->table,
+                    "JSON pointers of the result figures in the table and plots, comma-"
+                    "separated (default: the kind's key figures)");
+  sweep->add_option("--table-file", c->table_file, "the table (default: the output's .csv)");
+  sweep->add_flag("--no-plots", c->no_plots, "write no plots");
+  AddJobOptions(sweep, c);
+  sweep->callback([c, exit_code]() { *exit_code = ReportBatch(RunSweepCommand(*c), *c); });
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -361,7 +423,7 @@ int main(int argc, char** argv) {
     sub->callback([&options, &kind, &exit_code]() { exit_code = RunKind(kind, options); });
   }
   BatchCommand batch;
-  AddBatchCommand(app, &batch, &exit_code);
+  AddBatchCommands(app, &batch, &exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {

@@ -1,8 +1,11 @@
 // `rdesign batch` (clients/common/batch.h): bad job lines refused with their line before
 // anything runs, outcomes that match the same requests run one by one, failures recorded without
 // stopping the batch, --resume after a partial last line and after a SIGKILL mid-run (every id
-// answered exactly once, none recomputed), over two real rdesignd instances.
+// answered exactly once, none recomputed), over two real rdesignd instances. `rdesign sweep`
+// (clients/common/sweep.h): refusals at their JSON path, the expansion's order and values, the
+// table against the outcomes.
 #include "common/batch.h"
+#include "common/sweep.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -274,6 +277,143 @@ TEST_F(BatchTest, OverTwoInstancesAKilledBatchResumesWithoutLossOrRepeats) {
   }
   EXPECT_EQ(ids.size(), static_cast<size_t>(n));
   EXPECT_LT(std::count(before.begin(), before.end(), '\n'), n) << "the kill came too late";
+}
+
+
+Status SweepRefusal(const std::filesystem::path& dir, const json& parameters,
+                    const std::string& combine = "grid") {
+  const auto path = dir / "sweep.json";
+  std::ofstream(path) << json{{"kind", "placement"},
+                              {"base_file", kExamples + "placement_modal_min_gain.request.json"},
+                              {"parameters", parameters},
+                              {"combine", combine}}
+                             .dump();
+  return sweep::ReadSweep(path).status();
+}
+
+TEST_F(BatchTest, SweepFileErrorsNameTheirJsonPath) {
+  struct Case {
+    json parameters;
+    std::string combine, path, words;
+  };
+  const json sigma = {{"pointer", "/design/required_sigma"}, {"values", {1, 2}}};
+  const std::vector<Case> cases = {
+      {json::array({{{"pointer", "/design/no_such"}, {"values", {1}}}}), "grid",
+       "$.parameters[0].pointer", "does not exist"},
+      {json::array({{{"pointer", "design"}, {"values", {1}}}}), "grid", "$.parameters[0].pointer",
+       "not a JSON pointer"},
+      {json::array({sigma, {{"pointer", "/verification/seed"}, {"values", {1, 2, 3}}}}), "zip",
+       "$.parameters[1]", "as many values"},
+      {json::array({{{"pointer", "/design/required_sigma"},
+                     {"range", {{"from", 1}, {"to", 2}, {"count", 1}}}}}),
+       "grid", "$.parameters[0].range.count", "[2, "},
+      {json::array({{{"pointer", "/design/required_sigma"},
+                     {"range", {{"from", -1}, {"to", 2}, {"count", 3}, {"scale", "log"}}}}}),
+       "grid", "$.parameters[0].range.scale", "> 0"},
+      {json::array({{{"pointer", "/verification/seed"},
+                     {"random", {{"low", 5}, {"high", 5}, {"count", 3}, {"seed", 1}}}}}),
+       "grid", "$.parameters[0].random.high", "> low"},
+      {json::array({{{"pointer", "/design/required_sigma"}, {"values", json::array()}}}), "grid",
+       "$.parameters[0].values", "non-empty"},
+      {json::array({{{"pointer", "/design/required_sigma"}, {"values", {1}}, {"step", 1}}}),
+       "grid", "$.parameters[0].step", "unknown member"},
+      {json::array({sigma}), "cartesian", "$.combine", "grid"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.parameters.dump());
+    const Status s = SweepRefusal(dir_, c.parameters, c.combine);
+    EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
+    EXPECT_EQ(s.field_path(), c.path);
+    EXPECT_NE(s.message().find(c.words), std::string::npos) << s.message();
+  }
+}
+
+TEST_F(BatchTest, ASweepExpandsEveryCombinationLastParameterFastest) {
+  const json base = *io::ReadJsonFile(kExamples + "placement_modal_min_gain.request.json");
+  const auto path = dir_ / "sweep.json";
+  std::ofstream(path) << json{
+      {"kind", "placement"},
+      {"base", base},
+      {"parameters",
+       {{{"pointer", "/design/max_pole_modulus"},
+         {"range", {{"from", 1}, {"to", 100}, {"count", 3}, {"scale", "log"}}}},
+        {{"pointer", "/verification/seed"}, {"values", {7, 8}}}}}}.dump();
+  auto sweep = sweep::ReadSweep(path);
+  ASSERT_TRUE(sweep.ok()) << sweep.status().ToString();
+  const std::vector<batch::Job> jobs = sweep::Expand(*sweep);
+  ASSERT_EQ(jobs.size(), 6u);
+  const double modulus[] = {1.0, 10.0, 100.0};
+  for (int k = 0; k < 6; ++k) {
+    SCOPED_TRACE(k);
+    EXPECT_EQ(jobs[k].id, "sweep-0000" + std::to_string(k + 1));
+    json expected = base;
+    expected["verification"]["seed"] = 7 + k % 2;
+    const double m = jobs[k].request["design"]["max_pole_modulus"].get<double>();
+    EXPECT_NEAR(m, modulus[k / 2], 1e-12 * modulus[k / 2]);
+    expected["design"]["max_pole_modulus"] = m;
+    EXPECT_EQ(jobs[k].request, expected);
+  }
+}
+
+TEST_F(BatchTest, SeededDrawsRepeatWithTheirSeedAndStayInTheirInterval) {
+  auto draws = [&](int seed, bool integer) {
+    const auto path = dir_ / "sweep.json";
+    std::ofstream(path) << json{
+        {"kind", "placement"},
+        {"base_file", kExamples + "placement_modal_min_gain.request.json"},
+        {"parameters",
+         {{{"pointer", "/verification/seed"},
+           {"random",
+            {{"low", 10}, {"high", 20}, {"count", 50}, {"seed", seed}, {"integer", integer}}}}}}}
+                               .dump();
+    return sweep::ReadSweep(path)->parameters[0].values;
+  };
+  const auto a = draws(1, false);
+  EXPECT_EQ(a, draws(1, false));
+  EXPECT_NE(a, draws(2, false));
+  std::set<double> distinct;
+  for (const json& v : a) {
+    EXPECT_GE(v.get<double>(), 10.0);
+    EXPECT_LT(v.get<double>(), 20.0);
+    distinct.insert(v.get<double>());
+  }
+  EXPECT_EQ(distinct.size(), a.size());
+  for (const json& v : draws(3, true)) {
+    EXPECT_TRUE(v.is_number_integer());
+    EXPECT_GE(v.get<int>(), 10);
+    EXPECT_LT(v.get<int>(), 20);
+  }
+}
+
+TEST_F(BatchTest, ASweepsTableHoldsEachJobsPointAndFigures) {
+  const auto path = dir_ / "sweep.json";
+  std::ofstream(path) << json{
+      {"kind", "placement"},
+      {"base_file", kExamples + "placement_modal_min_gain.request.json"},
+      {"parameters", {{{"pointer", "/design/required_sigma"}, {"values", {1.5, 2.5}}}}}}.dump();
+  const auto out = dir_ / "sweep.jsonl";
+  const RunResult run = testing::Run(
+      {kBin + "rdesign", "sweep", path.string(), "--output", out.string(), "--local",
+       "--no-progress", "--no-plots", "--table", "/design/sigma,/design/ipopt_status"},
+      {}, 300s);
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  std::map<std::string, json> by_id;
+  for (const json& line : Lines(out)) by_id[line["id"]] = line;
+  std::ifstream csv(dir_ / "sweep.csv");
+  std::vector<std::string> rows;
+  for (std::string row; std::getline(csv, row);) rows.push_back(row);
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[0], "id,status,/design/required_sigma,/design/sigma,/design/ipopt_status");
+  const std::string required[] = {"1.5", "2.5"};
+  for (int k = 0; k < 2; ++k) {
+    const std::string id = "sweep-0000" + std::to_string(k + 1);
+    const json& line = by_id.at(id);
+    char sigma[40];
+    std::snprintf(sigma, sizeof sigma, "%.10g", line["figures"]["/design/sigma"].get<double>());
+    EXPECT_EQ(rows[k + 1], id + ",OK," + required[k] + "," + sigma + ",Solve_Succeeded");
+    // The designed sigma meets what the swept request asked for.
+    EXPECT_NEAR(line["figures"]["/design/sigma"].get<double>(), std::stod(required[k]), 1e-4);
+  }
 }
 
 }  // namespace
