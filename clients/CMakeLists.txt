@@ -3,9 +3,9 @@ add_library(rdesign::cli_common ALIAS rdesign_cli_common)
 target_include_directories(rdesign_cli_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(rdesign_cli_common PUBLIC rdesign::core nlohmann_json::nlohmann_json)
 
-# Batches of jobs from a JSON-lines file, with their outcomes streamed, and sweeps expanded
-# into batches (rdesign batch, rdesign sweep).
-add_library(rdesign_batch STATIC common/batch.cc common/sweep.cc)
+# Batches of jobs from a JSON-lines file, with their outcomes streamed, sweeps expanded into
+# batches, HTML reports of results and sweeps (rdesign batch, sweep, report).
+add_library(rdesign_batch STATIC common/batch.cc common/sweep.cc common/report.cc)
 add_library(rdesign::batch ALIAS rdesign_batch)
 target_include_directories(rdesign_batch PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(rdesign_batch PUBLIC rdesign::core nlohmann_json::nlohmann_json

@@ -15,6 +15,8 @@ PACKAGES=(
   openssl iproute2 procps
   tcpdump
   jq
+  # Headless Chromium: tests/service/report_test.cc loads the HTML reports and screenshots them.
+  chromium
   # xmllint: tests/security/make_pki_test.sh reads the signed DDS Security grants.
   libxml2-utils
   # The bounded libFuzzer runs (tests/fuzz): clang and its sanitizer/libFuzzer runtimes, which

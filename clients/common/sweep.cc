@@ -143,6 +143,7 @@ std::size_t PointCount(const Sweep& sweep) {
   return n;
 }
 
+// A value as a table cell: numbers to 10 significant digits, strings as they are.
 std::string Cell(const json& value) {
   if (value.is_null()) return "";
   if (value.is_number_float()) {
@@ -150,7 +151,10 @@ std::string Cell(const json& value) {
     std::snprintf(text, sizeof text, "%.10g", value.get<double>());
     return text;
   }
-  std::string text = value.is_string() ? value.get<std::string>() : value.dump();
+  return value.is_string() ? value.get<std::string>() : value.dump();
+}
+
+std::string CsvField(const std::string& text) {
   if (text.find_first_of(",\"\n") == std::string::npos) return text;
   std::string quoted = "\"";
   for (char c : text) quoted += c == '"' ? std::string("\"\"") : std::string(1, c);
@@ -262,25 +266,34 @@ std::vector<json> PointOf(const Sweep& sweep, const batch::Job& job) {
   return point;
 }
 
-Status WriteTable(const Sweep& sweep, const std::vector<batch::Job>& jobs,
-                  const std::filesystem::path& outcomes, const std::vector<std::string>& figures,
-                  const std::filesystem::path& csv) {
+StatusOr<Table> MakeTable(const Sweep& sweep, const std::vector<batch::Job>& jobs,
+                          const std::filesystem::path& outcomes,
+                          const std::vector<std::string>& figures) {
   RDESIGN_ASSIGN_OR_RETURN(const auto lines, batch::ReadOutcomes(outcomes));
-  std::ofstream out(csv);
-  if (!out) return Status(StatusCode::kUnavailable, "cannot write " + csv.string(), "--table-file");
-  out << "id,status";
-  for (const auto& p : sweep.parameters) out << "," << Cell(p.pointer);
-  for (const auto& f : figures) out << "," << Cell(f);
-  out << "\n";
+  Table table;
+  std::vector<std::string> header = {"id", "status"};
+  for (const auto& p : sweep.parameters) header.push_back(p.pointer);
+  header.insert(header.end(), figures.begin(), figures.end());
+  table.push_back(std::move(header));
   for (const batch::Job& job : jobs) {
     const auto found = lines.find(job.id);
-    out << job.id << "," << (found == lines.end() ? "" : Cell(found->second["status"]));
-    for (const json& value : PointOf(sweep, job)) out << "," << Cell(value);
+    const json none;
+    const json& line = found == lines.end() ? none : found->second;
+    std::vector<std::string> row = {job.id, line.contains("status") ? Cell(line["status"]) : ""};
+    for (const json& value : PointOf(sweep, job)) row.push_back(Cell(value));
     for (const auto& f : figures) {
-      const bool have = found != lines.end() && found->second.contains("figures") &&
-                        found->second["figures"].contains(f);
-      out << "," << (have ? Cell(found->second["figures"][f]) : "");
+      const bool have = line.contains("figures") && line["figures"].contains(f);
+      row.push_back(have ? Cell(line["figures"][f]) : "");
     }
+    table.push_back(std::move(row));
+  }
+  return table;
+}
+
+Status WriteCsv(const Table& table, const std::filesystem::path& csv) {
+  std::ofstream out(csv);
+  for (const auto& row : table) {
+    for (std::size_t k = 0; k < row.size(); ++k) out << (k ? "," : "") << CsvField(row[k]);
     out << "\n";
   }
   out.flush();

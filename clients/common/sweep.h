@@ -46,11 +46,16 @@ std::vector<batch::Job> Expand(const Sweep& sweep);
 // The value of each parameter in a job's request.
 std::vector<nlohmann::json> PointOf(const Sweep& sweep, const batch::Job& job);
 
-// CSV: id, status, the swept parameters, then the `figures` of each job's outcome line (read
-// from `outcomes`), in job order; empty cells where a job failed or a figure is absent.
-Status WriteTable(const Sweep& sweep, const std::vector<batch::Job>& jobs,
-                  const std::filesystem::path& outcomes, const std::vector<std::string>& figures,
-                  const std::filesystem::path& csv);
+// The table of a sweep: a header row (id, status, the swept pointers, the `figures`), then one
+// row per job in order, from the outcome lines in `outcomes`; empty cells where a job failed or
+// a figure is absent.
+using Table = std::vector<std::vector<std::string>>;
+StatusOr<Table> MakeTable(const Sweep& sweep, const std::vector<batch::Job>& jobs,
+                          const std::filesystem::path& outcomes,
+                          const std::vector<std::string>& figures);
+
+// The table as CSV (cells with a comma, quote or newline quoted).
+Status WriteCsv(const Table& table, const std::filesystem::path& csv);
 
 // One PNG per numeric figure against the first swept parameter (a series per combination of
 // the others) into `directory`; returns the files written.

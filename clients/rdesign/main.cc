@@ -1,6 +1,7 @@
 // rdesign: the command-line client. `rdesign KIND REQUEST.json --local --output RESULT.json`
 // runs a design in-process; the same request goes to the service without --local.
-// `rdesign batch JOBS.jsonl --output OUTCOMES.jsonl` runs many (common/batch.h).
+// `rdesign batch JOBS.jsonl --output OUTCOMES.jsonl` runs many (common/batch.h), `rdesign sweep`
+// varies a base request (common/sweep.h), `rdesign report` makes a result's page (common/report.h).
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -16,9 +17,11 @@
 
 #include "common/batch.h"
 #include "common/cli_common.h"
+#include "common/report.h"
 #include "common/sweep.h"
 #include "rdesign/io/design_registry.h"
 #include "rdesign/io/json_cursor.h"
+#include "rdesign/io/plot.h"
 #ifdef RDESIGN_HAVE_SERVICE
 #include <spdlog/spdlog.h>
 
@@ -178,6 +181,7 @@ struct BatchCommand {
   std::string table;       // sweep: comma-separated JSON pointers of the table's figures
   std::string table_file;  // sweep: the CSV (default: beside the output, .csv)
   bool no_plots = false;   // sweep
+  bool report = false;     // batch, sweep: HTML reports (common/report.h)
   rdesign::batch::BatchOptions batch;
   std::string figures;  // comma-separated JSON pointers
   bool local = false;
@@ -289,11 +293,19 @@ rdesign::StatusOr<rdesign::batch::BatchSummary> RunJobs(
 #endif
 }
 
+rdesign::Status WriteJobReports(const std::vector<rdesign::batch::Job>& jobs,
+                                const BatchCommand& c);
+
 rdesign::StatusOr<rdesign::batch::BatchSummary> RunBatchCommand(BatchCommand& c) {
   RDESIGN_ASSIGN_OR_RETURN(const std::vector<rdesign::batch::Job> jobs,
                            rdesign::batch::ReadJobs(c.jobs_path));
   RDESIGN_ASSIGN_OR_RETURN(c.batch.figures, Pointers(c.figures, "--figures"));
-  return RunJobs(jobs, c);
+  if (c.report && c.batch.results_dir.empty()) {
+    return rdesign::InvalidArgument("--report", "needs --results-dir (the reports go there)");
+  }
+  RDESIGN_ASSIGN_OR_RETURN(const rdesign::batch::BatchSummary summary, RunJobs(jobs, c));
+  if (c.report) RDESIGN_RETURN_IF_ERROR(WriteJobReports(jobs, c));
+  return summary;
 }
 
 // The sweep's jobs as a batch, then its table and plots (the figures: --table, else the
@@ -308,9 +320,11 @@ rdesign::StatusOr<rdesign::batch::BatchSummary> RunSweepCommand(BatchCommand& c)
   RDESIGN_ASSIGN_OR_RETURN(const rdesign::batch::BatchSummary summary, RunJobs(jobs, c));
   std::filesystem::path csv = c.table_file;
   if (csv.empty()) csv = std::filesystem::path(c.batch.output).replace_extension(".csv");
-  RDESIGN_RETURN_IF_ERROR(rdesign::sweep::WriteTable(sweep, jobs, c.batch.output, table, csv));
+  RDESIGN_ASSIGN_OR_RETURN(const rdesign::sweep::Table rows,
+                           rdesign::sweep::MakeTable(sweep, jobs, c.batch.output, table));
+  RDESIGN_RETURN_IF_ERROR(rdesign::sweep::WriteCsv(rows, csv));
   std::cout << "wrote " << csv.string() << "\n";
-  if (c.no_plots) return summary;
+  if (c.no_plots && !c.report) return summary;
   const std::filesystem::path output = c.batch.output;
   auto plots = rdesign::sweep::PlotFigures(
       sweep, jobs, output, table, output.has_parent_path() ? output.parent_path() : ".",
@@ -321,7 +335,43 @@ rdesign::StatusOr<rdesign::batch::BatchSummary> RunSweepCommand(BatchCommand& c)
     return summary;
   }
   for (const auto& f : *plots) std::cout << "wrote " << f.string() << "\n";
+  if (c.report) {
+    std::vector<std::filesystem::path> svgs;
+    for (const auto& png : *plots) {
+      RDESIGN_ASSIGN_OR_RETURN(
+          auto svg, rdesign::io::RenderScriptAs(std::filesystem::path(png).replace_extension(".gp"),
+                                                rdesign::io::ImageFormat::kSvg));
+      svgs.push_back(std::move(svg));
+    }
+    RDESIGN_ASSIGN_OR_RETURN(const nlohmann::json spec,
+                             rdesign::io::ReadJsonFile(c.sweep_path));
+    const std::filesystem::path page = std::filesystem::path(output).replace_extension(".html");
+    RDESIGN_RETURN_IF_ERROR(rdesign::report::WritePage(
+        page, rdesign::report::SweepPage("rdesign sweep of " + sweep.kind, rows, svgs, spec)));
+    std::cout << "wrote " << page.string() << "\n";
+  }
   return summary;
+}
+
+// A report beside each kept result of the batch's jobs that succeeded.
+rdesign::Status WriteJobReports(const std::vector<rdesign::batch::Job>& jobs,
+                                const BatchCommand& c) {
+  RDESIGN_ASSIGN_OR_RETURN(const auto outcomes, rdesign::batch::ReadOutcomes(c.batch.output));
+  for (const auto& job : jobs) {
+    const auto found = outcomes.find(job.id);
+    if (found == outcomes.end() || !found->second.contains("result_file")) continue;
+    const std::filesystem::path file = found->second["result_file"].get<std::string>();
+    RDESIGN_ASSIGN_OR_RETURN(const nlohmann::json result, rdesign::io::ReadJsonFile(file.string()));
+    const std::filesystem::path scratch = c.batch.results_dir / (job.id + ".report-figures");
+    RDESIGN_ASSIGN_OR_RETURN(
+        const std::string page,
+        rdesign::report::ResultPage(*rdesign::io::FindDesignKind(job.kind), job.request, result,
+                                    scratch));
+    std::filesystem::remove_all(scratch);
+    RDESIGN_RETURN_IF_ERROR(
+        rdesign::report::WritePage(c.batch.results_dir / (job.id + ".report.html"), page));
+  }
+  return rdesign::Status();
 }
 
 int ReportBatch(const rdesign::StatusOr<rdesign::batch::BatchSummary>& summary,
@@ -363,6 +413,51 @@ void AddJobOptions(CLI::App* sub, BatchCommand* c) {
 #endif
 }
 
+struct ReportCommand {
+  std::string result_path;
+  std::string request_path;
+  std::string output_path;
+};
+
+rdesign::Status RunReportCommand(const ReportCommand& c) {
+  RDESIGN_ASSIGN_OR_RETURN(const nlohmann::json result, rdesign::io::ReadJsonFile(c.result_path));
+  const std::string schema = result.is_object() ? result.value("schema", std::string()) : "";
+  const rdesign::io::DesignKind* kind = rdesign::io::FindDesignKindOfResult(schema);
+  if (kind == nullptr) {
+    return rdesign::InvalidArgument("$.schema", "not the schema of an rdesign result (got \"" +
+                                                    schema + "\")");
+  }
+  nlohmann::json request;
+  if (!c.request_path.empty()) {
+    RDESIGN_ASSIGN_OR_RETURN(request, rdesign::io::ReadJsonFile(c.request_path));
+  }
+  std::filesystem::path output = c.output_path;
+  if (output.empty()) output = std::filesystem::path(c.result_path).replace_extension(".html");
+  std::filesystem::path scratch = output;
+  scratch += ".figures";
+  RDESIGN_ASSIGN_OR_RETURN(const std::string page,
+                           rdesign::report::ResultPage(*kind, request, result, scratch));
+  std::filesystem::remove_all(scratch);
+  RDESIGN_RETURN_IF_ERROR(rdesign::report::WritePage(output, page));
+  std::cout << "wrote " << output.string() << "\n";
+  return rdesign::Status();
+}
+
+void AddReportCommand(CLI::App& app, ReportCommand* c, int* exit_code) {
+  CLI::App* sub = app.add_subcommand(
+      "report", "one self-contained HTML page of a result: summary, key figures, notes, plots "
+                "(inline SVG), the request");
+  sub->add_option("result", c->result_path, "result JSON file")->required();
+  sub->add_option("--request", c->request_path,
+                  "the request that produced it (shown, and needed for the plots)");
+  sub->add_option("-o,--output", c->output_path, "the page (default: the result's .html)");
+  sub->callback([c, exit_code]() {
+    const rdesign::Status s = RunReportCommand(*c);
+    if (!s.ok()) rdesign::cli::PrintError("rdesign", s);
+    *exit_code = rdesign::cli::ExitCodeFor(s);
+  });
+}
+
 void AddBatchCommands(CLI::App& app, BatchCommand* c, int* exit_code) {
   CLI::App* batch = app.add_subcommand(
       "batch", "run the jobs of a JSON-lines file ({\"id\", \"kind\", \"request\" or "
@@ -371,6 +466,8 @@ void AddBatchCommands(CLI::App& app, BatchCommand* c, int* exit_code) {
   batch->add_option("--figures", c->figures,
                     "JSON pointers of the result figures each outcome line carries, comma-"
                     "separated (default: each kind's key figures)");
+  batch->add_flag("--report", c->report,
+                  "an HTML report beside each kept result (needs --results-dir)");
   AddJobOptions(batch, c);
   batch->callback([c, exit_code]() { *exit_code = ReportBatch(RunBatchCommand(*c), *c); });
 
@@ -383,6 +480,7 @@ void AddBatchCommands(CLI::App& app, BatchCommand* c, int* exit_code) {
                     "separated (default: the kind's key figures)");
   sweep->add_option("--table-file", c->table_file, "the table (default: the output's .csv)");
   sweep->add_flag("--no-plots", c->no_plots, "write no plots");
+  sweep->add_flag("--report", c->report, "an HTML report of the table and plots (OUTCOMES.html)");
   AddJobOptions(sweep, c);
   sweep->callback([c, exit_code]() { *exit_code = ReportBatch(RunSweepCommand(*c), *c); });
 }
@@ -424,6 +522,8 @@ int main(int argc, char** argv) {
   }
   BatchCommand batch;
   AddBatchCommands(app, &batch, &exit_code);
+  ReportCommand report;
+  AddReportCommand(app, &report, &exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {

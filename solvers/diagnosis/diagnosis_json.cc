@@ -1148,6 +1148,7 @@ io::DesignKind DiagnoseDesignKind() {
   kind.validate_with_access = ValidateDiagnoseRequest;
   kind.embed_data_files = EmbedDataFiles;
   kind.run = RunDiagnoseRequest;
+  kind.result_schema = "rdesign/diagnosis-result/1";
   kind.key_figures = {"/verdict/status", "/verdict/effect", "/verdict/shrink_pct",
                       "/verdict/confidence"};
   kind.write_artifacts = WriteDiagnosisArtifacts;

@@ -23,6 +23,13 @@ const DesignKind* FindDesignKind(std::string_view name) {
   return nullptr;
 }
 
+const DesignKind* FindDesignKindOfResult(std::string_view schema) {
+  for (const auto& kind : DesignKinds()) {
+    if (kind.result_schema == schema) return &kind;
+  }
+  return nullptr;
+}
+
 namespace {
 StatusOr<const DesignKind*> RequireDesignKind(std::string_view kind_name) {
   const DesignKind* kind = FindDesignKind(kind_name);

@@ -1,6 +1,7 @@
 #include "rdesign/io/plot.h"
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <iomanip>
@@ -29,6 +30,27 @@ std::string ShellQuote(const std::string& text) {
   }
   return out + "'";
 }
+std::string TerminalLine(ImageFormat format, int width, int height) {
+  const std::string size = " size " + std::to_string(width) + "," + std::to_string(height);
+  return format == ImageFormat::kPng
+             ? "set terminal pngcairo" + size + " enhanced font 'Sans,10'"
+             : "set terminal svg" + size + " enhanced font 'Sans,10' background '#ffffff'";
+}
+
+Status RunGnuplot(const std::filesystem::path& script, const std::filesystem::path& image) {
+  std::filesystem::path log = script;
+  log.replace_extension(".gnuplot.log");
+  const std::string command =
+      "gnuplot " + ShellQuote(script.string()) + " 2>" + ShellQuote(log.string());
+  const int rc = std::system(command.c_str());
+  if (rc != 0) {
+    return Unavailable("gnuplot failed (exit " + std::to_string(rc) + ") rendering " +
+                       image.string() + "; is gnuplot installed? see " + log.string());
+  }
+  std::error_code ec;
+  std::filesystem::remove(log, ec);
+  return Status();
+}
 }  // namespace
 
 StatusOr<std::filesystem::path> RenderFigure(const Figure& figure,
@@ -49,13 +71,7 @@ StatusOr<std::filesystem::path> RenderFigure(const Figure& figure,
   int block = 0;
   std::ostringstream script;
   const int height = figure.height_px_per_panel * static_cast<int>(figure.panels.size());
-  if (format == ImageFormat::kPng) {
-    script << "set terminal pngcairo size " << figure.width_px << "," << height
-           << " enhanced font 'Sans,10'\n";
-  } else {
-    script << "set terminal svg size " << figure.width_px << "," << height
-           << " enhanced font 'Sans,10' background '#ffffff'\n";
-  }
+  script << TerminalLine(format, figure.width_px, height) << "\n";
   script << "set output " << Quote(image_path.string()) << "\n";
   script << "set grid\nset key outside right top\nset datafile missing 'nan'\n";
   script << "set multiplot layout " << figure.panels.size() << ",1 title "
@@ -108,16 +124,39 @@ StatusOr<std::filesystem::path> RenderFigure(const Figure& figure,
     std::ofstream out(script_path);
     out << script.str();
   }
-  const std::string command = "gnuplot " + ShellQuote(script_path.string()) + " 2>" +
-                              ShellQuote((directory / (stem + ".gnuplot.log")).string());
-  const int rc = std::system(command.c_str());
-  if (rc != 0) {
-    return Unavailable("gnuplot failed (exit " + std::to_string(rc) + ") rendering " +
-                       image_path.string() + "; is gnuplot installed? see " + stem +
-                       ".gnuplot.log");
-  }
-  std::filesystem::remove(directory / (stem + ".gnuplot.log"), ec);
+  RDESIGN_RETURN_IF_ERROR(RunGnuplot(script_path, image_path));
   return image_path;
+}
+
+StatusOr<std::filesystem::path> RenderScriptAs(const std::filesystem::path& script,
+                                               ImageFormat format) {
+  std::ifstream in(script);
+  if (!in) return Unavailable("cannot read " + script.string());
+  // RenderFigure's scripts start with the terminal (its size after "size ") and the output.
+  std::string terminal, output, rest, line;
+  std::getline(in, terminal);
+  std::getline(in, output);
+  while (std::getline(in, line)) rest += line + "\n";
+  int width = 0, height = 0;
+  const std::size_t size_at = terminal.find(" size ");
+  if (terminal.rfind("set terminal ", 0) != 0 || output.rfind("set output ", 0) != 0 ||
+      size_at == std::string::npos ||
+      std::sscanf(terminal.c_str() + size_at + 6, "%d,%d", &width, &height) != 2) {
+    return InvalidArgument("", script.string() + " was not written by RenderFigure");
+  }
+  std::filesystem::path image = script;
+  image.replace_extension(format == ImageFormat::kPng ? ".png" : ".svg");
+  std::filesystem::path rerendered = script;
+  rerendered.replace_extension(format == ImageFormat::kPng ? ".png.gp" : ".svg.gp");
+  {
+    std::ofstream out(rerendered);
+    out << TerminalLine(format, width, height) << "\nset output " << Quote(image.string())
+        << "\n" << rest;
+  }
+  RDESIGN_RETURN_IF_ERROR(RunGnuplot(rerendered, image));
+  std::error_code ec;
+  std::filesystem::remove(rerendered, ec);
+  return image;
 }
 
 }  // namespace rdesign::io

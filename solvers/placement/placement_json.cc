@@ -733,6 +733,7 @@ io::DesignKind PlacementDesignKind() {
       "1996)";
   kind.validate = [](const json& request) { return ParsePlacementRequest(request).status(); };
   kind.run = RunPlacementJson;
+  kind.result_schema = "rdesign/placement-result/1";
   kind.key_figures = {"/design/sigma", "/design/ipopt_status", "/design/objective_value",
                       "/kappa_V", "/verification/max_pole_error", "/theorem2/certifies"};
   kind.write_artifacts = WritePlacementArtifacts;

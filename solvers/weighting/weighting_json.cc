@@ -389,6 +389,7 @@ io::DesignKind WeightingDesignKind() {
       "uncertainty weighting functions of a Stewart-platform DIDO subsystem (Fu, Yao, Han 2009)";
   kind.validate = [](const json& request) { return ParseWeightingRequest(request).status(); };
   kind.run = RunWeighting;
+  kind.result_schema = "rdesign/weighting-result/1";
   kind.key_figures = {"/Wc/order", "/Wc/gain", "/Wc_bound/overbound_max_db", "/Wc_bound/proven",
                       "/b_prime"};
   kind.write_artifacts = WriteWeightingArtifacts;

@@ -52,3 +52,8 @@ endif()
 rdesign_add_test(batch_test batch_test.cc
   LIBS rdesign_service_testing rdesign::batch rdesign::io LABELS service TIMEOUT 300)
 add_dependencies(batch_test rdesignd rdesign)
+
+# rdesign report: pages that fetch nothing, loaded and screenshotted by headless Chromium.
+rdesign_add_test(report_test report_test.cc
+  LIBS rdesign_service_testing rdesign::io LABELS service TIMEOUT 600)
+add_dependencies(report_test rdesign)

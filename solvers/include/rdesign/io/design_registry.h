@@ -37,6 +37,8 @@ struct DesignKind {
   std::function<StatusOr<nlohmann::json>(const nlohmann::json& request,
                                          const DataFileAccess& access)>
       embed_data_files;
+  // The result's "schema" (how a result file says which kind made it).
+  std::string result_schema;
   // JSON pointers into the result of the figures a batch or sweep reports per job (beside the
   // summary), in the order shown.
   std::vector<std::string> key_figures;
@@ -52,6 +54,8 @@ struct DesignKind {
 const std::vector<DesignKind>& DesignKinds();
 // nullptr for an unknown name.
 const DesignKind* FindDesignKind(std::string_view name);
+// The kind whose results carry `schema`; nullptr for none.
+const DesignKind* FindDesignKindOfResult(std::string_view schema);
 
 // Validates `request` as `kind_name` without running it (data files: DataFileAccess::AnyPath).
 Status ValidateDesign(std::string_view kind_name, const nlohmann::json& request);

@@ -53,4 +53,10 @@ StatusOr<std::filesystem::path> RenderFigure(const Figure& figure,
                                              const std::string& stem,
                                              ImageFormat format = ImageFormat::kPng);
 
+// Renders a script RenderFigure kept (`<stem>.gp`, its data beside it) again in `format`, to
+// `<stem>.png|svg` beside it, and returns that path: a figure made once as PNG for the files
+// and once as SVG to inline in a report.
+StatusOr<std::filesystem::path> RenderScriptAs(const std::filesystem::path& script,
+                                               ImageFormat format);
+
 }  // namespace rdesign::io
