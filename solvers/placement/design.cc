@@ -229,8 +229,9 @@ void WithJetSize(int n, F&& f) {
 }
 }  // namespace
 
-PoleDesignNlp::PoleDesignNlp(const DesignProblem& problem, PoleLayout layout, double max_modulus,
-                             double sigma_lower, double objective_scale)
+PoleDesignNlp::PoleDesignNlp(const DesignProblem& problem, PoleLayout layout,
+                             const PoleSet& reference, double max_modulus, double sigma_lower,
+                             double objective_scale)
     : problem_(problem),
       layout_(std::move(layout)),
       max_modulus_(max_modulus),
@@ -256,18 +257,30 @@ PoleDesignNlp::PoleDesignNlp(const DesignProblem& problem, PoleLayout layout, do
     }
   }
   constraints_ = 2 * static_cast<int>(points_.size()) + decays + complex_pairs + separations;
+  // The window of each unwrapped phase: i-ii hold iff Theta(w_k) - k pi lies in (0, pi/2)
+  // modulo 2 pi; the reference fixes the multiple of 2 pi (the iterates cannot leave it
+  // without violating i-ii on the way, Theta being continuous in the poles).
+  for (size_t k = 0; k < points_.size(); ++k) {
+    double theta = 0.0;
+    for (const Complex& pole : reference.All()) {
+      theta += std::atan2(points_[k].omega - pole.imag(), -pole.real());
+    }
+    const double offset = theta - static_cast<double>(k) * kPi - kPi / 4.0;
+    phase_base_.push_back(static_cast<double>(k) * kPi +
+                          2.0 * kPi * std::round(offset / (2.0 * kPi)));
+  }
 }
 
 template <typename T>
 void PoleDesignNlp::Evaluate(const T* x, T* objective, T* g) const {
   const auto C = [](double v) { return Const<T>(v); };
   using std::atan2;
-  using std::cos;
-  using std::sin;
+  using std::exp;
+  using std::log;
   const int pairs = layout_.pairs();
   const double s = problem_.options.min_pole_separation;
-  const double w_scaled = max_modulus_ / layout_.scale;
-  // Representatives: upper complex poles and reals, with their decay variable index.
+  const double log_modulus = std::log(max_modulus_ / layout_.scale);
+  // Representatives: upper complex poles and reals, with their log-decay variable index.
   struct Rep {
     T re, im;
     bool complex;
@@ -276,32 +289,35 @@ void PoleDesignNlp::Evaluate(const T* x, T* objective, T* g) const {
   std::vector<Rep> reps;
   for (int n = 0; n < pairs; ++n) {
     if (layout_.complex_pair[n]) {
-      reps.push_back({-x[2 * n], x[2 * n + 1], true, 2 * n});
+      reps.push_back({-exp(x[2 * n]), exp(x[2 * n + 1]), true, 2 * n});
     } else {
-      reps.push_back({-x[2 * n], C(0.0), false, 2 * n});
-      reps.push_back({-x[2 * n + 1], C(0.0), false, 2 * n + 1});
+      reps.push_back({-exp(x[2 * n]), C(0.0), false, 2 * n});
+      reps.push_back({-exp(x[2 * n + 1]), C(0.0), false, 2 * n + 1});
     }
   }
-  reps.push_back({-x[2 * pairs], C(0.0), false, 2 * pairs});
-  const T sigma = x[layout_.sigma_index()];
+  reps.push_back({-exp(x[2 * pairs]), C(0.0), false, 2 * pairs});
+  const T log_sigma = x[layout_.sigma_index()];
   int row = 0;
-  // Conditions i-ii: the phase of Lambda(j w) at every interlacing frequency.
-  for (const InterlacingPoint& p : points_) {
-    const double w = p.omega / layout_.scale;
+  // Conditions i-ii: the unwrapped phase of Lambda(j w) at every interlacing frequency inside
+  // its window [base + delta, base + pi/2 - delta], delta = asin(phase_margin): the same set
+  // as s cos Theta >= margin, s sin Theta >= margin, but linear in the per-pole phases.
+  const double delta = std::asin(problem_.options.phase_margin);
+  for (size_t k = 0; k < points_.size(); ++k) {
+    const double w = points_[k].omega / layout_.scale;
     T phase = C(0.0);
     for (const Rep& rep : reps) {
       phase += atan2(C(w) - rep.im, -rep.re);
       if (rep.complex) phase += atan2(C(w) + rep.im, -rep.re);
     }
-    g[row++] = C(p.sign) * cos(phase) - C(problem_.options.phase_margin);
-    g[row++] = C(p.sign) * sin(phase) - C(problem_.options.phase_margin);
+    g[row++] = phase - C(phase_base_[k] + delta);
+    g[row++] = C(phase_base_[k] + kPi / 2.0 - delta) - phase;
   }
-  // Condition iii: every decay >= sigma.
-  for (const Rep& rep : reps) g[row++] = -rep.re - sigma;
+  // Condition iii: every decay >= sigma, in logs.
+  for (const Rep& rep : reps) g[row++] = x[rep.decay_index] - log_sigma;
   // Modulus bound of complex pairs (reals are bounded by their variable bounds).
   for (const Rep& rep : reps) {
     if (rep.complex)
-      g[row++] = C(1.0) - (rep.re * rep.re + rep.im * rep.im) / C(w_scaled * w_scaled);
+      g[row++] = C(log_modulus) - C(0.5) * log(rep.re * rep.re + rep.im * rep.im);
   }
   // Separation.
   auto separation = [&](const T& re1, const T& im1, const T& re2, const T& im2) {
@@ -323,27 +339,12 @@ void PoleDesignNlp::Evaluate(const T* x, T* objective, T* g) const {
   }
   // Objective.
   if (problem_.options.objective == DesignOptions::Objective::kMaxMargin) {
-    *objective = -sigma * C(objective_scale_);
+    *objective = -log_sigma;
     if (!anchor_.empty()) {
-      using std::log;
-      using std::sqrt;
       T prox = C(0.0);
-      for (int n = 0; n <= pairs; ++n) {
-        if (n < pairs && layout_.complex_pair[n]) {
-          const T m2 = x[2 * n] * x[2 * n] + x[2 * n + 1] * x[2 * n + 1];
-          const double a0 = anchor_[2 * n], b0 = anchor_[2 * n + 1];
-          const double m20 = a0 * a0 + b0 * b0;
-          const T lm = C(0.5) * log(m2 / C(m20));
-          const T dz = x[2 * n] / sqrt(m2) - C(a0 / std::sqrt(m20));
-          prox += lm * lm + dz * dz;
-        } else {
-          const T l1 = log(x[2 * n] / C(anchor_[2 * n]));
-          prox += l1 * l1;
-          if (n < pairs) {
-            const T l2 = log(x[2 * n + 1] / C(anchor_[2 * n + 1]));
-            prox += l2 * l2;
-          }
-        }
+      for (int i = 0; i < layout_.sigma_index(); ++i) {
+        const T d = x[i] - C(anchor_[i]);
+        prox += d * d;
       }
       *objective += C(anchor_weight_) * prox;
     }
@@ -398,19 +399,14 @@ void PoleDesignNlp::Evaluate(const T* x, T* objective, T* g) const {
 
 std::vector<double> PoleDesignNlp::FromPoles(const PoleSet& poles) const {
   std::vector<double> x(layout_.variables());
-  double sigma = std::numeric_limits<double>::infinity();
+  const auto log_scaled = [&](double v) { return std::log(std::abs(v) / layout_.scale); };
   for (int n = 0; n < poles.pairs(); ++n) {
-    if (layout_.complex_pair[n]) {
-      x[2 * n] = -poles.first[n].real() / layout_.scale;
-      x[2 * n + 1] = std::abs(poles.first[n].imag()) / layout_.scale;
-    } else {
-      x[2 * n] = -poles.first[n].real() / layout_.scale;
-      x[2 * n + 1] = -poles.second[n].real() / layout_.scale;
-    }
+    x[2 * n] = log_scaled(poles.first[n].real());
+    x[2 * n + 1] = layout_.complex_pair[n] ? log_scaled(poles.first[n].imag())
+                                           : log_scaled(poles.second[n].real());
   }
-  x[2 * poles.pairs()] = -poles.real / layout_.scale;
-  for (const Complex& p : poles.All()) sigma = std::min(sigma, -p.real());
-  x[layout_.sigma_index()] = std::max(sigma, sigma_lower_) / layout_.scale;
+  x[2 * poles.pairs()] = log_scaled(poles.real);
+  x[layout_.sigma_index()] = log_scaled(std::max(SigmaOf(poles), sigma_lower_));
   return x;
 }
 
@@ -425,17 +421,18 @@ void PoleDesignNlp::SetAnchor(const PoleSet& poles, double weight) {
 
 PoleSet PoleDesignNlp::ToPoles(const double* x) const {
   PoleSet poles;
+  const auto physical = [&](double v) { return std::exp(v) * layout_.scale; };
   for (int n = 0; n < layout_.pairs(); ++n) {
     if (layout_.complex_pair[n]) {
-      const Complex pole(-x[2 * n] * layout_.scale, x[2 * n + 1] * layout_.scale);
+      const Complex pole(-physical(x[2 * n]), physical(x[2 * n + 1]));
       poles.first.push_back(pole);
       poles.second.push_back(std::conj(pole));
     } else {
-      poles.first.push_back(Complex(-x[2 * n] * layout_.scale, 0.0));
-      poles.second.push_back(Complex(-x[2 * n + 1] * layout_.scale, 0.0));
+      poles.first.push_back(Complex(-physical(x[2 * n]), 0.0));
+      poles.second.push_back(Complex(-physical(x[2 * n + 1]), 0.0));
     }
   }
-  poles.real = -x[2 * layout_.pairs()] * layout_.scale;
+  poles.real = -physical(x[2 * layout_.pairs()]);
   return poles;
 }
 
@@ -459,12 +456,16 @@ bool PoleDesignTnlp::get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index
 bool PoleDesignTnlp::get_bounds_info(Ipopt::Index n, Ipopt::Number* x_l, Ipopt::Number* x_u,
                                      Ipopt::Index m, Ipopt::Number* g_l, Ipopt::Number* g_u) {
   const PoleLayout& layout = nlp_.layout();
-  const double w = nlp_.max_modulus() / layout.scale;
+  // Logarithms of the decays, frequencies and sigma, divided by the scale: |pole| in
+  // [1e-9, 1] x the modulus bound.
+  const double log_w = std::log(nlp_.max_modulus() / layout.scale);
   for (int i = 0; i < n; ++i) {
-    x_l[i] = 1e-9 * w;
-    x_u[i] = w;
+    x_l[i] = log_w + std::log(1e-9);
+    x_u[i] = log_w;
   }
-  x_l[layout.sigma_index()] = nlp_.sigma_lower() / layout.scale;
+  if (nlp_.sigma_lower() > 0.0) {
+    x_l[layout.sigma_index()] = std::log(nlp_.sigma_lower() / layout.scale);
+  }
   for (int i = 0; i < m; ++i) {
     g_l[i] = 0.0;
     g_u[i] = kInfinity;
@@ -749,9 +750,8 @@ DesignResult DesignPoles(const DesignProblem& problem, const RunControl& control
   // Phase A: the largest sigma with i-iii, separation and modulus bound.
   DesignProblem margin_problem = problem;
   margin_problem.options.objective = DesignOptions::Objective::kMaxMargin;
-  // Objective scaled to O(1) at the start (sigma / w_r is ~1e-3 for many modes).
-  internal::PoleDesignNlp margin_nlp(margin_problem, layout, result.max_pole_modulus, 0.0,
-                                           scale / std::max(start->sigma, 1e-12 * scale));
+  internal::PoleDesignNlp margin_nlp(margin_problem, layout, start->poles,
+                                     result.max_pole_modulus, 0.0, 1.0);
   margin_nlp.SetAnchor(start->poles, problem.options.spread_weight);
   SolveOutcome a =
       Solve(margin_problem, margin_nlp, start->poles, control, problem.options.max_iterations);
@@ -762,11 +762,12 @@ DesignResult DesignPoles(const DesignProblem& problem, const RunControl& control
     return result;
   }
   if (problem.options.spread_weight > 0.0) {
-    // Polish: a tenth of the weight, from the first optimum (it costs that much sigma, ~1 % on
-    // placement_lab_arm). Kept only when Ipopt converges within kPolishIterations to a larger
-    // sigma with every constraint satisfied.
+    // Polish, a proximal step: the term re-centred on the first optimum with a tenth of the
+    // weight, so it no longer pulls towards the start (whose pull costs sigma). Kept only when
+    // Ipopt converges within kPolishIterations to a larger sigma with every constraint
+    // satisfied.
     constexpr int kPolishIterations = 30;
-    margin_nlp.SetAnchor(start->poles, problem.options.spread_weight / 10.0);
+    margin_nlp.SetAnchor(a.poles, problem.options.spread_weight / 10.0);
     SolveOutcome polished = Solve(margin_problem, margin_nlp, a.poles, control,
                                   std::min(kPolishIterations, problem.options.max_iterations));
     if (!polished.status.ok() && !control.Check("pole design").ok()) {
@@ -810,8 +811,9 @@ DesignResult DesignPoles(const DesignProblem& problem, const RunControl& control
       return c.ok() ? c->AsVector().squaredNorm() : std::numeric_limits<double>::infinity();
     };
     const double normaliser = std::max(norm2(a.poles), 1e-300);
-    const internal::PoleDesignNlp gain_nlp(problem, layout, result.max_pole_modulus,
-                                           result.required_sigma, 1.0 / normaliser);
+    const internal::PoleDesignNlp gain_nlp(problem, layout, start->poles,
+                                           result.max_pole_modulus, result.required_sigma,
+                                           1.0 / normaliser);
     SolveOutcome b = Solve(problem, gain_nlp, a.poles, control, problem.options.max_iterations);
     result.iterations += b.iterations;
     result.ipopt_status = b.ipopt_status;

@@ -19,8 +19,9 @@ constexpr int kMaxVariables = 2 * (kMaxModes + 1) + 2;
 // Jets are sized to the problem (2r + 4 variables, design.cc); first derivatives give the
 // gradient and Jacobian, nested Jets the exact Hessian of the Lagrangian.
 
-// Variables (all divided by `scale`): per pair n, complex: (a, b) with poles -a +- j b; real:
-// (c1, c2) with poles -c1, -c2; then the real pole's c, then sigma.
+// Variables, the logarithms of quantities divided by `scale`: per pair n, complex: (log a,
+// log b) with poles -a +- j b; real: (log c1, log c2) with poles -c1, -c2; then the real
+// pole's log c, then log sigma. Logarithms keep poles five decades apart equally well scaled.
 struct PoleLayout {
   std::vector<bool> complex_pair;
   double scale = 1.0;
@@ -32,8 +33,9 @@ struct PoleLayout {
 // The NLP: f(x) and g(x) >= 0, templated for double, Jet and nested Jet.
 class PoleDesignNlp {
  public:
-  PoleDesignNlp(const DesignProblem& problem, PoleLayout layout, double max_modulus,
-                double sigma_lower, double objective_scale);
+  // `reference` (a pole set satisfying i-ii) fixes each phase's window.
+  PoleDesignNlp(const DesignProblem& problem, PoleLayout layout, const PoleSet& reference,
+                double max_modulus, double sigma_lower, double objective_scale);
   const PoleLayout& layout() const { return layout_; }
   int constraints() const { return constraints_; }
   double max_modulus() const { return max_modulus_; }
@@ -42,9 +44,9 @@ class PoleDesignNlp {
   template <typename T>
   void Evaluate(const T* x, T* objective, T* g) const;
 
-  // Adds `weight` times the squared distance from `poles` in log-modulus and damping ratio (per
-  // complex pair) or log-decay (per real pole) to the max_margin objective: strictly convex
-  // near the optimum, it pins the directions sigma does not depend on (docs/placement.md).
+  // Adds `weight` times the squared distance from `poles` in the pole variables (logarithms of
+  // decays and frequencies) to the max_margin objective, -log sigma: strictly convex, it pins
+  // the directions sigma does not depend on (docs/placement.md).
   void SetAnchor(const PoleSet& poles, double weight);
 
   // x from a pole set (sigma = -max Re) and back.
@@ -56,8 +58,9 @@ class PoleDesignNlp {
   PoleLayout layout_;
   double max_modulus_;      // physical, rad/s
   double sigma_lower_;      // physical
-  double objective_scale_;  // multiplies the objective (keeps it O(1))
+  double objective_scale_;  // multiplies the min_gain objective (keeps it O(1))
   std::vector<InterlacingPoint> points_;
+  std::vector<double> phase_base_;  // per point: the start of its window for Theta(w_k)
   int constraints_ = 0;
   // The regularising term's reference point (scaled variables) and weight; empty: none.
   std::vector<double> anchor_;

@@ -37,12 +37,13 @@ struct DesignOptions {
   // INFEASIBLE (binding: condition v). When false, the best-sigma design is returned anyway
   // and Theorem 2 reports v as failing (to study how conservative the theorem is).
   bool enforce_sigma_condition = true;
-  // max_margin: weight of a strictly convex term, the squared distance of every pole from its
-  // Theorem 3 start in log-modulus and damping ratio, added to -sigma / sigma_start. sigma
-  // alone leaves the poles it does not depend on free and the interior point method stalls
-  // (measured: iteration limit for r = 8, 10 with the exact Hessian and no such term); 0.01
-  // costs < 0.1 % of sigma on the lab arm (docs/placement.md). In [0, 1]; default 0.01.
-  double spread_weight = 0.01;
+  // max_margin: weight of a strictly convex term, the squared distance of the pole variables
+  // (logarithms of every decay and frequency) from the Theorem 3 start, added to -log sigma.
+  // sigma alone leaves the poles it does not depend on free and the interior point method
+  // stalls; the term makes the optimum unique and regular, and a proximal polish re-centred
+  // on the first optimum recovers most of the sigma it costs (docs/placement.md). In [0, 1];
+  // default 0.001.
+  double spread_weight = 0.001;
   // Ipopt: convergence tolerance (default 1e-8) and iteration limit (default 500).
   double tolerance = 1e-8;
   int max_iterations = 500;
