@@ -16,8 +16,6 @@ namespace rdesign::placement::internal {
 
 constexpr int kMaxModes = 10;
 constexpr int kMaxVariables = 2 * (kMaxModes + 1) + 2;
-// Jets are sized to the problem (2r + 4 variables, design.cc); first derivatives give the
-// gradient and Jacobian, nested Jets the exact Hessian of the Lagrangian.
 
 // Variables, the logarithms of quantities divided by `scale`: per pair n, complex: (log a,
 // log b) with poles -a +- j b; real: (log c1, log c2) with poles -c1, -c2; then the real
@@ -30,7 +28,11 @@ struct PoleLayout {
   int sigma_index() const { return 2 * pairs() + 1; }
 };
 
-// The NLP: f(x) and g(x) >= 0, templated for double, Jet and nested Jet.
+// -max Re over the poles.
+double SigmaOf(const PoleSet& poles);
+
+// The NLP: f(x) and g(x) >= 0, each a constant plus a sum of weighted terms; a term is a smooth
+// function of a few variables (the min_gain norm: of every pole variable).
 class PoleDesignNlp {
  public:
   // `reference` (a pole set satisfying i-ii) fixes each phase's window.
@@ -40,13 +42,21 @@ class PoleDesignNlp {
   int constraints() const { return constraints_; }
   double max_modulus() const { return max_modulus_; }
   double sigma_lower() const { return sigma_lower_; }
+  // The Jacobian's nonzeros (row-major, each row's columns ascending).
+  const std::vector<int>& jacobian_rows() const { return jacobian_rows_; }
+  const std::vector<int>& jacobian_columns() const { return jacobian_columns_; }
 
-  template <typename T>
-  void Evaluate(const T* x, T* objective, T* g) const;
+  void Evaluate(const double* x, double* objective, double* g) const;
+  // The objective's dense gradient and the Jacobian's nonzeros.
+  void Derivatives(const double* x, double* gradient, double* jacobian) const;
+  // The lower triangle (row-major) of objective_factor * Hess f + sum multipliers_c Hess g_c.
+  void LagrangianHessian(const double* x, double objective_factor, const double* multipliers,
+                         double* lower) const;
 
   // Adds `weight` times the squared distance from `poles` in the pole variables (logarithms of
-  // decays and frequencies) to the max_margin objective, -log sigma: strictly convex, it pins
-  // the directions sigma does not depend on (docs/placement.md).
+  // decays and frequencies) to the max_margin objective, -log sigma, replacing any earlier
+  // anchor: strictly convex, it pins the directions sigma does not depend on
+  // (docs/placement.md).
   void SetAnchor(const PoleSet& poles, double weight);
 
   // x from a pole set (sigma = -max Re) and back.
@@ -54,20 +64,64 @@ class PoleDesignNlp {
   PoleSet ToPoles(const double* x) const;
 
  private:
+  static constexpr int kObjectiveRow = -1;
+  struct Term {
+    enum class Kind {
+      kVariable,         // x
+      kSquaredDistance,  // (x - parameter)^2
+      kPhase,            // arg(j w - lambda) summed over a pole or pair, w = parameter
+      kLogModulus,       // log |lambda| of a complex pair
+      kSeparation,       // |la - lb|^2 / ((|la|^2 + |lb|^2) / 2)
+      kGainNorm,         // ||coefficients||^2 (min_gain)
+    };
+    Term(Kind kind_, int row_, double weight_, std::vector<int> vars_, double parameter_ = 0.0,
+         bool first_complex_ = false)
+        : kind(kind_),
+          row(row_),
+          weight(weight_),
+          vars(std::move(vars_)),
+          parameter(parameter_),
+          first_complex(first_complex_) {}
+    Kind kind;
+    int row;  // constraint row, or kObjectiveRow
+    double weight;
+    std::vector<int> vars;  // the variables the term reads, in order
+    double parameter = 0.0;
+    bool first_complex = false;   // the (first) pole is a complex pair: (log a, log b)
+    bool second_complex = false;  // kSeparation: the second pole is a complex pair
+    bool conjugate = false;       // kSeparation: against the second's conjugate
+    int count = 0;                // vars.size()
+    std::vector<int> jacobian_position;  // per var, its index among the Jacobian's nonzeros
+  };
+  // A representative pole: an upper complex pole (u = log a, v = log b) or a real (v = -1).
+  struct Rep {
+    int u, v;
+    bool complex() const { return v >= 0; }
+  };
+  static std::vector<int> RepVariables(const Rep& rep);
+  void AddTerm(Term term);
+  void BuildConstraints(const PoleSet& reference);
+  void BuildObjective();
+  void BuildJacobianStructure();
+  template <typename T>
+  T TermValue(const Term& term, const T* y) const;
+  template <typename T>
+  T GainNorm(const T* poles) const;
+
   const DesignProblem& problem_;
   PoleLayout layout_;
   double max_modulus_;      // physical, rad/s
   double sigma_lower_;      // physical
   double objective_scale_;  // multiplies the min_gain objective (keeps it O(1))
   std::vector<InterlacingPoint> points_;
-  std::vector<double> phase_base_;  // per point: the start of its window for Theta(w_k)
+  std::vector<Rep> reps_;
+  std::vector<Term> terms_;
+  std::vector<double> constant_;  // per constraint row
   int constraints_ = 0;
-  // The regularising term's reference point (scaled variables) and weight; empty: none.
-  std::vector<double> anchor_;
-  double anchor_weight_ = 0.0;
+  std::vector<int> jacobian_rows_, jacobian_columns_;
 };
 
-// Ipopt adapter: dense Jacobian from Jets, exact dense Hessian from nested Jets.
+// Ipopt adapter: sparse Jacobian, exact dense Hessian of the Lagrangian.
 class PoleDesignTnlp : public Ipopt::TNLP {
  public:
   PoleDesignTnlp(const PoleDesignNlp& nlp, std::vector<double> start, const RunControl& control,
@@ -112,7 +166,7 @@ class PoleDesignTnlp : public Ipopt::TNLP {
   const Status& interrupted() const { return interrupted_; }
 
  private:
-  void EvaluateJets(const double* x);
+  void EvaluateAt(const double* x);
 
   const PoleDesignNlp& nlp_;
   std::vector<double> start_;
@@ -121,8 +175,8 @@ class PoleDesignTnlp : public Ipopt::TNLP {
   std::vector<double> solution_;
   int iterations_ = 0;
   Status interrupted_;
-  // Cache of the last first-derivative evaluation: x, f and its gradient, g and its Jacobian
-  // (row-major, m x n).
+  // Cache of the last first-derivative evaluation: x, f and its gradient, g and the Jacobian's
+  // nonzeros.
   std::vector<double> cached_x_;
   double cached_f_ = 0.0;
   std::vector<double> cached_gradient_, cached_g_, cached_jacobian_;
