@@ -193,6 +193,7 @@ struct SolveOutcome {
   PoleSet poles;
   int iterations = 0;
   std::string ipopt_status;
+  internal::PrimalDual end;  // Ipopt's final point (for a warm start)
 };
 
 std::string ApplicationStatusName(Ipopt::ApplicationReturnStatus status) {
@@ -224,11 +225,14 @@ std::string ApplicationStatusName(Ipopt::ApplicationReturnStatus status) {
   }
 }
 
+// Solves from `start`: a cold start from its x, or, with duals, a warm start (the point of a
+// solve of the same constraints, a nearby objective).
 SolveOutcome Solve(const DesignProblem& problem, const internal::PoleDesignNlp& nlp,
-                   const PoleSet& start, const RunControl& control, int max_iterations) {
+                   const internal::PrimalDual& start, const RunControl& control,
+                   int max_iterations) {
   SolveOutcome outcome;
   Ipopt::SmartPtr<internal::PoleDesignTnlp> tnlp =
-      new internal::PoleDesignTnlp(nlp, nlp.FromPoles(start), control, max_iterations);
+      new internal::PoleDesignTnlp(nlp, start, control, max_iterations);
   std::lock_guard<std::mutex> lock(IpoptMutex());  // MUMPS is not thread-safe (see above)
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
   app->Options()->SetIntegerValue("print_level", 0);
@@ -237,6 +241,14 @@ SolveOutcome Solve(const DesignProblem& problem, const internal::PoleDesignNlp& 
   app->Options()->SetNumericValue("tol", problem.options.tolerance);
   app->Options()->SetNumericValue("constr_viol_tol", 1e-9);
   app->Options()->SetIntegerValue("max_iter", max_iterations);
+  if (start.has_duals()) {
+    // Keep the previous optimum: no push into the interior, a barrier near its end value.
+    app->Options()->SetStringValue("warm_start_init_point", "yes");
+    app->Options()->SetNumericValue("warm_start_bound_push", 1e-9);
+    app->Options()->SetNumericValue("warm_start_slack_bound_push", 1e-9);
+    app->Options()->SetNumericValue("warm_start_mult_bound_push", 1e-9);
+    app->Options()->SetNumericValue("mu_init", 1e-6);
+  }
   if (app->Initialize() != Ipopt::Solve_Succeeded) {
     outcome.status = InternalError("Ipopt failed to initialise");
     return outcome;
@@ -253,6 +265,7 @@ SolveOutcome Solve(const DesignProblem& problem, const internal::PoleDesignNlp& 
     return outcome;
   }
   outcome.poles = nlp.ToPoles(tnlp->solution().data());
+  outcome.end = tnlp->primal_dual_solution();
   // Prefer the best feasible point seen when the final one is infeasible or worse (Ipopt can
   // end at its iteration limit outside the feasible set).
   if (!tnlp->best_feasible().empty()) {
@@ -266,6 +279,7 @@ SolveOutcome Solve(const DesignProblem& problem, const internal::PoleDesignNlp& 
     nlp.Evaluate(tnlp->best_feasible().data(), &best_f, best_g.data());
     if (!final_feasible || best_f < final_f) {
       outcome.poles = nlp.ToPoles(tnlp->best_feasible().data());
+      outcome.end = internal::PrimalDual::Cold(tnlp->best_feasible());
       outcome.ipopt_status += " (best feasible iterate)";
     }
   }
@@ -330,8 +344,9 @@ DesignResult DesignPoles(const DesignProblem& problem, const RunControl& control
   internal::PoleDesignNlp margin_nlp(margin_problem, layout, start->poles,
                                      result.max_pole_modulus, 0.0, 1.0);
   margin_nlp.SetAnchor(start->poles, problem.options.spread_weight);
-  SolveOutcome a =
-      Solve(margin_problem, margin_nlp, start->poles, control, problem.options.max_iterations);
+  SolveOutcome a = Solve(margin_problem, margin_nlp,
+                         internal::PrimalDual::Cold(margin_nlp.FromPoles(start->poles)), control,
+                         problem.options.max_iterations);
   result.iterations = a.iterations;
   result.ipopt_status = a.ipopt_status;
   if (!a.status.ok()) {
@@ -345,7 +360,7 @@ DesignResult DesignPoles(const DesignProblem& problem, const RunControl& control
     // satisfied.
     constexpr int kPolishIterations = 30;
     margin_nlp.SetAnchor(a.poles, problem.options.spread_weight / 10.0);
-    SolveOutcome polished = Solve(margin_problem, margin_nlp, a.poles, control,
+    SolveOutcome polished = Solve(margin_problem, margin_nlp, a.end, control,
                                   std::min(kPolishIterations, problem.options.max_iterations));
     if (!polished.status.ok() && !control.Check("pole design").ok()) {
       result.status = polished.status;
@@ -391,7 +406,9 @@ DesignResult DesignPoles(const DesignProblem& problem, const RunControl& control
     const internal::PoleDesignNlp gain_nlp(problem, layout, start->poles,
                                            result.max_pole_modulus, result.required_sigma,
                                            1.0 / normaliser);
-    SolveOutcome b = Solve(problem, gain_nlp, a.poles, control, problem.options.max_iterations);
+    SolveOutcome b = Solve(problem, gain_nlp,
+                           internal::PrimalDual::Cold(gain_nlp.FromPoles(a.poles)), control,
+                           problem.options.max_iterations);
     result.iterations += b.iterations;
     result.ipopt_status = b.ipopt_status;
     if (!b.status.ok()) {

@@ -121,10 +121,22 @@ class PoleDesignNlp {
   std::vector<int> jacobian_rows_, jacobian_columns_;
 };
 
+// A primal-dual point of the NLP: where a solve ended, to warm-start the next solve of the
+// same constraints (x only: a cold start from x).
+struct PrimalDual {
+  std::vector<double> x, z_lower, z_upper, lambda;
+  bool has_duals() const { return !lambda.empty(); }
+  static PrimalDual Cold(std::vector<double> x) {
+    PrimalDual point;
+    point.x = std::move(x);
+    return point;
+  }
+};
+
 // Ipopt adapter: sparse Jacobian, exact dense Hessian of the Lagrangian.
 class PoleDesignTnlp : public Ipopt::TNLP {
  public:
-  PoleDesignTnlp(const PoleDesignNlp& nlp, std::vector<double> start, const RunControl& control,
+  PoleDesignTnlp(const PoleDesignNlp& nlp, PrimalDual start, const RunControl& control,
                  int max_iterations);
 
   bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac_g,
@@ -158,7 +170,8 @@ class PoleDesignTnlp : public Ipopt::TNLP {
                          Ipopt::Number obj_value, const Ipopt::IpoptData* ip_data,
                          Ipopt::IpoptCalculatedQuantities* ip_cq) override;
 
-  const std::vector<double>& solution() const { return solution_; }
+  const std::vector<double>& solution() const { return solution_.x; }
+  const PrimalDual& primal_dual_solution() const { return solution_; }
   // The best (lowest objective) point seen that satisfied every constraint to 1e-9; empty if
   // none. Ipopt's iterates stay inside the variable bounds, so this is a genuine design.
   const std::vector<double>& best_feasible() const { return best_x_; }
@@ -169,10 +182,10 @@ class PoleDesignTnlp : public Ipopt::TNLP {
   void EvaluateAt(const double* x);
 
   const PoleDesignNlp& nlp_;
-  std::vector<double> start_;
+  PrimalDual start_;
   const RunControl& control_;
   int max_iterations_;
-  std::vector<double> solution_;
+  PrimalDual solution_;
   int iterations_ = 0;
   Status interrupted_;
   // Cache of the last first-derivative evaluation: x, f and its gradient, g and the Jacobian's

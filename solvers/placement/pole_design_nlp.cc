@@ -406,7 +406,7 @@ PoleSet PoleDesignNlp::ToPoles(const double* x) const {
   return poles;
 }
 
-PoleDesignTnlp::PoleDesignTnlp(const PoleDesignNlp& nlp, std::vector<double> start,
+PoleDesignTnlp::PoleDesignTnlp(const PoleDesignNlp& nlp, PrimalDual start,
                                const RunControl& control, int max_iterations)
     : nlp_(nlp),
       start_(std::move(start)),
@@ -443,10 +443,16 @@ bool PoleDesignTnlp::get_bounds_info(Ipopt::Index n, Ipopt::Number* x_l, Ipopt::
   return true;
 }
 
-bool PoleDesignTnlp::get_starting_point(Ipopt::Index n, bool init_x, Ipopt::Number* x, bool,
-                                        Ipopt::Number*, Ipopt::Number*, Ipopt::Index, bool,
-                                        Ipopt::Number*) {
-  if (init_x) std::copy(start_.begin(), start_.end(), x);
+bool PoleDesignTnlp::get_starting_point(Ipopt::Index, bool init_x, Ipopt::Number* x, bool init_z,
+                                        Ipopt::Number* z_L, Ipopt::Number* z_U, Ipopt::Index,
+                                        bool init_lambda, Ipopt::Number* lambda) {
+  if (init_x) std::copy(start_.x.begin(), start_.x.end(), x);
+  if ((init_z || init_lambda) && !start_.has_duals()) return false;
+  if (init_z) {
+    std::copy(start_.z_lower.begin(), start_.z_lower.end(), z_L);
+    std::copy(start_.z_upper.begin(), start_.z_upper.end(), z_U);
+  }
+  if (init_lambda) std::copy(start_.lambda.begin(), start_.lambda.end(), lambda);
   return true;
 }
 
@@ -534,10 +540,14 @@ bool PoleDesignTnlp::intermediate_callback(Ipopt::AlgorithmMode, Ipopt::Index it
 }
 
 void PoleDesignTnlp::finalize_solution(Ipopt::SolverReturn, Ipopt::Index n, const Ipopt::Number* x,
-                                       const Ipopt::Number*, const Ipopt::Number*, Ipopt::Index,
-                                       const Ipopt::Number*, const Ipopt::Number*, Ipopt::Number,
+                                       const Ipopt::Number* z_L, const Ipopt::Number* z_U,
+                                       Ipopt::Index m, const Ipopt::Number*,
+                                       const Ipopt::Number* lambda, Ipopt::Number,
                                        const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) {
-  solution_.assign(x, x + n);
+  solution_.x.assign(x, x + n);
+  solution_.z_lower.assign(z_L, z_L + n);
+  solution_.z_upper.assign(z_U, z_U + n);
+  solution_.lambda.assign(lambda, lambda + m);
 }
 
 }  // namespace rdesign::placement::internal
