@@ -313,6 +313,30 @@ std::string BindingCondition(const ConstraintCheck& check) {
   return worst->name;
 }
 
+// Polish, a proximal step: the strictly convex term re-centred on the optimum `a` with
+// `weight`, warm-started from a's end, so it no longer pulls towards the Theorem 3 start (whose
+// pull costs sigma). `a` is replaced only when Ipopt converges within kPolishIterations to a
+// larger sigma with every constraint satisfied. Fails only when the run was cancelled.
+constexpr int kPolishSteps = 2;  // weights spread_weight / 10, / 100
+constexpr int kPolishIterations = 30;
+Status Polish(double weight, const DesignProblem& margin_problem, const RunControl& control,
+              internal::PoleDesignNlp* nlp, SolveOutcome* a, DesignResult* result) {
+  nlp->SetAnchor(a->poles, weight);
+  SolveOutcome polished =
+      Solve(margin_problem, *nlp, a->end, control,
+            std::min(kPolishIterations, margin_problem.options.max_iterations));
+  if (!polished.status.ok() && !control.Check("pole design").ok()) return polished.status;
+  result->iterations += polished.iterations;
+  if (polished.status.ok() && polished.ipopt_status == "Solve_Succeeded" &&
+      internal::SigmaOf(polished.poles) > internal::SigmaOf(a->poles) &&
+      CheckConstraints(margin_problem, polished.poles, result->max_pole_modulus, 0.0)
+          .all_hold(1e-7)) {
+    *a = polished;
+    result->ipopt_status = a->ipopt_status + " (polished)";
+  }
+  return Status::Ok();
+}
+
 }  // namespace
 
 DesignResult DesignPoles(const DesignProblem& problem, const RunControl& control) {
@@ -353,26 +377,12 @@ DesignResult DesignPoles(const DesignProblem& problem, const RunControl& control
     result.status = a.status;
     return result;
   }
-  if (problem.options.spread_weight > 0.0) {
-    // Polish, a proximal step: the term re-centred on the first optimum with a tenth of the
-    // weight, so it no longer pulls towards the start (whose pull costs sigma). Kept only when
-    // Ipopt converges within kPolishIterations to a larger sigma with every constraint
-    // satisfied.
-    constexpr int kPolishIterations = 30;
-    margin_nlp.SetAnchor(a.poles, problem.options.spread_weight / 10.0);
-    SolveOutcome polished = Solve(margin_problem, margin_nlp, a.end, control,
-                                  std::min(kPolishIterations, problem.options.max_iterations));
-    if (!polished.status.ok() && !control.Check("pole design").ok()) {
-      result.status = polished.status;
+  for (int step = 1; step <= kPolishSteps && problem.options.spread_weight > 0.0; ++step) {
+    Status polish = Polish(problem.options.spread_weight / std::pow(10.0, step), margin_problem,
+                           control, &margin_nlp, &a, &result);
+    if (!polish.ok()) {
+      result.status = polish;
       return result;
-    }
-    result.iterations += polished.iterations;
-    if (polished.status.ok() && polished.ipopt_status == "Solve_Succeeded" &&
-        internal::SigmaOf(polished.poles) > internal::SigmaOf(a.poles) &&
-        CheckConstraints(margin_problem, polished.poles, result.max_pole_modulus, 0.0)
-            .all_hold(1e-7)) {
-      a = polished;
-      result.ipopt_status = a.ipopt_status + " (polished)";
     }
   }
   ConstraintCheck check_a = CheckConstraints(margin_problem, a.poles, result.max_pole_modulus, 0.0);

@@ -24,9 +24,18 @@ function place_compare(dir, rmax, check)
     c = result.coefficients;
     K_ours = [c.pb0, c.p0, c.pb(:)', c.p(:)', c.k];
     reps = 20;
-    tic; for k = 1:reps, K = place(A0, B0, p); end; t_place = toc / reps * 1e3;
-    err_place = pole_error(p, eig(A0 - B0 * K));
     err_ours = result.verification.max_pole_error;
+    try
+      tic; for k = 1:reps, K = place(A0, B0, p); end; t_place = toc / reps * 1e3;
+    catch err
+      % SB01BD refuses some pole sets (e.g. a complex pair where its deflation has a real
+      % eigenvalue left): a limitation of the generic method, reported, not a failure of ours.
+      printf('| %d | %d | %.1e | place failed: %s | %.3f | - | - | %.2g |\n', r, n, err_ours, ...
+             strtok(err.message, '.'), result.timing_ms.coefficients, result.kappa_V);
+      failed = failed || err_ours > 1e-6;
+      continue;
+    end
+    err_place = pole_error(p, eig(A0 - B0 * K));
     gain_gap = max(abs(K(:)' - K_ours) ./ max(abs(K_ours), 1e-300));
     printf('| %d | %d | %.1e | %.1e | %.3f | %.3f | %.1e | %.2g |\n', r, n, err_ours, err_place, ...
            result.timing_ms.coefficients, t_place, gain_gap, result.kappa_V);
