@@ -249,7 +249,9 @@ SolveOutcome Solve(const DesignProblem& problem, const internal::PoleDesignNlp& 
     app->Options()->SetNumericValue("warm_start_mult_bound_push", 1e-9);
     app->Options()->SetNumericValue("mu_init", 1e-6);
   }
-  if (app->Initialize() != Ipopt::Solve_Succeeded) {
+  // "": no options file. Initialize() would read ./ipopt.opt, so a stray file in the working
+  // directory could silently change every design (it does: bound_push there changes sigma).
+  if (app->Initialize("") != Ipopt::Solve_Succeeded) {
     outcome.status = InternalError("Ipopt failed to initialise");
     return outcome;
   }

@@ -1,7 +1,11 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <unistd.h>
+
 #include <cmath>
+#include <cstdlib>
+#include <fstream>
 #include <iostream>
 #include <random>
 #include <thread>
@@ -305,12 +309,47 @@ TEST(IpoptDesign, MaxMarginSatisfiesEveryConstraintAndBeatsTheStart) {
         EvaluateTheorem2(problem.nominal, result.poles, problem.uncertainty);
     EXPECT_TRUE(report.conditions[0].holds && report.conditions[1].holds &&
                 report.conditions[2].holds);
-    // Independent of the constraints: the coefficients place the designed poles.
-    EXPECT_LT(WorstRelativePoleError(
-                  result.poles.All(),
-                  Eigenvalues(SlidingStateMatrix(problem.nominal, result.coefficients))),
-              1e-6);
+    // Independent of the constraints: the coefficients place the designed poles, and the
+    // closed loop's spectral abscissa (Eigen) is the reported -sigma.
+    const Eigen::MatrixXd closed_loop = SlidingStateMatrix(problem.nominal, result.coefficients);
+    EXPECT_LT(WorstRelativePoleError(result.poles.All(), Eigenvalues(closed_loop)), 1e-8);
+    EXPECT_NEAR(-SpectralAbscissa(closed_loop), result.sigma, 1e-8 * result.sigma);
   }
+}
+
+TEST(IpoptDesign, MaxMarginIsNoWorseThanTheReferenceSigmaForEveryModeCount) {
+  // The lab arm, payload 0.1 +- 1e-4 kg, default modulus: sigma measured on main before the
+  // logarithmic reformulation (limited by the 10 % pole separation, not by the solver). A
+  // design that stalls or drifts to a worse local optimum falls below it. The abscissa of the
+  // closed loop (Eigen) is checked, not the solver's own sigma.
+  const double reference[] = {14.3543, 13.2647, 13.2490, 13.2492, 13.2505};
+  for (int r = 1; r <= 5; ++r) {
+    DesignProblem problem = LabProblem(r, 1e-4);
+    problem.options.enforce_sigma_condition = false;
+    const DesignResult result = DesignPoles(problem, RunControl{});
+    ASSERT_TRUE(result.is_success()) << result.status.ToString();
+    EXPECT_EQ(result.ipopt_status.rfind("Solve_Succeeded", 0), 0u) << result.ipopt_status;
+    const double abscissa =
+        SpectralAbscissa(SlidingStateMatrix(problem.nominal, result.coefficients));
+    EXPECT_GE(-abscissa, reference[r - 1] * (1.0 - 1e-4)) << "r = " << r;
+  }
+}
+
+TEST(IpoptDesign, AnIpoptOptionsFileInTheWorkingDirectoryIsIgnored) {
+  // Ipopt's Initialize() reads ./ipopt.opt; the design must not depend on the working directory.
+  const DesignProblem problem = LabProblem(2, 1e-4);
+  const DesignResult before = DesignPoles(problem, RunControl{});
+  const std::string directory = ::testing::TempDir() + "/ipopt_opt_test";
+  ASSERT_EQ(std::system(("mkdir -p '" + directory + "'").c_str()), 0);
+  std::ofstream(directory + "/ipopt.opt") << "max_iter 1\nbound_push 0.5\n";
+  char previous[4096];
+  ASSERT_NE(getcwd(previous, sizeof(previous)), nullptr);
+  ASSERT_EQ(chdir(directory.c_str()), 0);
+  const DesignResult after = DesignPoles(problem, RunControl{});
+  ASSERT_EQ(chdir(previous), 0);
+  ASSERT_TRUE(before.is_success() && after.is_success());
+  EXPECT_EQ(after.iterations, before.iterations);
+  EXPECT_EQ(after.sigma, before.sigma);
 }
 
 TEST(IpoptDesign, MinGainReachesTheRequiredSigmaWithASmallerNormThanTheStart) {
