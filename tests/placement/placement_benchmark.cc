@@ -2,11 +2,17 @@
 // the Ipopt design, the Monte Carlo verification, and the pole accuracy as r grows (reported
 // as counters: the worst relative error of the state matrix's eigenvalues).
 //
-//   build-p/bench/placement_benchmark --benchmark_repetitions=3
+//   build/bench/placement_benchmark --benchmark_repetitions=3
 //       --benchmark_report_aggregates_only=true --benchmark_min_time=0.05   (one command line)
 // BM_IpoptDesign's counters: sigma, iterations, solve_succeeded (1: Ipopt's Solve_Succeeded),
-// pole_error and kappa_V (the closed loop's eigenvector condition number).
+// pole_error, kappa_V (the closed loop's eigenvector condition number) and pole_floor (the
+// largest relative move of the closed loop's eigenvalues when every coefficient is rounded one
+// unit in the last place up or down, 16 random choices: the pole error double-precision
+// coefficients cannot beat for these poles).
 #include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <random>
 
 #include "lab_arm.h"
 #include "rdesign/arm/flexible_arm.h"
@@ -48,6 +54,25 @@ void BM_GenericCoefficients(benchmark::State& state) {
 }
 BENCHMARK(BM_GenericCoefficients)->DenseRange(1, 10);
 
+// The largest relative eigenvalue move over `trials` random one-ulp roundings of `c`.
+double PoleFloor(const arm::ModalData& modal, const SwitchingCoefficients& c, int trials) {
+  const std::vector<Complex> exact = Eigenvalues(SlidingStateMatrix(modal, c));
+  const Eigen::VectorXd v = c.AsVector();
+  std::mt19937 generator(1);
+  double worst = 0.0;
+  for (int t = 0; t < trials; ++t) {
+    Eigen::VectorXd rounded = v;
+    for (Eigen::Index i = 0; i < v.size(); ++i) {
+      const double direction = (generator() & 1u) ? HUGE_VAL : -HUGE_VAL;
+      rounded[i] = std::nextafter(v[i], direction);
+    }
+    const auto moved =
+        Eigenvalues(SlidingStateMatrix(modal, SwitchingCoefficients::FromVector(rounded)));
+    worst = std::max(worst, WorstRelativePoleError(exact, moved));
+  }
+  return worst;
+}
+
 void BM_IpoptDesign(benchmark::State& state) {
   const DesignProblem problem = Problem(static_cast<int>(state.range(0)));
   DesignResult result;
@@ -66,6 +91,7 @@ void BM_IpoptDesign(benchmark::State& state) {
   state.counters["kappa_V"] = SlidingEigenvectorCondition(problem.nominal, result.coefficients);
   state.counters["pole_error"] = WorstRelativePoleError(
       result.poles.All(), Eigenvalues(SlidingStateMatrix(problem.nominal, result.coefficients)));
+  state.counters["pole_floor"] = PoleFloor(problem.nominal, result.coefficients, 16);
 }
 BENCHMARK(BM_IpoptDesign)->DenseRange(1, 10)->Unit(benchmark::kMillisecond);
 
