@@ -35,20 +35,34 @@ T Const(double v) {
 template <typename F>
 void WithLocalSize(int n, F&& f) {
   switch (n) {
-    case 1: return f(std::integral_constant<int, 1>());
-    case 2: return f(std::integral_constant<int, 2>());
-    case 3: return f(std::integral_constant<int, 3>());
-    case 4: return f(std::integral_constant<int, 4>());
-    case 5: return f(std::integral_constant<int, 5>());
-    case 7: return f(std::integral_constant<int, 7>());
-    case 9: return f(std::integral_constant<int, 9>());
-    case 11: return f(std::integral_constant<int, 11>());
-    case 13: return f(std::integral_constant<int, 13>());
-    case 15: return f(std::integral_constant<int, 15>());
-    case 17: return f(std::integral_constant<int, 17>());
-    case 19: return f(std::integral_constant<int, 19>());
-    case 21: return f(std::integral_constant<int, 21>());
-    default: return f(std::integral_constant<int, kMaxVariables - 1>());
+    case 1:
+      return f(std::integral_constant<int, 1>());
+    case 2:
+      return f(std::integral_constant<int, 2>());
+    case 3:
+      return f(std::integral_constant<int, 3>());
+    case 4:
+      return f(std::integral_constant<int, 4>());
+    case 5:
+      return f(std::integral_constant<int, 5>());
+    case 7:
+      return f(std::integral_constant<int, 7>());
+    case 9:
+      return f(std::integral_constant<int, 9>());
+    case 11:
+      return f(std::integral_constant<int, 11>());
+    case 13:
+      return f(std::integral_constant<int, 13>());
+    case 15:
+      return f(std::integral_constant<int, 15>());
+    case 17:
+      return f(std::integral_constant<int, 17>());
+    case 19:
+      return f(std::integral_constant<int, 19>());
+    case 21:
+      return f(std::integral_constant<int, 21>());
+    default:
+      return f(std::integral_constant<int, kMaxVariables - 1>());
   }
 }
 
@@ -131,8 +145,7 @@ void PoleDesignNlp::BuildConstraints(const PoleSet& reference) {
       theta += std::atan2(points_[k].omega - pole.imag(), -pole.real());
     }
     const double offset = theta - static_cast<double>(k) * kPi - kPi / 4.0;
-    const double base =
-        static_cast<double>(k) * kPi + 2.0 * kPi * std::round(offset / (2.0 * kPi));
+    const double base = static_cast<double>(k) * kPi + 2.0 * kPi * std::round(offset / (2.0 * kPi));
     const double w = points_[k].omega / layout_.scale;
     for (const int lower_row : {row, row + 1}) {
       const double sign = lower_row == row ? 1.0 : -1.0;
@@ -339,7 +352,8 @@ void PoleDesignNlp::Derivatives(const double* x, double* gradient, double* jacob
     for (int i = 0; i < term.count; ++i) y[i] = x[term.vars[i]];
     WithLocalSize(term.count, [&](auto size) {
       constexpr int N = decltype(size)::value;
-      LocalDerivatives<N>(y, [&](const auto* yj) { return TermValue(term, yj); }, local, nullptr);
+      LocalDerivatives<N>(
+          y, [&](const auto* yj) { return TermValue(term, yj); }, local, nullptr);
     });
     for (int i = 0; i < term.count; ++i) {
       if (term.row == kObjectiveRow) {
@@ -364,8 +378,8 @@ void PoleDesignNlp::LagrangianHessian(const double* x, double objective_factor,
     for (int i = 0; i < term.count; ++i) y[i] = x[term.vars[i]];
     WithLocalSize(term.count, [&](auto size) {
       constexpr int N = decltype(size)::value;
-      LocalDerivatives<N>(y, [&](const auto* yj) { return TermValue(term, yj); }, gradient,
-                          local.data());
+      LocalDerivatives<N>(
+          y, [&](const auto* yj) { return TermValue(term, yj); }, gradient, local.data());
     });
     for (int i = 0; i < term.count; ++i) {
       for (int j = 0; j < term.count; ++j) {

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -327,6 +328,46 @@ TEST(PlacementReadmeFigures, LabArmExampleKeepsItsSigmaRangesConditioningAndCons
   EXPECT_LT(v["max_pole_error"].get<double>(), 1e-8);
   EXPECT_TRUE(r["simulation"]["settled"].get<bool>());
   EXPECT_NEAR(r["simulation"]["settling_time_s"].get<double>(), 0.88, 0.03);
+}
+
+TEST(PlacementReadmeFigures, WidePayloadExampleKeepsItsMonteCarloAndSimulationFigures) {
+  // The README's second column (examples/placement_lab_arm_wide_payload.request.json): the same
+  // poles over 0.05-0.2 kg and EI +-5 %; Monte Carlo and simulation do not use the solver's
+  // constraints (closed-loop eigenvalues of the rebuilt modes, an RK4 run of the plant).
+  const nlohmann::json r = ExampleResult("placement_lab_arm_wide_payload");
+  EXPECT_NEAR(r["design"]["sigma"].get<double>(), 15.066, 0.005);
+  EXPECT_NEAR(r["modal_range"]["sup_abs_dA"].get<double>(), 1152.0, 1.0);
+  EXPECT_FALSE(r["theorem2"]["conditions"]["v"]["holds"].get<bool>());
+  EXPECT_FALSE(r["theorem2"]["v_as_printed_holds"].get<bool>());
+  EXPECT_FALSE(r["theorem2"]["certifies"].get<bool>());
+  const nlohmann::json& v = r["verification"];
+  EXPECT_EQ(v["monte_carlo"]["stable_fraction"].get<double>(), 1.0);
+  EXPECT_NEAR(v["monte_carlo"]["worst_abscissa"].get<double>(), -2.64, 0.01);
+  EXPECT_NEAR(v["monte_carlo_nominal_shapes"]["worst_abscissa"].get<double>(), -2.93, 0.01);
+  EXPECT_NEAR(v["monte_carlo"]["worst_tip_mass"].get<double>(), 0.197, 0.001);
+  EXPECT_TRUE(r["simulation"]["settled"].get<bool>());
+  EXPECT_NEAR(r["simulation"]["settling_time_s"].get<double>(), 1.32, 0.03);
+  EXPECT_NEAR(r["simulation"]["overshoot_percent"].get<double>(), 34.0, 1.0);
+}
+
+TEST(PlacementReadmeFigures, ModalMinGainExampleKeepsItsNormConditioningAndMonteCarlo) {
+  // README: min_gain for sigma >= 2 gives coefficient norm 5165 against 84111 at the Theorem 3
+  // start, kappa(V) = 101, Monte Carlo over the modal box 100 % stable. The norm is recomputed
+  // from the reported coefficients; the pole error is the closed loop's (Eigen).
+  const nlohmann::json r = ExampleResult("placement_modal_min_gain");
+  const nlohmann::json& c = r["coefficients"];
+  double norm2 = 0.0;
+  for (const char* key : {"k", "p0", "pb0"}) norm2 += std::pow(c[key].get<double>(), 2);
+  for (const char* key : {"p", "pb"}) {
+    for (const auto& value : c[key]) norm2 += std::pow(value.get<double>(), 2);
+  }
+  EXPECT_NEAR(std::sqrt(norm2), 5165.0, 1.0);
+  EXPECT_NEAR(r["design"]["objective_value"].get<double>(), std::sqrt(norm2), 1e-6 * 5165.0);
+  EXPECT_NEAR(r["design"]["start_objective_value"].get<double>(), 84111.0, 1.0);
+  EXPECT_GE(r["design"]["sigma"].get<double>(), 2.0 * (1.0 - 1e-7));
+  EXPECT_NEAR(r["kappa_V"].get<double>(), 101.0, 1.0);
+  EXPECT_LT(r["verification"]["max_pole_error"].get<double>(), 1e-10);
+  EXPECT_EQ(r["verification"]["monte_carlo"]["stable_fraction"].get<double>(), 1.0);
 }
 
 }  // namespace

@@ -29,6 +29,26 @@ arm::ModalData LabModal(int r) {
   return *data;
 }
 
+// Theorem 2 i-ii in their coefficient form (math-notes B.3, for J = 0: every A_j above h):
+// k - p0 h > 0, pb0 - h > 0, B_j p_j - k phi_j B_j / (A_j l) > 0, -B_j pb_j > 0, with the
+// coefficients from the generic LU solve. Shares no code with the sign form of the report or
+// the phase windows of the design. Returns the smallest of the 2r+2 values, each relative.
+double CoefficientFormMargin(const arm::ModalData& m, const PoleSet& poles) {
+  EXPECT_LT(m.h, m.A[0]) << "the coefficient form below is the J = 0 one";
+  auto c = GenericCoefficients(m, poles);
+  EXPECT_TRUE(c.ok()) << c.status().ToString();
+  if (!c.ok()) return -1.0;
+  double margin =
+      std::min((c->k - c->p0 * m.h) / std::abs(c->k), (c->pb0 - m.h) / std::abs(c->pb0));
+  for (int j = 0; j < m.modes(); ++j) {
+    const double tip = c->k * m.phi_e[j] * m.B[j] / (m.A[j] * m.length);
+    const double bp = m.B[j] * c->p[j];
+    margin = std::min(margin, (bp - tip) / (std::abs(bp) + std::abs(tip)));
+    margin = std::min(margin, -m.B[j] * c->pb[j] / std::abs(m.B[j] * c->pb[j]));
+  }
+  return margin;
+}
+
 TEST(SlidingStateMatrix, CharacteristicPolynomialEqualsEq32AtRandomComplexPoints) {
   std::mt19937 rng(42);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
@@ -185,12 +205,8 @@ TEST(Theorem2, FastPolesBreakInterlacingAndLargeUncertaintyBreaksV) {
   EXPECT_TRUE(report.conditions[2].holds);   // iii
   EXPECT_FALSE(report.conditions[4].holds);  // v
   EXPECT_NEAR(report.sigma, 50.0, 1e-12);
-  // The sign-based verdicts agree with the coefficient form of i: B p_1 - k phi B/(A l) > 0.
-  auto c = ExplicitCoefficients(*modal, *fast);
-  ASSERT_TRUE(c.ok());
-  const double coefficient_form =
-      modal->B[0] * c->p[0] - c->k * modal->phi_e[0] * modal->B[0] / (modal->A[0] * 1.0);
-  EXPECT_EQ(coefficient_form > 0.0 && -modal->B[0] * c->pb[0] > 0.0, report.conditions[0].holds);
+  // The sign-based verdicts agree with the coefficient form of i-ii.
+  EXPECT_LT(CoefficientFormMargin(*modal, *fast), 0.0);
 }
 
 TEST(Lemma3, TheIssuesNonNormalCounterexampleIsUnstableAndBauerFikeDoesNotCertifyIt) {
@@ -284,6 +300,7 @@ TEST(Theorem3, StartSatisfiesInterlacingForTheLabArm) {
     EXPECT_TRUE(report.conditions[1].holds) << "r = " << r;
     EXPECT_TRUE(report.conditions[2].holds) << "r = " << r;
     EXPECT_GT(start->phase_margin, 0.0);
+    EXPECT_GT(CoefficientFormMargin(problem.nominal, start->poles), 0.0) << "r = " << r;
   }
 }
 
@@ -314,6 +331,7 @@ TEST(IpoptDesign, MaxMarginSatisfiesEveryConstraintAndBeatsTheStart) {
     const Eigen::MatrixXd closed_loop = SlidingStateMatrix(problem.nominal, result.coefficients);
     EXPECT_LT(WorstRelativePoleError(result.poles.All(), Eigenvalues(closed_loop)), 1e-8);
     EXPECT_NEAR(-SpectralAbscissa(closed_loop), result.sigma, 1e-8 * result.sigma);
+    EXPECT_GT(CoefficientFormMargin(problem.nominal, result.poles), 0.0) << "r = " << r;
   }
 }
 
