@@ -47,7 +47,6 @@ double ResolvedRequiredSigma(const DesignProblem& problem) {
              : (1.0 + problem.options.sigma_margin) * problem.uncertainty.sup_abs_dA;
 }
 
-
 // |a - b|^2 / ((|a|^2 + |b|^2) / 2) - s^2 >= 0: the separation constraint in relative form.
 double SeparationValue(Complex a, Complex b, double s) {
   return std::norm(a - b) / ((std::norm(a) + std::norm(b)) / 2.0) - s * s;
@@ -180,11 +179,9 @@ StatusOr<ConstructiveStart> Theorem3Start(const DesignProblem& problem) {
         "Theorem 3 start: no candidate satisfies the pole separation and modulus "
         "bounds");
   }
-  best.sigma = std::numeric_limits<double>::infinity();
-  for (const Complex& p : best.poles.All()) best.sigma = std::min(best.sigma, -p.real());
+  best.sigma = internal::SigmaOf(best.poles);
   return best;
 }
-
 
 namespace {
 
@@ -393,8 +390,7 @@ DesignResult DesignPoles(const DesignProblem& problem, const RunControl& control
                                "); binding: " + BindingCondition(check_a));
     return result;
   }
-  double sigma_a = std::numeric_limits<double>::infinity();
-  for (const Complex& p : a.poles.All()) sigma_a = std::min(sigma_a, -p.real());
+  const double sigma_a = internal::SigmaOf(a.poles);
   const bool sigma_short = sigma_a < result.required_sigma;
   if (sigma_short && problem.options.enforce_sigma_condition) {
     result.status = Infeasible(
@@ -438,8 +434,7 @@ DesignResult DesignPoles(const DesignProblem& problem, const RunControl& control
   }
   result.poles = chosen;
   result.coefficients = *coefficients;
-  result.sigma = std::numeric_limits<double>::infinity();
-  for (const Complex& p : chosen.All()) result.sigma = std::min(result.sigma, -p.real());
+  result.sigma = internal::SigmaOf(chosen);
   const ConstraintCheck final_check = CheckConstraints(
       problem, chosen, result.max_pole_modulus,
       problem.options.objective == DesignOptions::Objective::kMinGain && !sigma_short
