@@ -5,8 +5,6 @@
 #include <cstdio>
 #include <limits>
 #include <mutex>
-#include <type_traits>
-#include <cstdlib>
 
 #include "IpIpoptApplication.hpp"
 #include "placement/pole_design_internal.h"
@@ -15,7 +13,6 @@ namespace rdesign::placement {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-constexpr double kInfinity = 2e19;  // Ipopt's "no bound"
 
 std::string Num(double v) {
   char buffer[64];
@@ -48,13 +45,6 @@ double ResolvedRequiredSigma(const DesignProblem& problem) {
   return problem.options.required_sigma > 0.0
              ? problem.options.required_sigma
              : (1.0 + problem.options.sigma_margin) * problem.uncertainty.sup_abs_dA;
-}
-
-// -max Re over the poles.
-double SigmaOf(const PoleSet& poles) {
-  double sigma = std::numeric_limits<double>::infinity();
-  for (const Complex& p : poles.All()) sigma = std::min(sigma, -p.real());
-  return sigma;
 }
 
 // |a - b|^2 / ((|a|^2 + |b|^2) / 2) - s^2 >= 0: the separation constraint in relative form.
@@ -189,424 +179,9 @@ StatusOr<ConstructiveStart> Theorem3Start(const DesignProblem& problem) {
         "Theorem 3 start: no candidate satisfies the pole separation and modulus "
         "bounds");
   }
-  best.sigma = std::numeric_limits<double>::infinity();
-  for (const Complex& p : best.poles.All()) best.sigma = std::min(best.sigma, -p.real());
+  best.sigma = internal::SigmaOf(best.poles);
   return best;
 }
-
-namespace internal {
-namespace {
-// A constant of the scalar type T (double, Jet or nested Jet).
-template <typename T>
-struct ConstantOf {
-  static T Make(double v) { return T(v); }
-};
-template <typename S, int N>
-struct ConstantOf<ceres::Jet<S, N>> {
-  static ceres::Jet<S, N> Make(double v) { return ceres::Jet<S, N>(ConstantOf<S>::Make(v)); }
-};
-template <typename T>
-T Const(double v) {
-  return ConstantOf<T>::Make(v);
-}
-
-// Calls f(std::integral_constant<int, N>) with N = n, the variable count 2r + 4 (r = 1..10):
-// Jets sized to the problem, so small designs do not pay for 24 x 24 second derivatives.
-template <typename F>
-void WithJetSize(int n, F&& f) {
-  switch (n) {
-    case 6: return f(std::integral_constant<int, 6>());
-    case 8: return f(std::integral_constant<int, 8>());
-    case 10: return f(std::integral_constant<int, 10>());
-    case 12: return f(std::integral_constant<int, 12>());
-    case 14: return f(std::integral_constant<int, 14>());
-    case 16: return f(std::integral_constant<int, 16>());
-    case 18: return f(std::integral_constant<int, 18>());
-    case 20: return f(std::integral_constant<int, 20>());
-    case 22: return f(std::integral_constant<int, 22>());
-    default: return f(std::integral_constant<int, kMaxVariables>());
-  }
-}
-}  // namespace
-
-PoleDesignNlp::PoleDesignNlp(const DesignProblem& problem, PoleLayout layout, double max_modulus,
-                             double sigma_lower, double objective_scale)
-    : problem_(problem),
-      layout_(std::move(layout)),
-      max_modulus_(max_modulus),
-      sigma_lower_(sigma_lower),
-      objective_scale_(objective_scale),
-      points_(InterlacingPoints(problem.nominal)) {
-  int representatives = layout_.pairs() + 1;  // upper complex poles or reals
-  for (bool c : layout_.complex_pair) representatives += c ? 0 : 1;
-  int complex_pairs = 0;
-  for (bool c : layout_.complex_pair) complex_pairs += c ? 1 : 0;
-  const int decays = representatives;  // each representative has one decay variable
-  int separations = complex_pairs;     // conjugate pairs' own separation
-  // Between two representatives: one constraint, or two if both are complex (lambda_j, conj).
-  std::vector<bool> is_complex;
-  for (bool c : layout_.complex_pair) {
-    is_complex.push_back(c);
-    if (!c) is_complex.push_back(false);
-  }
-  is_complex.push_back(false);
-  for (size_t i = 0; i < is_complex.size(); ++i) {
-    for (size_t j = i + 1; j < is_complex.size(); ++j) {
-      separations += (is_complex[i] && is_complex[j]) ? 2 : 1;
-    }
-  }
-  constraints_ = 2 * static_cast<int>(points_.size()) + decays + complex_pairs + separations;
-}
-
-template <typename T>
-void PoleDesignNlp::Evaluate(const T* x, T* objective, T* g) const {
-  const auto C = [](double v) { return Const<T>(v); };
-  using std::atan2;
-  using std::cos;
-  using std::sin;
-  const int pairs = layout_.pairs();
-  const double s = problem_.options.min_pole_separation;
-  const double w_scaled = max_modulus_ / layout_.scale;
-  // Representatives: upper complex poles and reals, with their decay variable index.
-  struct Rep {
-    T re, im;
-    bool complex;
-    int decay_index;
-  };
-  std::vector<Rep> reps;
-  for (int n = 0; n < pairs; ++n) {
-    if (layout_.complex_pair[n]) {
-      reps.push_back({-x[2 * n], x[2 * n + 1], true, 2 * n});
-    } else {
-      reps.push_back({-x[2 * n], C(0.0), false, 2 * n});
-      reps.push_back({-x[2 * n + 1], C(0.0), false, 2 * n + 1});
-    }
-  }
-  reps.push_back({-x[2 * pairs], C(0.0), false, 2 * pairs});
-  const T sigma = x[layout_.sigma_index()];
-  int row = 0;
-  // Conditions i-ii: the phase of Lambda(j w) at every interlacing frequency.
-  for (const InterlacingPoint& p : points_) {
-    const double w = p.omega / layout_.scale;
-    T phase = C(0.0);
-    for (const Rep& rep : reps) {
-      phase += atan2(C(w) - rep.im, -rep.re);
-      if (rep.complex) phase += atan2(C(w) + rep.im, -rep.re);
-    }
-    g[row++] = C(p.sign) * cos(phase) - C(problem_.options.phase_margin);
-    g[row++] = C(p.sign) * sin(phase) - C(problem_.options.phase_margin);
-  }
-  // Condition iii: every decay >= sigma.
-  for (const Rep& rep : reps) g[row++] = -rep.re - sigma;
-  // Modulus bound of complex pairs (reals are bounded by their variable bounds).
-  for (const Rep& rep : reps) {
-    if (rep.complex)
-      g[row++] = C(1.0) - (rep.re * rep.re + rep.im * rep.im) / C(w_scaled * w_scaled);
-  }
-  // Separation.
-  auto separation = [&](const T& re1, const T& im1, const T& re2, const T& im2) {
-    const T d2 = (re1 - re2) * (re1 - re2) + (im1 - im2) * (im1 - im2);
-    const T n2 = re1 * re1 + im1 * im1 + re2 * re2 + im2 * im2;
-    // Relative form: the small poles matter as much as the large ones.
-    return d2 / (n2 / C(2.0)) - C(s * s);
-  };
-  for (const Rep& rep : reps) {
-    if (rep.complex) g[row++] = separation(rep.re, rep.im, rep.re, -rep.im);
-  }
-  for (size_t i = 0; i < reps.size(); ++i) {
-    for (size_t j = i + 1; j < reps.size(); ++j) {
-      g[row++] = separation(reps[i].re, reps[i].im, reps[j].re, reps[j].im);
-      if (reps[i].complex && reps[j].complex) {
-        g[row++] = separation(reps[i].re, reps[i].im, reps[j].re, -reps[j].im);
-      }
-    }
-  }
-  // Objective.
-  if (problem_.options.objective == DesignOptions::Objective::kMaxMargin) {
-    *objective = -sigma * C(objective_scale_);
-    if (!anchor_.empty()) {
-      using std::log;
-      using std::sqrt;
-      T prox = C(0.0);
-      for (int n = 0; n <= pairs; ++n) {
-        if (n < pairs && layout_.complex_pair[n]) {
-          const T m2 = x[2 * n] * x[2 * n] + x[2 * n + 1] * x[2 * n + 1];
-          const double a0 = anchor_[2 * n], b0 = anchor_[2 * n + 1];
-          const double m20 = a0 * a0 + b0 * b0;
-          const T lm = C(0.5) * log(m2 / C(m20));
-          const T dz = x[2 * n] / sqrt(m2) - C(a0 / std::sqrt(m20));
-          prox += lm * lm + dz * dz;
-        } else {
-          const T l1 = log(x[2 * n] / C(anchor_[2 * n]));
-          prox += l1 * l1;
-          if (n < pairs) {
-            const T l2 = log(x[2 * n + 1] / C(anchor_[2 * n + 1]));
-            prox += l2 * l2;
-          }
-        }
-      }
-      *objective += C(anchor_weight_) * prox;
-    }
-    return;
-  }
-  // min_gain: ||coefficients||^2 from the explicit Theorem 1 formulas (physical units).
-  const arm::ModalData& m = problem_.nominal;
-  const int r = m.modes();
-  const int degree = 2 * r + 3;
-  const double unit = std::pow(layout_.scale, degree);
-  auto lambda_at = [&](double w_physical, T* re_out, T* im_out) {
-    const double w = w_physical / layout_.scale;
-    T re = C(1.0), im = C(0.0);
-    for (const Rep& rep : reps) {
-      // (j w - rep) and, for complex, (j w - conj rep).
-      T fr = -rep.re, fi = C(w) - rep.im;
-      T nr = re * fr - im * fi, ni = re * fi + im * fr;
-      re = nr;
-      im = ni;
-      if (rep.complex) {
-        fr = -rep.re;
-        fi = C(w) + rep.im;
-        nr = re * fr - im * fi;
-        ni = re * fi + im * fr;
-        re = nr;
-        im = ni;
-      }
-    }
-    *re_out = re * C(unit);
-    *im_out = im * C(unit);
-  };
-  double A0 = 1.0;
-  for (double a : m.A) A0 *= a;
-  T l0r, l0i, lhr, lhi;
-  lambda_at(0.0, &l0r, &l0i);
-  const T k = l0r / C(A0 * (1.0 - m.beta));
-  const double h = m.h, f_h = ModalProduct(m, -h);
-  lambda_at(std::sqrt(h), &lhr, &lhi);
-  const T p0 = k / C(h) - lhr / C(h * f_h);
-  const T pb0 = C(h) + lhi / C(std::sqrt(h) * f_h);
-  T sum = k * k + p0 * p0 + pb0 * pb0;
-  for (int j = 0; j < r; ++j) {
-    const double a = m.A[j], alpha = a - h, gj = ModalProductExcept(m, j, -a);
-    T ljr, lji;
-    lambda_at(std::sqrt(a), &ljr, &lji);
-    const T pj = k * C(m.phi_e[j] / (a * m.length)) - ljr / C(a * m.B[j] * alpha * gj);
-    const T pbj = lji / C(std::sqrt(a) * m.B[j] * alpha * gj);
-    sum += pj * pj + pbj * pbj;
-  }
-  *objective = sum * C(objective_scale_);
-}
-
-std::vector<double> PoleDesignNlp::FromPoles(const PoleSet& poles) const {
-  std::vector<double> x(layout_.variables());
-  double sigma = std::numeric_limits<double>::infinity();
-  for (int n = 0; n < poles.pairs(); ++n) {
-    if (layout_.complex_pair[n]) {
-      x[2 * n] = -poles.first[n].real() / layout_.scale;
-      x[2 * n + 1] = std::abs(poles.first[n].imag()) / layout_.scale;
-    } else {
-      x[2 * n] = -poles.first[n].real() / layout_.scale;
-      x[2 * n + 1] = -poles.second[n].real() / layout_.scale;
-    }
-  }
-  x[2 * poles.pairs()] = -poles.real / layout_.scale;
-  for (const Complex& p : poles.All()) sigma = std::min(sigma, -p.real());
-  x[layout_.sigma_index()] = std::max(sigma, sigma_lower_) / layout_.scale;
-  return x;
-}
-
-void PoleDesignNlp::SetAnchor(const PoleSet& poles, double weight) {
-  anchor_weight_ = weight;
-  if (weight > 0.0) {
-    anchor_ = FromPoles(poles);
-  } else {
-    anchor_.clear();
-  }
-}
-
-PoleSet PoleDesignNlp::ToPoles(const double* x) const {
-  PoleSet poles;
-  for (int n = 0; n < layout_.pairs(); ++n) {
-    if (layout_.complex_pair[n]) {
-      const Complex pole(-x[2 * n] * layout_.scale, x[2 * n + 1] * layout_.scale);
-      poles.first.push_back(pole);
-      poles.second.push_back(std::conj(pole));
-    } else {
-      poles.first.push_back(Complex(-x[2 * n] * layout_.scale, 0.0));
-      poles.second.push_back(Complex(-x[2 * n + 1] * layout_.scale, 0.0));
-    }
-  }
-  poles.real = -x[2 * layout_.pairs()] * layout_.scale;
-  return poles;
-}
-
-PoleDesignTnlp::PoleDesignTnlp(const PoleDesignNlp& nlp, std::vector<double> start,
-                               const RunControl& control, int max_iterations)
-    : nlp_(nlp),
-      start_(std::move(start)),
-      control_(control),
-      max_iterations_(std::max(1, max_iterations)) {}
-
-bool PoleDesignTnlp::get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac_g,
-                                  Ipopt::Index& nnz_h_lag, IndexStyleEnum& index_style) {
-  n = nlp_.layout().variables();
-  m = nlp_.constraints();
-  nnz_jac_g = n * m;
-  nnz_h_lag = n * (n + 1) / 2;  // dense lower triangle, exact (nested Jets)
-  index_style = C_STYLE;
-  return true;
-}
-
-bool PoleDesignTnlp::get_bounds_info(Ipopt::Index n, Ipopt::Number* x_l, Ipopt::Number* x_u,
-                                     Ipopt::Index m, Ipopt::Number* g_l, Ipopt::Number* g_u) {
-  const PoleLayout& layout = nlp_.layout();
-  const double w = nlp_.max_modulus() / layout.scale;
-  for (int i = 0; i < n; ++i) {
-    x_l[i] = 1e-9 * w;
-    x_u[i] = w;
-  }
-  x_l[layout.sigma_index()] = nlp_.sigma_lower() / layout.scale;
-  for (int i = 0; i < m; ++i) {
-    g_l[i] = 0.0;
-    g_u[i] = kInfinity;
-  }
-  return true;
-}
-
-bool PoleDesignTnlp::get_starting_point(Ipopt::Index n, bool init_x, Ipopt::Number* x, bool,
-                                        Ipopt::Number*, Ipopt::Number*, Ipopt::Index, bool,
-                                        Ipopt::Number*) {
-  if (init_x) std::copy(start_.begin(), start_.end(), x);
-  return true;
-}
-
-void PoleDesignTnlp::EvaluateJets(const double* x) {
-  const int n = nlp_.layout().variables(), m = nlp_.constraints();
-  if (!cached_x_.empty() && std::equal(cached_x_.begin(), cached_x_.end(), x)) return;
-  WithJetSize(n, [&](auto size) {
-    constexpr int N = decltype(size)::value;
-    using J = ceres::Jet<double, N>;
-    std::vector<J> xj(n), g(m, J(0.0));
-    for (int i = 0; i < n; ++i) xj[i] = J(x[i], i);
-    J f;
-    nlp_.Evaluate(xj.data(), &f, g.data());
-    cached_f_ = f.a;
-    cached_gradient_.assign(f.v.data(), f.v.data() + n);
-    cached_g_.resize(m);
-    cached_jacobian_.resize(static_cast<size_t>(m) * n);
-    for (int c = 0; c < m; ++c) {
-      cached_g_[c] = g[c].a;
-      std::copy(g[c].v.data(), g[c].v.data() + n, cached_jacobian_.begin() + c * n);
-    }
-  });
-  cached_x_.assign(x, x + n);
-  bool feasible = std::isfinite(cached_f_);
-  for (double g : cached_g_) feasible = feasible && g >= -1e-8;
-  if (feasible && cached_f_ < best_f_) {
-    best_f_ = cached_f_;
-    best_x_ = cached_x_;
-  }
-}
-
-bool PoleDesignTnlp::eval_f(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Number& obj_value) {
-  EvaluateJets(x);
-  obj_value = cached_f_;
-  return std::isfinite(obj_value);
-}
-
-bool PoleDesignTnlp::eval_grad_f(Ipopt::Index n, const Ipopt::Number* x, bool,
-                                 Ipopt::Number* grad_f) {
-  EvaluateJets(x);
-  std::copy(cached_gradient_.begin(), cached_gradient_.begin() + n, grad_f);
-  return true;
-}
-
-bool PoleDesignTnlp::eval_g(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Index m,
-                            Ipopt::Number* g) {
-  EvaluateJets(x);
-  std::copy(cached_g_.begin(), cached_g_.begin() + m, g);
-  return true;
-}
-
-bool PoleDesignTnlp::eval_jac_g(Ipopt::Index n, const Ipopt::Number* x, bool, Ipopt::Index m,
-                                Ipopt::Index, Ipopt::Index* iRow, Ipopt::Index* jCol,
-                                Ipopt::Number* values) {
-  if (values == nullptr) {
-    int k = 0;
-    for (int i = 0; i < m; ++i) {
-      for (int j = 0; j < n; ++j) {
-        iRow[k] = i;
-        jCol[k] = j;
-        ++k;
-      }
-    }
-    return true;
-  }
-  EvaluateJets(x);
-  std::copy(cached_jacobian_.begin(), cached_jacobian_.begin() + static_cast<size_t>(m) * n,
-            values);
-  return true;
-}
-
-bool PoleDesignTnlp::eval_h(Ipopt::Index n, const Ipopt::Number* x, bool, Ipopt::Number obj_factor,
-                            Ipopt::Index m, const Ipopt::Number* lambda, bool, Ipopt::Index,
-                            Ipopt::Index* iRow, Ipopt::Index* jCol, Ipopt::Number* values) {
-  if (values == nullptr) {
-    int k = 0;
-    for (int i = 0; i < n; ++i) {
-      for (int j = 0; j <= i; ++j) {
-        iRow[k] = i;
-        jCol[k] = j;
-        ++k;
-      }
-    }
-    return true;
-  }
-  WithJetSize(n, [&](auto size) {
-    constexpr int N = decltype(size)::value;
-    using J = ceres::Jet<double, N>;
-    using J2 = ceres::Jet<J, N>;  // nested: second derivatives
-    std::vector<J2> xj(n), g(m, J2(J(0.0)));
-    for (int i = 0; i < n; ++i) {
-      xj[i] = J2(J(x[i], i));
-      xj[i].v[i] = J(1.0);
-    }
-    J2 f;
-    nlp_.Evaluate(xj.data(), &f, g.data());
-    int k = 0;
-    for (int i = 0; i < n; ++i) {
-      for (int j = 0; j <= i; ++j) {
-        double h = obj_factor * f.v[i].v[j];
-        for (int c = 0; c < m; ++c) h += lambda[c] * g[c].v[i].v[j];
-        values[k++] = h;
-      }
-    }
-  });
-  return std::isfinite(values[0]);
-}
-
-bool PoleDesignTnlp::intermediate_callback(Ipopt::AlgorithmMode, Ipopt::Index iter, Ipopt::Number,
-                                           Ipopt::Number, Ipopt::Number, Ipopt::Number,
-                                           Ipopt::Number, Ipopt::Number, Ipopt::Number,
-                                           Ipopt::Number, Ipopt::Index, const Ipopt::IpoptData*,
-                                           Ipopt::IpoptCalculatedQuantities*) {
-  iterations_ = iter;
-  control_.Report(std::min(1.0, static_cast<double>(iter) / max_iterations_), "pole design");
-  const Status status = control_.Check("pole design (Ipopt)");
-  if (!status.ok()) {
-    interrupted_ = status;
-    return false;
-  }
-  return true;
-}
-
-void PoleDesignTnlp::finalize_solution(Ipopt::SolverReturn, Ipopt::Index n, const Ipopt::Number* x,
-                                       const Ipopt::Number*, const Ipopt::Number*, Ipopt::Index,
-                                       const Ipopt::Number*, const Ipopt::Number*, Ipopt::Number,
-                                       const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) {
-  solution_.assign(x, x + n);
-}
-
-}  // namespace internal
 
 namespace {
 
@@ -615,6 +190,7 @@ struct SolveOutcome {
   PoleSet poles;
   int iterations = 0;
   std::string ipopt_status;
+  internal::PrimalDual end;  // Ipopt's final point (for a warm start)
 };
 
 std::string ApplicationStatusName(Ipopt::ApplicationReturnStatus status) {
@@ -646,11 +222,14 @@ std::string ApplicationStatusName(Ipopt::ApplicationReturnStatus status) {
   }
 }
 
+// Solves from `start`: a cold start from its x, or, with duals, a warm start (the point of a
+// solve of the same constraints, a nearby objective).
 SolveOutcome Solve(const DesignProblem& problem, const internal::PoleDesignNlp& nlp,
-                   const PoleSet& start, const RunControl& control, int max_iterations) {
+                   const internal::PrimalDual& start, const RunControl& control,
+                   int max_iterations) {
   SolveOutcome outcome;
   Ipopt::SmartPtr<internal::PoleDesignTnlp> tnlp =
-      new internal::PoleDesignTnlp(nlp, nlp.FromPoles(start), control, max_iterations);
+      new internal::PoleDesignTnlp(nlp, start, control, max_iterations);
   std::lock_guard<std::mutex> lock(IpoptMutex());  // MUMPS is not thread-safe (see above)
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
   app->Options()->SetIntegerValue("print_level", 0);
@@ -659,7 +238,17 @@ SolveOutcome Solve(const DesignProblem& problem, const internal::PoleDesignNlp& 
   app->Options()->SetNumericValue("tol", problem.options.tolerance);
   app->Options()->SetNumericValue("constr_viol_tol", 1e-9);
   app->Options()->SetIntegerValue("max_iter", max_iterations);
-  if (app->Initialize() != Ipopt::Solve_Succeeded) {
+  if (start.has_duals()) {
+    // Keep the previous optimum: no push into the interior, a barrier near its end value.
+    app->Options()->SetStringValue("warm_start_init_point", "yes");
+    app->Options()->SetNumericValue("warm_start_bound_push", 1e-9);
+    app->Options()->SetNumericValue("warm_start_slack_bound_push", 1e-9);
+    app->Options()->SetNumericValue("warm_start_mult_bound_push", 1e-9);
+    app->Options()->SetNumericValue("mu_init", 1e-6);
+  }
+  // "": no options file. Initialize() would read ./ipopt.opt, so a stray file in the working
+  // directory could silently change every design (it does: bound_push there changes sigma).
+  if (app->Initialize("") != Ipopt::Solve_Succeeded) {
     outcome.status = InternalError("Ipopt failed to initialise");
     return outcome;
   }
@@ -675,6 +264,7 @@ SolveOutcome Solve(const DesignProblem& problem, const internal::PoleDesignNlp& 
     return outcome;
   }
   outcome.poles = nlp.ToPoles(tnlp->solution().data());
+  outcome.end = tnlp->primal_dual_solution();
   // Prefer the best feasible point seen when the final one is infeasible or worse (Ipopt can
   // end at its iteration limit outside the feasible set).
   if (!tnlp->best_feasible().empty()) {
@@ -688,6 +278,7 @@ SolveOutcome Solve(const DesignProblem& problem, const internal::PoleDesignNlp& 
     nlp.Evaluate(tnlp->best_feasible().data(), &best_f, best_g.data());
     if (!final_feasible || best_f < final_f) {
       outcome.poles = nlp.ToPoles(tnlp->best_feasible().data());
+      outcome.end = internal::PrimalDual::Cold(tnlp->best_feasible());
       outcome.ipopt_status += " (best feasible iterate)";
     }
   }
@@ -721,6 +312,30 @@ std::string BindingCondition(const ConstraintCheck& check) {
   return worst->name;
 }
 
+// Polish, a proximal step: the strictly convex term re-centred on the optimum `a` with
+// `weight`, warm-started from a's end, so it no longer pulls towards the Theorem 3 start (whose
+// pull costs sigma). `a` is replaced only when Ipopt converges within kPolishIterations to a
+// larger sigma with every constraint satisfied. Fails only when the run was cancelled.
+constexpr int kPolishSteps = 2;  // weights spread_weight / 10, / 100
+constexpr int kPolishIterations = 30;
+Status Polish(double weight, const DesignProblem& margin_problem, const RunControl& control,
+              internal::PoleDesignNlp* nlp, SolveOutcome* a, DesignResult* result) {
+  nlp->SetAnchor(a->poles, weight);
+  SolveOutcome polished =
+      Solve(margin_problem, *nlp, a->end, control,
+            std::min(kPolishIterations, margin_problem.options.max_iterations));
+  if (!polished.status.ok() && !control.Check("pole design").ok()) return polished.status;
+  result->iterations += polished.iterations;
+  if (polished.status.ok() && polished.ipopt_status == "Solve_Succeeded" &&
+      internal::SigmaOf(polished.poles) > internal::SigmaOf(a->poles) &&
+      CheckConstraints(margin_problem, polished.poles, result->max_pole_modulus, 0.0)
+          .all_hold(1e-7)) {
+    *a = polished;
+    result->ipopt_status = a->ipopt_status + " (polished)";
+  }
+  return Status::Ok();
+}
+
 }  // namespace
 
 DesignResult DesignPoles(const DesignProblem& problem, const RunControl& control) {
@@ -749,37 +364,24 @@ DesignResult DesignPoles(const DesignProblem& problem, const RunControl& control
   // Phase A: the largest sigma with i-iii, separation and modulus bound.
   DesignProblem margin_problem = problem;
   margin_problem.options.objective = DesignOptions::Objective::kMaxMargin;
-  // Objective scaled to O(1) at the start (sigma / w_r is ~1e-3 for many modes).
-  internal::PoleDesignNlp margin_nlp(margin_problem, layout, result.max_pole_modulus, 0.0,
-                                           scale / std::max(start->sigma, 1e-12 * scale));
+  internal::PoleDesignNlp margin_nlp(margin_problem, layout, start->poles,
+                                     result.max_pole_modulus, 0.0, 1.0);
   margin_nlp.SetAnchor(start->poles, problem.options.spread_weight);
-  SolveOutcome a =
-      Solve(margin_problem, margin_nlp, start->poles, control, problem.options.max_iterations);
+  SolveOutcome a = Solve(margin_problem, margin_nlp,
+                         internal::PrimalDual::Cold(margin_nlp.FromPoles(start->poles)), control,
+                         problem.options.max_iterations);
   result.iterations = a.iterations;
   result.ipopt_status = a.ipopt_status;
   if (!a.status.ok()) {
     result.status = a.status;
     return result;
   }
-  if (problem.options.spread_weight > 0.0) {
-    // Polish: a tenth of the weight, from the first optimum (it costs that much sigma, ~1 % on
-    // placement_lab_arm). Kept only when Ipopt converges within kPolishIterations to a larger
-    // sigma with every constraint satisfied.
-    constexpr int kPolishIterations = 30;
-    margin_nlp.SetAnchor(start->poles, problem.options.spread_weight / 10.0);
-    SolveOutcome polished = Solve(margin_problem, margin_nlp, a.poles, control,
-                                  std::min(kPolishIterations, problem.options.max_iterations));
-    if (!polished.status.ok() && !control.Check("pole design").ok()) {
-      result.status = polished.status;
+  for (int step = 1; step <= kPolishSteps && problem.options.spread_weight > 0.0; ++step) {
+    Status polish = Polish(problem.options.spread_weight / std::pow(10.0, step), margin_problem,
+                           control, &margin_nlp, &a, &result);
+    if (!polish.ok()) {
+      result.status = polish;
       return result;
-    }
-    result.iterations += polished.iterations;
-    if (polished.status.ok() && polished.ipopt_status == "Solve_Succeeded" &&
-        SigmaOf(polished.poles) > SigmaOf(a.poles) &&
-        CheckConstraints(margin_problem, polished.poles, result.max_pole_modulus, 0.0)
-            .all_hold(1e-7)) {
-      a = polished;
-      result.ipopt_status = a.ipopt_status + " (polished)";
     }
   }
   ConstraintCheck check_a = CheckConstraints(margin_problem, a.poles, result.max_pole_modulus, 0.0);
@@ -788,8 +390,7 @@ DesignResult DesignPoles(const DesignProblem& problem, const RunControl& control
                                "); binding: " + BindingCondition(check_a));
     return result;
   }
-  double sigma_a = std::numeric_limits<double>::infinity();
-  for (const Complex& p : a.poles.All()) sigma_a = std::min(sigma_a, -p.real());
+  const double sigma_a = internal::SigmaOf(a.poles);
   const bool sigma_short = sigma_a < result.required_sigma;
   if (sigma_short && problem.options.enforce_sigma_condition) {
     result.status = Infeasible(
@@ -810,9 +411,12 @@ DesignResult DesignPoles(const DesignProblem& problem, const RunControl& control
       return c.ok() ? c->AsVector().squaredNorm() : std::numeric_limits<double>::infinity();
     };
     const double normaliser = std::max(norm2(a.poles), 1e-300);
-    const internal::PoleDesignNlp gain_nlp(problem, layout, result.max_pole_modulus,
-                                           result.required_sigma, 1.0 / normaliser);
-    SolveOutcome b = Solve(problem, gain_nlp, a.poles, control, problem.options.max_iterations);
+    const internal::PoleDesignNlp gain_nlp(problem, layout, start->poles,
+                                           result.max_pole_modulus, result.required_sigma,
+                                           1.0 / normaliser);
+    SolveOutcome b = Solve(problem, gain_nlp,
+                           internal::PrimalDual::Cold(gain_nlp.FromPoles(a.poles)), control,
+                           problem.options.max_iterations);
     result.iterations += b.iterations;
     result.ipopt_status = b.ipopt_status;
     if (!b.status.ok()) {
@@ -830,8 +434,7 @@ DesignResult DesignPoles(const DesignProblem& problem, const RunControl& control
   }
   result.poles = chosen;
   result.coefficients = *coefficients;
-  result.sigma = std::numeric_limits<double>::infinity();
-  for (const Complex& p : chosen.All()) result.sigma = std::min(result.sigma, -p.real());
+  result.sigma = internal::SigmaOf(chosen);
   const ConstraintCheck final_check = CheckConstraints(
       problem, chosen, result.max_pole_modulus,
       problem.options.objective == DesignOptions::Objective::kMinGain && !sigma_short

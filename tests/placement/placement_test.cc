@@ -1,7 +1,11 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <unistd.h>
+
 #include <cmath>
+#include <cstdlib>
+#include <fstream>
 #include <iostream>
 #include <random>
 #include <thread>
@@ -23,6 +27,26 @@ arm::ModalData LabModal(int r) {
   auto data = arm::ComputeModalData(LabArm(), r);
   EXPECT_TRUE(data.ok());
   return *data;
+}
+
+// Theorem 2 i-ii in their coefficient form (math-notes B.3, for J = 0: every A_j above h):
+// k - p0 h > 0, pb0 - h > 0, B_j p_j - k phi_j B_j / (A_j l) > 0, -B_j pb_j > 0, with the
+// coefficients from the generic LU solve. Shares no code with the sign form of the report or
+// the phase windows of the design. Returns the smallest of the 2r+2 values, each relative.
+double CoefficientFormMargin(const arm::ModalData& m, const PoleSet& poles) {
+  EXPECT_LT(m.h, m.A[0]) << "the coefficient form below is the J = 0 one";
+  auto c = GenericCoefficients(m, poles);
+  EXPECT_TRUE(c.ok()) << c.status().ToString();
+  if (!c.ok()) return -1.0;
+  double margin =
+      std::min((c->k - c->p0 * m.h) / std::abs(c->k), (c->pb0 - m.h) / std::abs(c->pb0));
+  for (int j = 0; j < m.modes(); ++j) {
+    const double tip = c->k * m.phi_e[j] * m.B[j] / (m.A[j] * m.length);
+    const double bp = m.B[j] * c->p[j];
+    margin = std::min(margin, (bp - tip) / (std::abs(bp) + std::abs(tip)));
+    margin = std::min(margin, -m.B[j] * c->pb[j] / std::abs(m.B[j] * c->pb[j]));
+  }
+  return margin;
 }
 
 TEST(SlidingStateMatrix, CharacteristicPolynomialEqualsEq32AtRandomComplexPoints) {
@@ -181,12 +205,8 @@ TEST(Theorem2, FastPolesBreakInterlacingAndLargeUncertaintyBreaksV) {
   EXPECT_TRUE(report.conditions[2].holds);   // iii
   EXPECT_FALSE(report.conditions[4].holds);  // v
   EXPECT_NEAR(report.sigma, 50.0, 1e-12);
-  // The sign-based verdicts agree with the coefficient form of i: B p_1 - k phi B/(A l) > 0.
-  auto c = ExplicitCoefficients(*modal, *fast);
-  ASSERT_TRUE(c.ok());
-  const double coefficient_form =
-      modal->B[0] * c->p[0] - c->k * modal->phi_e[0] * modal->B[0] / (modal->A[0] * 1.0);
-  EXPECT_EQ(coefficient_form > 0.0 && -modal->B[0] * c->pb[0] > 0.0, report.conditions[0].holds);
+  // The sign-based verdicts agree with the coefficient form of i-ii.
+  EXPECT_LT(CoefficientFormMargin(*modal, *fast), 0.0);
 }
 
 TEST(Lemma3, TheIssuesNonNormalCounterexampleIsUnstableAndBauerFikeDoesNotCertifyIt) {
@@ -280,6 +300,7 @@ TEST(Theorem3, StartSatisfiesInterlacingForTheLabArm) {
     EXPECT_TRUE(report.conditions[1].holds) << "r = " << r;
     EXPECT_TRUE(report.conditions[2].holds) << "r = " << r;
     EXPECT_GT(start->phase_margin, 0.0);
+    EXPECT_GT(CoefficientFormMargin(problem.nominal, start->poles), 0.0) << "r = " << r;
   }
 }
 
@@ -305,12 +326,48 @@ TEST(IpoptDesign, MaxMarginSatisfiesEveryConstraintAndBeatsTheStart) {
         EvaluateTheorem2(problem.nominal, result.poles, problem.uncertainty);
     EXPECT_TRUE(report.conditions[0].holds && report.conditions[1].holds &&
                 report.conditions[2].holds);
-    // Independent of the constraints: the coefficients place the designed poles.
-    EXPECT_LT(WorstRelativePoleError(
-                  result.poles.All(),
-                  Eigenvalues(SlidingStateMatrix(problem.nominal, result.coefficients))),
-              1e-6);
+    // Independent of the constraints: the coefficients place the designed poles, and the
+    // closed loop's spectral abscissa (Eigen) is the reported -sigma.
+    const Eigen::MatrixXd closed_loop = SlidingStateMatrix(problem.nominal, result.coefficients);
+    EXPECT_LT(WorstRelativePoleError(result.poles.All(), Eigenvalues(closed_loop)), 1e-8);
+    EXPECT_NEAR(-SpectralAbscissa(closed_loop), result.sigma, 1e-8 * result.sigma);
+    EXPECT_GT(CoefficientFormMargin(problem.nominal, result.poles), 0.0) << "r = " << r;
   }
+}
+
+TEST(IpoptDesign, MaxMarginIsNoWorseThanTheReferenceSigmaForEveryModeCount) {
+  // The lab arm, payload 0.1 +- 1e-4 kg, default modulus: sigma measured on main before the
+  // logarithmic reformulation (limited by the 10 % pole separation, not by the solver). A
+  // design that stalls or drifts to a worse local optimum falls below it. The abscissa of the
+  // closed loop (Eigen) is checked, not the solver's own sigma.
+  const double reference[] = {14.3543, 13.2647, 13.2490, 13.2492, 13.2505};
+  for (int r = 1; r <= 5; ++r) {
+    DesignProblem problem = LabProblem(r, 1e-4);
+    problem.options.enforce_sigma_condition = false;
+    const DesignResult result = DesignPoles(problem, RunControl{});
+    ASSERT_TRUE(result.is_success()) << result.status.ToString();
+    EXPECT_EQ(result.ipopt_status.rfind("Solve_Succeeded", 0), 0u) << result.ipopt_status;
+    const double abscissa =
+        SpectralAbscissa(SlidingStateMatrix(problem.nominal, result.coefficients));
+    EXPECT_GE(-abscissa, reference[r - 1] * (1.0 - 1e-4)) << "r = " << r;
+  }
+}
+
+TEST(IpoptDesign, AnIpoptOptionsFileInTheWorkingDirectoryIsIgnored) {
+  // Ipopt's Initialize() reads ./ipopt.opt; the design must not depend on the working directory.
+  const DesignProblem problem = LabProblem(2, 1e-4);
+  const DesignResult before = DesignPoles(problem, RunControl{});
+  const std::string directory = ::testing::TempDir() + "/ipopt_opt_test";
+  ASSERT_EQ(std::system(("mkdir -p '" + directory + "'").c_str()), 0);
+  std::ofstream(directory + "/ipopt.opt") << "max_iter 1\nbound_push 0.5\n";
+  char previous[4096];
+  ASSERT_NE(getcwd(previous, sizeof(previous)), nullptr);
+  ASSERT_EQ(chdir(directory.c_str()), 0);
+  const DesignResult after = DesignPoles(problem, RunControl{});
+  ASSERT_EQ(chdir(previous), 0);
+  ASSERT_TRUE(before.is_success() && after.is_success());
+  EXPECT_EQ(after.iterations, before.iterations);
+  EXPECT_EQ(after.sigma, before.sigma);
 }
 
 TEST(IpoptDesign, MinGainReachesTheRequiredSigmaWithASmallerNormThanTheStart) {
