@@ -2,8 +2,9 @@
 # search for the combination, the verdict.
 rdesign_add_library(NAME diagnosis
   SOURCES nominal.cc describing_functions.cc terms.cc model.cc search.cc gap.cc verdict.cc diagnosis.cc
+          feedback.cc
   PUBLIC rdesign::core Eigen3::Eigen
-  PRIVATE Ceres::ceres)
+  PRIVATE Ceres::ceres rdesign::rig)
 
 # Nominals of the project's plants (Stewart, arm) and the `diagnose` request layer.
 rdesign_add_library(NAME diagnosis_json

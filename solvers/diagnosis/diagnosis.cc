@@ -1,5 +1,6 @@
 #include "rdesign/diagnosis/diagnosis.h"
 
+#include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -25,18 +26,42 @@ DiagnosisResult Failed(Status status) {
   return result;
 }
 
-// The nominal and the model set at every measured frequency; INVALID_ARGUMENT at "nominal"
-// where the nominal is not finite (a pole on a measured frequency).
+// The model set of the plant seen through the loop, to first order: dT = S dP C S with
+// S = (I + P C)^-1, so |dT| <= |S| |dP| |C S| entry by entry.
+Eigen::MatrixXd ClosedLoopAllowance(const Eigen::MatrixXcd& plant, const Eigen::MatrixXcd& controller,
+                                    const Eigen::MatrixXd& plant_allowance) {
+  const Eigen::MatrixXcd identity = Eigen::MatrixXcd::Identity(plant.rows(), plant.rows());
+  const Eigen::MatrixXcd sensitivity = (identity + plant * controller).partialPivLu().inverse();
+  return sensitivity.cwiseAbs() * plant_allowance * (controller * sensitivity).cwiseAbs();
+}
+
+// The nominal and the model set at every measured frequency, through the loop for closed-loop
+// data; INVALID_ARGUMENT at "nominal" where the nominal is not finite (a pole on a measured
+// frequency), at "loop.controller" where the controller is not or I + P C is singular.
 Status EvaluateNominal(const NominalModel& nominal, Dataset* data) {
   for (double w : data->omega) {
-    Eigen::MatrixXcd value = nominal.response(w);
-    if (value.rows() != data->rows || value.cols() != data->cols || !value.allFinite()) {
+    Eigen::MatrixXcd plant = nominal.response(w);
+    if (plant.rows() != data->rows || plant.cols() != data->cols || !plant.allFinite()) {
       return InvalidArgument(
           "nominal", "the nominal response is not finite at " + std::to_string(w) + " rad/s");
     }
-    data->nominal_response.push_back(std::move(value));
-    data->allowance.push_back(nominal.allowance ? nominal.allowance(w)
-                                                : Eigen::MatrixXd::Zero(data->rows, data->cols));
+    Eigen::MatrixXd allowance = nominal.allowance ? nominal.allowance(w)
+                                                  : Eigen::MatrixXd::Zero(data->rows, data->cols);
+    Eigen::MatrixXcd seen = plant;
+    if (nominal.loop) {
+      Eigen::MatrixXcd controller = nominal.loop->controller(w);
+      const bool shaped = controller.rows() == data->cols && controller.cols() == data->rows;
+      if (shaped) seen = internal::ClosedLoop(plant, controller);
+      if (!shaped || !controller.allFinite() || !seen.allFinite()) {
+        return InvalidArgument("loop.controller", "the closed loop is not finite at " +
+                                                      std::to_string(w) + " rad/s");
+      }
+      allowance = ClosedLoopAllowance(plant, controller, allowance);
+      data->controller.push_back(std::move(controller));
+    }
+    data->plant_response.push_back(std::move(plant));
+    data->nominal_response.push_back(std::move(seen));
+    data->allowance.push_back(std::move(allowance));
   }
   return Status::Ok();
 }
@@ -86,6 +111,13 @@ internal::SearchSettings SearchSettingsFor(const DiagnosisOptions& options) {
 void AddInterpretation(const NominalModel& nominal, const Dataset& data,
                        const DiagnosisOptions& options, DiagnosisResult* result) {
   for (const auto& note : nominal.notes) result->interpretation.push_back(note);
+  if (nominal.loop) {
+    result->interpretation.push_back(
+        "closed loop: the data are reference -> output of T = P C (I + P C)^-1 (unity "
+        "feedback); the effects are inserted in the plant P and the closed loop they produce is "
+        "compared with the data; the model set is carried through the loop to first order, "
+        "|S| allowance |C S| with S = (I + P C)^-1");
+  }
   result->interpretation.push_back(
       "folds: terms are fitted on the training frequencies; the combination (effects, variants, "
       "locations, when to stop) is chosen by " + std::to_string(options.cv_folds) +
@@ -247,7 +279,7 @@ DiagnosisResult Diagnose(const NominalModel& nominal, const FrequencyResponseDat
       nominal, internal::LibraryScope{options.effects, static_cast<int>(data.measured.size()),
                                       internal::SmallestAmplitude(data),
                                       internal::LargestMotion(data, folds.train), data.omega.front(),
-                                      data.omega.back()});
+                                      data.omega.back(), nominal.loop.has_value()});
   const internal::SearchSettings settings = SearchSettingsFor(options);
   internal::SearchTrace trace;
   const bool gap = internal::TrainingShowsGap(data, fold, options);

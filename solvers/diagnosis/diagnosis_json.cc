@@ -55,7 +55,49 @@ TransferFunction ReadTransferFunction(const JsonCursor& num_cursor, const JsonCu
   return tf;
 }
 
-std::optional<NominalModel> ReadNominal(const JsonCursor& root) {
+// `{num, den}` (SISO) or `{matrix: [[{num, den}, ...], ...]}` in `object` (other keys are the
+// caller's to check); nullopt after an error recorded in the cursor.
+std::optional<TransferMatrix> ReadTransferMatrix(const JsonCursor& object) {
+  std::optional<TransferMatrix> matrix;
+  if (!object.Has("matrix")) {
+    TransferFunction tf = ReadTransferFunction(object.Member("num"), object.Member("den"));
+    if (!object.ok()) return std::nullopt;
+    matrix.emplace(1, 1);
+    matrix->at(0, 0) = tf;
+    return matrix;
+  }
+  if (object.Has("num") || object.Has("den")) {
+    object.Member("matrix").Fail("give either num/den (SISO) or matrix, not both");
+    return std::nullopt;
+  }
+  const JsonCursor rows = object.Member("matrix");
+  const size_t n_rows = rows.ExpectArraySize(1, 16);
+  size_t n_cols = 0;
+  for (size_t r = 0; r < n_rows && object.ok(); ++r) {
+    const JsonCursor row = rows.Element(r);
+    const size_t c_count = row.ExpectArraySize(1, 16);
+    if (r == 0) {
+      n_cols = c_count;
+      matrix.emplace(static_cast<int>(n_rows), static_cast<int>(n_cols));
+    } else if (c_count != n_cols) {
+      row.Fail("every row must have " + std::to_string(n_cols) + " entries (got " +
+               std::to_string(c_count) + ")");
+    }
+    for (size_t c = 0; c < c_count && object.ok(); ++c) {
+      const JsonCursor entry = row.Element(c);
+      entry.ExpectOnlyKeys({"num", "den"});
+      TransferFunction tf = ReadTransferFunction(entry.Member("num"), entry.Member("den"));
+      if (object.ok()) matrix->at(static_cast<int>(r), static_cast<int>(c)) = tf;
+    }
+  }
+  if (!object.ok()) return std::nullopt;
+  return matrix;
+}
+
+// The nominal; a transfer_function nominal's matrix also goes to `rational` (the closed-loop
+// poles need it).
+std::optional<NominalModel> ReadNominal(const JsonCursor& root,
+                                        std::optional<TransferMatrix>* rational) {
   const JsonCursor nominal = root.Member("nominal");
   const std::string type =
       nominal.Member("type").AsEnum({"transfer_function", "stewart_dido", "flexible_arm"});
@@ -63,37 +105,7 @@ std::optional<NominalModel> ReadNominal(const JsonCursor& root) {
   if (!root.ok()) return std::nullopt;
   if (type == "transfer_function") {
     nominal.ExpectOnlyKeys({"type", "num", "den", "matrix", "inputs", "outputs"});
-    std::optional<TransferMatrix> matrix;
-    if (nominal.Has("matrix")) {
-      if (nominal.Has("num") || nominal.Has("den")) {
-        nominal.Member("matrix").Fail("give either num/den (SISO) or matrix, not both");
-        return std::nullopt;
-      }
-      const JsonCursor rows = nominal.Member("matrix");
-      const size_t n_rows = rows.ExpectArraySize(1, 16);
-      size_t n_cols = 0;
-      for (size_t r = 0; r < n_rows && root.ok(); ++r) {
-        const JsonCursor row = rows.Element(r);
-        const size_t c_count = row.ExpectArraySize(1, 16);
-        if (r == 0) {
-          n_cols = c_count;
-          matrix.emplace(static_cast<int>(n_rows), static_cast<int>(n_cols));
-        } else if (c_count != n_cols) {
-          row.Fail("every row must have " + std::to_string(n_cols) + " entries (got " +
-                   std::to_string(c_count) + ")");
-        }
-        for (size_t c = 0; c < c_count && root.ok(); ++c) {
-          const JsonCursor entry = row.Element(c);
-          entry.ExpectOnlyKeys({"num", "den"});
-          TransferFunction tf = ReadTransferFunction(entry.Member("num"), entry.Member("den"));
-          if (root.ok()) matrix->at(static_cast<int>(r), static_cast<int>(c)) = tf;
-        }
-      }
-    } else {
-      TransferFunction tf = ReadTransferFunction(nominal.Member("num"), nominal.Member("den"));
-      matrix.emplace(1, 1);
-      matrix->at(0, 0) = tf;
-    }
+    std::optional<TransferMatrix> matrix = ReadTransferMatrix(nominal);
     if (!root.ok()) return std::nullopt;
     std::vector<std::string> outputs = DefaultNames("y", matrix->rows());
     std::vector<std::string> inputs = DefaultNames("u", matrix->cols());
@@ -109,6 +121,7 @@ std::optional<NominalModel> ReadNominal(const JsonCursor& root) {
       relative = uncertainty->Member("relative").AsNumber(NumberRule{std::nullopt, 0.0, 1.0});
     }
     if (!root.ok()) return std::nullopt;
+    *rational = matrix;
     return MakeTransferFunctionNominal(*matrix, outputs, inputs, relative);
   }
   if (type == "stewart_dido") {
@@ -153,6 +166,104 @@ std::optional<NominalModel> ReadNominal(const JsonCursor& root) {
     return std::nullopt;
   }
   return *model;
+}
+
+std::string PoleText(std::complex<double> pole) {
+  std::ostringstream out;
+  out.precision(6);
+  out << pole.real();
+  if (pole.imag() != 0.0) out << (pole.imag() > 0 ? " + " : " - ") << std::abs(pole.imag()) << "j";
+  return out.str();
+}
+
+// `loop`: the controller, checked to stabilise the nominal loop, and what the data are. For
+// closed-loop data the loop goes into `nominal` (whose response stays the plant's). nullopt
+// after an error recorded in the cursor.
+std::optional<LoopReport> ReadLoop(const JsonCursor& loop, const std::optional<TransferMatrix>& plant,
+                                   NominalModel* nominal) {
+  loop.ExpectOnlyKeys({"controller", "measured", "references"});
+  const std::string measured = loop.Member("measured").AsEnum({"closed_loop", "plant"});
+  const JsonCursor controller_cursor = loop.Member("controller");
+  if (!loop.ok()) return std::nullopt;
+  if (!plant) {
+    loop.Fail("a loop needs a transfer_function nominal: its closed-loop poles decide whether "
+              "the controller stabilises it (the " + nominal->type +
+              " nominal is known by its frequency response only)");
+    return std::nullopt;
+  }
+  controller_cursor.ExpectOnlyKeys({"num", "den", "matrix"});
+  const std::optional<TransferMatrix> controller = ReadTransferMatrix(controller_cursor);
+  if (!controller) return std::nullopt;
+  if (controller->rows() != plant->cols() || controller->cols() != plant->rows()) {
+    controller_cursor.Fail("the controller maps the " + std::to_string(plant->rows()) +
+                           " output error(s) to the " + std::to_string(plant->cols()) +
+                           " plant input(s): it must be " + std::to_string(plant->cols()) + " x " +
+                           std::to_string(plant->rows()) + " (got " +
+                           std::to_string(controller->rows()) + " x " +
+                           std::to_string(controller->cols()) + ")");
+    return std::nullopt;
+  }
+  auto poles = ClosedLoopPoles(*plant, *controller);
+  if (!poles.ok()) {
+    (poles.status().field_path() == "controller" ? controller_cursor : loop.Member("controller"))
+        .Fail(poles.status().message());
+    return std::nullopt;
+  }
+  if (!AllPolesStable(*poles)) {
+    std::string unstable;
+    for (const auto& p : *poles) {
+      if (!AllPolesStable({p})) unstable += (unstable.empty() ? "" : ", ") + PoleText(p);
+    }
+    controller_cursor.Fail("does not stabilise the nominal loop (unity feedback): closed-loop "
+                           "pole(s) at " + unstable + " (the roots of the closed-loop "
+                           "characteristic polynomial must have negative real parts)");
+    return std::nullopt;
+  }
+  LoopReport report{measured == "closed_loop", *poles};
+  if (!report.closed_loop) {
+    if (loop.Has("references")) loop.Member("references").Fail("only for closed_loop data");
+    return loop.ok() ? std::optional<LoopReport>(report) : std::nullopt;
+  }
+  if (plant->rows() != plant->cols()) {
+    loop.Member("measured").Fail("closed_loop data need a square plant (as many inputs as "
+                                 "outputs); this one has " + std::to_string(plant->rows()) +
+                                 " outputs and " + std::to_string(plant->cols()) + " inputs");
+    return std::nullopt;
+  }
+  FeedbackLoop feedback;
+  feedback.references = nominal->num_outputs() == 1 ? std::vector<std::string>{"r"}
+                                                    : std::vector<std::string>{};
+  if (nominal->num_outputs() > 1) {
+    for (const auto& name : nominal->outputs) feedback.references.push_back("r_" + name);
+  }
+  if (auto names = loop.OptionalMember("references")) {
+    feedback.references = names->AsStringArray(nominal->outputs.size(), nominal->outputs.size());
+  }
+  if (!loop.ok()) return std::nullopt;
+  auto shared = std::make_shared<const TransferMatrix>(*controller);
+  feedback.controller = [shared](double omega) { return shared->AtFrequency(omega); };
+  nominal->loop = std::move(feedback);
+  return report;
+}
+
+// Closed-loop data must carry the loop's channels as they are: every output and reference,
+// in order (the loop cannot be cut to a subset of its channels).
+Status CheckLoopChannels(const NominalModel& nominal, const FrequencyResponseData& data,
+                         const std::string& base) {
+  auto check = [&](const std::vector<std::string>& have, const std::vector<std::string>& want,
+                   const std::string& key, const std::string& what) -> Status {
+    std::string list;
+    for (const auto& n : want) list += (list.empty() ? "" : ", ") + n;
+    for (size_t k = 0; k < std::max(have.size(), want.size()); ++k) {
+      if (k < have.size() && k < want.size() && have[k] == want[k]) continue;
+      return InvalidArgument(base + "." + key + "[" + std::to_string(std::min(k, have.size())) + "]",
+                             "closed-loop data need the " + what + " " + list +
+                                 ", in this order");
+    }
+    return Status::Ok();
+  };
+  RDESIGN_RETURN_IF_ERROR(check(data.outputs, nominal.outputs, "outputs", "outputs"));
+  return check(data.inputs, nominal.loop->references, "inputs", "references (loop.references)");
 }
 
 std::vector<std::string> SplitFields(const std::string& line) {
@@ -597,6 +708,16 @@ json ComplexArrays(const std::vector<Eigen::MatrixXcd>& values, int r, int c) {
   return json{{"re", re}, {"im", im}};
 }
 
+json LoopToJson(const LoopReport& loop, const NominalModel& nominal) {
+  json poles = json::array();
+  for (const auto& p : loop.poles) poles.push_back({{"re", p.real()}, {"im", p.imag()}});
+  json out{{"measured", loop.closed_loop ? "closed_loop" : "plant"},
+           {"plant_inputs", nominal.inputs},
+           {"closed_loop_poles", poles}};
+  if (nominal.loop) out["references"] = nominal.loop->references;
+  return out;
+}
+
 json Finite(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
 json ParametersToJson(const std::vector<FittedParameter>& parameters) {
@@ -794,17 +915,20 @@ StatusOr<DiagnoseRequest> ReadDiagnoseRequest(const nlohmann::json& request,
                                               const DataFileAccess& access) {
   const JsonCursor root = JsonCursor::Root(request);
   if (!request.is_object()) return InvalidArgument("$", "the request must be a JSON object");
-  root.ExpectOnlyKeys({"version", "nominal", "uncertainty", "measured", "options"});
+  root.ExpectOnlyKeys({"version", "nominal", "uncertainty", "loop", "measured", "options"});
   if (auto v = root.OptionalMember("version")) v->AsInteger(1, 1);
   RDESIGN_RETURN_IF_ERROR(root.status());
-  auto nominal = ReadNominal(root);
+  std::optional<TransferMatrix> rational;
+  auto nominal = ReadNominal(root, &rational);
+  RDESIGN_RETURN_IF_ERROR(root.status());
+  DiagnoseRequest out;
+  if (auto loop = root.OptionalMember("loop")) out.loop = ReadLoop(*loop, rational, &*nominal);
   RDESIGN_RETURN_IF_ERROR(root.status());
   auto read = ReadMeasured(root, access);
   RDESIGN_RETURN_IF_ERROR(root.status());
   DiagnosisOptions options = ReadOptions(root);
   RDESIGN_RETURN_IF_ERROR(root.status());
   const JsonCursor m = root.Member("measured");
-  DiagnoseRequest out;
   if (read->log) {
     identification::EstimationOptions estimation;
     const auto options_cursor = root.OptionalMember("options");
@@ -816,9 +940,14 @@ StatusOr<DiagnoseRequest> ReadDiagnoseRequest(const nlohmann::json& request,
     read->frd = out.estimate->data;
   }
   const FrequencyResponseData* measured = &read->frd;
-  auto selected = SelectChannels(*nominal, measured->outputs, measured->inputs);
+  const std::string base = m.IsArray() ? m.ElementPath(0) : m.path();
+  StatusOr<NominalModel> selected = *nominal;
+  if (nominal->loop) {
+    RDESIGN_RETURN_IF_ERROR(CheckLoopChannels(*nominal, *measured, base));
+  } else {
+    selected = SelectChannels(*nominal, measured->outputs, measured->inputs);
+  }
   if (!selected.ok()) {
-    const std::string base = m.IsArray() ? m.ElementPath(0) : m.path();
     return InvalidArgument(base + "." + selected.status().field_path(),
                            selected.status().message());
   }
@@ -881,7 +1010,8 @@ nlohmann::json DiagnosisResultToJson(const DiagnosisResult& result,
   out["schema"] = "rdesign/diagnosis-result/1";
   out["summary"] = result.summary;
   out["nominal_type"] = nominal.type;
-  out["inputs"] = nominal.inputs;
+  out["inputs"] = nominal.data_inputs();
+  if (request.loop) out["loop"] = LoopToJson(*request.loop, nominal);
   out["outputs"] = nominal.outputs;
   out["measured_source"] = request.measured_source;
   if (request.estimate) {
@@ -892,7 +1022,7 @@ nlohmann::json DiagnosisResultToJson(const DiagnosisResult& result,
   for (const auto& ch : result.gap.channels) {
     json c;
     c["output"] = nominal.outputs[ch.output];
-    c["input"] = nominal.inputs[ch.input];
+    c["input"] = nominal.data_inputs()[ch.input];
     json bands = json::array();
     for (const auto& b : ch.bands) {
       bands.push_back({{"omega_lo_rad_s", b.omega_lo_rad_s},
@@ -1001,7 +1131,7 @@ nlohmann::json DiagnosisResultToJson(const DiagnosisResult& result,
   for (const auto& ch : result.gap.channels) {
     json c;
     c["output"] = nominal.outputs[ch.output];
-    c["input"] = nominal.inputs[ch.input];
+    c["input"] = nominal.data_inputs()[ch.input];
     c["nominal"] = ComplexArrays(result.nominal, ch.output, ch.input);
     c["excess_sigma"] = ch.excess_sigma;
     json groups = json::array();

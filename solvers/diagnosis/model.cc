@@ -115,8 +115,21 @@ Model::Model(const Dataset* data, std::vector<TermPtr> terms)
   }
 }
 
-SmallMatrix Model::Compose(const double* theta, const SmallMatrix& plant, double omega,
+SmallMatrix ClosedLoop(const SmallMatrix& plant, const Eigen::MatrixXcd& controller) {
+  const SmallMatrix loop = plant * controller;
+  const SmallMatrix return_difference = SmallMatrix::Identity(loop.rows(), loop.cols()) + loop;
+  Eigen::PartialPivLU<Eigen::Matrix<cd, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxChannels,
+                                    kMaxChannels>>
+      lu(return_difference);
+  if (!(std::abs(lu.determinant()) > 0.0)) {
+    return SmallMatrix::Constant(loop.rows(), loop.cols(), cd(kNaN, kNaN));
+  }
+  return lu.solve(loop);
+}
+
+SmallMatrix Model::Compose(const double* theta, const SmallMatrix& plant, int frequency,
                            double amplitude) const {
+  const double omega = data_->omega[frequency];
   Composition c(data_->rows, data_->cols);
   for (size_t k = 0; k < terms_.size(); ++k) terms_[k]->Apply(theta + offsets_[k], omega, &c);
   SmallMatrix p = plant;
@@ -138,7 +151,9 @@ SmallMatrix Model::Compose(const double* theta, const SmallMatrix& plant, double
   for (int j = 0; j < data_->cols; ++j) p.col(j) *= c.input_factor(j);
   for (int i = 0; i < data_->rows; ++i) p.row(i) *= c.output_factor(i);
   p = p.cwiseProduct(c.channel_factor);
-  return c.output_mix * p * c.input_mix;
+  const SmallMatrix plant_with_effects = c.output_mix * p * c.input_mix;
+  if (data_->controller.empty()) return plant_with_effects;
+  return ClosedLoop(plant_with_effects, data_->controller[frequency]);
 }
 
 bool Model::Evaluate(const double* theta, const std::vector<Point>& points,
@@ -160,10 +175,10 @@ bool Model::Evaluate(const double* theta, const std::vector<Point>& points,
     const Point& p = points[k];
     if (p.frequency != last_frequency) {
       plant = varied ? SmallMatrix(varied(data_->omega[p.frequency]))
-                     : SmallMatrix(data_->nominal_response[p.frequency]);
+                     : SmallMatrix(data_->plant_response[p.frequency]);
       last_frequency = p.frequency;
     }
-    (*out)[k] = Compose(theta, plant, data_->omega[p.frequency], data_->group_amplitude[p.group]);
+    (*out)[k] = Compose(theta, plant, p.frequency, data_->group_amplitude[p.group]);
     if (!(*out)[k].allFinite()) return false;
   }
   return true;

@@ -23,8 +23,13 @@ struct Dataset {
   int cols = 0;
   std::vector<double> omega;
   std::vector<double> group_amplitude;                  // NaN: not stated
-  std::vector<Eigen::MatrixXcd> nominal_response;       // per frequency
-  std::vector<Eigen::MatrixXd> allowance;               // per frequency, the model set
+  // Per frequency: the nominal as the data see it (the closed loop for closed-loop data) and
+  // its model set, and the plant the terms act on.
+  std::vector<Eigen::MatrixXcd> nominal_response;
+  std::vector<Eigen::MatrixXd> allowance;
+  std::vector<Eigen::MatrixXcd> plant_response;
+  // Closed-loop data: the controller per frequency (empty: the data are the plant's).
+  std::vector<Eigen::MatrixXcd> controller;
   std::vector<std::vector<Eigen::MatrixXcd>> measured;  // [group][frequency], the medoid
   std::vector<std::vector<Eigen::MatrixXd>> noise;      // [group][frequency], sigma per component
   double min_snr = 3.0;
@@ -46,6 +51,10 @@ void ExcessResidual(cd measured, cd model, double allowance, double noise, doubl
 void FitResidual(cd measured, cd model, double allowance, double noise, double min_snr,
                  double* residual);
 
+// Reference -> output of the unity-feedback loop around `plant`: P C (I + P C)^-1, computed as
+// (I + P C)^-1 P C (the two commute). Not finite when I + P C is singular.
+SmallMatrix ClosedLoop(const SmallMatrix& plant, const Eigen::MatrixXcd& controller);
+
 // Nominal x terms; parameters are the terms' internal coordinates one after another.
 class Model {
  public:
@@ -58,7 +67,7 @@ class Model {
                 std::vector<SmallMatrix>* out) const;
 
  private:
-  SmallMatrix Compose(const double* theta, const SmallMatrix& plant, double omega,
+  SmallMatrix Compose(const double* theta, const SmallMatrix& plant, int frequency,
                       double amplitude) const;
   const Dataset* data_;
   std::vector<TermPtr> terms_;

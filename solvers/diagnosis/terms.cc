@@ -458,6 +458,12 @@ void AddNonlinearTerms(const NominalModel& n, const LibraryScope& scope, Library
   const bool amplitudes = scope.amplitude_groups >= 2 && scope.min_amplitude > 0.0;
   for (Effect effect : {Effect::kCoulombFriction, Effect::kBacklash}) {
     if (!Wanted(scope, effect)) continue;
+    if (scope.closed_loop) {
+      library->skipped.push_back(
+          {effect, "closed-loop data: the amplitude at the drive is set by the loop, not by the "
+                   "stated excitation amplitude"});
+      continue;
+    }
     if (!amplitudes) {
       library->skipped.push_back(
           {effect, "needs experiments at two or more stated excitation amplitudes"});

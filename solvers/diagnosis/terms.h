@@ -119,6 +119,9 @@ struct LibraryScope {
   double largest_motion = 0.0;    // largest measured output amplitude of a drive (0: unknown)
   double omega_min = 1.0;         // the measured band
   double omega_max = 10.0;
+  // Closed-loop data: the amplitude at a drive is set by the loop, not by the stated
+  // excitation, so the amplitude-dependent effects are not tried.
+  bool closed_loop = false;
 };
 
 // Every term of the library at every location that means something for this plant (linear

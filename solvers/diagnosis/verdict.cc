@@ -238,7 +238,7 @@ std::string GapBandsText(const NominalModel& nominal, const GapReport& gap, bool
   for (const auto& ch : gap.channels) {
     for (const auto& b : residual ? ch.residual_bands : ch.bands) {
       if (!text.empty()) text += "; ";
-      text += nominal.outputs[ch.output] + "/" + nominal.inputs[ch.input] + " " +
+      text += nominal.outputs[ch.output] + "/" + nominal.data_inputs()[ch.input] + " " +
               FormatBand(b.omega_lo_rad_s, b.omega_hi_rad_s);
     }
   }

@@ -31,3 +31,7 @@ add_subdirectory(physical_suite)
 # diagnose fed with logged runs (timeseries/1); the rig simulated by the test's own RK4.
 rdesign_add_test(diagnosis_timeseries_test diagnosis_timeseries_test.cc
   LIBS rdesign::diagnosis_json LABELS diagnosis TIMEOUT 300)
+
+# diagnose with closed-loop data (loop); the rig's loop simulated by the test's own RK4.
+rdesign_add_test(diagnosis_loop_test diagnosis_loop_test.cc
+  LIBS rdesign::diagnosis_json LABELS diagnosis TIMEOUT 300)

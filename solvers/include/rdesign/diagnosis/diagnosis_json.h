@@ -3,7 +3,8 @@
 //
 // Request (docs/diagnosis.md, docs/schemas/diagnose-request.schema.json):
 //   {"version": 1?, "nominal": NOMINAL, "uncertainty": UNCERTAINTY?, "measured": MEASURED,
-//    "options": {...}?}
+//    "loop": {"controller": {num, den} | {matrix}, "measured": "closed_loop" | "plant",
+//             "references"?: [names]}?, "options": {...}?}
 // `{"file": PATH}` data in `measured` are read as the caller's DataFileAccess allows (the CLI:
 // any path, relative ones against the working directory, as scripts/run-examples.sh relies on;
 // rdesignd: none, or only inside its --data-dir). A source that also carries `"content"` (the
@@ -13,6 +14,7 @@
 // `options.estimation`), and the estimate's report travels in DiagnoseRequest::estimate.
 #pragma once
 
+#include <complex>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -29,6 +31,12 @@
 
 namespace rdesign::diagnosis {
 
+// `loop` as read: what the data are and the poles of the nominal loop (stable: checked).
+struct LoopReport {
+  bool closed_loop = true;  // "closed_loop": reference -> output; false: "plant"
+  std::vector<std::complex<double>> poles;
+};
+
 struct DiagnoseRequest {
   NominalModel nominal;  // restricted to the channels of the data
   FrequencyResponseData measured;
@@ -37,6 +45,7 @@ struct DiagnoseRequest {
   // When `measured` holds logged runs (timeseries/1, inline, as a JSON file or CSV): the
   // estimate they gave (`measured` is its data) and what was done (docs/identification.md).
   std::optional<identification::EstimatedResponse> estimate;
+  std::optional<LoopReport> loop;  // the request's `loop`, when it has one
 };
 
 // Everything is checked here; errors carry the JSON path ("$.measured.frequencies_rad_s[3]").

@@ -54,6 +54,15 @@ struct NominalVariation {
   std::string where;  // e.g. "mode 3", "tip mass"
 };
 
+// Data measured in a closed loop with unity feedback: reference r -> output y of
+// T = P C (I + P C)^-1, with P the plant (the nominal with the effects inserted) and C the
+// controller (inputs x outputs). The plant is square, so T has P's shape; its inputs are the
+// references, one per output, named `references`.
+struct FeedbackLoop {
+  std::function<Eigen::MatrixXcd(double omega_rad_s)> controller;
+  std::vector<std::string> references;
+};
+
 struct NominalModel {
   std::string type;  // "transfer_function", "stewart_dido", "flexible_arm"
   std::vector<std::string> inputs;
@@ -66,7 +75,11 @@ struct NominalModel {
   std::vector<NominalVariation> variations;
   // Notes on how the nominal and its model set were read (copied into `interpretation`).
   std::vector<std::string> notes;
+  // Set when the data are the closed loop around the plant (`response` stays the plant's).
+  std::optional<FeedbackLoop> loop;
 
+  // The names of the data's inputs: the plant's, or the loop's references.
+  const std::vector<std::string>& data_inputs() const { return loop ? loop->references : inputs; }
   int num_inputs() const { return static_cast<int>(inputs.size()); }
   int num_outputs() const { return static_cast<int>(outputs.size()); }
 };
@@ -76,6 +89,17 @@ struct NominalModel {
 NominalModel MakeTransferFunctionNominal(TransferMatrix matrix, std::vector<std::string> outputs,
                                          std::vector<std::string> inputs,
                                          double relative_uncertainty);
+
+// The poles of the unity-feedback loop around a rational plant (outputs x inputs) under a
+// rational controller (inputs x outputs): the eigenvalues of the closed loop of their
+// state-space realisations (rig::Realize, one block per nonzero entry, so an entry's pole is a
+// pole even where another entry shares it). INVALID_ARGUMENT with path "controller" when the
+// loop is not well posed (I + D_c D_p singular) or an entry is improper.
+StatusOr<std::vector<std::complex<double>>> ClosedLoopPoles(const TransferMatrix& plant,
+                                                            const TransferMatrix& controller);
+// Every pole strictly in the left half plane, by a margin that rounding cannot cross:
+// Re p < -1e-9 (1 + |p|). A pole on the imaginary axis is not stable.
+bool AllPolesStable(const std::vector<std::complex<double>>& poles);
 
 // The nominal restricted to the named channels (in that order); INVALID_ARGUMENT with path
 // "outputs[k]" / "inputs[k]" (relative: the caller prefixes its own path) for a name the

@@ -1,0 +1,328 @@
+// `diagnose` with closed-loop data (`loop`): the rig is a plant with an effect inside a
+// proportional loop, integrated here by RK4 (the delay from the loop's own history), not by
+// the diagnoser's models. The diagnosis must return the open-loop parameters of the effect.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <iostream>
+
+#include "identification/test_systems.h"
+#include "rdesign/diagnosis/diagnosis_json.h"
+
+namespace rdesign::diagnosis {
+namespace {
+
+using identification::testing::ContinuousSystem;
+using identification::testing::Multisine;
+using identification::testing::OddLines;
+using identification::testing::WhiteNoise;
+using nlohmann::json;
+
+constexpr double kT = 0.002;   // s
+constexpr int kPeriod = 2000;  // samples: lines 1.57 rad/s apart
+constexpr int kSubsteps = 4;
+constexpr double kGain = 5.0;  // the proportional controller
+
+// The open-loop link 28.98 / (s^2 + 17.93 s + 19.32) as a state-space model.
+ContinuousSystem LinkPlant() {
+  ContinuousSystem plant;
+  plant.A = (Eigen::Matrix2d() << 0.0, 1.0, -19.32, -17.93).finished();
+  plant.B = Eigen::Vector2d(0.0, 28.98);
+  plant.C = Eigen::RowVector2d(1.0, 0.0);
+  return plant;
+}
+
+// A mode w^2 / (s^2 + 2 zeta w s + w^2) after the link.
+ContinuousSystem LinkWithMode(double w, double zeta) {
+  const ContinuousSystem link = LinkPlant();
+  ContinuousSystem out;
+  out.A = Eigen::MatrixXd::Zero(4, 4);
+  out.A.topLeftCorner(2, 2) = link.A;
+  out.A(2, 3) = 1.0;
+  out.A(3, 2) = -w * w;
+  out.A(3, 3) = -2.0 * zeta * w;
+  out.A.bottomLeftCorner(2, 2).row(1) = w * w * link.C;
+  out.B = Eigen::VectorXd::Zero(4);
+  out.B.head(2) = link.B;
+  out.C = Eigen::RowVectorXd::Zero(4);
+  out.C(2) = 1.0;
+  return out;
+}
+
+// The rig's loop: x' = A x + B kp e(t - delay), e = r - C x, by RK4 with kSubsteps steps per
+// sample. The delayed error comes from the history on the step grid (halfway between steps:
+// their mean), so the delay must be a whole number (>= 1) of steps, or 0.
+Eigen::VectorXd SimulateLoop(const ContinuousSystem& plant, double kp, double delay,
+                             const std::function<double(double)>& r, Eigen::Index samples) {
+  const double h = kT / kSubsteps;
+  const int lag = static_cast<int>(std::lround(delay / h));
+  EXPECT_NEAR(lag * h, delay, 1e-12);
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(plant.A.rows());
+  Eigen::VectorXd y(samples);
+  std::vector<double> error;  // e at every step
+  auto past = [&](long i) { return i < 0 ? 0.0 : error[i]; };
+  auto f = [&](double t, const Eigen::VectorXd& s, double delayed) -> Eigen::VectorXd {
+    const double e = lag == 0 ? r(t) - plant.C.dot(s) : delayed;
+    return plant.A * s + plant.B * (kp * e);
+  };
+  for (Eigen::Index n = 0; n < samples; ++n) {
+    y[n] = plant.C.dot(x);
+    for (int j = 0; j < kSubsteps; ++j) {
+      const double t = n * kT + j * h;
+      error.push_back(r(t) - plant.C.dot(x));
+      const long i = static_cast<long>(error.size()) - 1;
+      const double now = past(i - lag);
+      const double next = past(i - lag + 1);
+      const Eigen::VectorXd k1 = f(t, x, now);
+      const Eigen::VectorXd k2 = f(t + 0.5 * h, x + 0.5 * h * k1, 0.5 * (now + next));
+      const Eigen::VectorXd k3 = f(t + 0.5 * h, x + 0.5 * h * k2, 0.5 * (now + next));
+      const Eigen::VectorXd k4 = f(t + h, x + h * k3, next);
+      x += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+    }
+  }
+  return y;
+}
+
+struct Log {
+  Eigen::VectorXd r, y;
+};
+
+// Five periods of an odd multisine reference up to 250 rad/s through the loop, output noise
+// 0.1 % of the output's rms.
+Log LoopLog(const ContinuousSystem& plant, double kp, double delay, uint64_t seed) {
+  const Multisine ms = Multisine::Random(OddLines(1, 159), kPeriod * kT, seed);
+  Log log;
+  log.r = ms.Sample(kT, 5 * kPeriod);
+  log.y = SimulateLoop(plant, kp, delay, ms, 5 * kPeriod);
+  const double rms = std::sqrt(log.y.squaredNorm() / log.y.size());
+  log.y += WhiteNoise(log.y.size(), 1e-3 * rms, seed + 100);
+  return log;
+}
+
+json Series(const Log& log) {
+  json u = json::array(), y = json::array();
+  for (Eigen::Index n = 0; n < log.r.size(); ++n) {
+    u.push_back({log.r[n]});
+    y.push_back({log.y[n]});
+  }
+  return {{"format", "timeseries/1"},
+          {"sample_time_s", kT},
+          {"inputs", {"r"}},
+          {"outputs", {"y"}},
+          {"start_s", 2 * kPeriod * kT},
+          {"experiments", {{{"id", "run"}, {"u", u}, {"y", y}}}}};
+}
+
+json Link() {
+  return {{"type", "transfer_function"},
+          {"num", {28.98}},
+          {"den", {1.0, 17.93, 19.32}},
+          {"inputs", {"u"}},
+          {"outputs", {"y"}}};
+}
+
+json Loop(double kp) {
+  return {{"controller", {{"num", {kp}}, {"den", {1.0}}}}, {"measured", "closed_loop"}};
+}
+
+json Verdict(const json& request) {
+  auto result = RunDiagnoseRequest(request, RunControl{});
+  EXPECT_TRUE(result.ok()) << result.status().ToString();
+  if (!result.ok()) return json::object();
+  std::cout << "verdict: " << result->at("verdict").at("status") << ", effects "
+            << result->at("verdict").at("effects").dump() << "; reason: "
+            << result->at("verdict").at("reason") << "\n";
+  return result->at("verdict");
+}
+
+// The fitted parameter is the rig's within 3 of its stated standard errors; returns it.
+double ExpectParameter(const json& effect, const std::string& name, double truth) {
+  for (const json& p : effect.at("parameters")) {
+    if (p.at("name") != name) continue;
+    const double value = p.at("value").get<double>();
+    const double std_error = p.at("std_error").get<double>();
+    EXPECT_GT(std_error, 0.0) << p.dump();
+    EXPECT_LE(std::abs(value - truth), 3.0 * std_error) << p.dump() << " truth " << truth;
+    return value;
+  }
+  ADD_FAILURE() << "no parameter " << name << " in " << effect.dump();
+  return NAN;
+}
+
+void ExpectInvalid(const json& request, const std::string& path, const std::string& fragment) {
+  const auto read = ReadDiagnoseRequest(request);
+  ASSERT_FALSE(read.ok());
+  EXPECT_EQ(read.status().code(), StatusCode::kInvalidArgument) << read.status().ToString();
+  EXPECT_EQ(read.status().field_path(), path) << read.status().ToString();
+  EXPECT_NE(read.status().message().find(fragment), std::string::npos) << read.status().ToString();
+}
+
+TEST(DiagnoseLoop, TheNominalLoopShowsNoEffect) {
+  const json verdict = Verdict(
+      {{"nominal", Link()}, {"loop", Loop(kGain)}, {"measured", Series(LoopLog(LinkPlant(), kGain, 0.0, 2))}});
+  EXPECT_EQ(verdict.at("status"), "none") << verdict.dump(1);
+}
+
+TEST(DiagnoseLoop, ADelayInsideTheLoopIsFoundWithItsOpenLoopValue) {
+  constexpr double kDelay = 0.008;
+  const json verdict = Verdict({{"nominal", Link()},
+                                {"loop", Loop(kGain)},
+                                {"measured", Series(LoopLog(LinkPlant(), kGain, kDelay, 3))}});
+  EXPECT_EQ(verdict.at("status"), "explained") << verdict.dump(1);
+  ASSERT_EQ(verdict.at("effects").size(), 1u) << verdict.dump(1);
+  EXPECT_EQ(verdict.at("effects")[0].at("effect"), "delay");
+  ExpectParameter(verdict.at("effects")[0], "delay", kDelay);
+}
+
+// A mode near the loop's crossover, where T differs from the loop gain: only a model that
+// closes the loop around the mode returns the mode's own frequency and damping.
+TEST(DiagnoseLoop, AModeInsideTheLoopIsFoundWithItsOpenLoopParameters) {
+  constexpr double kW = 40.0;
+  constexpr double kZeta = 0.1;
+  const Log log = LoopLog(LinkWithMode(kW, kZeta), kGain, 0.0, 4);
+  const json verdict =
+      Verdict({{"nominal", Link()}, {"loop", Loop(kGain)}, {"measured", Series(log)}});
+  EXPECT_EQ(verdict.at("status"), "explained") << verdict.dump(1);
+  ASSERT_EQ(verdict.at("effects").size(), 1u) << verdict.dump(1);
+  EXPECT_EQ(verdict.at("effects")[0].at("effect"), "resonance");
+  EXPECT_EQ(verdict.at("effects")[0].at("where"), "output y");
+  const double w = ExpectParameter(verdict.at("effects")[0], "natural_frequency", kW);
+  ExpectParameter(verdict.at("effects")[0], "damping_ratio", kZeta);
+
+  // The same data taken as an open-loop measurement of the nominal closed loop
+  // 5 x 28.98 / (s^2 + 17.93 s + 164.22): the mode fitted on T itself is not the plant's.
+  const json closed = {{"type", "transfer_function"},
+                       {"num", {kGain * 28.98}},
+                       {"den", {1.0, 17.93, 19.32 + kGain * 28.98}},
+                       {"inputs", {"r"}},
+                       {"outputs", {"y"}}};
+  const json open = Verdict({{"nominal", closed}, {"measured", Series(log)}});
+  ASSERT_FALSE(open.at("effects").empty()) << open.dump(1);
+  for (const json& p : open.at("effects")[0].at("parameters")) {
+    if (p.at("name") != "natural_frequency") continue;
+    std::cout << "open-loop reading: " << p.dump() << " (closed-loop reading " << w << ")\n";
+    EXPECT_GT(std::abs(p.at("value").get<double>() - kW), 3.0 * p.at("std_error").get<double>());
+  }
+}
+
+TEST(DiagnoseLoop, ClosedLoopPolesAreTheCharacteristicPolynomialsRoots) {
+  // SISO: den_P den_C + num_P num_C, its roots by the companion matrix (a second method).
+  TransferMatrix plant(1, 1);
+  plant.at(0, 0) = TransferFunction(Polynomial(std::vector<double>{2.0, 3.0}),
+                                    Polynomial(std::vector<double>{1.0, -1.0, 4.0, 0.5}));
+  TransferMatrix controller(1, 1);
+  controller.at(0, 0) = TransferFunction(Polynomial(std::vector<double>{6.0, 1.5}),
+                                         Polynomial(std::vector<double>{1.0, 8.0}));
+  auto poles = ClosedLoopPoles(plant, controller);
+  ASSERT_TRUE(poles.ok()) << poles.status().ToString();
+  const Polynomial characteristic =
+      plant.at(0, 0).den() * controller.at(0, 0).den() + plant.at(0, 0).num() * controller.at(0, 0).num();
+  const auto roots = characteristic.Roots();
+  ASSERT_EQ(poles->size(), roots.size());
+  for (const auto& root : roots) {
+    double nearest = INFINITY;
+    for (const auto& p : *poles) nearest = std::min(nearest, std::abs(p - root));
+    EXPECT_LT(nearest, 1e-8 * (1.0 + std::abs(root))) << root;
+  }
+  EXPECT_EQ(AllPolesStable(*poles), AllPolesStable(roots));
+
+  // A diagonal 2 x 2 loop is two SISO loops: 1/(s+1) under 3 -> -4; 1/(s - 2) under 5 -> -3.
+  TransferMatrix p2(2, 2), c2(2, 2);
+  p2.at(0, 0) = TransferFunction(Polynomial::Constant(1.0), Polynomial(std::vector<double>{1.0, 1.0}));
+  p2.at(1, 1) = TransferFunction(Polynomial::Constant(1.0), Polynomial(std::vector<double>{1.0, -2.0}));
+  c2.at(0, 0) = TransferFunction(Polynomial::Constant(3.0), Polynomial::Constant(1.0));
+  c2.at(1, 1) = TransferFunction(Polynomial::Constant(5.0), Polynomial::Constant(1.0));
+  auto diagonal = ClosedLoopPoles(p2, c2);
+  ASSERT_TRUE(diagonal.ok());
+  ASSERT_EQ(diagonal->size(), 2u);
+  std::vector<double> re = {(*diagonal)[0].real(), (*diagonal)[1].real()};
+  std::sort(re.begin(), re.end());
+  EXPECT_NEAR(re[0], -4.0, 1e-12);
+  EXPECT_NEAR(re[1], -3.0, 1e-12);
+  // A pole on the imaginary axis is not stable: 1/s under a zero controller.
+  TransferMatrix integrator(1, 1), zero(1, 1);
+  integrator.at(0, 0) = TransferFunction(Polynomial::Constant(1.0), Polynomial(std::vector<double>{1.0, 0.0}));
+  zero.at(0, 0) = TransferFunction(Polynomial::Constant(0.0), Polynomial::Constant(1.0));
+  auto marginal = ClosedLoopPoles(integrator, zero);
+  ASSERT_TRUE(marginal.ok());
+  EXPECT_FALSE(AllPolesStable(*marginal));
+}
+
+TEST(DiagnoseLoop, AControllerThatDoesNotStabiliseTheLoopIsRefused) {
+  const json measured = Series(LoopLog(LinkPlant(), kGain, 0.0, 2));
+  // -1: characteristic polynomial s^2 + 17.93 s - 9.66, a root at +0.52.
+  ExpectInvalid({{"nominal", Link()}, {"loop", Loop(-1.0)}, {"measured", measured}},
+                "$.loop.controller", "does not stabilise the nominal loop");
+  // An integrator under a lagged high gain: 1/(s (s+1)) with 50 / (0.1 s + 1), unstable.
+  const json integrating = {{"type", "transfer_function"},
+                            {"num", {1.0}},
+                            {"den", {1.0, 1.0, 0.0}},
+                            {"inputs", {"u"}},
+                            {"outputs", {"y"}}};
+  ExpectInvalid({{"nominal", integrating},
+                 {"loop", {{"controller", {{"num", {50.0}}, {"den", {0.1, 1.0}}}}, {"measured", "closed_loop"}}},
+                 {"measured", measured}},
+                "$.loop.controller", "does not stabilise");
+}
+
+TEST(DiagnoseLoop, BadLoopFieldsAreNamedByTheirJsonPath) {
+  const json measured = Series(LoopLog(LinkPlant(), kGain, 0.0, 2));
+  auto with_loop = [&](const json& loop) {
+    return json{{"nominal", Link()}, {"loop", loop}, {"measured", measured}};
+  };
+  ExpectInvalid(with_loop({{"controller", {{"num", {1.0}}, {"den", {1.0}}}}, {"measured", "open"}}),
+                "$.loop.measured", "closed_loop");
+  ExpectInvalid(with_loop({{"measured", "closed_loop"}}), "$.loop.controller", "");
+  ExpectInvalid(with_loop({{"controller", {{"num", {1.0, 0.0}}, {"den", {1.0}}}}, {"measured", "closed_loop"}}),
+                "$.loop.controller.num", "proper");
+  ExpectInvalid(with_loop({{"controller", {{"num", {1.0}}, {"den", {0.0}}}}, {"measured", "closed_loop"}}),
+                "$.loop.controller.den", "zero");
+  ExpectInvalid(with_loop({{"controller", {{"matrix", {{{{"num", {1.0}}, {"den", {1.0}}}, {{"num", {1.0}}, {"den", {1.0}}}}}}}},
+                           {"measured", "closed_loop"}}),
+                "$.loop.controller", "1 x 1");
+  ExpectInvalid(with_loop({{"controller", {{"num", {1.0}}, {"den", {1.0}}}}, {"measured", "closed_loop"}, {"gain", 2}}),
+                "$.loop.gain", "");
+  ExpectInvalid(with_loop({{"controller", {{"num", {1.0}}, {"den", {1.0}}}}, {"measured", "plant"},
+                           {"references", {"r"}}}),
+                "$.loop.references", "closed_loop");
+  // The data's input must be the loop's reference.
+  json plant_named = measured;
+  plant_named["inputs"] = {"u"};
+  ExpectInvalid({{"nominal", Link()}, {"loop", Loop(kGain)}, {"measured", plant_named}},
+                "$.measured.inputs[0]", "references");
+  // A nominal known by its frequency response only: no closed-loop poles to decide with.
+  const json stewart = json::parse(R"({"type": "stewart_dido", "J12": -0.008, "legs": [
+      {"B": 0.004, "J": 0.011, "KT": 1.3, "KV": 1.0, "Kc": 500.0, "Ke": 0.23, "Kf": 1.0,
+       "Ks": 0.3, "L": 0.034, "R": 13.1},
+      {"B": 0.004, "J": 0.012, "KT": 1.3, "KV": 1.0, "Kc": 500.0, "Ke": 0.23, "Kf": 1.0,
+       "Ks": 0.3, "L": 0.034, "R": 13.1}]})");
+  ExpectInvalid({{"nominal", stewart}, {"loop", Loop(1.0)}, {"measured", measured}}, "$.loop",
+                "needs a transfer_function nominal");
+}
+
+TEST(DiagnoseLoop, PlantDataUnderAStabilisingControllerAreDiagnosedAsThePlants) {
+  // measured = "plant": the data are u -> y of the plant itself (here logged open loop, with a
+  // 6 ms input delay); the controller is checked and reported, the model is not closed.
+  constexpr double kDelay = 0.006;
+  const Multisine ms = Multisine::Random(OddLines(1, 159), kPeriod * kT, 6);
+  Log log;
+  log.r = ms.Sample(kT, 5 * kPeriod);
+  log.y = LinkPlant().Simulate([&](double t) { return t < kDelay ? 0.0 : ms(t - kDelay); }, kT,
+                               5 * kPeriod, kSubsteps);
+  log.y += WhiteNoise(log.y.size(), 1e-3 * std::sqrt(log.y.squaredNorm() / log.y.size()), 106);
+  json request = {{"nominal", Link()},
+                  {"loop", {{"controller", {{"num", {kGain}}, {"den", {1.0}}}}, {"measured", "plant"}}},
+                  {"measured", Series(log)}};
+  request["measured"]["inputs"] = {"u"};
+  auto result = RunDiagnoseRequest(request, RunControl{});
+  ASSERT_TRUE(result.ok()) << result.status().ToString();
+  EXPECT_EQ(result->at("loop").at("measured"), "plant");
+  EXPECT_EQ(result->at("inputs"), json({"u"}));
+  const json& verdict = result->at("verdict");
+  ASSERT_EQ(verdict.at("effects").size(), 1u) << verdict.dump(1);
+  EXPECT_EQ(verdict.at("effects")[0].at("effect"), "delay");
+  ExpectParameter(verdict.at("effects")[0], "delay", kDelay);
+}
+
+}  // namespace
+}  // namespace rdesign::diagnosis
