@@ -8,6 +8,7 @@
 
 #include "identification/test_systems.h"
 #include "rdesign/diagnosis/diagnosis_json.h"
+#include "rdesign/io/json_cursor.h"
 
 namespace rdesign::diagnosis {
 namespace {
@@ -322,6 +323,36 @@ TEST(DiagnoseLoop, PlantDataUnderAStabilisingControllerAreDiagnosedAsThePlants) 
   ASSERT_EQ(verdict.at("effects").size(), 1u) << verdict.dump(1);
   EXPECT_EQ(verdict.at("effects")[0].at("effect"), "delay");
   ExpectParameter(verdict.at("effects")[0], "delay", kDelay);
+}
+
+// Closed-loop data fix P C only: the Quanser example with kp = 2 and P halved gives the same
+// effects and parameters as with kp = 1 (the assumed gain decides nothing the README reports).
+TEST(DiagnoseLoop, TheQuanserDiagnosisDoesNotDependOnTheAssumedGain) {
+  const std::string root = RDESIGN_SOURCE_DIR;
+  auto request = io::ReadJsonFile(root + "/examples/diagnose_quanser_flexlink.request.json");
+  ASSERT_TRUE(request.ok());
+  (*request)["measured"]["file"] = root + "/examples/data/quanser_flexlink_frd_2025-04-11.csv";
+  ASSERT_EQ((*request)["loop"]["controller"]["num"], json({1.0}));
+  json doubled = *request;
+  doubled["loop"]["controller"]["num"] = {2.0};
+  doubled["nominal"]["num"] = {(*request)["nominal"]["num"][0].get<double>() / 2.0};
+  auto one = RunDiagnoseRequest(*request, RunControl{});
+  auto two = RunDiagnoseRequest(doubled, RunControl{});
+  ASSERT_TRUE(one.ok() && two.ok());
+  const json& a = one->at("verdict");
+  const json& b = two->at("verdict");
+  EXPECT_EQ(a.at("status"), b.at("status"));
+  ASSERT_FALSE(a.at("effects").empty());
+  ASSERT_EQ(a.at("effects").size(), b.at("effects").size());
+  for (size_t e = 0; e < a.at("effects").size(); ++e) {
+    EXPECT_EQ(a["effects"][e]["effect"], b["effects"][e]["effect"]);
+    for (size_t k = 0; k < a["effects"][e]["parameters"].size(); ++k) {
+      const double x = a["effects"][e]["parameters"][k]["value"];
+      const double y = b["effects"][e]["parameters"][k]["value"];
+      EXPECT_NEAR(x, y, 1e-6 * std::abs(x)) << a["effects"][e]["parameters"][k].dump();
+    }
+  }
+  EXPECT_NEAR(a.at("shrink_pct").get<double>(), b.at("shrink_pct").get<double>(), 1e-6);
 }
 
 }  // namespace
