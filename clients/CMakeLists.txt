@@ -4,7 +4,8 @@ target_include_directories(rdesign_cli_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
 target_link_libraries(rdesign_cli_common PUBLIC rdesign::core nlohmann_json::nlohmann_json)
 
 add_executable(rdesign rdesign/main.cc)
-target_link_libraries(rdesign PRIVATE rdesign::cli_common rdesign::designs CLI11::CLI11)
+target_link_libraries(rdesign PRIVATE rdesign::cli_common rdesign::designs rdesign::identification_json
+                      CLI11::CLI11)
 
 if(TARGET rdesign_dds)
   # The service client: instance choice from the status topic, matching, retries, failover.

@@ -17,6 +17,8 @@ int ExitCodeFor(const Status& status);
 // Writes JSON to `path` atomically (temporary file, then rename), so a failed run never leaves
 // a half-written result behind.
 Status WriteJsonFile(const std::filesystem::path& path, const nlohmann::json& value);
+// The same for any text.
+Status WriteTextFile(const std::filesystem::path& path, const std::string& text);
 
 // "rdesign: INVALID_ARGUMENT: $.plant.legs[0].R: must be > 0 (got -1)" on stderr.
 void PrintError(const std::string& program, const Status& status);

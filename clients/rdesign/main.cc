@@ -10,6 +10,7 @@
 #include <mutex>
 
 #include "common/cli_common.h"
+#include "rdesign/identification/timeseries_json.h"
 #include "rdesign/io/design_registry.h"
 #include "rdesign/io/json_cursor.h"
 #ifdef RDESIGN_HAVE_SERVICE
@@ -141,6 +142,45 @@ int RunKind(const rdesign::io::DesignKind& kind, const Options& options) {
   }
   return 0;
 }
+// `rdesign excite REQUEST.json --output SIGNAL.csv [--report REPORT.json]`: the excitation
+// signal as CSV (t and the input column), and what it is (crest factor, the lines it excites)
+// as JSON on stdout or in REPORT.json.
+int RunExcite(const std::string& request_path, const std::string& output_path,
+              const std::string& report_path) {
+  auto request = rdesign::io::ReadJsonFile(request_path);
+  rdesign::StatusOr<rdesign::identification::ExcitationRequest> read =
+      request.ok() ? rdesign::identification::ReadExcitationRequest(*request) : request.status();
+  if (!read.ok()) {
+    rdesign::cli::PrintError("rdesign", read.status());
+    return rdesign::cli::ExitCodeFor(read.status());
+  }
+  // The request reader has validated the options: what is left to fail is not the request's.
+  auto signal = rdesign::identification::GenerateExcitation(read->options);
+  if (!signal.ok()) {
+    rdesign::cli::PrintError("rdesign", signal.status());
+    return rdesign::cli::ExitCodeFor(signal.status());
+  }
+  const std::string csv = rdesign::identification::ExcitationToCsv(*signal, read->input);
+  if (rdesign::Status s = rdesign::cli::WriteTextFile(output_path, csv); !s.ok()) {
+    rdesign::cli::PrintError("rdesign", s);
+    return rdesign::cli::ExitCodeFor(s);
+  }
+  const nlohmann::json report = rdesign::identification::ExcitationReportToJson(*signal, read->options);
+  std::cerr << "wrote " << output_path << ": " << signal->u.size() << " samples, "
+            << signal->periods << " period(s) of " << signal->samples_per_period
+            << ", crest factor " << signal->crest_factor << ", "
+            << signal->excited_lines.size() << " excited lines\n";
+  if (report_path.empty()) {
+    std::cout << report.dump(2) << "\n";
+    return 0;
+  }
+  if (rdesign::Status s = rdesign::cli::WriteJsonFile(report_path, report); !s.ok()) {
+    rdesign::cli::PrintError("rdesign", s);
+    return rdesign::cli::ExitCodeFor(s);
+  }
+  std::cerr << "wrote " << report_path << "\n";
+  return 0;
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -191,6 +231,14 @@ int main(int argc, char** argv) {
 #endif
     sub->callback([&options, &kind, &exit_code]() { exit_code = RunKind(kind, options); });
   }
+  std::string excite_request, excite_output, excite_report;
+  CLI::App* excite = app.add_subcommand(
+      "excite", "design an excitation signal (odd multisine or chirp) and write it as CSV");
+  excite->add_option("request", excite_request, "excitation request JSON file")->required();
+  excite->add_option("-o,--output", excite_output, "signal CSV file (t and the input)")->required();
+  excite->add_option("--report", excite_report,
+                     "write the report (crest factor, excited lines) here instead of stdout");
+  excite->callback([&]() { exit_code = RunExcite(excite_request, excite_output, excite_report); });
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {

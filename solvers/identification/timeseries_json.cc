@@ -419,4 +419,89 @@ nlohmann::json EstimateReportToJson(const EstimatedResponse& estimate) {
   return out;
 }
 
+StatusOr<ExcitationRequest> ReadExcitationRequest(const nlohmann::json& request) {
+  const JsonCursor root = JsonCursor::Root(request);
+  if (!request.is_object()) return InvalidArgument("$", "the request must be a JSON object");
+  root.ExpectOnlyKeys({"version", "signal", "band_rad_s", "sample_time_s", "samples_per_period",
+                       "periods", "duration_s", "amplitude", "seed", "detection_group", "sweep",
+                       "crest_factor_iterations", "input"});
+  if (auto v = root.OptionalMember("version")) v->AsInteger(1, 1);
+  ExcitationRequest out;
+  ExcitationOptions& o = out.options;
+  const std::string signal = root.Member("signal").AsEnum({"odd_multisine", "chirp"});
+  o.signal = signal == "chirp" ? ExcitationSignal::kChirp : ExcitationSignal::kOddMultisine;
+  const std::vector<double> band = root.Member("band_rad_s").AsNumberArray(NumberRule::Any(), 2, 2);
+  if (band.size() == 2) {
+    o.min_frequency_rad_s = band[0];
+    o.max_frequency_rad_s = band[1];
+  }
+  o.sample_time_s = root.Member("sample_time_s").AsNumber(NumberRule::Positive());
+  constexpr int64_t kMaxSamples = 100000000;
+  if (auto v = root.OptionalMember("samples_per_period")) {
+    o.samples_per_period = static_cast<int>(v->AsInteger(4, kMaxSamples));
+  }
+  if (auto v = root.OptionalMember("periods")) o.periods = static_cast<int>(v->AsInteger(1, 100000));
+  if (auto v = root.OptionalMember("duration_s")) o.duration_s = v->AsNumber(NumberRule::Positive());
+  if (auto v = root.OptionalMember("amplitude")) o.amplitude = v->AsNumber(NumberRule::Positive());
+  if (auto v = root.OptionalMember("seed")) o.seed = static_cast<uint64_t>(v->AsInteger(0, int64_t{1} << 53));
+  if (auto v = root.OptionalMember("detection_group")) {
+    o.detection_group = static_cast<int>(v->AsInteger(0, 1000));
+  }
+  if (auto v = root.OptionalMember("sweep")) {
+    if (o.signal != ExcitationSignal::kChirp) {
+      v->Fail("only for a chirp");
+    } else {
+      o.sweep = v->AsEnum({"logarithmic", "linear"}) == "linear" ? ChirpSweep::kLinear
+                                                                 : ChirpSweep::kLogarithmic;
+    }
+  }
+  if (auto v = root.OptionalMember("crest_factor_iterations")) {
+    o.crest_factor_iterations = static_cast<int>(v->AsInteger(0, 100000));
+  }
+  if (auto v = root.OptionalMember("input")) {
+    out.input = v->AsString();
+    if (root.ok() && (out.input.empty() || out.input == "t" ||
+                      out.input.find_first_of(",; \t\r\n#\"") != std::string::npos)) {
+      v->Fail("must be a non-empty column name other than t, without separators or quotes");
+    }
+  }
+  RDESIGN_RETURN_IF_ERROR(root.status());
+  if (Status valid = o.Validate(); !valid.ok()) {
+    return InvalidArgument("$." + valid.field_path(), valid.message());
+  }
+  return out;
+}
+
+std::string ExcitationToCsv(const Excitation& excitation, const std::string& input) {
+  std::ostringstream out;
+  out.precision(17);
+  out << "t," << input << "\n";
+  for (Eigen::Index n = 0; n < excitation.u.size(); ++n) {
+    out << n * excitation.sample_time_s << "," << excitation.u[n] << "\n";
+  }
+  return out.str();
+}
+
+nlohmann::json ExcitationReportToJson(const Excitation& excitation, const ExcitationOptions& options) {
+  const double period_s = excitation.samples_per_period * excitation.sample_time_s;
+  nlohmann::json out = {
+      {"signal", options.signal == ExcitationSignal::kChirp ? "chirp" : "odd_multisine"},
+      {"sample_time_s", excitation.sample_time_s},
+      {"samples_per_period", excitation.samples_per_period},
+      {"periods", excitation.periods},
+      {"samples", excitation.u.size()},
+      {"duration_s", excitation.u.size() * excitation.sample_time_s},
+      {"peak", excitation.peak},
+      {"rms", excitation.rms},
+      {"crest_factor", excitation.crest_factor},
+      {"line_spacing_rad_s", 2.0 * M_PI / period_s},
+      {"excited_lines", excitation.excited_lines},
+      {"excited_frequencies_rad_s", excitation.excited_frequencies_rad_s}};
+  if (options.signal == ExcitationSignal::kOddMultisine) {
+    out["detection_lines"] = excitation.detection_lines;
+    out["line_amplitude"] = excitation.line_amplitude;
+  }
+  return out;
+}
+
 }  // namespace rdesign::identification

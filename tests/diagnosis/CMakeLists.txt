@@ -35,3 +35,8 @@ rdesign_add_test(diagnosis_timeseries_test diagnosis_timeseries_test.cc
 # diagnose with closed-loop data (loop); the rig's loop simulated by the test's own RK4.
 rdesign_add_test(diagnosis_loop_test diagnosis_loop_test.cc
   LIBS rdesign::diagnosis_json LABELS diagnosis TIMEOUT 300)
+
+# rdesign excite (the real binary), its signal through the test's own rig, diagnosed.
+rdesign_add_test(diagnosis_excite_test diagnosis_excite_test.cc
+  LIBS rdesign::diagnosis_json LABELS diagnosis TIMEOUT 300)
+add_dependencies(diagnosis_excite_test rdesign)

@@ -10,6 +10,7 @@
 
 #include "rdesign/core/status.h"
 #include "rdesign/identification/estimation.h"
+#include "rdesign/identification/excitation.h"
 #include "rdesign/identification/timeseries.h"
 #include "rdesign/io/json_cursor.h"
 
@@ -68,5 +69,25 @@ StatusOr<EstimationOptions> ReadEstimationOptions(const io::JsonCursor& cursor);
 // "noise_level"}] (levels per output; null where a band has no such line)}]}. Periodic
 // experiments carry the period fields and the distortion, Welch ones the segment fields.
 nlohmann::json EstimateReportToJson(const EstimatedResponse& estimate);
+
+// The `excite` request: {"version"?: 1, "signal": "odd_multisine" | "chirp", "band_rad_s":
+// [min, max], "sample_time_s", "samples_per_period"?, "periods"?, "duration_s"?,
+// "amplitude"?, "seed"?, "detection_group"?, "sweep"?: "logarithmic" | "linear",
+// "crest_factor_iterations"?, "input"?: the CSV column's name (default "u")}; defaults and
+// rules of ExcitationOptions. Errors name the JSON path ("$.band_rad_s[1]").
+struct ExcitationRequest {
+  ExcitationOptions options;
+  std::string input = "u";
+};
+StatusOr<ExcitationRequest> ReadExcitationRequest(const nlohmann::json& request);
+
+// The signal as CSV, "t,<input>" then one line per sample (17 significant digits): the form
+// ParseTimeSeriesCsv reads back once an output column is logged beside it.
+std::string ExcitationToCsv(const Excitation& excitation, const std::string& input);
+
+// What the signal is: {"signal", "sample_time_s", "samples_per_period", "periods", "samples",
+// "duration_s", "peak", "rms", "crest_factor", "line_spacing_rad_s", "excited_lines",
+// "excited_frequencies_rad_s", "detection_lines" (multisine), "line_amplitude" (multisine)}.
+nlohmann::json ExcitationReportToJson(const Excitation& excitation, const ExcitationOptions& options);
 
 }  // namespace rdesign::identification
