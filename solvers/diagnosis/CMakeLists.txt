@@ -8,6 +8,6 @@ rdesign_add_library(NAME diagnosis
 
 # Nominals of the project's plants (Stewart, arm) and the `diagnose` request layer.
 rdesign_add_library(NAME diagnosis_json
-  SOURCES plant_nominals.cc diagnosis_json.cc
+  SOURCES plant_nominals.cc diagnosis_json.cc time_domain_check.cc
   PUBLIC rdesign::diagnosis rdesign::io rdesign::stewart_json rdesign::arm_json
          rdesign::identification_json)

@@ -4,15 +4,18 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <iomanip>
 #include <limits>
 #include <sstream>
 #include <system_error>
 
 #include "rdesign/arm/arm_json.h"
 #include "rdesign/diagnosis/plant_nominals.h"
+#include "rdesign/diagnosis/time_domain_check.h"
 #include "rdesign/identification/timeseries_json.h"
 #include "rdesign/io/json_cursor.h"
 #include "rdesign/io/plot.h"
@@ -573,14 +576,14 @@ struct MeasuredData {
   std::optional<identification::TimeSeries> log;
 };
 
-std::optional<MeasuredData> ReadMeasured(const JsonCursor& root, const DataFileAccess& access) {
-  const JsonCursor m = root.Member("measured");
+// `measured` (or `validation`, the same forms): one source or an array of them.
+std::optional<MeasuredData> ReadMeasured(const JsonCursor& m, const DataFileAccess& access) {
   if (!m.valid()) return std::nullopt;
   const bool array = m.IsArray();
   const size_t count = array ? m.ExpectArraySize(1, 64) : 1;
   std::optional<FrequencyResponseData> merged;
   std::optional<identification::TimeSeries> log;
-  for (size_t k = 0; k < count && root.ok(); ++k) {
+  for (size_t k = 0; k < count && m.ok(); ++k) {
     const JsonCursor source = array ? m.Element(k) : m;
     auto part = ReadMeasuredSource(source, access);
     if (!part) return std::nullopt;
@@ -617,7 +620,7 @@ std::optional<MeasuredData> ReadMeasured(const JsonCursor& root, const DataFileA
     }
     for (auto& e : part->frd->experiments) merged->experiments.push_back(std::move(e));
   }
-  if (!root.ok()) return std::nullopt;
+  if (!m.ok()) return std::nullopt;
   MeasuredData out;
   if (log) {
     log->source = m.path();
@@ -626,6 +629,26 @@ std::optional<MeasuredData> ReadMeasured(const JsonCursor& root, const DataFileA
     out.frd = std::move(*merged);
   }
   return out;
+}
+
+// `validation`: logged runs on the data's channels, in their order.
+StatusOr<identification::TimeSeries> ReadValidation(const JsonCursor& v,
+                                                    const FrequencyResponseData& data,
+                                                    const DataFileAccess& access) {
+  auto read = ReadMeasured(v, access);
+  RDESIGN_RETURN_IF_ERROR(v.status());
+  if (!read || !read->log) {
+    return InvalidArgument(v.path(), "must be logged runs (timeseries/1): the check simulates "
+                                     "the models on their inputs");
+  }
+  const std::string base = v.IsArray() ? v.ElementPath(0) : v.path();
+  if (read->log->inputs != data.inputs) {
+    return InvalidArgument(base + ".inputs", "must be the data's inputs, in their order");
+  }
+  if (read->log->outputs != data.outputs) {
+    return InvalidArgument(base + ".outputs", "must be the data's outputs, in their order");
+  }
+  return std::move(*read->log);
 }
 
 DiagnosisOptions ReadOptions(const JsonCursor& root) {
@@ -719,6 +742,42 @@ json LoopToJson(const LoopReport& loop, const NominalModel& nominal) {
 }
 
 json Finite(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+// Per experiment the fit before (nominal) and after (augmented) per output, and the traces
+// for the plot (every sample up to 4000, else evenly decimated: a plot, not the data).
+json TimeDomainCheckToJson(const TimeDomainCheck& check, const DiagnoseRequest& request) {
+  constexpr Eigen::Index kMaxPlotted = 4000;
+  json experiments = json::array();
+  for (const auto& e : check.experiments) {
+    const Eigen::Index n = e.measured.rows();
+    const Eigen::Index step = std::max<Eigen::Index>(1, (n + kMaxPlotted - 1) / kMaxPlotted);
+    json outputs = json::array();
+    for (Eigen::Index c = 0; c < e.measured.cols(); ++c) {
+      json t = json::array(), measured = json::array(), nominal = json::array(),
+           augmented = json::array();
+      for (Eigen::Index i = 0; i < n; i += step) {
+        t.push_back(i * check.sample_time_s);
+        measured.push_back(e.measured(i, c));
+        nominal.push_back(e.nominal(i, c));
+        if (e.augmented.size() > 0) augmented.push_back(e.augmented(i, c));
+      }
+      json o = {{"output", request.nominal.outputs[c]},
+                {"nrmse_nominal_pct", Finite(e.nrmse_nominal_pct[c])},
+                {"nrmse_augmented_pct",
+                 e.nrmse_augmented_pct.size() > 0 ? Finite(e.nrmse_augmented_pct[c]) : json(nullptr)},
+                {"plot", {{"t_s", t}, {"measured", measured}, {"nominal", nominal}}}};
+      if (e.augmented.size() > 0) o["plot"]["augmented"] = augmented;
+      outputs.push_back(std::move(o));
+    }
+    experiments.push_back({{"id", e.id},
+                           {"amplitude", Finite(e.amplitude)},
+                           {"simulation", e.periodic ? "periodic_steady_state" : "from_rest"},
+                           {"period_samples", e.periodic ? json(e.period_samples) : json(nullptr)},
+                           {"samples", n},
+                           {"outputs", std::move(outputs)}});
+  }
+  return {{"sample_time_s", check.sample_time_s}, {"experiments", std::move(experiments)}};
+}
 
 json ParametersToJson(const std::vector<FittedParameter>& parameters) {
   json out = json::array();
@@ -915,7 +974,8 @@ StatusOr<DiagnoseRequest> ReadDiagnoseRequest(const nlohmann::json& request,
                                               const DataFileAccess& access) {
   const JsonCursor root = JsonCursor::Root(request);
   if (!request.is_object()) return InvalidArgument("$", "the request must be a JSON object");
-  root.ExpectOnlyKeys({"version", "nominal", "uncertainty", "loop", "measured", "options"});
+  root.ExpectOnlyKeys(
+      {"version", "nominal", "uncertainty", "loop", "measured", "validation", "options"});
   if (auto v = root.OptionalMember("version")) v->AsInteger(1, 1);
   RDESIGN_RETURN_IF_ERROR(root.status());
   std::optional<TransferMatrix> rational;
@@ -924,7 +984,7 @@ StatusOr<DiagnoseRequest> ReadDiagnoseRequest(const nlohmann::json& request,
   DiagnoseRequest out;
   if (auto loop = root.OptionalMember("loop")) out.loop = ReadLoop(*loop, rational, &*nominal);
   RDESIGN_RETURN_IF_ERROR(root.status());
-  auto read = ReadMeasured(root, access);
+  auto read = ReadMeasured(root.Member("measured"), access);
   RDESIGN_RETURN_IF_ERROR(root.status());
   DiagnosisOptions options = ReadOptions(root);
   RDESIGN_RETURN_IF_ERROR(root.status());
@@ -959,6 +1019,9 @@ StatusOr<DiagnoseRequest> ReadDiagnoseRequest(const nlohmann::json& request,
     }
     return InvalidArgument(m.path() + "." + s.field_path(), s.message());
   }
+  if (auto v = root.OptionalMember("validation")) {
+    RDESIGN_ASSIGN_OR_RETURN(out.validation, ReadValidation(*v, *measured, access));
+  }
   out.nominal = std::move(*selected);
   out.measured = std::move(read->frd);
   out.options = options;
@@ -973,9 +1036,8 @@ Status ValidateDiagnoseRequest(const nlohmann::json& request, const DataFileAcce
 StatusOr<nlohmann::json> EmbedDataFiles(const nlohmann::json& request,
                                         const DataFileAccess& access) {
   nlohmann::json out = request;
-  if (!request.is_object() || !request.contains("measured")) return out;
+  if (!request.is_object()) return out;
   const JsonCursor root = JsonCursor::Root(request);
-  const JsonCursor measured = root.Member("measured");
   auto embed = [&](const JsonCursor& source, nlohmann::json& target) {
     // Anything that is not a well-formed file reference is left to the validation.
     if (!source.IsObject() || !source.Has("file") || source.Has("content")) return;
@@ -992,12 +1054,16 @@ StatusOr<nlohmann::json> EmbedDataFiles(const nlohmann::json& request,
     }
     target["content"] = std::move(*bytes);
   };
-  if (measured.IsArray()) {
-    for (size_t k = 0; k < measured.Size() && root.ok(); ++k) {
-      embed(measured.Element(k), out["measured"][k]);
+  for (const char* key : {"measured", "validation"}) {
+    if (!request.contains(key)) continue;
+    const JsonCursor sources = root.Member(key);
+    if (sources.IsArray()) {
+      for (size_t k = 0; k < sources.Size() && root.ok(); ++k) {
+        embed(sources.Element(k), out[key][k]);
+      }
+    } else {
+      embed(sources, out[key]);
     }
-  } else {
-    embed(measured, out["measured"]);
   }
   RDESIGN_RETURN_IF_ERROR(root.status());
   return out;
@@ -1171,8 +1237,63 @@ StatusOr<nlohmann::json> RunDiagnoseRequest(const nlohmann::json& request,
     }
     return s;
   }
-  return DiagnosisResultToJson(result, parsed);
+  json out = DiagnosisResultToJson(result, parsed);
+  if (parsed.validation) {
+    auto check = CheckInTimeDomain(result, *parsed.validation);
+    if (!check.ok()) return check.status();
+    out["time_domain_check"] = TimeDomainCheckToJson(*check, parsed);
+  }
+  return out;
 }
+
+namespace {
+
+std::string SafeName(std::string name) {
+  for (char& c : name) {
+    if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+  }
+  return name;
+}
+
+// One figure per validation experiment: measured, nominal and augmented output against time,
+// a panel per output, the fits in the panel titles.
+StatusOr<std::vector<std::filesystem::path>> WriteTimeDomainFigures(
+    const json& check, const std::filesystem::path& directory, const std::string& stem) {
+  std::vector<std::filesystem::path> files;
+  for (const auto& e : check.at("experiments")) {
+    io::Figure figure;
+    figure.title = "Time-domain check on " + e.at("id").get<std::string>() + " (" +
+                   e.at("simulation").get<std::string>() + ")";
+    std::replace(figure.title.begin(), figure.title.end(), '_', ' ');  // gnuplot would subscript
+    figure.height_px_per_panel = 300;
+    for (const auto& o : e.at("outputs")) {
+      const json& plot = o.at("plot");
+      const auto t = plot.at("t_s").get<std::vector<double>>();
+      auto fit = [](const json& v) {
+        if (v.is_null()) return std::string("-");
+        std::ostringstream text;
+        text << std::fixed << std::setprecision(2) << v.get<double>();
+        return text.str();
+      };
+      io::Panel panel{o.at("output").get<std::string>() + ": NRMSE nominal " +
+                          fit(o.at("nrmse_nominal_pct")) + " %, augmented " +
+                          fit(o.at("nrmse_augmented_pct")) + " %",
+                      "t [s]", o.at("output").get<std::string>(), false, false, {}, {}, {}, false};
+      panel.series.push_back({"measured", t, plot.at("measured").get<std::vector<double>>(), "lines", "#000000", 1});
+      panel.series.push_back({"nominal", t, plot.at("nominal").get<std::vector<double>>(), "lines", "#d62728", 1});
+      if (plot.contains("augmented")) {
+        panel.series.push_back({"augmented", t, plot.at("augmented").get<std::vector<double>>(), "lines", "#2ca02c", 1});
+      }
+      figure.panels.push_back(std::move(panel));
+    }
+    RDESIGN_ASSIGN_OR_RETURN(
+        auto file, io::RenderFigure(figure, directory, stem + "-time-" + SafeName(e.at("id").get<std::string>())));
+    files.push_back(file);
+  }
+  return files;
+}
+
+}  // namespace
 
 StatusOr<std::vector<std::filesystem::path>> WriteDiagnosisArtifacts(
     const nlohmann::json& request, const nlohmann::json& result,
@@ -1246,12 +1367,8 @@ StatusOr<std::vector<std::filesystem::path>> WriteDiagnosisArtifacts(
       mag.series.push_back({"nominal", w, magnitude(ch.at("nominal")), "lines", "#d62728", 2});
       pha.series.push_back({"nominal", w, phase_deg(ch.at("nominal")), "lines", "#d62728", 2});
       bode.panels = {mag, pha};
-      std::string safe = name;
-      for (char& c : safe) {
-        if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
-      }
       RDESIGN_ASSIGN_OR_RETURN(auto file,
-                               io::RenderFigure(bode, directory, stem + "-bode-" + safe));
+                               io::RenderFigure(bode, directory, stem + "-bode-" + SafeName(name)));
       files.push_back(file);
       io::Panel map_panel{name, "omega [rad/s]", "excess [sigma]", true, false, {}, {threshold}, {},
                           false};
@@ -1262,6 +1379,11 @@ StatusOr<std::vector<std::filesystem::path>> WriteDiagnosisArtifacts(
     }
     RDESIGN_ASSIGN_OR_RETURN(auto file, io::RenderFigure(gap_map, directory, stem + "-gap-map"));
     files.push_back(file);
+    if (result.contains("time_domain_check")) {
+      RDESIGN_ASSIGN_OR_RETURN(auto time_files,
+                               WriteTimeDomainFigures(result.at("time_domain_check"), directory, stem));
+      files.insert(files.end(), time_files.begin(), time_files.end());
+    }
   } catch (const json::exception& e) {
     return InvalidArgument("$", std::string("malformed diagnosis result: ") + e.what());
   }

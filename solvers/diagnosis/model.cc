@@ -127,9 +127,8 @@ SmallMatrix ClosedLoop(const SmallMatrix& plant, const Eigen::MatrixXcd& control
   return lu.solve(loop);
 }
 
-SmallMatrix Model::Compose(const double* theta, const SmallMatrix& plant, int frequency,
-                           double amplitude) const {
-  const double omega = data_->omega[frequency];
+SmallMatrix Model::Compose(const double* theta, const SmallMatrix& plant, double omega,
+                           double amplitude, const Eigen::MatrixXcd* controller) const {
   Composition c(data_->rows, data_->cols);
   for (size_t k = 0; k < terms_.size(); ++k) terms_[k]->Apply(theta + offsets_[k], omega, &c);
   SmallMatrix p = plant;
@@ -152,21 +151,55 @@ SmallMatrix Model::Compose(const double* theta, const SmallMatrix& plant, int fr
   for (int i = 0; i < data_->rows; ++i) p.row(i) *= c.output_factor(i);
   p = p.cwiseProduct(c.channel_factor);
   const SmallMatrix plant_with_effects = c.output_mix * p * c.input_mix;
-  if (data_->controller.empty()) return plant_with_effects;
-  return ClosedLoop(plant_with_effects, data_->controller[frequency]);
+  if (controller == nullptr) return plant_with_effects;
+  return ClosedLoop(plant_with_effects, *controller);
 }
 
-bool Model::Evaluate(const double* theta, const std::vector<Point>& points,
-                     std::vector<SmallMatrix>* out) const {
+PlantResponse Model::VariedPlant(const double* theta) const {
   PlantResponse varied;
   for (size_t k = 0; k < terms_.size(); ++k) {
     PlantResponse prepared = terms_[k]->PreparePlant(theta + offsets_[k]);
     if (prepared) varied = std::move(prepared);
   }
-  const bool needs_varied =
-      std::any_of(terms_.begin(), terms_.end(),
-                  [](const TermPtr& t) { return t->location().side == Side::kPlant; });
-  if (needs_varied && !varied) return false;
+  return varied;
+}
+
+bool Model::NeedsVariedPlant() const {
+  return std::any_of(terms_.begin(), terms_.end(),
+                     [](const TermPtr& t) { return t->location().side == Side::kPlant; });
+}
+
+Eigen::MatrixXcd Model::ResponseAt(const double* theta, const PlantResponse& varied, double omega,
+                                   double amplitude) const {
+  if (NeedsVariedPlant() && !varied) {
+    return Eigen::MatrixXcd::Constant(data_->rows, data_->cols, cd(kNaN, kNaN));
+  }
+  const SmallMatrix plant(varied ? varied(omega) : data_->nominal->response(omega));
+  if (!data_->nominal->loop) return Compose(theta, plant, omega, amplitude, nullptr);
+  const Eigen::MatrixXcd controller = data_->nominal->loop->controller(omega);
+  return Compose(theta, plant, omega, amplitude, &controller);
+}
+
+ModelResponse MakeModelResponse(const Dataset& data, std::vector<TermPtr> terms,
+                                std::vector<double> theta) {
+  // The diagnosis' Dataset is gone when this is called: a copy of the nominal and a shell of
+  // the data (channel counts) keep the model valid.
+  auto nominal = std::make_shared<const NominalModel>(*data.nominal);
+  auto shell = std::make_shared<Dataset>();
+  shell->nominal = nominal.get();
+  shell->rows = data.rows;
+  shell->cols = data.cols;
+  auto model = std::make_shared<const Model>(shell.get(), std::move(terms));
+  PlantResponse varied = model->VariedPlant(theta.data());  // built once, not per frequency
+  return [nominal, shell, model, theta, varied](double omega, double amplitude) {
+    return model->ResponseAt(theta.data(), varied, omega, amplitude);
+  };
+}
+
+bool Model::Evaluate(const double* theta, const std::vector<Point>& points,
+                     std::vector<SmallMatrix>* out) const {
+  const PlantResponse varied = VariedPlant(theta);
+  if (NeedsVariedPlant() && !varied) return false;
   out->resize(points.size());
   // Frequencies repeat across amplitude groups: the varied plant is computed once each.
   int last_frequency = -1;
@@ -178,7 +211,8 @@ bool Model::Evaluate(const double* theta, const std::vector<Point>& points,
                      : SmallMatrix(data_->plant_response[p.frequency]);
       last_frequency = p.frequency;
     }
-    (*out)[k] = Compose(theta, plant, p.frequency, data_->group_amplitude[p.group]);
+    (*out)[k] = Compose(theta, plant, data_->omega[p.frequency], data_->group_amplitude[p.group],
+                        data_->controller.empty() ? nullptr : &data_->controller[p.frequency]);
     if (!(*out)[k].allFinite()) return false;
   }
   return true;

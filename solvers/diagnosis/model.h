@@ -65,15 +65,29 @@ class Model {
   // The model at each point; false when it is not finite somewhere.
   bool Evaluate(const double* theta, const std::vector<Point>& points,
                 std::vector<SmallMatrix>* out) const;
+  // The model at any frequency, as the data see it (through the loop for closed-loop data),
+  // from the nominal's own functions and `varied` (VariedPlant(theta)); amplitude NaN: linear.
+  // Not finite where it is not.
+  Eigen::MatrixXcd ResponseAt(const double* theta, const PlantResponse& varied, double omega,
+                              double amplitude) const;
+  PlantResponse VariedPlant(const double* theta) const;  // empty when no kPlant term
 
  private:
-  SmallMatrix Compose(const double* theta, const SmallMatrix& plant, int frequency,
-                      double amplitude) const;
+  // `controller`: close the unity-feedback loop around the plant with the effects (null: the
+  // data are the plant's).
+  SmallMatrix Compose(const double* theta, const SmallMatrix& plant, double omega,
+                      double amplitude, const Eigen::MatrixXcd* controller) const;
+  bool NeedsVariedPlant() const;
   const Dataset* data_;
   std::vector<TermPtr> terms_;
   std::vector<int> offsets_;
   int num_parameters_ = 0;
 };
+
+// A model with its parameters as a response at any frequency and amplitude, valid after the
+// diagnosis' data are gone (it holds a copy of the nominal).
+ModelResponse MakeModelResponse(const Dataset& data, std::vector<TermPtr> terms,
+                                std::vector<double> theta);
 
 struct FitSettings {
   int max_iterations = 60;

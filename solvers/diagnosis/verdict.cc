@@ -315,6 +315,7 @@ void BuildVerdict(const Dataset& data, const Folds& folds, const Folds& block_fo
   result->nominal = data.nominal_response;
   result->group_amplitudes = data.group_amplitude;
   result->measured = data.measured;
+  result->nominal_at = MakeModelResponse(data, {}, {});
   Rank(data, folds, library, trace, result);
   VerdictEvidence& evidence = verdict.evidence;
   evidence.gap_peak_sigma = NominalPeakSigma(result->gap);
@@ -355,6 +356,7 @@ void BuildVerdict(const Dataset& data, const Folds& folds, const Folds& block_fo
     verdict.effects.push_back(std::move(e));
   }
   verdict.shrink_pct = previous;
+  result->augmented_at = MakeModelResponse(data, chosen.terms, chosen.fit.theta);
   const FittedModel block =
       FitJointly(data, block_folds, chosen.terms, chosen.fit.theta, settings);
   if (block.ok()) {

@@ -71,3 +71,12 @@ PeriodSearch DetectPeriod(const Eigen::MatrixXd& u, double tolerance, Dft& dft) 
 }
 
 }  // namespace rdesign::identification::internal
+
+namespace rdesign::identification {
+
+int DetectInputPeriod(const Eigen::MatrixXd& u, double tolerance) {
+  internal::Dft dft;
+  return internal::DetectPeriod(u, tolerance, dft).period;
+}
+
+}  // namespace rdesign::identification

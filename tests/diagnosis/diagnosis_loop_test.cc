@@ -325,6 +325,40 @@ TEST(DiagnoseLoop, PlantDataUnderAStabilisingControllerAreDiagnosedAsThePlants) 
   ExpectParameter(verdict.at("effects")[0], "delay", kDelay);
 }
 
+// The time-domain check simulates the closed loops (nominal and with the fitted mode) on a
+// reference the estimate never saw; the test's own RK4 of the two loops is the second method.
+TEST(DiagnoseLoop, TheTimeDomainCheckSimulatesTheClosedLoops) {
+  constexpr double kW = 40.0;
+  constexpr double kZeta = 0.1;
+  const Log validation = LoopLog(LinkWithMode(kW, kZeta), kGain, 0.0, 9);
+  json request = {{"nominal", Link()},
+                  {"loop", Loop(kGain)},
+                  {"measured", Series(LoopLog(LinkWithMode(kW, kZeta), kGain, 0.0, 4))},
+                  {"validation", Series(validation)}};
+  auto result = RunDiagnoseRequest(request, RunControl{});
+  ASSERT_TRUE(result.ok()) << result.status().ToString();
+  const json& mode = result->at("verdict").at("effects")[0];
+  ASSERT_EQ(mode.at("effect"), "resonance");
+  const double w = mode.at("parameters")[0].at("value");
+  const double zeta = mode.at("parameters")[1].at("value");
+  const json& y = result->at("time_domain_check").at("experiments")[0].at("outputs")[0];
+  const Multisine ms = Multisine::Random(OddLines(1, 159), kPeriod * kT, 9);
+  auto fit = [&](const Eigen::VectorXd& simulated) {
+    Eigen::VectorXd a = validation.y.tail(3 * kPeriod), b = simulated.tail(3 * kPeriod);
+    a.array() -= a.mean();
+    b.array() -= b.mean();
+    return 100.0 * (1.0 - (a - b).norm() / a.norm());
+  };
+  const double before = fit(SimulateLoop(LinkPlant(), kGain, 0.0, ms, 5 * kPeriod));
+  const double after = fit(SimulateLoop(LinkWithMode(w, zeta), kGain, 0.0, ms, 5 * kPeriod));
+  std::cout << "NRMSE nominal " << y.at("nrmse_nominal_pct") << " (RK4 " << before
+            << "), augmented " << y.at("nrmse_augmented_pct") << " (RK4 " << after << ")\n";
+  EXPECT_NEAR(y.at("nrmse_nominal_pct").get<double>(), before, 0.05);
+  EXPECT_NEAR(y.at("nrmse_augmented_pct").get<double>(), after, 0.05);
+  EXPECT_GT(after, 99.0);
+  EXPECT_LT(before, after - 5.0);
+}
+
 // Closed-loop data fix P C only: the Quanser example with kp = 2 and P halved gives the same
 // effects and parameters as with kp = 1 (the assumed gain decides nothing the README reports).
 TEST(DiagnoseLoop, TheQuanserDiagnosisDoesNotDependOnTheAssumedGain) {

@@ -308,5 +308,72 @@ TEST(DiagnoseTimeSeries, BadLogsAreNamedByTheirJsonPath) {
                 "$.options.estimation.welch.overlap", "[0, 0.9]");
 }
 
+// The NRMSE of `simulated` against `measured` over the last `samples`, means removed: written
+// here from its definition, 100 (1 - |y - y_hat| / |y - mean y|).
+double Fit(const Eigen::VectorXd& measured, const Eigen::VectorXd& simulated, Eigen::Index samples) {
+  Eigen::VectorXd y = measured.tail(samples);
+  Eigen::VectorXd s = simulated.tail(samples);
+  y.array() -= y.mean();
+  s.array() -= s.mean();
+  return 100.0 * (1.0 - (y - s).norm() / y.norm());
+}
+
+TEST(DiagnoseTimeSeries, TheTimeDomainCheckSimulatesBothModelsOnAnotherLog) {
+  // Estimate from one multisine, check on another (other phases) that the estimate never saw.
+  const Log validation = RigLog(1.0, 7);
+  json request = {{"nominal", Nominal()},
+                  {"measured", InlineSeries(RigLog(1.0, 1), 1.0)},
+                  {"validation", InlineSeries(validation, 1.0)}};
+  request["validation"]["experiments"][0]["id"] = "check";
+  auto result = RunDiagnoseRequest(request, RunControl{});
+  ASSERT_TRUE(result.ok()) << result.status().ToString();
+  const json& effect = result->at("verdict").at("effects")[0];
+  ASSERT_EQ(effect.at("effect"), "delay");
+  const double fitted = effect.at("parameters")[0].at("value");
+  const json& e = result->at("time_domain_check").at("experiments")[0];
+  EXPECT_EQ(e.at("id"), "check");
+  EXPECT_EQ(e.at("simulation"), "periodic_steady_state");
+  EXPECT_EQ(e.at("period_samples"), kPeriod);
+  EXPECT_EQ(e.at("samples"), 3 * kPeriod);
+  const json& y = e.at("outputs")[0];
+  // A second method: the test's RK4 of the nominal and of the nominal with the fitted delay,
+  // on the continuous multisine whose samples the log holds.
+  Multisine ms = Multisine::Random(OddLines(1, 159), kPeriod * kT, 7);
+  const Eigen::VectorXd nominal = NominalPlant().Simulate(ms, kT, 5 * kPeriod, 4);
+  const Eigen::VectorXd augmented = NominalPlant().Simulate(
+      [&](double t) { return t < fitted ? 0.0 : ms(t - fitted); }, kT, 5 * kPeriod, 4);
+  const double before = Fit(validation.y, nominal, 3 * kPeriod);
+  const double after = Fit(validation.y, augmented, 3 * kPeriod);
+  std::cout << "NRMSE nominal " << y.at("nrmse_nominal_pct") << " (RK4 " << before
+            << "), augmented " << y.at("nrmse_augmented_pct") << " (RK4 " << after << ")\n";
+  EXPECT_NEAR(y.at("nrmse_nominal_pct").get<double>(), before, 0.05);
+  EXPECT_NEAR(y.at("nrmse_augmented_pct").get<double>(), after, 0.05);
+  EXPECT_GT(after, 99.0);  // the noise is 0.1 % of the output's rms
+  EXPECT_LT(before, after - 5.0);
+  // 6000 samples plotted every second one (at most 4000 points).
+  EXPECT_EQ(y.at("plot").at("measured").size(), 3000u);
+  EXPECT_EQ(y.at("plot").at("augmented").size(), 3000u);
+  EXPECT_DOUBLE_EQ(y.at("plot").at("t_s")[1].get<double>(), 2 * kT);
+}
+
+TEST(DiagnoseTimeSeries, AValidationSourceMustBeALogOnTheDataChannels) {
+  const json measured = InlineSeries(RigLog(1.0, 1), 1.0);
+  const json frd = {{"format", "frd/1"},
+                    {"inputs", {"u"}},
+                    {"outputs", {"y"}},
+                    {"frequencies_rad_s", {1.0, 2.0}},
+                    {"experiments", {{{"id", "a"}, {"re", {{{1.0}}, {{1.0}}}}, {"im", {{{0.0}}, {{0.0}}}}}}}};
+  ExpectInvalid({{"nominal", Nominal()}, {"measured", measured}, {"validation", frd}}, "$.validation",
+                "logged runs");
+  json renamed = measured;
+  renamed["outputs"] = {"angle"};
+  ExpectInvalid({{"nominal", Nominal()}, {"measured", measured}, {"validation", renamed}},
+                "$.validation.outputs", "data's outputs");
+  json ragged = measured;
+  ragged["experiments"][0]["y"][5] = {1.0, 2.0};
+  ExpectInvalid({{"nominal", Nominal()}, {"measured", measured}, {"validation", ragged}},
+                "$.validation.experiments[0].y[5]", "");
+}
+
 }  // namespace
 }  // namespace rdesign::diagnosis

@@ -16,6 +16,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <functional>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -208,6 +209,10 @@ struct SearchStep {
   std::vector<SearchCandidate> candidates;
 };
 
+// A model's response as the data see it (outputs x data inputs) at any frequency, for an
+// excitation amplitude (NaN: not stated, the model is evaluated linearly).
+using ModelResponse = std::function<Eigen::MatrixXcd(double omega_rad_s, double amplitude)>;
+
 struct DiagnosisResult {
   Status status = InternalError("not run");
   std::string summary;
@@ -225,6 +230,10 @@ struct DiagnosisResult {
   std::vector<std::string> step_labels;                          // "+ resonance at output y", ...
   std::vector<std::vector<std::vector<Eigen::MatrixXcd>>> steps;  // [step][group][frequency]
   std::vector<int> fold;  // per frequency: -1 test, else its cross-validation fold
+  // The nominal, and the verdict's combination as fitted on the training frequencies (empty
+  // when no effect is claimed), at any frequency: for a check on other data.
+  ModelResponse nominal_at;
+  ModelResponse augmented_at;
 
   bool is_success() const { return status.ok(); }
 };

@@ -4,7 +4,7 @@
 // Request (docs/diagnosis.md, docs/schemas/diagnose-request.schema.json):
 //   {"version": 1?, "nominal": NOMINAL, "uncertainty": UNCERTAINTY?, "measured": MEASURED,
 //    "loop": {"controller": {num, den} | {matrix}, "measured": "closed_loop" | "plant",
-//             "references"?: [names]}?, "options": {...}?}
+//             "references"?: [names]}?, "validation"?: MEASURED (logged runs), "options": {...}?}
 // `{"file": PATH}` data in `measured` are read as the caller's DataFileAccess allows (the CLI:
 // any path, relative ones against the working directory, as scripts/run-examples.sh relies on;
 // rdesignd: none, or only inside its --data-dir). A source that also carries `"content"` (the
@@ -46,6 +46,8 @@ struct DiagnoseRequest {
   // estimate they gave (`measured` is its data) and what was done (docs/identification.md).
   std::optional<identification::EstimatedResponse> estimate;
   std::optional<LoopReport> loop;  // the request's `loop`, when it has one
+  // `validation`: logged runs the estimate does not use, for the time-domain check.
+  std::optional<identification::TimeSeries> validation;
 };
 
 // Everything is checked here; errors carry the JSON path ("$.measured.frequencies_rad_s[3]").

@@ -154,4 +154,9 @@ StatusOr<EstimatedResponse> EstimateFrequencyResponse(const TimeSeries& series,
                                                       const EstimationOptions& options,
                                                       const RunControl& control);
 
+// The period in samples of a logged input (N x inputs), found as the periodic estimate finds
+// it (the smallest lag at which u repeats within `tolerance`, PeriodicOptions); 0 when u does
+// not repeat within its first half.
+int DetectInputPeriod(const Eigen::MatrixXd& u, double tolerance = PeriodicOptions{}.period_tolerance);
+
 }  // namespace rdesign::identification
