@@ -6,6 +6,7 @@
 #include <cmath>
 #include <iostream>
 
+#include "diagnosis/diagnose_test_helpers.h"
 #include "identification/test_systems.h"
 #include "rdesign/diagnosis/diagnosis_json.h"
 #include "rdesign/io/json_cursor.h"
@@ -18,6 +19,9 @@ using identification::testing::Multisine;
 using identification::testing::OddLines;
 using identification::testing::WhiteNoise;
 using nlohmann::json;
+using test_helpers::ExpectInvalid;
+using test_helpers::ExpectParameter;
+using test_helpers::TailFit;
 
 constexpr double kT = 0.002;   // s
 constexpr int kPeriod = 2000;  // samples: lines 1.57 rad/s apart
@@ -134,28 +138,6 @@ json Verdict(const json& request) {
             << result->at("verdict").at("effects").dump() << "; reason: "
             << result->at("verdict").at("reason") << "\n";
   return result->at("verdict");
-}
-
-// The fitted parameter is the rig's within 3 of its stated standard errors; returns it.
-double ExpectParameter(const json& effect, const std::string& name, double truth) {
-  for (const json& p : effect.at("parameters")) {
-    if (p.at("name") != name) continue;
-    const double value = p.at("value").get<double>();
-    const double std_error = p.at("std_error").get<double>();
-    EXPECT_GT(std_error, 0.0) << p.dump();
-    EXPECT_LE(std::abs(value - truth), 3.0 * std_error) << p.dump() << " truth " << truth;
-    return value;
-  }
-  ADD_FAILURE() << "no parameter " << name << " in " << effect.dump();
-  return NAN;
-}
-
-void ExpectInvalid(const json& request, const std::string& path, const std::string& fragment) {
-  const auto read = ReadDiagnoseRequest(request);
-  ASSERT_FALSE(read.ok());
-  EXPECT_EQ(read.status().code(), StatusCode::kInvalidArgument) << read.status().ToString();
-  EXPECT_EQ(read.status().field_path(), path) << read.status().ToString();
-  EXPECT_NE(read.status().message().find(fragment), std::string::npos) << read.status().ToString();
 }
 
 TEST(DiagnoseLoop, TheNominalLoopShowsNoEffect) {
@@ -343,14 +325,9 @@ TEST(DiagnoseLoop, TheTimeDomainCheckSimulatesTheClosedLoops) {
   const double zeta = mode.at("parameters")[1].at("value");
   const json& y = result->at("time_domain_check").at("experiments")[0].at("outputs")[0];
   const Multisine ms = Multisine::Random(OddLines(1, 159), kPeriod * kT, 9);
-  auto fit = [&](const Eigen::VectorXd& simulated) {
-    Eigen::VectorXd a = validation.y.tail(3 * kPeriod), b = simulated.tail(3 * kPeriod);
-    a.array() -= a.mean();
-    b.array() -= b.mean();
-    return 100.0 * (1.0 - (a - b).norm() / a.norm());
-  };
-  const double before = fit(SimulateLoop(LinkPlant(), kGain, 0.0, ms, 5 * kPeriod));
-  const double after = fit(SimulateLoop(LinkWithMode(w, zeta), kGain, 0.0, ms, 5 * kPeriod));
+  const double before = TailFit(validation.y, SimulateLoop(LinkPlant(), kGain, 0.0, ms, 5 * kPeriod), 3 * kPeriod);
+  const double after =
+      TailFit(validation.y, SimulateLoop(LinkWithMode(w, zeta), kGain, 0.0, ms, 5 * kPeriod), 3 * kPeriod);
   std::cout << "NRMSE nominal " << y.at("nrmse_nominal_pct") << " (RK4 " << before
             << "), augmented " << y.at("nrmse_augmented_pct") << " (RK4 " << after << ")\n";
   EXPECT_NEAR(y.at("nrmse_nominal_pct").get<double>(), before, 0.05);

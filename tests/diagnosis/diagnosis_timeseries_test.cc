@@ -8,6 +8,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "diagnosis/diagnose_test_helpers.h"
 #include "identification/test_systems.h"
 #include "rdesign/diagnosis/diagnosis_json.h"
 
@@ -19,6 +20,9 @@ using identification::testing::Multisine;
 using identification::testing::OddLines;
 using identification::testing::WhiteNoise;
 using nlohmann::json;
+using test_helpers::ExpectInvalid;
+using test_helpers::ExpectParameter;
+using test_helpers::TailFit;
 
 constexpr double kT = 0.002;   // s
 constexpr int kPeriod = 2000;  // samples: lines 1.57 rad/s apart
@@ -113,26 +117,13 @@ json CsvSource(const Log& log, double amplitude) {
           {"amplitude", amplitude},   {"start_s", 2 * kPeriod * kT}};
 }
 
-void ExpectInvalid(const json& request, const std::string& path, const std::string& fragment) {
-  const auto read = ReadDiagnoseRequest(request);
-  ASSERT_FALSE(read.ok());
-  EXPECT_EQ(read.status().code(), StatusCode::kInvalidArgument) << read.status().ToString();
-  EXPECT_EQ(read.status().field_path(), path) << read.status().ToString();
-  EXPECT_NE(read.status().message().find(fragment), std::string::npos) << read.status().ToString();
-}
-
-// The fitted parameter `name` of `effect` is the rig's `truth` within 3 of its stated
-// standard errors (the estimate's standard deviations are the noise the engine fits with).
-void ExpectParameter(const json& effect, const std::string& name, double truth) {
-  for (const json& p : effect.at("parameters")) {
-    if (p.at("name") != name) continue;
-    const double value = p.at("value").get<double>();
-    const double std_error = p.at("std_error").get<double>();
-    EXPECT_GT(std_error, 0.0) << p.dump();
-    EXPECT_LE(std::abs(value - truth), 3.0 * std_error) << p.dump() << " truth " << truth;
-    return;
-  }
-  ADD_FAILURE() << "no parameter " << name << " in " << effect.dump();
+// A frequency response of two points: a source that is not a log.
+json TinyFrd() {
+  return {{"format", "frd/1"},
+          {"inputs", {"u"}},
+          {"outputs", {"y"}},
+          {"frequencies_rad_s", {1.0, 2.0}},
+          {"experiments", {{{"id", "a"}, {"re", {{{1.0}}, {{1.0}}}}, {"im", {{{0.0}}, {{0.0}}}}}}}};
 }
 
 TEST(DiagnoseTimeSeries, AnInlineLogIsEstimatedWithItsStandardDeviations) {
@@ -289,11 +280,7 @@ TEST(DiagnoseTimeSeries, BadLogsAreNamedByTheirJsonPath) {
   ExpectInvalid({{"nominal", Nominal()}, {"measured", {CsvSource(log, 1.0), gap}}},
                 "$.measured[1].text", "line 5: the sampling is not uniform");
 
-  const json frd = {{"format", "frd/1"},
-                    {"inputs", {"u"}},
-                    {"outputs", {"y"}},
-                    {"frequencies_rad_s", {1.0, 2.0}},
-                    {"experiments", {{{"id", "a"}, {"re", {{{1.0}}, {{1.0}}}}, {"im", {{{0.0}}, {{0.0}}}}}}}};
+  const json frd = TinyFrd();
   ExpectInvalid({{"nominal", Nominal()}, {"measured", {CsvSource(log, 1.0), frd}}}, "$.measured[1]",
                 "mixes a logged run");
 
@@ -306,16 +293,6 @@ TEST(DiagnoseTimeSeries, BadLogsAreNamedByTheirJsonPath) {
   options = {{"estimation", {{"welch", {{"overlap", 0.99}}}}}};
   ExpectInvalid({{"nominal", Nominal()}, {"measured", InlineSeries(log, 1.0)}, {"options", options}},
                 "$.options.estimation.welch.overlap", "[0, 0.9]");
-}
-
-// The NRMSE of `simulated` against `measured` over the last `samples`, means removed: written
-// here from its definition, 100 (1 - |y - y_hat| / |y - mean y|).
-double Fit(const Eigen::VectorXd& measured, const Eigen::VectorXd& simulated, Eigen::Index samples) {
-  Eigen::VectorXd y = measured.tail(samples);
-  Eigen::VectorXd s = simulated.tail(samples);
-  y.array() -= y.mean();
-  s.array() -= s.mean();
-  return 100.0 * (1.0 - (y - s).norm() / y.norm());
 }
 
 TEST(DiagnoseTimeSeries, TheTimeDomainCheckSimulatesBothModelsOnAnotherLog) {
@@ -342,8 +319,8 @@ TEST(DiagnoseTimeSeries, TheTimeDomainCheckSimulatesBothModelsOnAnotherLog) {
   const Eigen::VectorXd nominal = NominalPlant().Simulate(ms, kT, 5 * kPeriod, 4);
   const Eigen::VectorXd augmented = NominalPlant().Simulate(
       [&](double t) { return t < fitted ? 0.0 : ms(t - fitted); }, kT, 5 * kPeriod, 4);
-  const double before = Fit(validation.y, nominal, 3 * kPeriod);
-  const double after = Fit(validation.y, augmented, 3 * kPeriod);
+  const double before = TailFit(validation.y, nominal, 3 * kPeriod);
+  const double after = TailFit(validation.y, augmented, 3 * kPeriod);
   std::cout << "NRMSE nominal " << y.at("nrmse_nominal_pct") << " (RK4 " << before
             << "), augmented " << y.at("nrmse_augmented_pct") << " (RK4 " << after << ")\n";
   EXPECT_NEAR(y.at("nrmse_nominal_pct").get<double>(), before, 0.05);
@@ -358,11 +335,7 @@ TEST(DiagnoseTimeSeries, TheTimeDomainCheckSimulatesBothModelsOnAnotherLog) {
 
 TEST(DiagnoseTimeSeries, AValidationSourceMustBeALogOnTheDataChannels) {
   const json measured = InlineSeries(RigLog(1.0, 1), 1.0);
-  const json frd = {{"format", "frd/1"},
-                    {"inputs", {"u"}},
-                    {"outputs", {"y"}},
-                    {"frequencies_rad_s", {1.0, 2.0}},
-                    {"experiments", {{{"id", "a"}, {"re", {{{1.0}}, {{1.0}}}}, {"im", {{{0.0}}, {{0.0}}}}}}}};
+  const json frd = TinyFrd();
   ExpectInvalid({{"nominal", Nominal()}, {"measured", measured}, {"validation", frd}}, "$.validation",
                 "logged runs");
   json renamed = measured;
