@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 #include <iostream>
 
 #include "diagnosis/diagnose_test_helpers.h"
@@ -334,6 +335,96 @@ TEST(DiagnoseLoop, TheTimeDomainCheckSimulatesTheClosedLoops) {
   EXPECT_NEAR(y.at("nrmse_augmented_pct").get<double>(), after, 0.05);
   EXPECT_GT(after, 99.0);
   EXPECT_LT(before, after - 5.0);
+}
+
+// Closed-loop frequency responses in closed form: T = L (I + L)^-1, L = P C, at 40 frequencies,
+// 3 repeats with complex Gaussian noise of `noise` relative to |T| per entry.
+json ClosedLoopFrd(const std::function<Eigen::MatrixXcd(double)>& plant, const Eigen::MatrixXcd& controller,
+                   const std::vector<std::string>& references, const std::vector<std::string>& outputs,
+                   double noise, uint64_t seed) {
+  FrequencyResponseData data;
+  data.inputs = references;
+  data.outputs = outputs;
+  for (int i = 0; i < 40; ++i) data.frequencies_rad_s.push_back(0.5 * std::pow(400.0, i / 39.0));
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  for (int k = 0; k < 3; ++k) {
+    FrdExperiment e;
+    e.id = "repeat" + std::to_string(k);
+    for (double w : data.frequencies_rad_s) {
+      const Eigen::MatrixXcd l = plant(w) * controller;
+      const Eigen::MatrixXcd identity = Eigen::MatrixXcd::Identity(l.rows(), l.cols());
+      Eigen::MatrixXcd t = (identity + l).partialPivLu().solve(l);
+      for (Eigen::Index r = 0; r < t.rows(); ++r) {
+        for (Eigen::Index c = 0; c < t.cols(); ++c) {
+          t(r, c) += noise * std::abs(t(r, c)) * std::complex<double>(normal(rng), normal(rng));
+        }
+      }
+      e.response.push_back(t);
+    }
+    data.experiments.push_back(e);
+  }
+  return io::WriteFrd(data);
+}
+
+TEST(DiagnoseLoop, AMimoLoopFindsTheDelayOfOneDrive) {
+  // P = [2/(s+1) 0.5/(s+2); 0.3/(s+3) 1/(s+1)] under C = diag(3, 2); a 20 ms delay in drive u1.
+  auto plant = [](double w, double delay) {
+    const std::complex<double> s(0.0, w);
+    Eigen::MatrixXcd p(2, 2);
+    p << 2.0 / (s + 1.0), 0.5 / (s + 2.0), 0.3 / (s + 3.0), 1.0 / (s + 1.0);
+    p.col(0) *= std::exp(-s * delay);
+    return p;
+  };
+  Eigen::MatrixXcd controller = Eigen::MatrixXcd::Zero(2, 2);
+  controller(0, 0) = 3.0;
+  controller(1, 1) = 2.0;
+  auto tf = [](std::vector<double> num, std::vector<double> den) {
+    return json{{"num", num}, {"den", den}};
+  };
+  const json nominal = {{"type", "transfer_function"},
+                        {"matrix", {{tf({2.0}, {1.0, 1.0}), tf({0.5}, {1.0, 2.0})},
+                                    {tf({0.3}, {1.0, 3.0}), tf({1.0}, {1.0, 1.0})}}}};
+  const json loop = {{"controller", {{"matrix", {{tf({3.0}, {1.0}), tf({0.0}, {1.0})},
+                                                 {tf({0.0}, {1.0}), tf({2.0}, {1.0})}}}}},
+                     {"measured", "closed_loop"}};
+  const json measured = ClosedLoopFrd([&](double w) { return plant(w, 0.02); }, controller,
+                                      {"r_y1", "r_y2"}, {"y1", "y2"}, 0.005, 11);
+  auto result = RunDiagnoseRequest({{"nominal", nominal}, {"loop", loop}, {"measured", measured}},
+                                   RunControl{});
+  ASSERT_TRUE(result.ok()) << result.status().ToString();
+  EXPECT_EQ(result->at("inputs"), json({"r_y1", "r_y2"}));
+  EXPECT_EQ(result->at("loop").at("plant_inputs"), json({"u1", "u2"}));
+  const json& verdict = result->at("verdict");
+  std::cout << "verdict: " << verdict.at("status") << " " << verdict.at("effects").dump() << "\n";
+  EXPECT_EQ(verdict.at("status"), "explained") << verdict.dump(1);
+  ASSERT_EQ(verdict.at("effects").size(), 1u) << verdict.dump(1);
+  EXPECT_EQ(verdict.at("effects")[0].at("effect"), "delay");
+  EXPECT_EQ(verdict.at("effects")[0].at("where"), "input u1");
+  ExpectParameter(verdict.at("effects")[0], "delay", 0.02);
+}
+
+// The model set is carried through the loop: a plant 3 % above the nominal lies inside a
+// stated 5 % (no gap) but not inside 2 %, and without a set the gain is found with its
+// open-loop value.
+TEST(DiagnoseLoop, TheModelSetIsCarriedThroughTheLoop) {
+  auto link = [](double w) {
+    const std::complex<double> s(0.0, w);
+    return Eigen::MatrixXcd::Constant(1, 1, 1.03 * 28.98 / (s * s + 17.93 * s + 19.32));
+  };
+  const json measured =
+      ClosedLoopFrd(link, Eigen::MatrixXcd::Constant(1, 1, kGain), {"r"}, {"y"}, 0.002, 12);
+  json request = {{"nominal", Link()}, {"loop", Loop(kGain)}, {"measured", measured}};
+  const json without = Verdict(request);
+  ASSERT_EQ(without.at("effects").size(), 1u) << without.dump(1);
+  EXPECT_EQ(without.at("effects")[0].at("effect"), "gain_error");
+  ExpectParameter(without.at("effects")[0], "gain_factor", 1.03);
+  request["uncertainty"] = {{"relative", 0.05}};
+  EXPECT_EQ(Verdict(request).at("status"), "none");
+  // A 2 % set does not hold a 3 % plant: above crossover T ~ P C, the excess is 1 % of |T|,
+  // 5 noise sigmas.
+  request["uncertainty"] = {{"relative", 0.02}};
+  EXPECT_NE(Verdict(request).at("status"), "none");
 }
 
 // Closed-loop data fix P C only: the Quanser example with kp = 2 and P halved gives the same
