@@ -207,9 +207,8 @@ std::optional<LoopReport> ReadLoop(const JsonCursor& loop, const std::optional<T
     return std::nullopt;
   }
   auto poles = ClosedLoopPoles(*plant, *controller);
-  if (!poles.ok()) {
-    (poles.status().field_path() == "controller" ? controller_cursor : loop.Member("controller"))
-        .Fail(poles.status().message());
+  if (!poles.ok()) {  // the plant's entries are proper (read above): the controller's fault
+    controller_cursor.Fail(poles.status().message());
     return std::nullopt;
   }
   if (!AllPolesStable(*poles)) {
@@ -234,10 +233,8 @@ std::optional<LoopReport> ReadLoop(const JsonCursor& loop, const std::optional<T
     return std::nullopt;
   }
   FeedbackLoop feedback;
-  feedback.references = nominal->num_outputs() == 1 ? std::vector<std::string>{"r"}
-                                                    : std::vector<std::string>{};
-  if (nominal->num_outputs() > 1) {
-    for (const auto& name : nominal->outputs) feedback.references.push_back("r_" + name);
+  for (const auto& name : nominal->outputs) {
+    feedback.references.push_back(nominal->num_outputs() == 1 ? "r" : "r_" + name);
   }
   if (auto names = loop.OptionalMember("references")) {
     feedback.references = names->AsStringArray(nominal->outputs.size(), nominal->outputs.size());

@@ -333,6 +333,30 @@ TEST(DiagnoseTimeSeries, TheTimeDomainCheckSimulatesBothModelsOnAnotherLog) {
   EXPECT_DOUBLE_EQ(y.at("plot").at("t_s")[1].get<double>(), 2 * kT);
 }
 
+TEST(DiagnoseTimeSeries, AValidationFileIsEmbeddedForTheService) {
+  const std::string csv_file = std::string(RDESIGN_BINARY_DIR) + "/tests/diagnose_validation_log.csv";
+  WriteFile(csv_file, Csv(RigLog(1.0, 7)));
+  json validation = CsvSource(RigLog(1.0, 7), 1.0);
+  validation.erase("text");
+  validation["file"] = csv_file;
+  const json request = {{"nominal", Nominal()},
+                        {"measured", InlineSeries(RigLog(1.0, 1), 1.0)},
+                        {"validation", validation}};
+  // A service reads no file: refused at the validation source's file, accepted once embedded.
+  const auto refused = ReadDiagnoseRequest(request, DataFileAccess::Refuse());
+  ASSERT_FALSE(refused.ok());
+  EXPECT_EQ(refused.status().field_path(), "$.validation.file") << refused.status().ToString();
+  auto embedded = EmbedDataFiles(request);
+  ASSERT_TRUE(embedded.ok()) << embedded.status().ToString();
+  EXPECT_TRUE(embedded->at("validation").contains("content"));
+  auto local = ReadDiagnoseRequest(request);
+  auto remote = ReadDiagnoseRequest(*embedded, DataFileAccess::Refuse());
+  ASSERT_TRUE(local.ok() && remote.ok()) << remote.status().ToString();
+  ASSERT_TRUE(remote->validation.has_value());
+  EXPECT_EQ(remote->validation->experiments[0].y, local->validation->experiments[0].y);
+  EXPECT_EQ(remote->validation->experiments[0].u.rows(), 3 * kPeriod);
+}
+
 TEST(DiagnoseTimeSeries, AValidationSourceMustBeALogOnTheDataChannels) {
   const json measured = InlineSeries(RigLog(1.0, 1), 1.0);
   const json frd = TinyFrd();
