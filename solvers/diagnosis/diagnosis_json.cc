@@ -179,6 +179,62 @@ std::string PoleText(std::complex<double> pole) {
   return out.str();
 }
 
+struct Controller {
+  TransferMatrix matrix;
+  std::vector<std::complex<double>> closed_loop_poles;
+};
+
+// `loop.controller`: proper, shaped plant inputs x plant outputs, and stabilising the nominal
+// loop; nullopt after an error recorded at the cursor.
+std::optional<Controller> ReadStabilisingController(const JsonCursor& cursor,
+                                                    const TransferMatrix& plant) {
+  cursor.ExpectOnlyKeys({"num", "den", "matrix"});
+  std::optional<TransferMatrix> controller = ReadTransferMatrix(cursor);
+  if (!controller) return std::nullopt;
+  if (controller->rows() != plant.cols() || controller->cols() != plant.rows()) {
+    cursor.Fail("the controller maps the " + std::to_string(plant.rows()) +
+                " output error(s) to the " + std::to_string(plant.cols()) +
+                " plant input(s): it must be " + std::to_string(plant.cols()) + " x " +
+                std::to_string(plant.rows()) + " (got " + std::to_string(controller->rows()) +
+                " x " + std::to_string(controller->cols()) + ")");
+    return std::nullopt;
+  }
+  auto poles = ClosedLoopPoles(plant, *controller);
+  if (!poles.ok()) {  // the plant's entries are proper (read above): the controller's fault
+    cursor.Fail(poles.status().message());
+    return std::nullopt;
+  }
+  if (!AllPolesStable(*poles)) {
+    std::string unstable;
+    for (const auto& p : *poles) {
+      if (!AllPolesStable({p})) unstable += (unstable.empty() ? "" : ", ") + PoleText(p);
+    }
+    cursor.Fail("does not stabilise the nominal loop (unity feedback): closed-loop pole(s) at " +
+                unstable + " (the roots of the closed-loop characteristic polynomial must have "
+                "negative real parts)");
+    return std::nullopt;
+  }
+  return Controller{std::move(*controller), std::move(*poles)};
+}
+
+// The references' names: `loop.references`, else "r" for one output and "r_<output>" for
+// several; distinct.
+std::vector<std::string> ReadReferences(const JsonCursor& loop, const NominalModel& nominal) {
+  std::vector<std::string> names;
+  for (const auto& output : nominal.outputs) {
+    names.push_back(nominal.num_outputs() == 1 ? "r" : "r_" + output);
+  }
+  if (auto given = loop.OptionalMember("references")) {
+    names = given->AsStringArray(nominal.outputs.size(), nominal.outputs.size());
+    for (size_t k = 0; k < names.size() && loop.ok(); ++k) {
+      for (size_t j = 0; j < k; ++j) {
+        if (names[j] == names[k]) given->Element(k).Fail("repeats references[" + std::to_string(j) + "]");
+      }
+    }
+  }
+  return names;
+}
+
 // `loop`: the controller, checked to stabilise the nominal loop, and what the data are. For
 // closed-loop data the loop goes into `nominal` (whose response stays the plant's). nullopt
 // after an error recorded in the cursor.
@@ -194,34 +250,9 @@ std::optional<LoopReport> ReadLoop(const JsonCursor& loop, const std::optional<T
               " nominal is known by its frequency response only)");
     return std::nullopt;
   }
-  controller_cursor.ExpectOnlyKeys({"num", "den", "matrix"});
-  const std::optional<TransferMatrix> controller = ReadTransferMatrix(controller_cursor);
+  std::optional<Controller> controller = ReadStabilisingController(controller_cursor, *plant);
   if (!controller) return std::nullopt;
-  if (controller->rows() != plant->cols() || controller->cols() != plant->rows()) {
-    controller_cursor.Fail("the controller maps the " + std::to_string(plant->rows()) +
-                           " output error(s) to the " + std::to_string(plant->cols()) +
-                           " plant input(s): it must be " + std::to_string(plant->cols()) + " x " +
-                           std::to_string(plant->rows()) + " (got " +
-                           std::to_string(controller->rows()) + " x " +
-                           std::to_string(controller->cols()) + ")");
-    return std::nullopt;
-  }
-  auto poles = ClosedLoopPoles(*plant, *controller);
-  if (!poles.ok()) {  // the plant's entries are proper (read above): the controller's fault
-    controller_cursor.Fail(poles.status().message());
-    return std::nullopt;
-  }
-  if (!AllPolesStable(*poles)) {
-    std::string unstable;
-    for (const auto& p : *poles) {
-      if (!AllPolesStable({p})) unstable += (unstable.empty() ? "" : ", ") + PoleText(p);
-    }
-    controller_cursor.Fail("does not stabilise the nominal loop (unity feedback): closed-loop "
-                           "pole(s) at " + unstable + " (the roots of the closed-loop "
-                           "characteristic polynomial must have negative real parts)");
-    return std::nullopt;
-  }
-  LoopReport report{measured == "closed_loop", *poles};
+  LoopReport report{measured == "closed_loop", controller->closed_loop_poles};
   if (!report.closed_loop) {
     if (loop.Has("references")) loop.Member("references").Fail("only for closed_loop data");
     return loop.ok() ? std::optional<LoopReport>(report) : std::nullopt;
@@ -233,14 +264,9 @@ std::optional<LoopReport> ReadLoop(const JsonCursor& loop, const std::optional<T
     return std::nullopt;
   }
   FeedbackLoop feedback;
-  for (const auto& name : nominal->outputs) {
-    feedback.references.push_back(nominal->num_outputs() == 1 ? "r" : "r_" + name);
-  }
-  if (auto names = loop.OptionalMember("references")) {
-    feedback.references = names->AsStringArray(nominal->outputs.size(), nominal->outputs.size());
-  }
+  feedback.references = ReadReferences(loop, *nominal);
   if (!loop.ok()) return std::nullopt;
-  auto shared = std::make_shared<const TransferMatrix>(*controller);
+  auto shared = std::make_shared<const TransferMatrix>(std::move(controller->matrix));
   feedback.controller = [shared](double omega) { return shared->AtFrequency(omega); };
   nominal->loop = std::move(feedback);
   return report;

@@ -269,6 +269,16 @@ TEST(DiagnoseLoop, BadLoopFieldsAreNamedByTheirJsonPath) {
   ExpectInvalid(with_loop({{"controller", {{"num", {1.0}}, {"den", {1.0}}}}, {"measured", "plant"},
                            {"references", {"r"}}}),
                 "$.loop.references", "closed_loop");
+  // A MIMO loop's references are distinct.
+  const json two_by_two = {{"type", "transfer_function"},
+                           {"matrix", {{{{"num", {1.0}}, {"den", {1.0, 1.0}}}, {{"num", {0.0}}, {"den", {1.0}}}},
+                                       {{{"num", {0.0}}, {"den", {1.0}}}, {{"num", {1.0}}, {"den", {1.0, 1.0}}}}}}};
+  const json diagonal = {{"matrix", {{{{"num", {1.0}}, {"den", {1.0}}}, {{"num", {0.0}}, {"den", {1.0}}}},
+                                     {{{"num", {0.0}}, {"den", {1.0}}}, {{"num", {1.0}}, {"den", {1.0}}}}}}};
+  ExpectInvalid({{"nominal", two_by_two},
+                 {"loop", {{"controller", diagonal}, {"measured", "closed_loop"}, {"references", {"r", "r"}}}},
+                 {"measured", measured}},
+                "$.loop.references[1]", "repeats references[0]");
   // The data's input must be the loop's reference.
   json plant_named = measured;
   plant_named["inputs"] = {"u"};
