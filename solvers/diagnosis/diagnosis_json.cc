@@ -185,8 +185,9 @@ struct Controller {
 };
 
 // `loop.controller`: proper, shaped plant inputs x plant outputs, and stabilising the nominal
-// loop; nullopt after an error recorded at the cursor.
+// loop; nullopt after an error recorded at the cursor (at `nominal_cursor` for the plant's).
 std::optional<Controller> ReadStabilisingController(const JsonCursor& cursor,
+                                                    const JsonCursor& nominal_cursor,
                                                     const TransferMatrix& plant) {
   cursor.ExpectOnlyKeys({"num", "den", "matrix"});
   std::optional<TransferMatrix> controller = ReadTransferMatrix(cursor);
@@ -200,8 +201,9 @@ std::optional<Controller> ReadStabilisingController(const JsonCursor& cursor,
     return std::nullopt;
   }
   auto poles = ClosedLoopPoles(plant, *controller);
-  if (!poles.ok()) {  // the plant's entries are proper (read above): the controller's fault
-    cursor.Fail(poles.status().message());
+  if (!poles.ok()) {
+    (poles.status().field_path() == "nominal" ? nominal_cursor : cursor)
+        .Fail(poles.status().message());
     return std::nullopt;
   }
   if (!AllPolesStable(*poles)) {
@@ -238,7 +240,8 @@ std::vector<std::string> ReadReferences(const JsonCursor& loop, const NominalMod
 // `loop`: the controller, checked to stabilise the nominal loop, and what the data are. For
 // closed-loop data the loop goes into `nominal` (whose response stays the plant's). nullopt
 // after an error recorded in the cursor.
-std::optional<LoopReport> ReadLoop(const JsonCursor& loop, const std::optional<TransferMatrix>& plant,
+std::optional<LoopReport> ReadLoop(const JsonCursor& loop, const JsonCursor& nominal_cursor,
+                                   const std::optional<TransferMatrix>& plant,
                                    NominalModel* nominal) {
   loop.ExpectOnlyKeys({"controller", "measured", "references"});
   const std::string measured = loop.Member("measured").AsEnum({"closed_loop", "plant"});
@@ -250,7 +253,8 @@ std::optional<LoopReport> ReadLoop(const JsonCursor& loop, const std::optional<T
               " nominal is known by its frequency response only)");
     return std::nullopt;
   }
-  std::optional<Controller> controller = ReadStabilisingController(controller_cursor, *plant);
+  std::optional<Controller> controller =
+      ReadStabilisingController(controller_cursor, nominal_cursor, *plant);
   if (!controller) return std::nullopt;
   LoopReport report{measured == "closed_loop", controller->closed_loop_poles};
   if (!report.closed_loop) {
@@ -1005,7 +1009,9 @@ StatusOr<DiagnoseRequest> ReadDiagnoseRequest(const nlohmann::json& request,
   auto nominal = ReadNominal(root, &rational);
   RDESIGN_RETURN_IF_ERROR(root.status());
   DiagnoseRequest out;
-  if (auto loop = root.OptionalMember("loop")) out.loop = ReadLoop(*loop, rational, &*nominal);
+  if (auto loop = root.OptionalMember("loop")) {
+    out.loop = ReadLoop(*loop, root.Member("nominal"), rational, &*nominal);
+  }
   RDESIGN_RETURN_IF_ERROR(root.status());
   auto read = ReadMeasured(root.Member("measured"), access);
   RDESIGN_RETURN_IF_ERROR(root.status());

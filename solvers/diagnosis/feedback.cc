@@ -13,6 +13,14 @@ StatusOr<std::vector<std::complex<double>>> ClosedLoopPoles(const TransferMatrix
   if (!p.ok()) return InvalidArgument("nominal", "plant " + p.status().message());
   auto c = rig::Realize(controller);
   if (!c.ok()) return InvalidArgument("controller", c.status().message());
+  auto finite = [](const rig::StateSpace& x) {
+    return x.a.allFinite() && x.b.allFinite() && x.c.allFinite() && x.d.allFinite();
+  };
+  if (!finite(*p)) return InvalidArgument("nominal", "the plant's realisation is not finite");
+  if (!finite(*c)) {
+    return InvalidArgument("controller", "its realisation is not finite (coefficients out of "
+                                         "range, e.g. a huge gain over a tiny leading coefficient)");
+  }
   // u = C_c x_c + D_c e and e = r - (C_p x_p + D_p u), so (I + D_c D_p) u = C_c x_c - D_c C_p x_p
   // with r = 0.
   const Eigen::MatrixXd well_posed =

@@ -269,6 +269,9 @@ TEST(DiagnoseLoop, BadLoopFieldsAreNamedByTheirJsonPath) {
   ExpectInvalid(with_loop({{"controller", {{"num", {1.0}}, {"den", {1.0}}}}, {"measured", "plant"},
                            {"references", {"r"}}}),
                 "$.loop.references", "closed_loop");
+  // A controller whose realisation overflows.
+  ExpectInvalid(with_loop({{"controller", {{"num", {1e308}}, {"den", {1e-308}}}}, {"measured", "closed_loop"}}),
+                "$.loop.controller", "not finite");
   // A MIMO loop's references are distinct.
   const json two_by_two = {{"type", "transfer_function"},
                            {"matrix", {{{{"num", {1.0}}, {"den", {1.0, 1.0}}}, {{"num", {0.0}}, {"den", {1.0}}}},
