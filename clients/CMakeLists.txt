@@ -13,6 +13,7 @@ target_link_libraries(rdesign_batch PUBLIC rdesign::core nlohmann_json::nlohmann
 
 add_executable(rdesign rdesign/main.cc)
 target_link_libraries(rdesign PRIVATE rdesign::cli_common rdesign::batch rdesign::designs
+                      rdesign::identification_json
                       CLI11::CLI11)
 
 if(TARGET rdesign_dds)

@@ -4,15 +4,18 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <iomanip>
 #include <limits>
 #include <sstream>
 #include <system_error>
 
 #include "rdesign/arm/arm_json.h"
 #include "rdesign/diagnosis/plant_nominals.h"
+#include "rdesign/diagnosis/time_domain_check.h"
 #include "rdesign/identification/timeseries_json.h"
 #include "rdesign/io/json_cursor.h"
 #include "rdesign/io/plot.h"
@@ -55,7 +58,49 @@ TransferFunction ReadTransferFunction(const JsonCursor& num_cursor, const JsonCu
   return tf;
 }
 
-std::optional<NominalModel> ReadNominal(const JsonCursor& root) {
+// `{num, den}` (SISO) or `{matrix: [[{num, den}, ...], ...]}` in `object` (other keys are the
+// caller's to check); nullopt after an error recorded in the cursor.
+std::optional<TransferMatrix> ReadTransferMatrix(const JsonCursor& object) {
+  std::optional<TransferMatrix> matrix;
+  if (!object.Has("matrix")) {
+    TransferFunction tf = ReadTransferFunction(object.Member("num"), object.Member("den"));
+    if (!object.ok()) return std::nullopt;
+    matrix.emplace(1, 1);
+    matrix->at(0, 0) = tf;
+    return matrix;
+  }
+  if (object.Has("num") || object.Has("den")) {
+    object.Member("matrix").Fail("give either num/den (SISO) or matrix, not both");
+    return std::nullopt;
+  }
+  const JsonCursor rows = object.Member("matrix");
+  const size_t n_rows = rows.ExpectArraySize(1, 16);
+  size_t n_cols = 0;
+  for (size_t r = 0; r < n_rows && object.ok(); ++r) {
+    const JsonCursor row = rows.Element(r);
+    const size_t c_count = row.ExpectArraySize(1, 16);
+    if (r == 0) {
+      n_cols = c_count;
+      matrix.emplace(static_cast<int>(n_rows), static_cast<int>(n_cols));
+    } else if (c_count != n_cols) {
+      row.Fail("every row must have " + std::to_string(n_cols) + " entries (got " +
+               std::to_string(c_count) + ")");
+    }
+    for (size_t c = 0; c < c_count && object.ok(); ++c) {
+      const JsonCursor entry = row.Element(c);
+      entry.ExpectOnlyKeys({"num", "den"});
+      TransferFunction tf = ReadTransferFunction(entry.Member("num"), entry.Member("den"));
+      if (object.ok()) matrix->at(static_cast<int>(r), static_cast<int>(c)) = tf;
+    }
+  }
+  if (!object.ok()) return std::nullopt;
+  return matrix;
+}
+
+// The nominal; a transfer_function nominal's matrix also goes to `rational` (the closed-loop
+// poles need it).
+std::optional<NominalModel> ReadNominal(const JsonCursor& root,
+                                        std::optional<TransferMatrix>* rational) {
   const JsonCursor nominal = root.Member("nominal");
   const std::string type =
       nominal.Member("type").AsEnum({"transfer_function", "stewart_dido", "flexible_arm"});
@@ -63,37 +108,7 @@ std::optional<NominalModel> ReadNominal(const JsonCursor& root) {
   if (!root.ok()) return std::nullopt;
   if (type == "transfer_function") {
     nominal.ExpectOnlyKeys({"type", "num", "den", "matrix", "inputs", "outputs"});
-    std::optional<TransferMatrix> matrix;
-    if (nominal.Has("matrix")) {
-      if (nominal.Has("num") || nominal.Has("den")) {
-        nominal.Member("matrix").Fail("give either num/den (SISO) or matrix, not both");
-        return std::nullopt;
-      }
-      const JsonCursor rows = nominal.Member("matrix");
-      const size_t n_rows = rows.ExpectArraySize(1, 16);
-      size_t n_cols = 0;
-      for (size_t r = 0; r < n_rows && root.ok(); ++r) {
-        const JsonCursor row = rows.Element(r);
-        const size_t c_count = row.ExpectArraySize(1, 16);
-        if (r == 0) {
-          n_cols = c_count;
-          matrix.emplace(static_cast<int>(n_rows), static_cast<int>(n_cols));
-        } else if (c_count != n_cols) {
-          row.Fail("every row must have " + std::to_string(n_cols) + " entries (got " +
-                   std::to_string(c_count) + ")");
-        }
-        for (size_t c = 0; c < c_count && root.ok(); ++c) {
-          const JsonCursor entry = row.Element(c);
-          entry.ExpectOnlyKeys({"num", "den"});
-          TransferFunction tf = ReadTransferFunction(entry.Member("num"), entry.Member("den"));
-          if (root.ok()) matrix->at(static_cast<int>(r), static_cast<int>(c)) = tf;
-        }
-      }
-    } else {
-      TransferFunction tf = ReadTransferFunction(nominal.Member("num"), nominal.Member("den"));
-      matrix.emplace(1, 1);
-      matrix->at(0, 0) = tf;
-    }
+    std::optional<TransferMatrix> matrix = ReadTransferMatrix(nominal);
     if (!root.ok()) return std::nullopt;
     std::vector<std::string> outputs = DefaultNames("y", matrix->rows());
     std::vector<std::string> inputs = DefaultNames("u", matrix->cols());
@@ -109,6 +124,7 @@ std::optional<NominalModel> ReadNominal(const JsonCursor& root) {
       relative = uncertainty->Member("relative").AsNumber(NumberRule{std::nullopt, 0.0, 1.0});
     }
     if (!root.ok()) return std::nullopt;
+    *rational = matrix;
     return MakeTransferFunctionNominal(*matrix, outputs, inputs, relative);
   }
   if (type == "stewart_dido") {
@@ -153,6 +169,131 @@ std::optional<NominalModel> ReadNominal(const JsonCursor& root) {
     return std::nullopt;
   }
   return *model;
+}
+
+std::string PoleText(std::complex<double> pole) {
+  std::ostringstream out;
+  out.precision(6);
+  out << pole.real();
+  if (pole.imag() != 0.0) out << (pole.imag() > 0 ? " + " : " - ") << std::abs(pole.imag()) << "j";
+  return out.str();
+}
+
+struct Controller {
+  TransferMatrix matrix;
+  std::vector<std::complex<double>> closed_loop_poles;
+};
+
+// `loop.controller`: proper, shaped plant inputs x plant outputs, and stabilising the nominal
+// loop; nullopt after an error recorded at the cursor (at `nominal_cursor` for the plant's).
+std::optional<Controller> ReadStabilisingController(const JsonCursor& cursor,
+                                                    const JsonCursor& nominal_cursor,
+                                                    const TransferMatrix& plant) {
+  cursor.ExpectOnlyKeys({"num", "den", "matrix"});
+  std::optional<TransferMatrix> controller = ReadTransferMatrix(cursor);
+  if (!controller) return std::nullopt;
+  if (controller->rows() != plant.cols() || controller->cols() != plant.rows()) {
+    cursor.Fail("the controller maps the " + std::to_string(plant.rows()) +
+                " output error(s) to the " + std::to_string(plant.cols()) +
+                " plant input(s): it must be " + std::to_string(plant.cols()) + " x " +
+                std::to_string(plant.rows()) + " (got " + std::to_string(controller->rows()) +
+                " x " + std::to_string(controller->cols()) + ")");
+    return std::nullopt;
+  }
+  auto poles = ClosedLoopPoles(plant, *controller);
+  if (!poles.ok()) {
+    (poles.status().field_path() == "nominal" ? nominal_cursor : cursor)
+        .Fail(poles.status().message());
+    return std::nullopt;
+  }
+  if (!AllPolesStable(*poles)) {
+    std::string unstable;
+    for (const auto& p : *poles) {
+      if (!AllPolesStable({p})) unstable += (unstable.empty() ? "" : ", ") + PoleText(p);
+    }
+    cursor.Fail("does not stabilise the nominal loop (unity feedback): closed-loop pole(s) at " +
+                unstable + " (the roots of the closed-loop characteristic polynomial must have "
+                "negative real parts)");
+    return std::nullopt;
+  }
+  return Controller{std::move(*controller), std::move(*poles)};
+}
+
+// The references' names: `loop.references`, else "r" for one output and "r_<output>" for
+// several; distinct.
+std::vector<std::string> ReadReferences(const JsonCursor& loop, const NominalModel& nominal) {
+  std::vector<std::string> names;
+  for (const auto& output : nominal.outputs) {
+    names.push_back(nominal.num_outputs() == 1 ? "r" : "r_" + output);
+  }
+  if (auto given = loop.OptionalMember("references")) {
+    names = given->AsStringArray(nominal.outputs.size(), nominal.outputs.size());
+    for (size_t k = 0; k < names.size() && loop.ok(); ++k) {
+      for (size_t j = 0; j < k; ++j) {
+        if (names[j] == names[k]) given->Element(k).Fail("repeats references[" + std::to_string(j) + "]");
+      }
+    }
+  }
+  return names;
+}
+
+// `loop`: the controller, checked to stabilise the nominal loop, and what the data are. For
+// closed-loop data the loop goes into `nominal` (whose response stays the plant's). nullopt
+// after an error recorded in the cursor.
+std::optional<LoopReport> ReadLoop(const JsonCursor& loop, const JsonCursor& nominal_cursor,
+                                   const std::optional<TransferMatrix>& plant,
+                                   NominalModel* nominal) {
+  loop.ExpectOnlyKeys({"controller", "measured", "references"});
+  const std::string measured = loop.Member("measured").AsEnum({"closed_loop", "plant"});
+  const JsonCursor controller_cursor = loop.Member("controller");
+  if (!loop.ok()) return std::nullopt;
+  if (!plant) {
+    loop.Fail("a loop needs a transfer_function nominal: its closed-loop poles decide whether "
+              "the controller stabilises it (the " + nominal->type +
+              " nominal is known by its frequency response only)");
+    return std::nullopt;
+  }
+  std::optional<Controller> controller =
+      ReadStabilisingController(controller_cursor, nominal_cursor, *plant);
+  if (!controller) return std::nullopt;
+  LoopReport report{measured == "closed_loop", controller->closed_loop_poles};
+  if (!report.closed_loop) {
+    if (loop.Has("references")) loop.Member("references").Fail("only for closed_loop data");
+    return loop.ok() ? std::optional<LoopReport>(report) : std::nullopt;
+  }
+  if (plant->rows() != plant->cols()) {
+    loop.Member("measured").Fail("closed_loop data need a square plant (as many inputs as "
+                                 "outputs); this one has " + std::to_string(plant->rows()) +
+                                 " outputs and " + std::to_string(plant->cols()) + " inputs");
+    return std::nullopt;
+  }
+  FeedbackLoop feedback;
+  feedback.references = ReadReferences(loop, *nominal);
+  if (!loop.ok()) return std::nullopt;
+  auto shared = std::make_shared<const TransferMatrix>(std::move(controller->matrix));
+  feedback.controller = [shared](double omega) { return shared->AtFrequency(omega); };
+  nominal->loop = std::move(feedback);
+  return report;
+}
+
+// Closed-loop data must carry the loop's channels as they are: every output and reference,
+// in order (the loop cannot be cut to a subset of its channels).
+Status CheckLoopChannels(const NominalModel& nominal, const FrequencyResponseData& data,
+                         const std::string& base) {
+  auto check = [&](const std::vector<std::string>& have, const std::vector<std::string>& want,
+                   const std::string& key, const std::string& what) -> Status {
+    std::string list;
+    for (const auto& n : want) list += (list.empty() ? "" : ", ") + n;
+    for (size_t k = 0; k < std::max(have.size(), want.size()); ++k) {
+      if (k < have.size() && k < want.size() && have[k] == want[k]) continue;
+      return InvalidArgument(base + "." + key + "[" + std::to_string(std::min(k, have.size())) + "]",
+                             "closed-loop data need the " + what + " " + list +
+                                 ", in this order");
+    }
+    return Status::Ok();
+  };
+  RDESIGN_RETURN_IF_ERROR(check(data.outputs, nominal.outputs, "outputs", "outputs"));
+  return check(data.inputs, nominal.loop->references, "inputs", "references (loop.references)");
 }
 
 std::vector<std::string> SplitFields(const std::string& line) {
@@ -462,14 +603,14 @@ struct MeasuredData {
   std::optional<identification::TimeSeries> log;
 };
 
-std::optional<MeasuredData> ReadMeasured(const JsonCursor& root, const DataFileAccess& access) {
-  const JsonCursor m = root.Member("measured");
+// `measured` (or `validation`, the same forms): one source or an array of them.
+std::optional<MeasuredData> ReadMeasured(const JsonCursor& m, const DataFileAccess& access) {
   if (!m.valid()) return std::nullopt;
   const bool array = m.IsArray();
   const size_t count = array ? m.ExpectArraySize(1, 64) : 1;
   std::optional<FrequencyResponseData> merged;
   std::optional<identification::TimeSeries> log;
-  for (size_t k = 0; k < count && root.ok(); ++k) {
+  for (size_t k = 0; k < count && m.ok(); ++k) {
     const JsonCursor source = array ? m.Element(k) : m;
     auto part = ReadMeasuredSource(source, access);
     if (!part) return std::nullopt;
@@ -506,7 +647,7 @@ std::optional<MeasuredData> ReadMeasured(const JsonCursor& root, const DataFileA
     }
     for (auto& e : part->frd->experiments) merged->experiments.push_back(std::move(e));
   }
-  if (!root.ok()) return std::nullopt;
+  if (!m.ok()) return std::nullopt;
   MeasuredData out;
   if (log) {
     log->source = m.path();
@@ -515,6 +656,26 @@ std::optional<MeasuredData> ReadMeasured(const JsonCursor& root, const DataFileA
     out.frd = std::move(*merged);
   }
   return out;
+}
+
+// `validation`: logged runs on the data's channels, in their order.
+StatusOr<identification::TimeSeries> ReadValidation(const JsonCursor& v,
+                                                    const FrequencyResponseData& data,
+                                                    const DataFileAccess& access) {
+  auto read = ReadMeasured(v, access);
+  RDESIGN_RETURN_IF_ERROR(v.status());
+  if (!read || !read->log) {
+    return InvalidArgument(v.path(), "must be logged runs (timeseries/1): the check simulates "
+                                     "the models on their inputs");
+  }
+  const std::string base = v.IsArray() ? v.ElementPath(0) : v.path();
+  if (read->log->inputs != data.inputs) {
+    return InvalidArgument(base + ".inputs", "must be the data's inputs, in their order");
+  }
+  if (read->log->outputs != data.outputs) {
+    return InvalidArgument(base + ".outputs", "must be the data's outputs, in their order");
+  }
+  return std::move(*read->log);
 }
 
 DiagnosisOptions ReadOptions(const JsonCursor& root) {
@@ -597,7 +758,53 @@ json ComplexArrays(const std::vector<Eigen::MatrixXcd>& values, int r, int c) {
   return json{{"re", re}, {"im", im}};
 }
 
+json LoopToJson(const LoopReport& loop, const NominalModel& nominal) {
+  json poles = json::array();
+  for (const auto& p : loop.poles) poles.push_back({{"re", p.real()}, {"im", p.imag()}});
+  json out{{"measured", loop.closed_loop ? "closed_loop" : "plant"},
+           {"plant_inputs", nominal.inputs},
+           {"closed_loop_poles", poles}};
+  if (nominal.loop) out["references"] = nominal.loop->references;
+  return out;
+}
+
 json Finite(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+// Per experiment the fit before (nominal) and after (augmented) per output, and the traces
+// for the plot (every sample up to 4000, else evenly decimated: a plot, not the data).
+json TimeDomainCheckToJson(const TimeDomainCheck& check, const DiagnoseRequest& request) {
+  constexpr Eigen::Index kMaxPlotted = 4000;
+  json experiments = json::array();
+  for (const auto& e : check.experiments) {
+    const Eigen::Index n = e.measured.rows();
+    const Eigen::Index step = std::max<Eigen::Index>(1, (n + kMaxPlotted - 1) / kMaxPlotted);
+    json outputs = json::array();
+    for (Eigen::Index c = 0; c < e.measured.cols(); ++c) {
+      json t = json::array(), measured = json::array(), nominal = json::array(),
+           augmented = json::array();
+      for (Eigen::Index i = 0; i < n; i += step) {
+        t.push_back(i * check.sample_time_s);
+        measured.push_back(e.measured(i, c));
+        nominal.push_back(e.nominal(i, c));
+        if (e.augmented.size() > 0) augmented.push_back(e.augmented(i, c));
+      }
+      json o = {{"output", request.nominal.outputs[c]},
+                {"nrmse_nominal_pct", Finite(e.nrmse_nominal_pct[c])},
+                {"nrmse_augmented_pct",
+                 e.nrmse_augmented_pct.size() > 0 ? Finite(e.nrmse_augmented_pct[c]) : json(nullptr)},
+                {"plot", {{"t_s", t}, {"measured", measured}, {"nominal", nominal}}}};
+      if (e.augmented.size() > 0) o["plot"]["augmented"] = augmented;
+      outputs.push_back(std::move(o));
+    }
+    experiments.push_back({{"id", e.id},
+                           {"amplitude", Finite(e.amplitude)},
+                           {"simulation", e.periodic ? "periodic_steady_state" : "from_rest"},
+                           {"period_samples", e.periodic ? json(e.period_samples) : json(nullptr)},
+                           {"samples", n},
+                           {"outputs", std::move(outputs)}});
+  }
+  return {{"sample_time_s", check.sample_time_s}, {"experiments", std::move(experiments)}};
+}
 
 json ParametersToJson(const std::vector<FittedParameter>& parameters) {
   json out = json::array();
@@ -794,17 +1001,23 @@ StatusOr<DiagnoseRequest> ReadDiagnoseRequest(const nlohmann::json& request,
                                               const DataFileAccess& access) {
   const JsonCursor root = JsonCursor::Root(request);
   if (!request.is_object()) return InvalidArgument("$", "the request must be a JSON object");
-  root.ExpectOnlyKeys({"version", "nominal", "uncertainty", "measured", "options"});
+  root.ExpectOnlyKeys(
+      {"version", "nominal", "uncertainty", "loop", "measured", "validation", "options"});
   if (auto v = root.OptionalMember("version")) v->AsInteger(1, 1);
   RDESIGN_RETURN_IF_ERROR(root.status());
-  auto nominal = ReadNominal(root);
+  std::optional<TransferMatrix> rational;
+  auto nominal = ReadNominal(root, &rational);
   RDESIGN_RETURN_IF_ERROR(root.status());
-  auto read = ReadMeasured(root, access);
+  DiagnoseRequest out;
+  if (auto loop = root.OptionalMember("loop")) {
+    out.loop = ReadLoop(*loop, root.Member("nominal"), rational, &*nominal);
+  }
+  RDESIGN_RETURN_IF_ERROR(root.status());
+  auto read = ReadMeasured(root.Member("measured"), access);
   RDESIGN_RETURN_IF_ERROR(root.status());
   DiagnosisOptions options = ReadOptions(root);
   RDESIGN_RETURN_IF_ERROR(root.status());
   const JsonCursor m = root.Member("measured");
-  DiagnoseRequest out;
   if (read->log) {
     identification::EstimationOptions estimation;
     const auto options_cursor = root.OptionalMember("options");
@@ -816,9 +1029,14 @@ StatusOr<DiagnoseRequest> ReadDiagnoseRequest(const nlohmann::json& request,
     read->frd = out.estimate->data;
   }
   const FrequencyResponseData* measured = &read->frd;
-  auto selected = SelectChannels(*nominal, measured->outputs, measured->inputs);
+  const std::string base = m.IsArray() ? m.ElementPath(0) : m.path();
+  StatusOr<NominalModel> selected = *nominal;
+  if (nominal->loop) {
+    RDESIGN_RETURN_IF_ERROR(CheckLoopChannels(*nominal, *measured, base));
+  } else {
+    selected = SelectChannels(*nominal, measured->outputs, measured->inputs);
+  }
   if (!selected.ok()) {
-    const std::string base = m.IsArray() ? m.ElementPath(0) : m.path();
     return InvalidArgument(base + "." + selected.status().field_path(),
                            selected.status().message());
   }
@@ -829,6 +1047,9 @@ StatusOr<DiagnoseRequest> ReadDiagnoseRequest(const nlohmann::json& request,
                                            s.message());
     }
     return InvalidArgument(m.path() + "." + s.field_path(), s.message());
+  }
+  if (auto v = root.OptionalMember("validation")) {
+    RDESIGN_ASSIGN_OR_RETURN(out.validation, ReadValidation(*v, *measured, access));
   }
   out.nominal = std::move(*selected);
   out.measured = std::move(read->frd);
@@ -844,9 +1065,8 @@ Status ValidateDiagnoseRequest(const nlohmann::json& request, const DataFileAcce
 StatusOr<nlohmann::json> EmbedDataFiles(const nlohmann::json& request,
                                         const DataFileAccess& access) {
   nlohmann::json out = request;
-  if (!request.is_object() || !request.contains("measured")) return out;
+  if (!request.is_object()) return out;
   const JsonCursor root = JsonCursor::Root(request);
-  const JsonCursor measured = root.Member("measured");
   auto embed = [&](const JsonCursor& source, nlohmann::json& target) {
     // Anything that is not a well-formed file reference is left to the validation.
     if (!source.IsObject() || !source.Has("file") || source.Has("content")) return;
@@ -863,12 +1083,16 @@ StatusOr<nlohmann::json> EmbedDataFiles(const nlohmann::json& request,
     }
     target["content"] = std::move(*bytes);
   };
-  if (measured.IsArray()) {
-    for (size_t k = 0; k < measured.Size() && root.ok(); ++k) {
-      embed(measured.Element(k), out["measured"][k]);
+  for (const char* key : {"measured", "validation"}) {
+    if (!request.contains(key)) continue;
+    const JsonCursor sources = root.Member(key);
+    if (sources.IsArray()) {
+      for (size_t k = 0; k < sources.Size() && root.ok(); ++k) {
+        embed(sources.Element(k), out[key][k]);
+      }
+    } else {
+      embed(sources, out[key]);
     }
-  } else {
-    embed(measured, out["measured"]);
   }
   RDESIGN_RETURN_IF_ERROR(root.status());
   return out;
@@ -881,7 +1105,8 @@ nlohmann::json DiagnosisResultToJson(const DiagnosisResult& result,
   out["schema"] = "rdesign/diagnosis-result/1";
   out["summary"] = result.summary;
   out["nominal_type"] = nominal.type;
-  out["inputs"] = nominal.inputs;
+  out["inputs"] = nominal.data_inputs();
+  if (request.loop) out["loop"] = LoopToJson(*request.loop, nominal);
   out["outputs"] = nominal.outputs;
   out["measured_source"] = request.measured_source;
   if (request.estimate) {
@@ -892,7 +1117,7 @@ nlohmann::json DiagnosisResultToJson(const DiagnosisResult& result,
   for (const auto& ch : result.gap.channels) {
     json c;
     c["output"] = nominal.outputs[ch.output];
-    c["input"] = nominal.inputs[ch.input];
+    c["input"] = nominal.data_inputs()[ch.input];
     json bands = json::array();
     for (const auto& b : ch.bands) {
       bands.push_back({{"omega_lo_rad_s", b.omega_lo_rad_s},
@@ -1001,7 +1226,7 @@ nlohmann::json DiagnosisResultToJson(const DiagnosisResult& result,
   for (const auto& ch : result.gap.channels) {
     json c;
     c["output"] = nominal.outputs[ch.output];
-    c["input"] = nominal.inputs[ch.input];
+    c["input"] = nominal.data_inputs()[ch.input];
     c["nominal"] = ComplexArrays(result.nominal, ch.output, ch.input);
     c["excess_sigma"] = ch.excess_sigma;
     json groups = json::array();
@@ -1041,8 +1266,63 @@ StatusOr<nlohmann::json> RunDiagnoseRequest(const nlohmann::json& request,
     }
     return s;
   }
-  return DiagnosisResultToJson(result, parsed);
+  json out = DiagnosisResultToJson(result, parsed);
+  if (parsed.validation) {
+    auto check = CheckInTimeDomain(result, *parsed.validation);
+    if (!check.ok()) return check.status();
+    out["time_domain_check"] = TimeDomainCheckToJson(*check, parsed);
+  }
+  return out;
 }
+
+namespace {
+
+std::string SafeName(std::string name) {
+  for (char& c : name) {
+    if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+  }
+  return name;
+}
+
+// One figure per validation experiment: measured, nominal and augmented output against time,
+// a panel per output, the fits in the panel titles.
+StatusOr<std::vector<std::filesystem::path>> WriteTimeDomainFigures(
+    const json& check, const std::filesystem::path& directory, const std::string& stem) {
+  std::vector<std::filesystem::path> files;
+  for (const auto& e : check.at("experiments")) {
+    io::Figure figure;
+    figure.title = "Time-domain check on " + e.at("id").get<std::string>() + " (" +
+                   e.at("simulation").get<std::string>() + ")";
+    std::replace(figure.title.begin(), figure.title.end(), '_', ' ');  // gnuplot would subscript
+    figure.height_px_per_panel = 300;
+    for (const auto& o : e.at("outputs")) {
+      const json& plot = o.at("plot");
+      const auto t = plot.at("t_s").get<std::vector<double>>();
+      auto fit = [](const json& v) {
+        if (v.is_null()) return std::string("-");
+        std::ostringstream text;
+        text << std::fixed << std::setprecision(2) << v.get<double>();
+        return text.str();
+      };
+      io::Panel panel{o.at("output").get<std::string>() + ": NRMSE nominal " +
+                          fit(o.at("nrmse_nominal_pct")) + " %, augmented " +
+                          fit(o.at("nrmse_augmented_pct")) + " %",
+                      "t [s]", o.at("output").get<std::string>(), false, false, {}, {}, {}, false};
+      panel.series.push_back({"measured", t, plot.at("measured").get<std::vector<double>>(), "lines", "#000000", 1});
+      panel.series.push_back({"nominal", t, plot.at("nominal").get<std::vector<double>>(), "lines", "#d62728", 1});
+      if (plot.contains("augmented")) {
+        panel.series.push_back({"augmented", t, plot.at("augmented").get<std::vector<double>>(), "lines", "#2ca02c", 1});
+      }
+      figure.panels.push_back(std::move(panel));
+    }
+    RDESIGN_ASSIGN_OR_RETURN(
+        auto file, io::RenderFigure(figure, directory, stem + "-time-" + SafeName(e.at("id").get<std::string>())));
+    files.push_back(file);
+  }
+  return files;
+}
+
+}  // namespace
 
 StatusOr<std::vector<std::filesystem::path>> WriteDiagnosisArtifacts(
     const nlohmann::json& request, const nlohmann::json& result,
@@ -1116,12 +1396,8 @@ StatusOr<std::vector<std::filesystem::path>> WriteDiagnosisArtifacts(
       mag.series.push_back({"nominal", w, magnitude(ch.at("nominal")), "lines", "#d62728", 2});
       pha.series.push_back({"nominal", w, phase_deg(ch.at("nominal")), "lines", "#d62728", 2});
       bode.panels = {mag, pha};
-      std::string safe = name;
-      for (char& c : safe) {
-        if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
-      }
       RDESIGN_ASSIGN_OR_RETURN(auto file,
-                               io::RenderFigure(bode, directory, stem + "-bode-" + safe));
+                               io::RenderFigure(bode, directory, stem + "-bode-" + SafeName(name)));
       files.push_back(file);
       io::Panel map_panel{name, "omega [rad/s]", "excess [sigma]", true, false, {}, {threshold}, {},
                           false};
@@ -1132,6 +1408,11 @@ StatusOr<std::vector<std::filesystem::path>> WriteDiagnosisArtifacts(
     }
     RDESIGN_ASSIGN_OR_RETURN(auto file, io::RenderFigure(gap_map, directory, stem + "-gap-map"));
     files.push_back(file);
+    if (result.contains("time_domain_check")) {
+      RDESIGN_ASSIGN_OR_RETURN(auto time_files,
+                               WriteTimeDomainFigures(result.at("time_domain_check"), directory, stem));
+      files.insert(files.end(), time_files.begin(), time_files.end());
+    }
   } catch (const json::exception& e) {
     return InvalidArgument("$", std::string("malformed diagnosis result: ") + e.what());
   }

@@ -112,8 +112,20 @@ Model::Model(const Dataset* data, std::vector<TermPtr> terms)
   }
 }
 
+SmallMatrix ClosedLoop(const SmallMatrix& plant, const Eigen::MatrixXcd& controller) {
+  const SmallMatrix loop = plant * controller;
+  const SmallMatrix return_difference = SmallMatrix::Identity(loop.rows(), loop.cols()) + loop;
+  Eigen::PartialPivLU<Eigen::Matrix<cd, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxChannels,
+                                    kMaxChannels>>
+      lu(return_difference);
+  if (!(std::abs(lu.determinant()) > 0.0)) {
+    return SmallMatrix::Constant(loop.rows(), loop.cols(), cd(kNaN, kNaN));
+  }
+  return lu.solve(loop);
+}
+
 SmallMatrix Model::Compose(const double* theta, const SmallMatrix& plant, double omega,
-                           double amplitude) const {
+                           double amplitude, const Eigen::MatrixXcd* controller) const {
   Composition c(data_->rows, data_->cols);
   for (size_t k = 0; k < terms_.size(); ++k) terms_[k]->Apply(theta + offsets_[k], omega, &c);
   SmallMatrix p = plant;
@@ -138,7 +150,49 @@ SmallMatrix Model::Compose(const double* theta, const SmallMatrix& plant, double
   if (c.channel_factor()) p = p.cwiseProduct(*c.channel_factor());
   if (c.output_mix()) p = *c.output_mix() * p;
   if (c.input_mix()) p = p * *c.input_mix();
-  return p;
+  if (controller == nullptr) return p;
+  return ClosedLoop(p, *controller);
+}
+
+PlantResponse Model::VariedPlant(const double* theta) const {
+  PlantResponse varied;
+  for (size_t k = 0; k < terms_.size(); ++k) {
+    PlantResponse prepared = terms_[k]->PreparePlant(theta + offsets_[k]);
+    if (prepared) varied = std::move(prepared);
+  }
+  return varied;
+}
+
+bool Model::NeedsVariedPlant() const {
+  return std::any_of(terms_.begin(), terms_.end(),
+                     [](const TermPtr& t) { return t->location().side == Side::kPlant; });
+}
+
+Eigen::MatrixXcd Model::ResponseAt(const double* theta, const PlantResponse& varied, double omega,
+                                   double amplitude) const {
+  if (NeedsVariedPlant() && !varied) {
+    return Eigen::MatrixXcd::Constant(data_->rows, data_->cols, cd(kNaN, kNaN));
+  }
+  const SmallMatrix plant(varied ? varied(omega) : data_->nominal->response(omega));
+  if (!data_->nominal->loop) return Compose(theta, plant, omega, amplitude, nullptr);
+  const Eigen::MatrixXcd controller = data_->nominal->loop->controller(omega);
+  return Compose(theta, plant, omega, amplitude, &controller);
+}
+
+ModelResponse MakeModelResponse(const Dataset& data, std::vector<TermPtr> terms,
+                                std::vector<double> theta) {
+  // The diagnosis' Dataset is gone when this is called: a copy of the nominal and a shell of
+  // the data (channel counts) keep the model valid.
+  auto nominal = std::make_shared<const NominalModel>(*data.nominal);
+  auto shell = std::make_shared<Dataset>();
+  shell->nominal = nominal.get();
+  shell->rows = data.rows;
+  shell->cols = data.cols;
+  auto model = std::make_shared<const Model>(shell.get(), std::move(terms));
+  PlantResponse varied = model->VariedPlant(theta.data());  // built once, not per frequency
+  return [nominal, shell, model, theta, varied](double omega, double amplitude) {
+    return model->ResponseAt(theta.data(), varied, omega, amplitude);
+  };
 }
 
 bool Model::Evaluate(const double* theta, const std::vector<Point>& points,
@@ -149,15 +203,8 @@ bool Model::Evaluate(const double* theta, const std::vector<Point>& points,
 
 bool Model::ForEachPoint(const double* theta, const std::vector<Point>& points,
                          const PointVisitor& visit) const {
-  PlantResponse varied;
-  for (size_t k = 0; k < terms_.size(); ++k) {
-    PlantResponse prepared = terms_[k]->PreparePlant(theta + offsets_[k]);
-    if (prepared) varied = std::move(prepared);
-  }
-  const bool needs_varied =
-      std::any_of(terms_.begin(), terms_.end(),
-                  [](const TermPtr& t) { return t->location().side == Side::kPlant; });
-  if (needs_varied && !varied) return false;
+  const PlantResponse varied = VariedPlant(theta);
+  if (NeedsVariedPlant() && !varied) return false;
   // Frequencies repeat across amplitude groups: the varied plant is computed once each.
   int last_frequency = -1;
   SmallMatrix plant;
@@ -165,11 +212,12 @@ bool Model::ForEachPoint(const double* theta, const std::vector<Point>& points,
     const Point& p = points[k];
     if (p.frequency != last_frequency) {
       plant = varied ? SmallMatrix(varied(data_->omega[p.frequency]))
-                     : SmallMatrix(data_->nominal_response[p.frequency]);
+                     : SmallMatrix(data_->plant_response[p.frequency]);
       last_frequency = p.frequency;
     }
     const SmallMatrix value =
-        Compose(theta, plant, data_->omega[p.frequency], data_->group_amplitude[p.group]);
+        Compose(theta, plant, data_->omega[p.frequency], data_->group_amplitude[p.group],
+                data_->controller.empty() ? nullptr : &data_->controller[p.frequency]);
     if (!value.allFinite()) return false;
     visit(k, value);
   }

@@ -24,8 +24,13 @@ struct Dataset {
   int cols = 0;
   std::vector<double> omega;
   std::vector<double> group_amplitude;                  // NaN: not stated
-  std::vector<Eigen::MatrixXcd> nominal_response;       // per frequency
-  std::vector<Eigen::MatrixXd> allowance;               // per frequency, the model set
+  // Per frequency: the nominal as the data see it (the closed loop for closed-loop data) and
+  // its model set, and the plant the terms act on.
+  std::vector<Eigen::MatrixXcd> nominal_response;
+  std::vector<Eigen::MatrixXd> allowance;
+  std::vector<Eigen::MatrixXcd> plant_response;
+  // Closed-loop data: the controller per frequency (empty: the data are the plant's).
+  std::vector<Eigen::MatrixXcd> controller;
   std::vector<std::vector<Eigen::MatrixXcd>> measured;  // [group][frequency], the medoid
   std::vector<std::vector<Eigen::MatrixXd>> noise;      // [group][frequency], sigma per component
   double min_snr = 3.0;
@@ -47,6 +52,10 @@ void ExcessResidual(cd measured, cd model, double allowance, double noise, doubl
 void FitResidual(cd measured, cd model, double allowance, double noise, double min_snr,
                  double* residual);
 
+// Reference -> output of the unity-feedback loop around `plant`: P C (I + P C)^-1, computed as
+// (I + P C)^-1 P C (the two commute). Not finite when I + P C is singular.
+SmallMatrix ClosedLoop(const SmallMatrix& plant, const Eigen::MatrixXcd& controller);
+
 // Nominal x terms; parameters are the terms' internal coordinates one after another.
 class Model {
  public:
@@ -62,15 +71,29 @@ class Model {
   using PointVisitor = std::function<void(size_t, const SmallMatrix&)>;
   bool ForEachPoint(const double* theta, const std::vector<Point>& points,
                     const PointVisitor& visit) const;
+  // The model at any frequency, as the data see it (through the loop for closed-loop data),
+  // from the nominal's own functions and `varied` (VariedPlant(theta)); amplitude NaN: linear.
+  // Not finite where it is not.
+  Eigen::MatrixXcd ResponseAt(const double* theta, const PlantResponse& varied, double omega,
+                              double amplitude) const;
+  PlantResponse VariedPlant(const double* theta) const;  // empty when no kPlant term
 
  private:
+  // `controller`: close the unity-feedback loop around the plant with the effects (null: the
+  // data are the plant's).
   SmallMatrix Compose(const double* theta, const SmallMatrix& plant, double omega,
-                      double amplitude) const;
+                      double amplitude, const Eigen::MatrixXcd* controller) const;
+  bool NeedsVariedPlant() const;
   const Dataset* data_;
   std::vector<TermPtr> terms_;
   std::vector<int> offsets_;
   int num_parameters_ = 0;
 };
+
+// A model with its parameters as a response at any frequency and amplitude, valid after the
+// diagnosis' data are gone (it holds a copy of the nominal).
+ModelResponse MakeModelResponse(const Dataset& data, std::vector<TermPtr> terms,
+                                std::vector<double> theta);
 
 struct FitSettings {
   int max_iterations = 60;

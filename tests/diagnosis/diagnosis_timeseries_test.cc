@@ -8,6 +8,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "diagnosis/diagnose_test_helpers.h"
 #include "identification/test_systems.h"
 #include "rdesign/diagnosis/diagnosis_json.h"
 
@@ -19,6 +20,9 @@ using identification::testing::Multisine;
 using identification::testing::OddLines;
 using identification::testing::WhiteNoise;
 using nlohmann::json;
+using test_helpers::ExpectInvalid;
+using test_helpers::ExpectParameter;
+using test_helpers::TailFit;
 
 constexpr double kT = 0.002;   // s
 constexpr int kPeriod = 2000;  // samples: lines 1.57 rad/s apart
@@ -113,26 +117,13 @@ json CsvSource(const Log& log, double amplitude) {
           {"amplitude", amplitude},   {"start_s", 2 * kPeriod * kT}};
 }
 
-void ExpectInvalid(const json& request, const std::string& path, const std::string& fragment) {
-  const auto read = ReadDiagnoseRequest(request);
-  ASSERT_FALSE(read.ok());
-  EXPECT_EQ(read.status().code(), StatusCode::kInvalidArgument) << read.status().ToString();
-  EXPECT_EQ(read.status().field_path(), path) << read.status().ToString();
-  EXPECT_NE(read.status().message().find(fragment), std::string::npos) << read.status().ToString();
-}
-
-// The fitted parameter `name` of `effect` is the rig's `truth` within 3 of its stated
-// standard errors (the estimate's standard deviations are the noise the engine fits with).
-void ExpectParameter(const json& effect, const std::string& name, double truth) {
-  for (const json& p : effect.at("parameters")) {
-    if (p.at("name") != name) continue;
-    const double value = p.at("value").get<double>();
-    const double std_error = p.at("std_error").get<double>();
-    EXPECT_GT(std_error, 0.0) << p.dump();
-    EXPECT_LE(std::abs(value - truth), 3.0 * std_error) << p.dump() << " truth " << truth;
-    return;
-  }
-  ADD_FAILURE() << "no parameter " << name << " in " << effect.dump();
+// A frequency response of two points: a source that is not a log.
+json TinyFrd() {
+  return {{"format", "frd/1"},
+          {"inputs", {"u"}},
+          {"outputs", {"y"}},
+          {"frequencies_rad_s", {1.0, 2.0}},
+          {"experiments", {{{"id", "a"}, {"re", {{{1.0}}, {{1.0}}}}, {"im", {{{0.0}}, {{0.0}}}}}}}};
 }
 
 TEST(DiagnoseTimeSeries, AnInlineLogIsEstimatedWithItsStandardDeviations) {
@@ -289,11 +280,7 @@ TEST(DiagnoseTimeSeries, BadLogsAreNamedByTheirJsonPath) {
   ExpectInvalid({{"nominal", Nominal()}, {"measured", {CsvSource(log, 1.0), gap}}},
                 "$.measured[1].text", "line 5: the sampling is not uniform");
 
-  const json frd = {{"format", "frd/1"},
-                    {"inputs", {"u"}},
-                    {"outputs", {"y"}},
-                    {"frequencies_rad_s", {1.0, 2.0}},
-                    {"experiments", {{{"id", "a"}, {"re", {{{1.0}}, {{1.0}}}}, {"im", {{{0.0}}, {{0.0}}}}}}}};
+  const json frd = TinyFrd();
   ExpectInvalid({{"nominal", Nominal()}, {"measured", {CsvSource(log, 1.0), frd}}}, "$.measured[1]",
                 "mixes a logged run");
 
@@ -306,6 +293,83 @@ TEST(DiagnoseTimeSeries, BadLogsAreNamedByTheirJsonPath) {
   options = {{"estimation", {{"welch", {{"overlap", 0.99}}}}}};
   ExpectInvalid({{"nominal", Nominal()}, {"measured", InlineSeries(log, 1.0)}, {"options", options}},
                 "$.options.estimation.welch.overlap", "[0, 0.9]");
+}
+
+TEST(DiagnoseTimeSeries, TheTimeDomainCheckSimulatesBothModelsOnAnotherLog) {
+  // Estimate from one multisine, check on another (other phases) that the estimate never saw.
+  const Log validation = RigLog(1.0, 7);
+  json request = {{"nominal", Nominal()},
+                  {"measured", InlineSeries(RigLog(1.0, 1), 1.0)},
+                  {"validation", InlineSeries(validation, 1.0)}};
+  request["validation"]["experiments"][0]["id"] = "check";
+  auto result = RunDiagnoseRequest(request, RunControl{});
+  ASSERT_TRUE(result.ok()) << result.status().ToString();
+  const json& effect = result->at("verdict").at("effects")[0];
+  ASSERT_EQ(effect.at("effect"), "delay");
+  const double fitted = effect.at("parameters")[0].at("value");
+  const json& e = result->at("time_domain_check").at("experiments")[0];
+  EXPECT_EQ(e.at("id"), "check");
+  EXPECT_EQ(e.at("simulation"), "periodic_steady_state");
+  EXPECT_EQ(e.at("period_samples"), kPeriod);
+  EXPECT_EQ(e.at("samples"), 3 * kPeriod);
+  const json& y = e.at("outputs")[0];
+  // A second method: the test's RK4 of the nominal and of the nominal with the fitted delay,
+  // on the continuous multisine whose samples the log holds.
+  Multisine ms = Multisine::Random(OddLines(1, 159), kPeriod * kT, 7);
+  const Eigen::VectorXd nominal = NominalPlant().Simulate(ms, kT, 5 * kPeriod, 4);
+  const Eigen::VectorXd augmented = NominalPlant().Simulate(
+      [&](double t) { return t < fitted ? 0.0 : ms(t - fitted); }, kT, 5 * kPeriod, 4);
+  const double before = TailFit(validation.y, nominal, 3 * kPeriod);
+  const double after = TailFit(validation.y, augmented, 3 * kPeriod);
+  std::cout << "NRMSE nominal " << y.at("nrmse_nominal_pct") << " (RK4 " << before
+            << "), augmented " << y.at("nrmse_augmented_pct") << " (RK4 " << after << ")\n";
+  EXPECT_NEAR(y.at("nrmse_nominal_pct").get<double>(), before, 0.05);
+  EXPECT_NEAR(y.at("nrmse_augmented_pct").get<double>(), after, 0.05);
+  EXPECT_GT(after, 99.0);  // the noise is 0.1 % of the output's rms
+  EXPECT_LT(before, after - 5.0);
+  // 6000 samples plotted every second one (at most 4000 points).
+  EXPECT_EQ(y.at("plot").at("measured").size(), 3000u);
+  EXPECT_EQ(y.at("plot").at("augmented").size(), 3000u);
+  EXPECT_DOUBLE_EQ(y.at("plot").at("t_s")[1].get<double>(), 2 * kT);
+}
+
+TEST(DiagnoseTimeSeries, AValidationFileIsEmbeddedForTheService) {
+  const std::string csv_file = std::string(RDESIGN_BINARY_DIR) + "/tests/diagnose_validation_log.csv";
+  WriteFile(csv_file, Csv(RigLog(1.0, 7)));
+  json validation = CsvSource(RigLog(1.0, 7), 1.0);
+  validation.erase("text");
+  validation["file"] = csv_file;
+  const json request = {{"nominal", Nominal()},
+                        {"measured", InlineSeries(RigLog(1.0, 1), 1.0)},
+                        {"validation", validation}};
+  // A service reads no file: refused at the validation source's file, accepted once embedded.
+  const auto refused = ReadDiagnoseRequest(request, DataFileAccess::Refuse());
+  ASSERT_FALSE(refused.ok());
+  EXPECT_EQ(refused.status().field_path(), "$.validation.file") << refused.status().ToString();
+  auto embedded = EmbedDataFiles(request);
+  ASSERT_TRUE(embedded.ok()) << embedded.status().ToString();
+  EXPECT_TRUE(embedded->at("validation").contains("content"));
+  auto local = ReadDiagnoseRequest(request);
+  auto remote = ReadDiagnoseRequest(*embedded, DataFileAccess::Refuse());
+  ASSERT_TRUE(local.ok() && remote.ok()) << remote.status().ToString();
+  ASSERT_TRUE(remote->validation.has_value());
+  EXPECT_EQ(remote->validation->experiments[0].y, local->validation->experiments[0].y);
+  EXPECT_EQ(remote->validation->experiments[0].u.rows(), 3 * kPeriod);
+}
+
+TEST(DiagnoseTimeSeries, AValidationSourceMustBeALogOnTheDataChannels) {
+  const json measured = InlineSeries(RigLog(1.0, 1), 1.0);
+  const json frd = TinyFrd();
+  ExpectInvalid({{"nominal", Nominal()}, {"measured", measured}, {"validation", frd}}, "$.validation",
+                "logged runs");
+  json renamed = measured;
+  renamed["outputs"] = {"angle"};
+  ExpectInvalid({{"nominal", Nominal()}, {"measured", measured}, {"validation", renamed}},
+                "$.validation.outputs", "data's outputs");
+  json ragged = measured;
+  ragged["experiments"][0]["y"][5] = {1.0, 2.0};
+  ExpectInvalid({{"nominal", Nominal()}, {"measured", measured}, {"validation", ragged}},
+                "$.validation.experiments[0].y[5]", "");
 }
 
 }  // namespace
