@@ -20,9 +20,16 @@ namespace rdesign::dds {
 
 // A generated PubSubType whose deserialize() returns false on a malformed payload (logged once
 // per sample) instead of throwing.
+//
+// It also announces no XTypes TypeInformation in discovery (matching is by type name, as with
+// Fast DDS's own clients): Cyclone DDS 0.10 finds Fast DDS 2.9's PID_TYPE_INFORMATION malformed
+// and ignores every endpoint that carries it, so no other-vendor client could match
+// (docs/service.md "Other DDS vendors"). The type objects stay registered locally.
 template <typename PubSubType>
 class GuardedType : public PubSubType {
  public:
+  GuardedType() { this->auto_fill_type_information(false); }
+
   bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override {
     try {
       return PubSubType::deserialize(payload, data);
