@@ -30,3 +30,6 @@ if(TARGET rdesign_dds)
   target_link_libraries(rdesign-load PRIVATE rdesign::service_client rdesign::cli_common
                         rdesign::designs rdesign::io CLI11::CLI11)
 endif()
+
+# A client of rdesignd written against Cyclone DDS (optional: skipped without CycloneDDS).
+add_subdirectory(cyclone)
