@@ -7,6 +7,8 @@ PACKAGES=(
   build-essential cmake pkg-config git
   libeigen3-dev libceres-dev coinor-libipopt-dev
   libfastrtps-dev fastddsgen fastdds-tools
+  # A client of another DDS vendor (clients/cyclone): Cyclone DDS and its IDL compiler idlc.
+  cyclonedds-dev cyclonedds-tools
   nlohmann-json3-dev libcli11-dev libspdlog-dev libmatio-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   # GLPK: the LP of the weighting's log-Chebyshev W_c baseline (solvers/weighting/wc_lp.cc).

@@ -12,6 +12,8 @@ BUILD_DIR=${RDESIGN_BUILD_DIR:-build}
 # clang is installed, so a fuzz test that cannot run is a failure, not a skip.
 BUILD_DIR=$BUILD_DIR-fuzz JOBS=${RDESIGN_JOBS:-$(nproc)} bash tests/fuzz/run-fuzz.sh --build-only
 export RDESIGN_FUZZ_REQUIRED=1
+# Likewise CycloneDDS is installed, so a cyclone_interop_test that was not built fails.
+export RDESIGN_CYCLONE_REQUIRED=1
 # Tests that SIGKILL Fast DDS processes leave shared-memory segments behind; clear the orphaned
 # ones (only segments no live process holds) so runs do not inherit them.
 if command -v fastdds >/dev/null; then timeout 120 fastdds shm clean >/dev/null 2>&1 || true; fi

@@ -52,3 +52,16 @@ endif()
 rdesign_add_test(batch_test batch_test.cc
   LIBS rdesign_service_testing rdesign::batch rdesign::io LABELS service TIMEOUT 300)
 add_dependencies(batch_test rdesignd rdesign)
+
+# A client of another DDS vendor (rdesign-cyclone, Cyclone DDS) against a real rdesignd: its
+# placement and weighting results equal rdesign's (Fast DDS) and --local's. Without CycloneDDS
+# the test reports SKIP with the reason, or fails when RDESIGN_CYCLONE_REQUIRED=1 (CI).
+if(TARGET rdesign-cyclone)
+  rdesign_add_test(cyclone_interop_test cyclone_interop_test.cc
+    LIBS rdesign_service_testing rdesign::io LABELS service TIMEOUT 600)
+  add_dependencies(cyclone_interop_test rdesignd rdesign rdesign-cyclone)
+else()
+  add_test(NAME cyclone_interop_test
+    COMMAND sh -c "echo 'CycloneDDS was not found when this build was configured (Debian: cyclonedds-dev cyclonedds-tools, scripts/install-deps.sh); rdesign-cyclone is not built'; [ \"$RDESIGN_CYCLONE_REQUIRED\" = 1 ] && exit 1; exit 77")
+  set_tests_properties(cyclone_interop_test PROPERTIES LABELS service SKIP_RETURN_CODE 77)
+endif()
