@@ -1,3 +1,10 @@
+# Client ids and their reply partitions, whatever the client's DDS vendor.
+add_library(rdesign_client_id STATIC common/client_id.cc)
+add_library(rdesign::client_id ALIAS rdesign_client_id)
+target_include_directories(rdesign_client_id PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(rdesign_client_id PUBLIC rdesign::core)
+set_target_properties(rdesign_client_id PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
 add_library(rdesign_cli_common STATIC common/cli_common.cc)
 add_library(rdesign::cli_common ALIAS rdesign_cli_common)
 target_include_directories(rdesign_cli_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -43,5 +43,5 @@ set_target_properties(rdesign_idl PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # JSON <-> IDL mapping (format only, no rules) shared by rdesignd and the clients.
 rdesign_add_library(NAME idl_codec
   SOURCES codec/value_tree.cc codec/codec.cc
-  PUBLIC rdesign::idl rdesign::core nlohmann_json::nlohmann_json)
+  PUBLIC rdesign::idl rdesign::core rdesign::io nlohmann_json::nlohmann_json)
 target_include_directories(rdesign_idl_codec PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -6,7 +6,8 @@ add_library(rdesign_dds STATIC dds/dds_options.cc dds/participant.cc dds/endpoin
   dds/field_filter.cc dds/client_routes.cc)
 add_library(rdesign::dds ALIAS rdesign_dds)
 target_include_directories(rdesign_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(rdesign_dds PUBLIC rdesign::idl_codec spdlog::spdlog Threads::Threads)
+target_link_libraries(rdesign_dds PUBLIC rdesign::idl_codec rdesign::client_id spdlog::spdlog
+                      Threads::Threads)
 target_compile_definitions(rdesign_dds PRIVATE
   RDESIGN_DEFAULT_DDS_PROFILES="${PROJECT_SOURCE_DIR}/deploy/rdesign-dds-profiles.xml")
 

@@ -20,20 +20,6 @@ namespace {
 namespace fdds = eprosima::fastdds::dds;
 using Clock = std::chrono::steady_clock;
 
-std::string DefaultClientId() {
-  char host[128] = {0};
-  gethostname(host, sizeof host - 1);
-  std::string name = host;
-  // The id names a partition (dds::ValidateClientId): any other character of the host name
-  // becomes '-'.
-  for (char& c : name) {
-    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '.') c = '-';
-  }
-  if (name.size() > 64) name.resize(64);
-  std::random_device random;
-  return name + "-" + std::to_string(getpid()) + "-" + std::to_string(random() % 1000000);
-}
-
 Clock::duration Seconds(double s) {
   return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
 }

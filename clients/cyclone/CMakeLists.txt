@@ -23,7 +23,7 @@ add_library(rdesign_cyclone_client STATIC cyclone_client.cc typed_json.cc)
 add_library(rdesign::cyclone_client ALIAS rdesign_cyclone_client)
 target_include_directories(rdesign_cyclone_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(rdesign_cyclone_client PUBLIC rdesign::cyclone_idl CycloneDDS::ddsc
-                      rdesign::core nlohmann_json::nlohmann_json)
+                      rdesign::client_id rdesign::io nlohmann_json::nlohmann_json)
 
 add_executable(rdesign-cyclone main.cc)
 target_link_libraries(rdesign-cyclone PRIVATE rdesign::cyclone_client rdesign::cli_common

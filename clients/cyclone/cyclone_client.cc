@@ -1,14 +1,14 @@
 #include "cyclone_client.h"
 
-#include <unistd.h>
-
-#include <cctype>
+#include <cmath>
 #include <cstddef>
 #include <cstring>
 #include <map>
 #include <random>
 #include <thread>
 #include <vector>
+
+#include "common/client_id.h"
 
 namespace rdesign::cyclone {
 namespace {
@@ -25,9 +25,9 @@ struct Wire {
   const char* reply_body;  // the typed result member (nullptr: envelope only)
   std::size_t reply_envelope;
 };
-#define RDESIGN_TYPED_WIRE(Request, Reply)                                              \
-  Wire {                                                                                 \
-    &rdesign_idl_##Request##_desc, offsetof(rdesign_idl_##Request, envelope),           \
+#define RDESIGN_TYPED_WIRE(Request, Reply)                                             \
+  Wire {                                                                               \
+    &rdesign_idl_##Request##_desc, offsetof(rdesign_idl_##Request, envelope),          \
         &rdesign_idl_##Reply##_desc, "result", offsetof(rdesign_idl_##Reply, envelope) \
   }
 
@@ -36,32 +36,8 @@ Wire WireFor(const std::string& kind) {
   if (kind == "weighting") return RDESIGN_TYPED_WIRE(WeightingRequest, WeightingReply);
   if (kind == "diagnose") return RDESIGN_TYPED_WIRE(DiagnoseRequest, DiagnoseReply);
   return Wire{&rdesign_idl_GenericRequest_desc, offsetof(rdesign_idl_GenericRequest, envelope),
-              &rdesign_idl_GenericReply_desc, nullptr, offsetof(rdesign_idl_GenericReply, envelope)};
-}
-
-std::string DefaultClientId() {
-  char host[128] = {0};
-  gethostname(host, sizeof host - 1);
-  std::string name = host;
-  for (char& c : name) {
-    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '.') c = '-';
-  }
-  return name.substr(0, 64) + "-" + std::to_string(getpid()) + "-cyclone";
-}
-
-// The same rule as dds::ValidateClientId: the id names a partition, so no wildcards.
-Status ValidateClientId(const std::string& id) {
-  if (id.empty() || id.size() > 128) {
-    return InvalidArgument("--client-id", "must have 1 to 128 characters");
-  }
-  for (char c : id) {
-    if (!std::isalnum(static_cast<unsigned char>(c)) && std::strchr("-_.:@+", c) == nullptr) {
-      return InvalidArgument("--client-id",
-                             "may hold only letters, digits and - _ . : @ + (it names the DDS "
-                             "reply partition); got \"" + id + "\"");
-    }
-  }
-  return Status::Ok();
+              &rdesign_idl_GenericReply_desc, nullptr,
+              offsetof(rdesign_idl_GenericReply, envelope)};
 }
 
 Qos ReliableVolatile(int depth) {
@@ -69,7 +45,7 @@ Qos ReliableVolatile(int depth) {
   dds_qset_reliability(qos.get(), DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
   dds_qset_durability(qos.get(), DDS_DURABILITY_VOLATILE);
   dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, depth);
-  // Fast DDS 2.9 reads and writes XCDR1 (plain CDR); Cyclone would also offer XCDR2.
+  // Fast DDS 2.9 reads and writes XCDR1 (plain CDR) only: stated, not left to Cyclone.
   const dds_data_representation_id_t xcdr1 = DDS_DATA_REPRESENTATION_XCDR1;
   dds_qset_data_representation(qos.get(), 1, &xcdr1);
   return qos;
@@ -95,31 +71,33 @@ struct KindEndpoints {
 
 StatusOr<std::unique_ptr<Client>> Client::Create(ClientOptions options) {
   if (options.domain < 0 || options.domain > 232) {
-    return InvalidArgument("--domain", "must be an integer in [0, 232] (got " +
-                                           std::to_string(options.domain) + ")");
+    return InvalidArgument(
+        "--domain", "must be an integer in [0, 232] (got " + std::to_string(options.domain) + ")");
   }
-  if (!(options.timeout_s > 0)) return InvalidArgument("--timeout", "must be > 0");
-  if (options.client_id.empty()) options.client_id = DefaultClientId();
-  RDESIGN_RETURN_IF_ERROR(ValidateClientId(options.client_id));
+  if (!(options.timeout_s > 0) || !std::isfinite(options.timeout_s)) {
+    return InvalidArgument("--timeout", "must be a finite number > 0");
+  }
+  if (options.client_id.empty()) options.client_id = client::DefaultClientId();
+  if (Status valid = client::ValidateClientId(options.client_id); !valid.ok()) {
+    return InvalidArgument("--client-id", valid.message());
+  }
   std::unique_ptr<Client> self(new Client(options));
   self->participant_ = Entity(dds_create_participant(options.domain, nullptr, nullptr));
   if (self->participant_.get() < 0) {
     return Unavailable(std::string("Cyclone DDS refused the participant: ") +
-                       dds_strretcode(self->participant_.get()) +
-                       " (check CYCLONEDDS_URI)");
+                       dds_strretcode(self->participant_.get()) + " (check CYCLONEDDS_URI)");
   }
   const dds_entity_t participant = self->participant_.get();
-  self->status_topic_ = Entity(
-      dds_create_topic(participant, &rdesign_idl_ServiceStatus_desc, "rdesign/status", nullptr,
-                       nullptr));
+  self->status_topic_ = Entity(dds_create_topic(participant, &rdesign_idl_ServiceStatus_desc,
+                                                "rdesign/status", nullptr, nullptr));
   Qos status_qos = ReliableVolatile(1);
   dds_qset_durability(status_qos.get(), DDS_DURABILITY_TRANSIENT_LOCAL);
   dds_qset_liveliness(status_qos.get(), DDS_LIVELINESS_MANUAL_BY_TOPIC, DDS_SECS(2));
-  self->status_reader_ = Entity(
-      dds_create_reader(participant, self->status_topic_.get(), status_qos.get(), nullptr));
+  self->status_reader_ =
+      Entity(dds_create_reader(participant, self->status_topic_.get(), status_qos.get(), nullptr));
   // Replies (and progress) reach only readers of this client's own partition.
   Qos partition(dds_create_qos());
-  const std::string reply_partition = "rdesign.client." + options.client_id;
+  const std::string reply_partition = client::ClientPartition(options.client_id);
   const char* partitions[] = {reply_partition.c_str()};
   dds_qset_partition(partition.get(), 1, partitions);
   self->reply_subscriber_ = Entity(dds_create_subscriber(participant, partition.get(), nullptr));
@@ -205,8 +183,8 @@ CallOutcome Client::Call(const std::string& kind, const json& request) {
   KindEndpoints endpoints;
   const std::string request_topic = "rdesign/" + kind + "/request";
   const std::string reply_topic = "rdesign/" + kind + "/reply";
-  endpoints.request_topic = Entity(
-      dds_create_topic(participant, wire.request, request_topic.c_str(), nullptr, nullptr));
+  endpoints.request_topic =
+      Entity(dds_create_topic(participant, wire.request, request_topic.c_str(), nullptr, nullptr));
   endpoints.reply_topic =
       Entity(dds_create_topic(participant, wire.reply, reply_topic.c_str(), nullptr, nullptr));
   Qos request_qos = ReliableVolatile(256);

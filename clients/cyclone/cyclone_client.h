@@ -60,7 +60,7 @@ using Qos = std::unique_ptr<dds_qos_t, QosDeleter>;
 
 struct ClientOptions {
   int domain = 0;          // DDS domain (rdesignd's --domain / RDESIGN_DOMAIN)
-  std::string client_id;   // names the reply partition; default "<host>-<pid>-cyclone"
+  std::string client_id;   // names the reply partition; default "<host>-<pid>-<random>"
   std::string instance;    // only this rdesignd instance ("" = the least loaded live one)
   double timeout_s = 120;  // for an instance, the match and the reply together
 };

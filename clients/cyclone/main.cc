@@ -21,8 +21,8 @@ rdesign::StatusOr<int> DomainFromEnvironment() {
   char* end = nullptr;
   const long value = std::strtol(text, &end, 10);
   if (*end != '\0') {
-    return rdesign::InvalidArgument("--domain", std::string("RDESIGN_DOMAIN is not an integer: \"") +
-                                                    text + "\"");
+    return rdesign::InvalidArgument(
+        "--domain", std::string("RDESIGN_DOMAIN is not an integer: \"") + text + "\"");
   }
   return static_cast<int>(value);
 }
@@ -36,7 +36,8 @@ int main(int argc, char** argv) {
   app.add_option("kind", kind, "Request kind (placement, weighting, diagnose, ...)")->required();
   app.add_option("request", request_path, "Request JSON file")->required();
   app.add_option("--output", output_path, "Where to write the result JSON")->required();
-  auto* domain = app.add_option("--domain", options.domain, "DDS domain (default RDESIGN_DOMAIN or 0)");
+  auto* domain =
+      app.add_option("--domain", options.domain, "DDS domain (default RDESIGN_DOMAIN or 0)");
   app.add_option("--client-id", options.client_id,
                  "Client id; names the reply partition rdesign.client.<id>");
   app.add_option("--instance", options.instance, "Only this rdesignd instance");

@@ -4,6 +4,8 @@
 
 #include <cstring>
 
+#include "rdesign/io/json_cursor.h"
+
 namespace rdesign::cyclone {
 namespace {
 
@@ -38,21 +40,6 @@ struct DecodeError {
   std::string pointer;
   std::string message;
 };
-
-std::string PointerToPath(const std::string& pointer) {
-  // Tokens of the pointer as ".key" or "[index]".
-  std::string path = "$";
-  std::size_t i = 0;
-  while (i < pointer.size()) {
-    std::size_t end = pointer.find('/', i + 1);
-    if (end == std::string::npos) end = pointer.size();
-    const std::string token = pointer.substr(i + 1, end - i - 1);
-    const bool index = !token.empty() && token.find_first_not_of("0123456789") == std::string::npos;
-    path += index ? "[" + token + "]" : "." + token;
-    i = end;
-  }
-  return path;
-}
 
 const TypeLayout::Member* FindMember(const TypeLayout& type, const std::string& name) {
   for (const auto& member : type.members) {
@@ -89,8 +76,8 @@ json DecodeArray3(const TypeLayout& type, const void* data, const std::string& p
   const std::size_t n2 = At<std::uint32_t>(data, FindMember(type, "n2")->offset);
   const auto& values = At<dds_sequence_double>(data, FindMember(type, "values")->offset);
   if (static_cast<std::size_t>(values._length) != n0 * n1 * n2) {
-    throw DecodeError{pointer, "Array3 sizes do not match its " + std::to_string(values._length) +
-                                   " values"};
+    throw DecodeError{
+        pointer, "Array3 sizes do not match its " + std::to_string(values._length) + " values"};
   }
   json out = json::array();
   std::size_t k = 0;
@@ -108,8 +95,8 @@ json DecodeArray3(const TypeLayout& type, const void* data, const std::string& p
 
 json DecodeStruct(const TypeLayout& type, const void* data, const std::string& pointer) {
   if (type.name == "rdesign::idl::Complex") {
-    return json::array({At<double>(data, type.members[0].offset),
-                        At<double>(data, type.members[1].offset)});
+    return json::array(
+        {At<double>(data, type.members[0].offset), At<double>(data, type.members[1].offset)});
   }
   if (type.name == "rdesign::idl::Array3") return DecodeArray3(type, data, pointer);
   if (type.name == "rdesign::idl::Frequencies") {
@@ -166,9 +153,9 @@ json Decode(const TypeLayout& type, const void* data, const std::string& pointer
       const auto& sequence = At<dds_sequence_t>(data);
       json out = json::array();
       for (std::uint32_t i = 0; i < sequence._length; ++i) {
-        out.push_back(Decode(*type.element,
-                             reinterpret_cast<const char*>(sequence._buffer) + i * type.element->size,
-                             pointer + "/" + std::to_string(i)));
+        out.push_back(Decode(
+            *type.element, reinterpret_cast<const char*>(sequence._buffer) + i * type.element->size,
+            pointer + "/" + std::to_string(i)));
       }
       return out;
     }
@@ -234,7 +221,8 @@ StatusOr<std::unique_ptr<TypeLibrary>> TypeLibrary::ForTopic(
     dds_entity_t topic, const dds_topic_descriptor_t& descriptor) {
   dds_typeinfo_t* info = nullptr;
   if (dds_get_typeinfo(topic, &info) != DDS_RETCODE_OK) {
-    return InternalError(std::string("Cyclone has no type information for ") + descriptor.m_typename);
+    return InternalError(std::string("Cyclone has no type information for ") +
+                         descriptor.m_typename);
   }
   auto library = std::unique_ptr<TypeLibrary>(new TypeLibrary());
   library->entity_ = topic;
@@ -244,8 +232,8 @@ StatusOr<std::unique_ptr<TypeLibrary>> TypeLibrary::ForTopic(
   library->root_ = *root;
   if (library->root_->size != descriptor.m_size) {
     return InternalError(std::string("the C layout computed for ") + descriptor.m_typename + " (" +
-                    std::to_string(library->root_->size) + " bytes) differs from idlc's (" +
-                    std::to_string(descriptor.m_size) + " bytes)");
+                         std::to_string(library->root_->size) + " bytes) differs from idlc's (" +
+                         std::to_string(descriptor.m_size) + " bytes)");
   }
   return library;
 }
@@ -285,9 +273,9 @@ StatusOr<const TypeLayout*> TypeLibrary::Resolve(const void* type_identifier) {
       return primitive(Kind::kString, sizeof(char*));
     case DDS_XTypes_TI_PLAIN_SEQUENCE_SMALL:
     case DDS_XTypes_TI_PLAIN_SEQUENCE_LARGE: {
-      const DDS_XTypes_TypeIdentifier* element_id =
-          id._d == DDS_XTypes_TI_PLAIN_SEQUENCE_SMALL ? id._u.seq_sdefn.element_identifier
-                                                      : id._u.seq_ldefn.element_identifier;
+      const DDS_XTypes_TypeIdentifier* element_id = id._d == DDS_XTypes_TI_PLAIN_SEQUENCE_SMALL
+                                                        ? id._u.seq_sdefn.element_identifier
+                                                        : id._u.seq_ldefn.element_identifier;
       RDESIGN_ASSIGN_OR_RETURN(const TypeLayout* element, Resolve(element_id));
       TypeLayout* layout = primitive(Kind::kSequence, sizeof(dds_sequence_t));
       layout->align = alignof(dds_sequence_t);
@@ -344,7 +332,7 @@ StatusOr<json> DecodeSample(const TypeLayout& type, const void* data) {
   try {
     return Decode(type, data, "");
   } catch (const DecodeError& error) {
-    return InvalidArgument(PointerToPath(error.pointer), error.message);
+    return InvalidArgument(io::JsonPointerToPath(error.pointer), error.message);
   }
 }
 
@@ -387,7 +375,7 @@ StatusOr<json> ApplyEnvelope(json document, const rdesign_idl_Envelope& envelope
     }
     return document;
   } catch (const DecodeError& error) {
-    return InvalidArgument(PointerToPath(error.pointer), error.message);
+    return InvalidArgument(io::JsonPointerToPath(error.pointer), error.message);
   } catch (const std::exception& error) {
     return InvalidArgument("$", std::string("malformed reply envelope: ") + error.what());
   }

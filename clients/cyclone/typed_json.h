@@ -29,8 +29,18 @@ namespace rdesign::cyclone {
 
 // The C layout and JSON shape of one IDL type.
 struct TypeLayout {
-  enum class Kind { kBool, kInt32, kUInt32, kInt64, kUInt64, kDouble, kEnum, kString, kSequence,
-                    kStruct };
+  enum class Kind {
+    kBool,
+    kInt32,
+    kUInt32,
+    kInt64,
+    kUInt64,
+    kDouble,
+    kEnum,
+    kString,
+    kSequence,
+    kStruct
+  };
   struct Member {
     std::string name;
     std::size_t offset = 0;
@@ -39,8 +49,8 @@ struct TypeLayout {
   Kind kind = Kind::kBool;
   std::size_t size = 0;
   std::size_t align = 1;
-  std::string name;                    // qualified name of a struct ("rdesign::idl::Complex")
-  std::vector<Member> members;         // kStruct
+  std::string name;                     // qualified name of a struct ("rdesign::idl::Complex")
+  std::vector<Member> members;          // kStruct
   const TypeLayout* element = nullptr;  // kSequence
 };
 

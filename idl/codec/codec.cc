@@ -4,6 +4,8 @@
 
 #include <type_traits>
 
+#include "rdesign/io/json_cursor.h"
+
 namespace rdesign::idl_codec {
 namespace {
 
@@ -1320,31 +1322,6 @@ json& ExistingValue(json& document, const json::json_pointer& pointer,
 
 }  // namespace
 
-std::string PointerToPath(const std::string& pointer) {
-  std::string path = "$";
-  std::size_t i = 0;
-  while (i < pointer.size()) {
-    // pointer[i] == '/'
-    std::size_t end = pointer.find('/', i + 1);
-    if (end == std::string::npos) end = pointer.size();
-    std::string token = pointer.substr(i + 1, end - i - 1);
-    std::string unescaped;
-    for (std::size_t k = 0; k < token.size(); ++k) {
-      if (token[k] == '~' && k + 1 < token.size()) {
-        unescaped += token[k + 1] == '1' ? '/' : '~';
-        ++k;
-      } else {
-        unescaped += token[k];
-      }
-    }
-    const bool index =
-        !unescaped.empty() && unescaped.find_first_not_of("0123456789") == std::string::npos;
-    path += index ? "[" + unescaped + "]" : "." + unescaped;
-    i = end;
-  }
-  return path;
-}
-
 template <typename Body>
 void Encode(const nlohmann::json& document, Body& body, idl::Envelope& envelope) {
   EncodeContext context{&envelope, {}};
@@ -1362,7 +1339,8 @@ StatusOr<nlohmann::json> Decode(const Body& body, const idl::Envelope& envelope,
       if (p.empty()) continue;
       json& parent = ExistingValue(document, p.parent_pointer(), pointer);
       if (!parent.is_object()) {
-        return InvalidArgument(PointerToPath(pointer), "absent-field pointer into a non-object");
+        return InvalidArgument(io::JsonPointerToPath(pointer),
+                               "absent-field pointer into a non-object");
       }
       parent.erase(p.back());
     }
@@ -1379,18 +1357,20 @@ StatusOr<nlohmann::json> Decode(const Body& body, const idl::Envelope& envelope,
       if (parent.is_array()) {
         std::size_t index = 0;
         if (!ParseIndex(p.back(), &index) || index >= parent.size()) {
-          return InvalidArgument(PointerToPath(extension.pointer()), "index past the array");
+          return InvalidArgument(io::JsonPointerToPath(extension.pointer()),
+                                 "index past the array");
         }
         parent[index] = std::move(value);
       } else if (parent.is_object() || parent.is_null()) {
         parent[p.back()] = std::move(value);
       } else {
-        return InvalidArgument(PointerToPath(extension.pointer()), "extension under a scalar");
+        return InvalidArgument(io::JsonPointerToPath(extension.pointer()),
+                               "extension under a scalar");
       }
     }
     return document;
   } catch (const DecodeError& error) {
-    return InvalidArgument(PointerToPath(error.pointer), error.message);
+    return InvalidArgument(io::JsonPointerToPath(error.pointer), error.message);
   } catch (const std::exception& error) {
     return InvalidArgument("$", std::string("malformed request envelope: ") + error.what());
   }

@@ -53,9 +53,6 @@ template <typename Body>
 StatusOr<nlohmann::json> Decode(const Body& body, const idl::Envelope& envelope,
                                 const DecodeLimits& limits);
 
-// "$.plant.legs[0].R" for the pointer "/plant/legs/0/R".
-std::string PointerToPath(const std::string& pointer);
-
 // Conversions between rdesign::StatusCode and the IDL enum (same numbers).
 idl::StatusCode ToIdl(StatusCode code);
 StatusCode FromIdl(idl::StatusCode code);

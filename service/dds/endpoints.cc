@@ -254,31 +254,6 @@ StatusOr<std::unique_ptr<Base>> Make(Participant& participant, const std::string
 std::string RequestTopicName(const std::string& kind) { return "rdesign/" + kind + "/request"; }
 std::string ReplyTopicName(const std::string& kind) { return "rdesign/" + kind + "/reply"; }
 
-Status ValidateClientId(const std::string& client_id) {
-  if (client_id.empty()) return InvalidArgument("client_id", "must not be empty");
-  if (client_id.size() > kMaxClientIdLength) {
-    return InvalidArgument("client_id", "must have at most " + std::to_string(kMaxClientIdLength) +
-                                            " characters (got " + std::to_string(client_id.size()) +
-                                            ")");
-  }
-  for (char c : client_id) {
-    const bool allowed = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') ||
-                         (c >= '0' && c <= '9') || c == '-' || c == '_' || c == '.' || c == ':' ||
-                         c == '@' || c == '+';
-    if (!allowed) {
-      return InvalidArgument("client_id",
-                             "may hold only letters, digits and - _ . : @ + (it names the DDS "
-                             "reply partition, where * ? [ ] \\ are wildcards); got \"" +
-                                 client_id + "\"");
-    }
-  }
-  return Status::Ok();
-}
-
-std::string ClientPartition(const std::string& client_id) {
-  return std::string(kClientPartitionPrefix) + client_id;
-}
-
 std::string SqlString(const std::string& value) {
   std::string quoted = "'";
   for (char c : value) {

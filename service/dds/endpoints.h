@@ -18,6 +18,7 @@
 #include <optional>
 #include <string>
 
+#include "common/client_id.h"
 #include "dds/match_tracker.h"
 #include "dds/participant.h"
 #include "rdesign.h"
@@ -95,15 +96,11 @@ StatusOr<std::unique_ptr<ClientEndpoint>> MakeClientEndpoint(
     Participant& participant, const std::string& kind, const std::string& client_id,
     eprosima::fastdds::dds::Subscriber* reply_subscriber, std::function<void()> on_reply);
 
-// The partition of a client's replies and progress: "rdesign.client.<client_id>".
-inline constexpr const char* kClientPartitionPrefix = "rdesign.client.";
-std::string ClientPartition(const std::string& client_id);
-inline constexpr std::size_t kMaxClientIdLength = 128;
-// A client id names a partition, so it may hold only letters, digits and "-_.:@+" (no
-// partition wildcards * ? [ ] \, no quotes), 1 to kMaxClientIdLength characters.
-// INVALID_ARGUMENT with field path "client_id" otherwise. The client checks its own id; the
-// service drops requests whose id fails (it has nowhere to reply).
-Status ValidateClientId(const std::string& client_id);
+// The client id rules (common/client_id.h), shared with clients of other DDS vendors.
+using client::ClientPartition;
+using client::kClientPartitionPrefix;
+using client::kMaxClientIdLength;
+using client::ValidateClientId;
 
 // Quotes a DDS-SQL string parameter ('...'), rejecting quotes inside.
 std::string SqlString(const std::string& value);

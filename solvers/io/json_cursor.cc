@@ -414,4 +414,29 @@ StatusOr<nlohmann::json> ReadJsonFile(const std::string& path) {
   return ParseJsonText(text.str(), path);
 }
 
+std::string JsonPointerToPath(const std::string& pointer) {
+  std::string path = "$";
+  std::size_t i = 0;
+  while (i < pointer.size()) {
+    // pointer[i] == '/'
+    std::size_t end = pointer.find('/', i + 1);
+    if (end == std::string::npos) end = pointer.size();
+    std::string token = pointer.substr(i + 1, end - i - 1);
+    std::string unescaped;
+    for (std::size_t k = 0; k < token.size(); ++k) {
+      if (token[k] == '~' && k + 1 < token.size()) {
+        unescaped += token[k + 1] == '1' ? '/' : '~';
+        ++k;
+      } else {
+        unescaped += token[k];
+      }
+    }
+    const bool index =
+        !unescaped.empty() && unescaped.find_first_not_of("0123456789") == std::string::npos;
+    path += index ? "[" + unescaped + "]" : "." + unescaped;
+    i = end;
+  }
+  return path;
+}
+
 }  // namespace rdesign::io

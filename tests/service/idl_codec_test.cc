@@ -253,9 +253,9 @@ TEST(IdlCodec, MalformedSamplesAreInvalidArgumentNotCrashes) {
 }
 
 TEST(IdlCodec, PointersBecomeJsonPaths) {
-  EXPECT_EQ(PointerToPath("/plant/legs/0/R"), "$.plant.legs[0].R");
-  EXPECT_EQ(PointerToPath(""), "$");
-  EXPECT_EQ(PointerToPath("/a~1b/c~0d"), "$.a/b.c~d");
+  EXPECT_EQ(io::JsonPointerToPath("/plant/legs/0/R"), "$.plant.legs[0].R");
+  EXPECT_EQ(io::JsonPointerToPath(""), "$");
+  EXPECT_EQ(io::JsonPointerToPath("/a~1b/c~0d"), "$.a/b.c~d");
 }
 
 // Every example request of the typed kinds, and its result computed in this process: exact

@@ -151,4 +151,7 @@ StatusOr<nlohmann::json> ParseJsonText(std::string_view text, std::string_view s
 // Reads and parses a file (UNAVAILABLE-free: a missing file is INVALID_ARGUMENT naming it).
 StatusOr<nlohmann::json> ReadJsonFile(const std::string& path);
 
+// The JSON path of an RFC 6901 pointer: "$.plant.legs[0].R" for "/plant/legs/0/R" ("$" for "").
+std::string JsonPointerToPath(const std::string& pointer);
+
 }  // namespace rdesign::io
