@@ -62,16 +62,17 @@ class CycloneInteropTest : public ::testing::Test {
   };
   Runs RunAll(const std::string& kind, const std::string& request, const std::string& name) {
     Runs runs;
-    runs.cyclone = rdesign::testing::Run({kBin + "rdesign-cyclone", kind, request, "--output", Path(name + ".cyclone"),
-                        "--instance", "fastdds", "--timeout", "240"},
-                       Env(), 300s);
-    runs.fastdds = rdesign::testing::Run({kBin + "rdesign", kind, request, "--output", Path(name + ".fastdds"),
-                        "--instance", "fastdds", "--timeout", "240", "--no-artifacts",
-                        "--no-progress"},
-                       Env(), 300s);
-    runs.local = rdesign::testing::Run({kBin + "rdesign", kind, request, "--local", "--output", Path(name + ".local"),
-                      "--no-artifacts"},
-                     Env(), 300s);
+    runs.cyclone = rdesign::testing::Run(
+        {kBin + "rdesign-cyclone", kind, request, "--output", Path(name + ".cyclone"), "--instance",
+         "fastdds", "--timeout", "240"},
+        Env(), 300s);
+    runs.fastdds = rdesign::testing::Run(
+        {kBin + "rdesign", kind, request, "--output", Path(name + ".fastdds"), "--instance",
+         "fastdds", "--timeout", "240", "--no-artifacts", "--no-progress"},
+        Env(), 300s);
+    runs.local = rdesign::testing::Run({kBin + "rdesign", kind, request, "--local", "--output",
+                                        Path(name + ".local"), "--no-artifacts"},
+                                       Env(), 300s);
     return runs;
   }
   void ExpectSameResults(const std::string& kind, const std::string& example) {
