@@ -3,13 +3,13 @@
 # can talk to the Fast DDS service. Optional: without CycloneDDS it is skipped (the test then
 # reports SKIP, or fails when RDESIGN_CYCLONE_REQUIRED=1, as in CI).
 find_package(CycloneDDS 0.10 CONFIG QUIET)
-if(NOT CycloneDDS_FOUND OR NOT TARGET CycloneDDS::ddsc)
-  message(STATUS "clients/cyclone: CycloneDDS not found (Debian: cyclonedds-dev cyclonedds-tools, "
-                 "scripts/install-deps.sh); rdesign-cyclone and its test are skipped")
-  set(RDESIGN_HAVE_CYCLONE OFF PARENT_SCOPE)
+find_program(RDESIGN_CYCLONE_IDLC idlc)  # Debian's cyclonedds-tools, apart from the library
+if(NOT CycloneDDS_FOUND OR NOT TARGET CycloneDDS::ddsc OR NOT RDESIGN_CYCLONE_IDLC)
+  message(STATUS "clients/cyclone: CycloneDDS or its idlc not found (Debian: cyclonedds-dev "
+                 "cyclonedds-tools, scripts/install-deps.sh); rdesign-cyclone and its test are "
+                 "skipped")
   return()
 endif()
-set(RDESIGN_HAVE_CYCLONE ON PARENT_SCOPE)
 enable_language(C)  # idlc generates C
 
 # C types and topic descriptors from the one IDL. case-sensitive: IDL identifiers that differ
