@@ -14,9 +14,15 @@ enable_language(C)  # idlc generates C
 
 # C types and topic descriptors from the one IDL. case-sensitive: IDL identifiers that differ
 # only in case collide by default (`Envelope envelope`), as with fastddsgen -cs.
-idlc_generate(TARGET rdesign_cyclone_idl FILES ${PROJECT_SOURCE_DIR}/idl/rdesign.idl
+# idlc_generate makes an INTERFACE target whose generated sources every consumer would compile
+# again; one static library compiles them once.
+idlc_generate(TARGET rdesign_cyclone_idl_sources FILES ${PROJECT_SOURCE_DIR}/idl/rdesign.idl
               FEATURES case-sensitive WARNINGS no-implicit-extensibility)
+add_library(rdesign_cyclone_idl STATIC)
 add_library(rdesign::cyclone_idl ALIAS rdesign_cyclone_idl)
+target_link_libraries(rdesign_cyclone_idl PRIVATE rdesign_cyclone_idl_sources
+                      PUBLIC CycloneDDS::ddsc)
+target_include_directories(rdesign_cyclone_idl PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 
 # Cyclone entities (RAII), the JSON <-> sample mapping and the request/reply exchange.
 add_library(rdesign_cyclone_client STATIC cyclone_client.cc typed_json.cc)

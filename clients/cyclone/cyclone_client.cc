@@ -11,10 +11,6 @@
 #include "common/client_id.h"
 
 namespace rdesign::cyclone {
-namespace {
-
-using Clock = std::chrono::steady_clock;
-using nlohmann::json;
 
 // Where each kind's samples keep their parts. Every request is {header, [body], envelope} and
 // every reply {header, [result], envelope}, the header first (offset 0).
@@ -25,6 +21,11 @@ struct Wire {
   const char* reply_body;  // the typed result member (nullptr: envelope only)
   std::size_t reply_envelope;
 };
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using nlohmann::json;
+
 #define RDESIGN_TYPED_WIRE(Request, Reply)                                             \
   Wire {                                                                               \
     &rdesign_idl_##Request##_desc, offsetof(rdesign_idl_##Request, envelope),          \
@@ -61,13 +62,82 @@ std::string HexPrefix(const dds_guid_t& guid) {
   return text;
 }
 
+Clock::duration Seconds(double seconds) {
+  return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
+}
+
+// A request sample of `wire`'s type: the header filled, the typed body zero (its strings NULL,
+// which Cyclone writes as ""), the envelope holding the whole request (typed_json.h).
+class RequestSample {
+ public:
+  RequestSample(const Wire& wire, std::string client_id, std::uint64_t request_id,
+                std::string target, std::string kind, const json& request)
+      : client_id_(std::move(client_id)),
+        target_(std::move(target)),
+        kind_(std::move(kind)),
+        envelope_(request),
+        bytes_(wire.request->m_size, 0) {
+    auto* header = reinterpret_cast<rdesign_idl_RequestHeader*>(bytes_.data());
+    header->client_id = client_id_.data();
+    header->request_id = request_id;
+    header->target_instance = target_.data();
+    header->kind = kind_.data();
+    header->deadline_ms = 0;
+    std::memcpy(bytes_.data() + wire.request_envelope, &envelope_.envelope(),
+                sizeof(rdesign_idl_Envelope));
+  }
+  // Writes the next attempt (1, 2, ...).
+  dds_return_t Write(dds_entity_t writer) {
+    header()->attempt = ++attempt_;
+    return dds_write(writer, bytes_.data());
+  }
+  std::uint32_t attempt() const { return attempt_; }
+  std::uint64_t request_id() const {
+    return reinterpret_cast<const rdesign_idl_RequestHeader*>(bytes_.data())->request_id;
+  }
+
+ private:
+  rdesign_idl_RequestHeader* header() {
+    return reinterpret_cast<rdesign_idl_RequestHeader*>(bytes_.data());
+  }
+  std::string client_id_, target_, kind_;  // the header points into these
+  EnvelopeForDocument envelope_;
+  std::vector<unsigned char> bytes_;
+  std::uint32_t attempt_ = 0;
+};
+
+}  // namespace
+
 // One kind's topics, request writer and reply reader.
-struct KindEndpoints {
+struct Client::KindEndpoints {
   Entity request_topic, reply_topic, writer, reader;
   std::unique_ptr<TypeLibrary> reply_types;
 };
 
-}  // namespace
+CallOutcome Client::DecodeReply(const KindEndpoints& endpoints, const Wire& wire,
+                                const void* sample) {
+  CallOutcome out;
+  const auto* reply = static_cast<const rdesign_idl_ReplyHeader*>(sample);
+  const auto code = static_cast<StatusCode>(reply->status);
+  out.instance = reply->instance_id != nullptr ? reply->instance_id : "";
+  out.status = Status(code, reply->message != nullptr ? reply->message : "",
+                      reply->field_path != nullptr ? reply->field_path : "");
+  if (code != StatusCode::kOk) return out;
+  StatusOr<json> body = json::object();
+  if (wire.reply_body != nullptr) {
+    const TypeLayout::Member* member = endpoints.reply_types->RootMember(wire.reply_body);
+    body = DecodeSample(*member->type, static_cast<const char*>(sample) + member->offset);
+  }
+  const auto* envelope = reinterpret_cast<const rdesign_idl_Envelope*>(
+      static_cast<const char*>(sample) + wire.reply_envelope);
+  StatusOr<json> result = body.ok() ? ApplyEnvelope(std::move(*body), *envelope) : body.status();
+  if (result.ok()) {
+    out.result = std::move(*result);
+  } else {
+    out.status = result.status().WithContext("undecodable reply");
+  }
+  return out;
+}
 
 StatusOr<std::unique_ptr<Client>> Client::Create(ClientOptions options) {
   if (options.domain < 0 || options.domain > 232) {
@@ -76,6 +146,9 @@ StatusOr<std::unique_ptr<Client>> Client::Create(ClientOptions options) {
   }
   if (!(options.timeout_s > 0) || !std::isfinite(options.timeout_s)) {
     return InvalidArgument("--timeout", "must be a finite number > 0");
+  }
+  if (!(options.resend_interval_s > 0) || !std::isfinite(options.resend_interval_s)) {
+    return InvalidArgument("--resend-interval", "must be a finite number > 0");
   }
   if (options.client_id.empty()) options.client_id = client::DefaultClientId();
   if (Status valid = client::ValidateClientId(options.client_id); !valid.ok()) {
@@ -160,24 +233,36 @@ StatusOr<Client::Instance> Client::WaitForInstance(const std::string& kind,
   }
 }
 
-bool Client::WriterMatched(dds_entity_t writer, const std::string& guid_prefix) const {
+bool Client::MatchedParticipant(dds_entity_t entity, Peers peers,
+                                const std::string& guid_prefix) const {
   dds_instance_handle_t handles[64];
-  const dds_return_t count = dds_get_matched_subscriptions(writer, handles, 64);
+  const dds_return_t count = peers == Peers::kReaders
+                                 ? dds_get_matched_subscriptions(entity, handles, 64)
+                                 : dds_get_matched_publications(entity, handles, 64);
   bool matched = false;
   for (dds_return_t i = 0; i < count && i < 64 && !matched; ++i) {
-    dds_builtintopic_endpoint_t* reader = dds_get_matched_subscription_data(writer, handles[i]);
-    if (reader == nullptr) continue;
-    matched = HexPrefix(reader->participant_key) == guid_prefix;
-    dds_builtintopic_free_endpoint(reader);
+    dds_builtintopic_endpoint_t* peer = peers == Peers::kReaders
+                                            ? dds_get_matched_subscription_data(entity, handles[i])
+                                            : dds_get_matched_publication_data(entity, handles[i]);
+    if (peer == nullptr) continue;
+    matched = HexPrefix(peer->participant_key) == guid_prefix;
+    dds_builtintopic_free_endpoint(peer);
   }
   return matched;
 }
 
+bool Client::WaitForMatch(dds_entity_t entity, Peers peers, const std::string& guid_prefix,
+                          Clock::time_point until) const {
+  while (!MatchedParticipant(entity, peers, guid_prefix)) {
+    if (Clock::now() >= until) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return true;
+}
+
 CallOutcome Client::Call(const std::string& kind, const json& request) {
   CallOutcome out;
-  const Clock::time_point until =
-      Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                         std::chrono::duration<double>(options_.timeout_s));
+  const Clock::time_point until = Clock::now() + Seconds(options_.timeout_s);
   const Wire wire = WireFor(kind);
   const dds_entity_t participant = participant_.get();
   KindEndpoints endpoints;
@@ -213,74 +298,57 @@ CallOutcome Client::Call(const std::string& kind, const json& request) {
   out.instance = instance->id;
   // Sent only once the instance's request reader has matched: a volatile request written
   // before that would be lost.
-  while (!WriterMatched(endpoints.writer.get(), instance->guid_prefix)) {
-    if (Clock::now() >= until) {
-      out.status = Unavailable("instance " + instance->id +
-                               " is alive but its request reader never matched this client");
-      return out;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-
-  const std::uint64_t request_id = next_request_id_++;
-  std::vector<unsigned char> sample(wire.request->m_size, 0);
-  auto* header = reinterpret_cast<rdesign_idl_RequestHeader*>(sample.data());
-  std::string client_id = options_.client_id, target = instance->id, kind_text = kind;
-  header->client_id = client_id.data();
-  header->request_id = request_id;
-  header->target_instance = target.data();
-  header->kind = kind_text.data();
-  header->deadline_ms = 0;
-  header->attempt = 1;
-  // The typed body stays zero (its strings NULL, which Cyclone writes as ""): the envelope
-  // holds the whole request.
-  EnvelopeForDocument envelope(request);
-  std::memcpy(sample.data() + wire.request_envelope, &envelope.envelope(),
-              sizeof(rdesign_idl_Envelope));
-  if (dds_return_t rc = dds_write(endpoints.writer.get(), sample.data()); rc < 0) {
-    out.status = Unavailable(std::string("Cyclone DDS refused the request: ") + dds_strretcode(rc));
+  if (!WaitForMatch(endpoints.writer.get(), Peers::kReaders, instance->guid_prefix, until)) {
+    out.status = Unavailable("instance " + instance->id +
+                             " is alive but its request reader never matched this client");
     return out;
   }
 
+  RequestSample sample(wire, options_.client_id, next_request_id_++, instance->id, kind, request);
+  // Cyclone's volatile reader drops what a writer wrote before the reader matched it, though
+  // Fast DDS may have matched the reader already and taken the reply for delivered; and the
+  // instance may make its reply writer for this client only when the request arrives. So when
+  // the reply writer was not matched at the send, the request goes again once it is (the
+  // service answers a retry from its result cache), and again every resend_interval_s.
+  bool reply_writer_matched = false;
+  Clock::time_point sent_at;
   while (Clock::now() < until) {
-    void* samples[1] = {nullptr};
-    dds_sample_info_t info;
-    const int count = dds_take(endpoints.reader.get(), samples, &info, 1, 1);
-    if (count <= 0) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-      continue;
-    }
-    const auto* reply = static_cast<const rdesign_idl_ReplyHeader*>(samples[0]);
-    const bool ours = info.valid_data && reply->client_id != nullptr &&
-                      options_.client_id == reply->client_id && reply->request_id == request_id;
-    if (ours) {
-      const auto code = static_cast<StatusCode>(reply->status);
-      out.instance = reply->instance_id != nullptr ? reply->instance_id : "";
-      out.status = Status(code, reply->message != nullptr ? reply->message : "",
-                          reply->field_path != nullptr ? reply->field_path : "");
-      if (code == StatusCode::kOk) {
-        StatusOr<json> body = json::object();
-        if (wire.reply_body != nullptr) {
-          const TypeLayout::Member* member = endpoints.reply_types->RootMember(wire.reply_body);
-          body = DecodeSample(*member->type, static_cast<const char*>(samples[0]) + member->offset);
-        }
-        const auto* reply_envelope = reinterpret_cast<const rdesign_idl_Envelope*>(
-            static_cast<const char*>(samples[0]) + wire.reply_envelope);
-        StatusOr<json> result =
-            body.ok() ? ApplyEnvelope(std::move(*body), *reply_envelope) : body.status();
-        if (result.ok()) {
-          out.result = std::move(*result);
-        } else {
-          out.status = result.status().WithContext("undecodable reply");
-        }
+    const bool newly_matched =
+        !reply_writer_matched &&
+        MatchedParticipant(endpoints.reader.get(), Peers::kWriters, instance->guid_prefix);
+    if (sample.attempt() == 0 || newly_matched ||
+        Clock::now() - sent_at >= Seconds(options_.resend_interval_s)) {
+      reply_writer_matched = reply_writer_matched || newly_matched;
+      if (dds_return_t rc = sample.Write(endpoints.writer.get()); rc < 0) {
+        out.status =
+            Unavailable(std::string("Cyclone DDS refused the request: ") + dds_strretcode(rc));
+        return out;
       }
+      sent_at = Clock::now();
     }
-    dds_return_loan(endpoints.reader.get(), samples, count);
-    if (ours) return out;
+    if (TakeReply(endpoints, wire, sample.request_id(), &out)) return out;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   out.status = DeadlineExceeded("no reply from " + instance->id + " within " +
-                                std::to_string(options_.timeout_s) + " s");
+                                std::to_string(options_.timeout_s) + " s (the request was sent " +
+                                std::to_string(sample.attempt()) + " times)");
   return out;
+}
+
+bool Client::TakeReply(const KindEndpoints& endpoints, const Wire& wire, std::uint64_t request_id,
+                       CallOutcome* out) const {
+  void* samples[1] = {nullptr};
+  dds_sample_info_t info;
+  while (dds_take(endpoints.reader.get(), samples, &info, 1, 1) > 0) {
+    const auto* reply = static_cast<const rdesign_idl_ReplyHeader*>(samples[0]);
+    // A reply to an earlier send of this id is the same answer; anything else is not ours.
+    const bool ours = info.valid_data && reply->client_id != nullptr &&
+                      options_.client_id == reply->client_id && reply->request_id == request_id;
+    if (ours) *out = DecodeReply(endpoints, wire, samples[0]);
+    dds_return_loan(endpoints.reader.get(), samples, 1);
+    if (ours) return true;
+  }
+  return false;
 }
 
 }  // namespace rdesign::cyclone

@@ -8,7 +8,8 @@
 //    (ServiceStatus.participant_guid_prefix);
 //  - the reply comes on rdesign/<kind>/reply to a reader in the partition
 //    "rdesign.client.<client_id>" (reliable, volatile, keep last 256), correlated by client id
-//    and request id.
+//    and request id; a request without a reply is re-sent, with the same id, every
+//    resend_interval_s (the service answers a retry from its result cache).
 // Single-threaded; one call at a time.
 #pragma once
 
@@ -24,6 +25,8 @@
 #include "typed_json.h"
 
 namespace rdesign::cyclone {
+
+struct Wire;  // where a kind's samples keep their parts (cyclone_client.cc)
 
 // Owns one Cyclone entity: deleted (with its children) when this goes.
 class Entity {
@@ -63,6 +66,8 @@ struct ClientOptions {
   std::string client_id;   // names the reply partition; default "<host>-<pid>-<random>"
   std::string instance;    // only this rdesignd instance ("" = the least loaded live one)
   double timeout_s = 120;  // for an instance, the match and the reply together
+  // Re-send (same request id) when no reply came for this long.
+  double resend_interval_s = 10;
 };
 
 struct CallOutcome {
@@ -85,9 +90,20 @@ class Client {
     std::string id;
     std::string guid_prefix;
   };
+  struct KindEndpoints;
+  enum class Peers { kReaders, kWriters };
   StatusOr<Instance> WaitForInstance(const std::string& kind,
                                      std::chrono::steady_clock::time_point until);
-  bool WriterMatched(dds_entity_t writer, const std::string& guid_prefix) const;
+  // Whether `entity` (a writer: kReaders; a reader: kWriters) has matched an endpoint of the
+  // participant with this GUID prefix; and waiting for it until `until`.
+  bool MatchedParticipant(dds_entity_t entity, Peers peers, const std::string& guid_prefix) const;
+  bool WaitForMatch(dds_entity_t entity, Peers peers, const std::string& guid_prefix,
+                    std::chrono::steady_clock::time_point until) const;
+  // Takes replies until the one to `request_id` (true, decoded into `out`) or none is left.
+  bool TakeReply(const KindEndpoints& endpoints, const Wire& wire, std::uint64_t request_id,
+                 CallOutcome* out) const;
+  static CallOutcome DecodeReply(const KindEndpoints& endpoints, const Wire& wire,
+                                 const void* sample);
 
   ClientOptions options_;
   Entity participant_;

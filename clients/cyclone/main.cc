@@ -43,6 +43,9 @@ int main(int argc, char** argv) {
   app.add_option("--instance", options.instance, "Only this rdesignd instance");
   app.add_option("--timeout", options.timeout_s, "Seconds to wait for an instance and the reply")
       ->default_val(120);
+  app.add_option("--resend-interval", options.resend_interval_s,
+                 "Seconds without a reply before the request is sent again (same request id)")
+      ->default_val(10);
   CLI11_PARSE(app, argc, argv);
 
   if (domain->count() == 0) {

@@ -60,6 +60,9 @@ if(TARGET rdesign-cyclone)
   rdesign_add_test(cyclone_interop_test cyclone_interop_test.cc
     LIBS rdesign_service_testing rdesign::io LABELS service TIMEOUT 600)
   add_dependencies(cyclone_interop_test rdesignd rdesign rdesign-cyclone)
+  # Its JSON <-> sample mapping, without network traffic.
+  rdesign_add_test(cyclone_typed_json_test cyclone_typed_json_test.cc
+    LIBS rdesign::cyclone_client rdesign::io LABELS service)
 else()
   add_test(NAME cyclone_interop_test
     COMMAND sh -c "echo 'CycloneDDS was not found when this build was configured (Debian: cyclonedds-dev cyclonedds-tools, scripts/install-deps.sh); rdesign-cyclone is not built'; [ \"$RDESIGN_CYCLONE_REQUIRED\" = 1 ] && exit 1; exit 77")
