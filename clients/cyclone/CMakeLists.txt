@@ -27,7 +27,8 @@ target_include_directories(rdesign_cyclone_idl PUBLIC ${CMAKE_CURRENT_BINARY_DIR
 # Cyclone entities (RAII), the JSON <-> sample mapping and the request/reply exchange.
 add_library(rdesign_cyclone_client STATIC cyclone_client.cc typed_json.cc)
 add_library(rdesign::cyclone_client ALIAS rdesign_cyclone_client)
-target_include_directories(rdesign_cyclone_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(rdesign_cyclone_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
+                           PRIVATE ${PROJECT_SOURCE_DIR}/idl)  # codec/array3.h, header-only
 target_link_libraries(rdesign_cyclone_client PUBLIC rdesign::cyclone_idl CycloneDDS::ddsc
                       rdesign::client_id rdesign::io nlohmann_json::nlohmann_json)
 

@@ -4,6 +4,7 @@
 
 #include <cstring>
 
+#include "codec/array3.h"
 #include "rdesign/io/json_cursor.h"
 
 namespace rdesign::cyclone {
@@ -75,22 +76,10 @@ json DecodeArray3(const TypeLayout& type, const void* data, const std::string& p
   const std::size_t n1 = At<std::uint32_t>(data, FindMember(type, "n1")->offset);
   const std::size_t n2 = At<std::uint32_t>(data, FindMember(type, "n2")->offset);
   const auto& values = At<dds_sequence_double>(data, FindMember(type, "values")->offset);
-  if (static_cast<std::size_t>(values._length) != n0 * n1 * n2) {
-    throw DecodeError{
-        pointer, "Array3 sizes do not match its " + std::to_string(values._length) + " values"};
+  if (auto why = idl_codec::Array3SizeError(n0, n1, n2, values._length)) {
+    throw DecodeError{pointer, *why};
   }
-  json out = json::array();
-  std::size_t k = 0;
-  for (std::size_t a = 0; a < n0; ++a) {
-    json plane = json::array();
-    for (std::size_t b = 0; b < n1; ++b) {
-      json row = json::array();
-      for (std::size_t c = 0; c < n2; ++c) row.push_back(values._buffer[k++]);
-      plane.push_back(std::move(row));
-    }
-    out.push_back(std::move(plane));
-  }
-  return out;
+  return idl_codec::Array3ToJson(n0, n1, n2, values._buffer);
 }
 
 json DecodeStruct(const TypeLayout& type, const void* data, const std::string& pointer) {

@@ -4,6 +4,7 @@
 
 #include <type_traits>
 
+#include "codec/array3.h"
 #include "rdesign/io/json_cursor.h"
 
 namespace rdesign::idl_codec {
@@ -1147,40 +1148,13 @@ json DecodeValue(const idl::Complex& x, const std::string& pointer, DecodeState&
   state.Charge(3, pointer);
   return json::array({x.re(), x.im()});
 }
-// The sizes must describe exactly the values present: each size at least 1 and at most the
-// value count (all 0 for no values), their product (computed without overflow) equal to the
-// count. A sample can then never make the decoder build more than 3 x count values.
+// Sizes checked against the values present first (codec/array3.h).
 json DecodeValue(const idl::Array3& x, const std::string& pointer, DecodeState& state) {
   const std::size_t n0 = x.n0(), n1 = x.n1(), n2 = x.n2();
   const std::size_t count = x.values().size();
-  const auto refuse = [&](const std::string& why) {
-    return DecodeError{pointer, "Array3 sizes " + std::to_string(n0) + "x" + std::to_string(n1) +
-                                    "x" + std::to_string(n2) + " do not match its " +
-                                    std::to_string(count) + " values (" + why + ")"};
-  };
-  if (count == 0) {
-    if (n0 != 0 || n1 != 0 || n2 != 0) throw refuse("no values, so every size must be 0");
-    state.Charge(1, pointer);
-    return json::array();
-  }
-  if (n0 == 0 || n1 == 0 || n2 == 0) throw refuse("a size is 0");
-  if (n0 > count || n1 > count || n2 > count) throw refuse("a size exceeds the value count");
-  if (n0 * n1 > count || n0 * n1 * n2 != count) {  // n0, n1 <= count < 2^32: no overflow
-    throw refuse("the product of the sizes is not the value count");
-  }
-  state.Charge(1 + n0 + n0 * n1 + count, pointer);
-  json out = json::array();
-  std::size_t k = 0;
-  for (std::size_t a = 0; a < n0; ++a) {
-    json plane = json::array();
-    for (std::size_t b = 0; b < n1; ++b) {
-      json row = json::array();
-      for (std::size_t c = 0; c < n2; ++c) row.push_back(x.values()[k++]);
-      plane.push_back(std::move(row));
-    }
-    out.push_back(std::move(plane));
-  }
-  return out;
+  if (auto why = Array3SizeError(n0, n1, n2, count)) throw DecodeError{pointer, *why};
+  state.Charge(count == 0 ? 1 : 1 + n0 + n0 * n1 + count, pointer);
+  return Array3ToJson(n0, n1, n2, x.values().data());
 }
 template <typename S, std::enable_if_t<HasTable<S>::value, int> = 0>
 json DecodeValue(const S& x, const std::string& pointer, DecodeState& state);

@@ -100,6 +100,12 @@ TEST_F(CycloneTypedJsonTest, AnArray3WhoseSizesDoNotFitItsValuesIsRefusedAtItsPa
   ASSERT_FALSE(decoded.ok());
   EXPECT_EQ(decoded.status().code(), StatusCode::kInvalidArgument);
   EXPECT_EQ(decoded.status().field_path(), "$.experiments.experiments[0].re");
+  // Sizes whose product wraps around 2^64 are refused too, not built.
+  experiment.re.n0 = experiment.re.n1 = experiment.re.n2 = 0xffffffffu;
+  decoded = DecodeSample(*body.type, reinterpret_cast<const char*>(&request) + body.offset);
+  ASSERT_FALSE(decoded.ok());
+  EXPECT_NE(decoded.status().message().find("exceeds the value count"), std::string::npos)
+      << decoded.status().message();
 }
 
 TEST_F(CycloneTypedJsonTest, MalformedEnvelopesAreRefusedAtTheirPath) {
