@@ -1,3 +1,10 @@
+# Client ids and their reply partitions, whatever the client's DDS vendor.
+add_library(rdesign_client_id STATIC common/client_id.cc)
+add_library(rdesign::client_id ALIAS rdesign_client_id)
+target_include_directories(rdesign_client_id PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(rdesign_client_id PUBLIC rdesign::core)
+set_target_properties(rdesign_client_id PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
 add_library(rdesign_cli_common STATIC common/cli_common.cc)
 add_library(rdesign::cli_common ALIAS rdesign_cli_common)
 target_include_directories(rdesign_cli_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
@@ -31,3 +38,6 @@ if(TARGET rdesign_dds)
   target_link_libraries(rdesign-load PRIVATE rdesign::service_client rdesign::cli_common
                         rdesign::designs rdesign::io CLI11::CLI11)
 endif()
+
+# A client of rdesignd written against Cyclone DDS (optional: skipped without CycloneDDS).
+add_subdirectory(cyclone)

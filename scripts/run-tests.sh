@@ -14,6 +14,8 @@ BUILD_DIR=$BUILD_DIR-fuzz JOBS=${RDESIGN_JOBS:-$(nproc)} bash tests/fuzz/run-fuz
 export RDESIGN_FUZZ_REQUIRED=1
 # The report test loads pages in headless Chromium (installed above): it must not skip here.
 export RDESIGN_BROWSER_REQUIRED=1
+# Likewise CycloneDDS is installed, so a cyclone_interop_test that was not built fails.
+export RDESIGN_CYCLONE_REQUIRED=1
 # Tests that SIGKILL Fast DDS processes leave shared-memory segments behind; clear the orphaned
 # ones (only segments no live process holds) so runs do not inherit them.
 if command -v fastdds >/dev/null; then timeout 120 fastdds shm clean >/dev/null 2>&1 || true; fi

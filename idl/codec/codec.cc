@@ -4,6 +4,9 @@
 
 #include <type_traits>
 
+#include "codec/array3.h"
+#include "rdesign/io/json_cursor.h"
+
 namespace rdesign::idl_codec {
 namespace {
 
@@ -1145,40 +1148,13 @@ json DecodeValue(const idl::Complex& x, const std::string& pointer, DecodeState&
   state.Charge(3, pointer);
   return json::array({x.re(), x.im()});
 }
-// The sizes must describe exactly the values present: each size at least 1 and at most the
-// value count (all 0 for no values), their product (computed without overflow) equal to the
-// count. A sample can then never make the decoder build more than 3 x count values.
+// Sizes checked against the values present first (codec/array3.h).
 json DecodeValue(const idl::Array3& x, const std::string& pointer, DecodeState& state) {
   const std::size_t n0 = x.n0(), n1 = x.n1(), n2 = x.n2();
   const std::size_t count = x.values().size();
-  const auto refuse = [&](const std::string& why) {
-    return DecodeError{pointer, "Array3 sizes " + std::to_string(n0) + "x" + std::to_string(n1) +
-                                    "x" + std::to_string(n2) + " do not match its " +
-                                    std::to_string(count) + " values (" + why + ")"};
-  };
-  if (count == 0) {
-    if (n0 != 0 || n1 != 0 || n2 != 0) throw refuse("no values, so every size must be 0");
-    state.Charge(1, pointer);
-    return json::array();
-  }
-  if (n0 == 0 || n1 == 0 || n2 == 0) throw refuse("a size is 0");
-  if (n0 > count || n1 > count || n2 > count) throw refuse("a size exceeds the value count");
-  if (n0 * n1 > count || n0 * n1 * n2 != count) {  // n0, n1 <= count < 2^32: no overflow
-    throw refuse("the product of the sizes is not the value count");
-  }
-  state.Charge(1 + n0 + n0 * n1 + count, pointer);
-  json out = json::array();
-  std::size_t k = 0;
-  for (std::size_t a = 0; a < n0; ++a) {
-    json plane = json::array();
-    for (std::size_t b = 0; b < n1; ++b) {
-      json row = json::array();
-      for (std::size_t c = 0; c < n2; ++c) row.push_back(x.values()[k++]);
-      plane.push_back(std::move(row));
-    }
-    out.push_back(std::move(plane));
-  }
-  return out;
+  if (auto why = Array3SizeError(n0, n1, n2, count)) throw DecodeError{pointer, *why};
+  state.Charge(count == 0 ? 1 : 1 + n0 + n0 * n1 + count, pointer);
+  return Array3ToJson(n0, n1, n2, x.values().data());
 }
 template <typename S, std::enable_if_t<HasTable<S>::value, int> = 0>
 json DecodeValue(const S& x, const std::string& pointer, DecodeState& state);
@@ -1320,31 +1296,6 @@ json& ExistingValue(json& document, const json::json_pointer& pointer,
 
 }  // namespace
 
-std::string PointerToPath(const std::string& pointer) {
-  std::string path = "$";
-  std::size_t i = 0;
-  while (i < pointer.size()) {
-    // pointer[i] == '/'
-    std::size_t end = pointer.find('/', i + 1);
-    if (end == std::string::npos) end = pointer.size();
-    std::string token = pointer.substr(i + 1, end - i - 1);
-    std::string unescaped;
-    for (std::size_t k = 0; k < token.size(); ++k) {
-      if (token[k] == '~' && k + 1 < token.size()) {
-        unescaped += token[k + 1] == '1' ? '/' : '~';
-        ++k;
-      } else {
-        unescaped += token[k];
-      }
-    }
-    const bool index =
-        !unescaped.empty() && unescaped.find_first_not_of("0123456789") == std::string::npos;
-    path += index ? "[" + unescaped + "]" : "." + unescaped;
-    i = end;
-  }
-  return path;
-}
-
 template <typename Body>
 void Encode(const nlohmann::json& document, Body& body, idl::Envelope& envelope) {
   EncodeContext context{&envelope, {}};
@@ -1362,7 +1313,8 @@ StatusOr<nlohmann::json> Decode(const Body& body, const idl::Envelope& envelope,
       if (p.empty()) continue;
       json& parent = ExistingValue(document, p.parent_pointer(), pointer);
       if (!parent.is_object()) {
-        return InvalidArgument(PointerToPath(pointer), "absent-field pointer into a non-object");
+        return InvalidArgument(io::JsonPointerToPath(pointer),
+                               "absent-field pointer into a non-object");
       }
       parent.erase(p.back());
     }
@@ -1379,18 +1331,20 @@ StatusOr<nlohmann::json> Decode(const Body& body, const idl::Envelope& envelope,
       if (parent.is_array()) {
         std::size_t index = 0;
         if (!ParseIndex(p.back(), &index) || index >= parent.size()) {
-          return InvalidArgument(PointerToPath(extension.pointer()), "index past the array");
+          return InvalidArgument(io::JsonPointerToPath(extension.pointer()),
+                                 "index past the array");
         }
         parent[index] = std::move(value);
       } else if (parent.is_object() || parent.is_null()) {
         parent[p.back()] = std::move(value);
       } else {
-        return InvalidArgument(PointerToPath(extension.pointer()), "extension under a scalar");
+        return InvalidArgument(io::JsonPointerToPath(extension.pointer()),
+                               "extension under a scalar");
       }
     }
     return document;
   } catch (const DecodeError& error) {
-    return InvalidArgument(PointerToPath(error.pointer), error.message);
+    return InvalidArgument(io::JsonPointerToPath(error.pointer), error.message);
   } catch (const std::exception& error) {
     return InvalidArgument("$", std::string("malformed request envelope: ") + error.what());
   }
