@@ -335,9 +335,18 @@ std::string Pointers(const idl::Envelope& envelope) {
   for (const auto& extension : envelope.extensions()) out += extension.pointer() + " ";
   return out;
 }
+// The members the IDL documents as travelling in the envelope (idl/rdesign.idl, above
+// DiagnoseRequestBody): everything else must be typed.
+bool OnlyDocumentedExtensions(const idl::Envelope& envelope) {
+  for (const auto& extension : envelope.extensions()) {
+    if (extension.pointer() != "/loop") return false;
+  }
+  return true;
+}
 
 // Every diagnose example and the result computed from it in this process: through CDR and back
-// each is the original document, and nothing of it rides in the envelope's value trees.
+// each is the original document, and nothing of it rides in the envelope's value trees but the
+// members the IDL documents as extensions.
 TEST(IdlCodec, EveryDiagnoseExampleAndResultTravelsTypedAndExactThroughCdr) {
   const io::DesignKind* kind = io::FindDesignKind("diagnose");
   ASSERT_NE(kind, nullptr);
@@ -355,7 +364,7 @@ TEST(IdlCodec, EveryDiagnoseExampleAndResultTravelsTypedAndExactThroughCdr) {
     auto request = io::ReadJsonFile(entry.path().string());
     ASSERT_TRUE(request.ok()) << request.status().ToString();
     const idl::DiagnoseRequest sent = DiagnoseRequestThroughCdr(*request);
-    EXPECT_TRUE(sent.envelope().extensions().empty()) << Pointers(sent.envelope());
+    EXPECT_TRUE(OnlyDocumentedExtensions(sent.envelope())) << Pointers(sent.envelope());
     auto request_back = Decode(sent.body(), sent.envelope());
     ASSERT_TRUE(request_back.ok()) << request_back.status().ToString();
     EXPECT_EQ(request_back->dump(), request->dump());
@@ -365,7 +374,7 @@ TEST(IdlCodec, EveryDiagnoseExampleAndResultTravelsTypedAndExactThroughCdr) {
     auto result = kind->run(*request, RunControl());
     ASSERT_TRUE(result.ok()) << result.status().ToString();
     const idl::DiagnoseReply reply = DiagnoseReplyThroughCdr(*result);
-    EXPECT_TRUE(reply.envelope().extensions().empty()) << Pointers(reply.envelope());
+    EXPECT_TRUE(OnlyDocumentedExtensions(reply.envelope())) << Pointers(reply.envelope());
     auto result_back = Decode(reply.result(), reply.envelope());
     ASSERT_TRUE(result_back.ok()) << result_back.status().ToString();
     EXPECT_EQ(result_back->dump(), result->dump());
