@@ -92,15 +92,6 @@ nlohmann::json At(const nlohmann::json& value, const std::string& pointer) {
   }
 }
 
-// The result's summary: its own, else the first one a member carries (placement's design).
-nlohmann::json Summary(const nlohmann::json& result) {
-  if (result.contains("summary")) return result["summary"];
-  for (const auto& [key, member] : result.items()) {
-    if (member.is_object() && member.contains("summary")) return member["summary"];
-  }
-  return nullptr;
-}
-
 std::string Duration(double seconds) {
   if (!std::isfinite(seconds) || seconds < 0) return "--:--";
   const long s = std::lround(seconds);
@@ -154,6 +145,14 @@ std::size_t ForEachOutcome(const std::string& content,
 }
 
 }  // namespace
+
+nlohmann::json ResultSummary(const nlohmann::json& result) {
+  if (result.contains("summary")) return result["summary"];
+  for (const auto& [key, member] : result.items()) {
+    if (member.is_object() && member.contains("summary")) return member["summary"];
+  }
+  return nullptr;
+}
 
 StatusOr<std::vector<Job>> ReadJobs(const std::filesystem::path& path) {
   std::ifstream in(path);
@@ -216,7 +215,7 @@ nlohmann::json OutcomeLine(const Job& job, const Outcome& outcome,
     line["message"] = outcome.status.message();
     if (!outcome.status.field_path().empty()) line["field_path"] = outcome.status.field_path();
   } else {
-    line["summary"] = Summary(outcome.result);
+    line["summary"] = ResultSummary(outcome.result);
     nlohmann::json chosen = nlohmann::json::object();
     for (const auto& pointer : figures) {
       nlohmann::json value = At(outcome.result, pointer);

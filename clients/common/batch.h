@@ -39,6 +39,10 @@ StatusOr<std::vector<Job>> ReadJobs(const std::filesystem::path& path);
 // continues on a line boundary. A missing file is an empty map.
 StatusOr<std::map<std::string, std::string>> ReadAnswered(const std::filesystem::path& path);
 
+// A result's summary: its own, else the first one a member carries (placement's design); null
+// when it has none.
+nlohmann::json ResultSummary(const nlohmann::json& result);
+
 // The complete outcome lines of `path`, by id (the last one of an id when there are several).
 StatusOr<std::map<std::string, nlohmann::json>> ReadOutcomes(const std::filesystem::path& path);
 

@@ -4,6 +4,7 @@
 #include <regex>
 #include <sstream>
 
+#include "common/batch.h"
 #include "rdesign/io/plot.h"
 
 namespace rdesign::report {
@@ -142,12 +143,8 @@ std::string JsonBlock(const std::string& title, const json& value) {
 StatusOr<std::string> ResultPage(const io::DesignKind& kind, const json& request,
                                  const json& result, const std::filesystem::path& scratch) {
   std::string html = Head("rdesign " + kind.name + " result");
-  if (result.contains("summary") || result.contains("design")) {
-    const json summary = result.contains("summary") ? result["summary"]
-                                                    : result["design"].value("summary", json());
-    if (summary.is_string()) {
-      html += "<p class=\"summary\">" + Escape(summary.get<std::string>()) + "</p>\n";
-    }
+  if (const json summary = batch::ResultSummary(result); summary.is_string()) {
+    html += "<p class=\"summary\">" + Escape(summary.get<std::string>()) + "</p>\n";
   }
   html += FiguresTable(kind, result) + Notes(result);
   if (!request.is_null()) {
