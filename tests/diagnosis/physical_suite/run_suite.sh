@@ -3,7 +3,8 @@
 # time; a case whose diagnosis fails is recorded in results/caseNNN.failed, never dropped)
 # and scores it.
 #   run_suite.sh BUILD_DIR SEED DIR [CASES] [--report-only]
-# The frozen seed 20261217 is reserved for one final run (README.md).
+# Seed 1 is for tuning; 20261217 was the first frozen run, 20261218 is reserved for the
+# next one (README.md beside this script).
 set -euo pipefail
 
 if [[ $# -lt 3 ]]; then
