@@ -200,45 +200,67 @@ SmallVector FrictionColumn(const SmallMatrix& plant, int column, double amplitud
   return SeveralInputs(plant, column, amplitude, omega, laws);
 }
 
-cd GearBacklashFactor(cd response, double amplitude, double half_width, double motor_share,
-                      bool load_side) {
-  const double engaged = amplitude * Magnitude(response);
-  if (!(half_width > 0.0) || !(engaged > 0.0)) return 1.0;
-  // factor(A) = 1 / denominator(A).
-  auto denominator = [&](double motor_amplitude) {
-    return motor_share +
-           (1.0 - motor_share) * BacklashDescribingFunction(motor_amplitude, half_width);
-  };
-  // The motor amplitude A solves g(A) = A - engaged |factor(A)| = 0, A minus a decreasing
-  // term: g(engaged) <= 0 <= g(engaged / motor_share). Regula falsi with the Illinois step
-  // (superlinear; the bracket is kept), |factor| without a complex division.
-  auto g = [&](double motor_amplitude) {
-    return motor_amplitude - engaged / std::abs(denominator(motor_amplitude));
-  };
-  double lo = engaged;
-  double hi = engaged / motor_share;
-  double g_lo = g(lo);
-  double g_hi = g(hi);
-  double motor_amplitude = g_lo >= 0.0 ? lo : hi;
-  int side = 0;
-  for (int k = 0; k < 100 && g_lo < 0.0 && g_hi > 0.0; ++k) {
-    motor_amplitude = (lo * g_hi - hi * g_lo) / (g_hi - g_lo);
-    const double g_mid = g(motor_amplitude);
-    if (std::abs(g_mid) <= 1e-13 * motor_amplitude) break;
-    if (g_mid > 0.0) {
-      hi = motor_amplitude;
-      g_hi = g_mid;
-      if (side == 1) g_lo *= 0.5;
-      side = 1;
-    } else {
-      lo = motor_amplitude;
-      g_lo = g_mid;
-      if (side == -1) g_hi *= 0.5;
-      side = -1;
-    }
+namespace {
+
+// The drive's impedance Z = 1 / response: the load behind the gear takes the share 1 - alpha
+// of its inertia (the real part), the motor keeps the rest (its inertia, the damping, an
+// amplifier's or a winding's dynamics).
+struct GearSplit {
+  cd impedance;
+  double load;
+  cd motor;
+  bool valid() const { return std::abs(load) > 0.0 && std::abs(motor) > 0.0; }
+};
+GearSplit SplitDrive(cd response, double motor_share) {
+  const cd impedance = 1.0 / response;
+  const double load = (1.0 - motor_share) * impedance.real();
+  return {impedance, load, impedance - load};
+}
+
+// To first harmonic the teeth are a stiffness k (1 + j eta), and the relative motion is
+// `drive` / |k (1 + j eta) ratio + offset|. Rigid teeth keep it at +-b, switching sides at each
+// reversal: a square wave, whose first harmonic 4 b / pi fixes k. Plastic impacts dissipate
+// mu v^2 per cycle, v the relative speed after crossing the play under the contact force that
+// vanished: eta = c (mu w^2 / k)^(1/3), mu w^2 = -Re of the reduced impedance. A force
+// vanishing linearly over the whole crossing gives c = 12^(4/3) / (4 pi) = 2.19; c = 1.7
+// matches an event-driven simulation of the gear within a few per cent of the effect
+// (describing_functions_test.cc). Returns k (1 + j eta), or 0 when the teeth never meet.
+cd ContactStiffness(const GearSplit& split, cd ratio, cd offset, double drive, double half_width) {
+  const double square_wave = 4.0 / kPi * half_width;
+  if (drive / std::abs(offset) < square_wave) return 0.0;  // inside the play even when free
+  const double reach = drive / square_wave;
+  const double inertial = std::max(-(split.motor * split.load / split.impedance).real(), 0.0);
+  const double impact = 1.7;
+  double eta = 0.0;
+  double k = 0.0;
+  for (int iteration = 0; iteration < 40; ++iteration) {
+    const cd v = cd(1.0, eta) * ratio;
+    const double linear = (v * std::conj(offset)).real();
+    const double discriminant = linear * linear - std::norm(v) * (std::norm(offset) - reach * reach);
+    if (!(discriminant >= 0.0) || !(-linear + std::sqrt(discriminant) > 0.0)) return 0.0;
+    const double next = (-linear + std::sqrt(discriminant)) / std::norm(v);
+    const bool settled = std::abs(next - k) <= 1e-10 * next;
+    k = next;
+    eta = impact * std::cbrt(inertial / k);
+    if (settled) break;
   }
-  const cd f = 1.0 / denominator(motor_amplitude);
-  return load_side ? f * BacklashDescribingFunction(motor_amplitude, half_width) : f;
+  return k * cd(1.0, eta);
+}
+
+}  // namespace
+
+GearFactors GearBacklash(cd response, double amplitude, double half_width, double motor_share) {
+  if (!(half_width > 0.0) || !(amplitude * std::abs(response) > 0.0)) return {1.0, 1.0};
+  const GearSplit split = SplitDrive(response, motor_share);
+  if (!split.valid()) return {1.0, 1.0};
+  // Driven at the motor: x_rel = T / (motor + k' Z / load).
+  const cd stiffness = ContactStiffness(split, split.impedance / split.load, split.motor,
+                                        amplitude, half_width);
+  // Disengaged, the motor turns inside the play and the load stays behind.
+  if (stiffness == 0.0) return {split.impedance / split.motor, 0.0};
+  const cd transmitted = stiffness / (stiffness + split.load);
+  const cd motor = split.impedance / (split.motor + stiffness * split.load / (stiffness + split.load));
+  return {motor, motor * transmitted};
 }
 
 }  // namespace rdesign::diagnosis::internal

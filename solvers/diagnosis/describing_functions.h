@@ -10,10 +10,12 @@
 // Sticking (dwell at the reversals) is outside a describing function.
 //
 // Backlash: `input play` is play between the drive and the plant (the plant sees the play
-// operator of the input); `gear` is a two-mass gear whose load (a share 1 - alpha of the
-// inertia) follows the motor through the play: the motor-side response is the nominal divided
-// by alpha + (1 - alpha) N_b(A / b), N_b the play operator's describing function at the motor
-// angle amplitude A, found by a fixed point.
+// operator of the input); `gear` is a two-mass gear with rigid, plastic teeth: the motor (a
+// share alpha of the drive's impedance) drives the load (1 - alpha) through the play. To first
+// harmonic the contact is a stiffness k (1 + j eta) that keeps the relative motion at the
+// play's square wave and dissipates the impacts' energy; the motor-side response is the
+// nominal divided by alpha + (1 - alpha) t, t = k (1 + j eta) / (k (1 + j eta) + load
+// impedance) the load's share of the motor's motion (GearBacklashFactor).
 #pragma once
 
 #include "diagnosis/small_matrix.h"
@@ -38,10 +40,14 @@ using FrictionLaws = Eigen::Matrix<double, Eigen::Dynamic, 3, 0, kMaxChannels, 3
 SmallVector FrictionColumn(const SmallMatrix& plant, int column, double amplitude, double omega,
                            const FrictionLaws& laws);
 
-// The factor a gear with play `half_width` and motor share `motor_share` puts on the motor-side
-// response `response` (the nominal's entry from drive j to its own motor angle) at drive
-// amplitude `amplitude` (or on the load side, with `load_side`).
-cd GearBacklashFactor(cd response, double amplitude, double half_width, double motor_share,
-                      bool load_side);
+// The factors a gear with play `half_width` and motor share `motor_share` puts on the drive's
+// response `response` (the nominal's entry from drive j to its own angle) at drive amplitude
+// `amplitude`: on the motor's angle, and on the load's (and on what the load drives).
+struct GearFactors {
+  cd motor;
+  cd load;
+};
+GearFactors GearBacklash(cd response, double amplitude, double half_width, double motor_share);
+
 
 }  // namespace rdesign::diagnosis::internal

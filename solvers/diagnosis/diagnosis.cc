@@ -179,6 +179,9 @@ Status DiagnosisOptions::Validate() const {
     return InvalidArgument("gap_threshold_sigma", "must be > 0");
   }
   if (min_band_points < 1) return InvalidArgument("min_band_points", "must be >= 1");
+  if (!(first_harmonic_tolerance >= 0.0 && first_harmonic_tolerance < 1.0)) {
+    return InvalidArgument("first_harmonic_tolerance", "must be in [0, 1)");
+  }
   if (!(assumed_noise_relative > 0.0 && assumed_noise_relative < 1.0)) {
     return InvalidArgument("assumed_noise_relative", "must be in (0, 1)");
   }

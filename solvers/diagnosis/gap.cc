@@ -251,7 +251,8 @@ void GroupRepeats(const FrequencyResponseData& measured, const std::vector<int>&
 }
 
 ChannelExcess ExcessOf(const Dataset& data,
-                       const std::vector<std::vector<Eigen::MatrixXcd>>& values) {
+                       const std::vector<std::vector<Eigen::MatrixXcd>>& values,
+                       const std::vector<std::vector<Eigen::MatrixXd>>* margin) {
   const int n = static_cast<int>(data.omega.size());
   ChannelExcess out;
   out.sigma.assign(data.rows * data.cols, std::vector<double>(n, 0.0));
@@ -266,8 +267,9 @@ ChannelExcess ExcessOf(const Dataset& data,
         for (size_t g = 0; g < data.measured.size(); ++g) {
           const double sigma = data.noise[g][i](r, c);
           double residual[2];
+          const double widened = margin == nullptr ? 0.0 : (*margin)[g][i](r, c);
           ExcessResidual(data.measured[g][i](r, c), values[g][i](r, c),
-                         data.allowance[i](r, c), sigma, data.min_snr, residual);
+                         data.allowance[i](r, c) + widened, sigma, data.min_snr, residual);
           const double z = std::hypot(residual[0], residual[1]);
           if (z > out.sigma[channel][i]) {
             out.sigma[channel][i] = z;

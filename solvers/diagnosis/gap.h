@@ -45,8 +45,10 @@ struct ChannelExcess {
   std::vector<std::vector<double>> sigma;     // [channel][frequency]
   std::vector<std::vector<double>> relative;  // [channel][frequency]
 };
+// `margin` (optional, [group][frequency]) widens the model set point by point.
 ChannelExcess ExcessOf(const Dataset& data,
-                       const std::vector<std::vector<Eigen::MatrixXcd>>& values);
+                       const std::vector<std::vector<Eigen::MatrixXcd>>& values,
+                       const std::vector<std::vector<Eigen::MatrixXd>>* margin = nullptr);
 
 double SmallestAmplitude(const Dataset& data);  // 0 when no amplitude is stated
 // The largest |y_c| = amplitude |H_cc| of a drive's own output at the training points (0 when

@@ -140,8 +140,13 @@ SmallMatrix Model::Compose(const double* theta, const SmallMatrix& plant, double
       const double a = amplitude * Magnitude(c.input_factor(j));
       p.col(j) = FrictionColumn(driven, j, a, omega, n->friction);
       if (n->gear_play(j) > 0.0) {
-        p.col(j) *= GearBacklashFactor(p(j, j), a, n->gear_play(j), n->gear_motor_share(j),
-                                       n->gear_load_side);
+        // The drive's own angle is the motor's or the load's, as sensed; every other output
+        // moves with the load.
+        const GearFactors gear =
+            GearBacklash(p(j, j), a, n->gear_play(j), n->gear_motor_share(j));
+        for (int i = 0; i < data_->rows; ++i) {
+          p(i, j) *= i == j && !n->gear_load_side ? gear.motor : gear.load;
+        }
       }
     }
   }

@@ -1,9 +1,10 @@
 // The describing functions' numerics against independent computations: Dawson's integral
-// against published values, the two-mass gear's motor amplitude against a plain bisection of
-// its defining equation, friction at several inputs against the harmonic balance of the
-// friction laws integrated by quadrature.
+// against published values, the two-mass gear against an event-driven simulation of its
+// teeth, friction at several inputs against the harmonic balance of the friction laws
+// integrated by quadrature.
 #include "diagnosis/describing_functions.h"
 
+#include <Eigen/Dense>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -36,43 +37,107 @@ TEST(Dawson, MatchesPublishedValuesAndItsDefinition) {
   EXPECT_TRUE(std::isnan(Dawson(std::nan(""))));
 }
 
-// The motor amplitude A of the gear solves A = engaged / |s + (1 - s) N_b(A / b)|.
-double MotorAmplitudeByBisection(double engaged, double half_width, double share) {
-  double lo = engaged, hi = engaged / share;
-  for (int k = 0; k < 200; ++k) {
-    const double mid = 0.5 * (lo + hi);
-    const double d = std::abs(share + (1.0 - share) * BacklashDescribingFunction(mid, half_width));
-    (mid - engaged / d > 0.0 ? hi : lo) = mid;
+// A motor (inertia JM, viscous c) drives a load (inertia JL) through a gear with play +-b and
+// rigid, plastic teeth, under the torque sin(w t), integrated event by event: engaged, one body until
+// the contact force would have to pull; free, two bodies until the play closes, then a
+// plastic impact that conserves momentum. Returns the first harmonics of the motor's and the
+// load's angle (fitted with a constant and a ramp over whole periods after settling).
+struct GearHarmonics {
+  std::complex<double> motor;
+  std::complex<double> load;
+};
+GearHarmonics SimulateGear(double JM, double JL, double c, double b, double w) {
+  const double pi = std::acos(-1.0);
+  const double J = JM + JL;
+  const double period = 2.0 * pi / w;
+  const int steps_per_period = 20000;
+  const double h = period / steps_per_period;
+  // The rigid drive's periodic steady state x = Im(X e^{j w t}).
+  const std::complex<double> X = 1.0 / std::complex<double>(-J * w * w, c * w);
+  double xm = X.imag(), vm = (std::complex<double>(0.0, w) * X).imag();
+  double xl = xm - b, vl = vm;  // in contact, the motor ahead by the play
+  int side = 1;
+  auto torque = [&](double t) { return std::sin(w * t); };
+  // One step (RK4) of a body of inertia `inertia` carrying the motor's damping.
+  auto step = [&](double t, double inertia, double& x, double& v) {
+    auto acceleration = [&](double tt, double vv) { return (torque(tt) - c * vv) / inertia; };
+    const double k1x = v, k1v = acceleration(t, v);
+    const double k2x = v + 0.5 * h * k1v, k2v = acceleration(t + 0.5 * h, k2x);
+    const double k3x = v + 0.5 * h * k2v, k3v = acceleration(t + 0.5 * h, k3x);
+    const double k4x = v + h * k3v, k4v = acceleration(t + h, k4x);
+    x += h * (k1x + 2.0 * k2x + 2.0 * k3x + k4x) / 6.0;
+    v += h * (k1v + 2.0 * k2v + 2.0 * k3v + k4v) / 6.0;
+  };
+  const int settle = 6, measured = 4;
+  Eigen::Matrix4d normal = Eigen::Matrix4d::Zero();
+  Eigen::Vector4d rhs_motor = Eigen::Vector4d::Zero(), rhs_load = Eigen::Vector4d::Zero();
+  for (int i = 0; i < (settle + measured) * steps_per_period; ++i) {
+    const double t = i * h;
+    // Engaged, the load needs the force JL a; the teeth push only towards `side`.
+    if (side != 0 && side * (torque(t) - c * vm) < 0.0) side = 0;
+    if (side != 0) {
+      step(t, J, xm, vm);
+      xl = xm - side * b;
+      vl = vm;
+    } else {
+      step(t, JM, xm, vm);
+      xl += vl * h;  // the load coasts
+      if (std::abs(xm - xl) >= b) {
+        side = xm > xl ? 1 : -1;
+        const double v = (JM * vm + JL * vl) / J;
+        vm = vl = v;
+        xm = xl + side * b;
+      }
+    }
+    if (i >= settle * steps_per_period) {
+      const double tt = t + h;
+      const Eigen::Vector4d basis(std::sin(w * tt), std::cos(w * tt), 1.0, tt);
+      normal += basis * basis.transpose();
+      rhs_motor += basis * xm;
+      rhs_load += basis * xl;
+    }
   }
-  return 0.5 * (lo + hi);
+  const Eigen::Vector4d m = normal.ldlt().solve(rhs_motor), l = normal.ldlt().solve(rhs_load);
+  return {{m(0), m(1)}, {l(0), l(1)}};
 }
 
-TEST(GearBacklash, MotorSideFactorSolvesItsAmplitudeEquation) {
-  const std::complex<double> response(0.3, -0.4);  // |response| = 0.5
-  for (double share : {0.05, 0.3, 0.7, 0.98}) {
-    for (double half_width : {1e-3, 0.05, 0.2, 0.49, 2.0}) {
-      const double amplitude = 1.0;
-      const double engaged = amplitude * std::abs(response);
-      const double a = MotorAmplitudeByBisection(engaged, half_width, share);
-      const std::complex<double> expected =
-          1.0 / (share + (1.0 - share) * BacklashDescribingFunction(a, half_width));
-      const std::complex<double> motor =
-          GearBacklashFactor(response, amplitude, half_width, share, false);
-      const std::complex<double> load =
-          GearBacklashFactor(response, amplitude, half_width, share, true);
-      SCOPED_TRACE("share " + std::to_string(share) + " half_width " + std::to_string(half_width));
-      EXPECT_NEAR(std::abs(motor - expected), 0.0, 1e-9 * std::abs(expected));
-      EXPECT_NEAR(std::abs(load - expected * BacklashDescribingFunction(a, half_width)), 0.0,
-                  1e-9 * std::abs(expected));
+// The gear's first-harmonic model against the event-driven simulation: the motor and the load
+// side, three motor shares, light damping, rigid motion 3 to 30 times the play. The model
+// must carry the gear's effect (the harmonic's departure from the rigid drive) to within 12 %
+// of that effect (the play operator's describing function in its place is off by 105-133 %).
+TEST(GearBacklash, FirstHarmonicMatchesAnEventDrivenSimulationOfRigidPlasticTeeth) {
+  const double b = 1e-3, c = 0.1;
+  for (double share : {0.2, 0.5, 0.8}) {
+    for (double ratio : {3.0, 10.0, 30.0}) {
+      // w such that the rigid drive's amplitude 1 / |J w^2 - j c w| (J = 1) is ratio * b.
+      double lo = 1e-3, hi = 1e4;
+      for (int k = 0; k < 200; ++k) {
+        const double mid = std::sqrt(lo * hi);
+        (1.0 / std::abs(std::complex<double>(-mid * mid, c * mid)) > ratio * b ? lo : hi) = mid;
+      }
+      const double w = std::sqrt(lo * hi);
+      const std::complex<double> rigid = 1.0 / std::complex<double>(-w * w, c * w);
+      const GearHarmonics sim = SimulateGear(share, 1.0 - share, c, b, w);
+      SCOPED_TRACE("share " + std::to_string(share) + " ratio " + std::to_string(ratio));
+      for (bool load : {false, true}) {
+        const std::complex<double> simulated = (load ? sim.load : sim.motor) / rigid;
+        const GearFactors factors = GearBacklash(rigid, 1.0, b, share);
+        const std::complex<double> model = load ? factors.load : factors.motor;
+        EXPECT_LT(std::abs(model - simulated), 0.12 * std::abs(simulated - 1.0))
+            << (load ? "load" : "motor") << ": simulated " << simulated << ", model " << model;
+      }
     }
   }
 }
 
 TEST(GearBacklash, PlayWiderThanTheMotionLeavesTheMotorAlone) {
-  // Never engaged: the motor carries its own inertia only, a gain of 1 / share.
-  const std::complex<double> f = GearBacklashFactor({0.0, 1.0}, 1.0, 10.0, 0.25, false);
-  EXPECT_NEAR(f.real(), 4.0, 1e-12);
-  EXPECT_NEAR(f.imag(), 0.0, 1e-12);
+  // Never engaged: the motor carries its own inertia only, a gain of 1 / share on the
+  // inertia's response 1 / (-J w^2), and the load does not move.
+  const std::complex<double> inertia(-1.0, 0.0);
+  const GearFactors f = GearBacklash(inertia, 1.0, 10.0, 0.25);
+  EXPECT_NEAR(f.motor.real(), 4.0, 1e-12);
+  EXPECT_NEAR(f.motor.imag(), 0.0, 1e-12);
+  EXPECT_EQ(f.load, std::complex<double>(0.0));
 }
 
 // The first harmonic b1 = (2 / pi) int_0^pi F(V sin p) sin p dp of the friction law

@@ -75,6 +75,11 @@ struct DiagnosisOptions {
   // Combinations within this training BIC of the chosen one whose cross-validation criteria
   // differ by less than an addition must bring are indistinguishable (ambiguous); default 6.
   double ambiguity_delta_bic = 6.0;
+  // The first-harmonic models of friction and backlash are trusted to this fraction of the
+  // effect they model: what the final combination leaves within it, point by point, is not
+  // a gap left (the gear against an event-driven simulation of its teeth: within 12 % for
+  // inertial loads). In [0, 1); default 0.3.
+  double first_harmonic_tolerance = 0.3;
   // Most effects in one combination, 1..3; default 3.
   int max_effects = 3;
   // Ceres iterations per fit; default 60.
