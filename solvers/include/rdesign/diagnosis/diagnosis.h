@@ -78,8 +78,9 @@ struct DiagnosisOptions {
   // The first-harmonic models of friction and backlash are trusted to this fraction of the
   // effect they model: what the final combination leaves within it, point by point, is not
   // a gap left (the gear against an event-driven simulation of its teeth: within 12 % for
-  // inertial loads). In [0, 1); default 0.3.
-  double first_harmonic_tolerance = 0.3;
+  // inertial loads, more for damped ones; friction's sticking is outside it). Chosen on the
+  // physical suite's tuning seed (0.3: 218 right of 312, 0.5: 221). In [0, 1); default 0.5.
+  double first_harmonic_tolerance = 0.5;
   // Most effects in one combination, 1..3; default 3.
   int max_effects = 3;
   // Ceres iterations per fit; default 60.
