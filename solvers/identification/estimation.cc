@@ -107,7 +107,12 @@ std::string Summary(const EstimatedResponse& result) {
     if (i > 0) s << "; ";
     s << (r.id.empty() ? "#" + std::to_string(i + 1) : r.id) << " ";
     if (r.method == EstimationMethod::kPeriodic) {
-      s << r.periods << " periods of " << r.period_samples << " samples";
+      if (r.antiperiodic) {
+        s << r.half_periods << " half periods (antiperiodic, odd lines) of a " << r.period_samples
+          << "-sample period";
+      } else {
+        s << r.periods << " periods of " << r.period_samples << " samples";
+      }
       if (r.transient_periods > 0) s << " (" << r.transient_periods << " more dropped: transient)";
       if (r.odd_multisine) s << " (odd multisine)";
     } else {
@@ -210,8 +215,7 @@ StatusOr<EstimatedResponse> EstimateFrequencyResponse(const TimeSeries& series,
     const TimeSeriesExperiment& e = series.experiments[i];
     const std::string path = ExperimentPath(series, i);
     StatusOr<NativeEstimate> estimate =
-        periodic ? internal::EstimatePeriodic(e, path, series.sample_time_s, periods[i].period,
-                                              periods[i].mismatch, options, dft)
+        periodic ? internal::EstimatePeriodic(e, path, series.sample_time_s, periods[i], options, dft)
                  : internal::EstimateWelch(e, path, series, segment, options, dft);
     if (!estimate.ok()) return estimate.status();
     SummariseBand(&estimate->report);

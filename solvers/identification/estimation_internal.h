@@ -19,18 +19,24 @@ struct NativeEstimate {
 };
 
 // The input's period: the smallest lag P in [2, N / 2] that is a local minimum of the
-// mismatch (see PeriodicOptions::period_tolerance) and at most `tolerance`; 0 when none.
+// mismatch (see PeriodicOptions::period_tolerance) and at most `tolerance`. When there is
+// none, the smallest lag H in [2, N / 2] at which the input changes sign, u[k + H] = -u[k]
+// (a local maximum of the mismatch with 2 - mismatch at most `tolerance`): period 2 H,
+// `antiperiodic`. 0 when neither.
 struct PeriodSearch {
   int period = 0;
-  double mismatch = 1.0;  // at `period`; the smallest found when none qualifies
+  bool antiperiodic = false;
+  double mismatch = 1.0;  // at `period` (antiperiodic: 2 - mismatch at P / 2); the smallest
+                          // found when none qualifies
 };
 PeriodSearch DetectPeriod(const Eigen::MatrixXd& u, double tolerance, Dft& dft);
 // The mismatch at one lag, computed directly (0 <= result <= 2; 1 for a mean-only input).
 double PeriodMismatch(const Eigen::MatrixXd& u, int period);
 
-// Experiment `e` at `path` over whole periods of `period` samples.
+// Experiment `e` at `path` over whole periods of `found.period` samples (antiperiodic: over
+// whole half periods, each with its sign, at the odd lines of the period).
 StatusOr<NativeEstimate> EstimatePeriodic(const TimeSeriesExperiment& e, const std::string& path,
-                                          double sample_time_s, int period, double mismatch,
+                                          double sample_time_s, const PeriodSearch& found,
                                           const EstimationOptions& options, Dft& dft);
 // Experiment `e` at `path` by Welch's method with segments of `segment_samples`.
 StatusOr<NativeEstimate> EstimateWelch(const TimeSeriesExperiment& e, const std::string& path,

@@ -11,15 +11,27 @@ namespace {
 
 using cd = std::complex<double>;
 
-// Lines 1 .. (P - 1) / 2 of every period of every column: result[c] is lines x periods.
-std::vector<Eigen::MatrixXcd> PeriodSpectra(const Eigen::MatrixXd& x, int period, Dft& dft) {
-  const Eigen::Index periods = x.rows() / period;
+// Lines 1 .. (P - 1) / 2 of every block of every column: result[c] is lines x blocks. A block
+// is a period, or (antiperiodic) a half period b_m that enters with its sign s_m = (-1)^m as
+// the period [s_m b_m, -s_m b_m]: its odd lines are twice the half period's transform there,
+// its even lines zero.
+std::vector<Eigen::MatrixXcd> PeriodSpectra(const Eigen::MatrixXd& x, int period, bool antiperiodic,
+                                            Dft& dft) {
+  const int block = antiperiodic ? period / 2 : period;
+  const Eigen::Index blocks = x.rows() / block;
   const int lines = (period - 1) / 2;
-  std::vector<Eigen::MatrixXcd> out(x.cols(), Eigen::MatrixXcd(lines, periods));
+  std::vector<Eigen::MatrixXcd> out(x.cols(), Eigen::MatrixXcd(lines, blocks));
+  Eigen::VectorXd one(period);
   for (Eigen::Index c = 0; c < x.cols(); ++c) {
-    for (Eigen::Index m = 0; m < periods; ++m) {
-      const Eigen::VectorXcd spectrum = dft.ForwardReal(x.col(c).segment(m * period, period), period);
-      out[c].col(m) = spectrum.segment(1, lines);
+    for (Eigen::Index m = 0; m < blocks; ++m) {
+      if (antiperiodic) {
+        const double sign = m % 2 == 0 ? 1.0 : -1.0;
+        one.head(block) = sign * x.col(c).segment(m * block, block);
+        one.tail(block) = -one.head(block);
+      } else {
+        one = x.col(c).segment(m * block, block);
+      }
+      out[c].col(m) = dft.ForwardReal(one, period).segment(1, lines);
     }
   }
   return out;
@@ -145,10 +157,53 @@ int TransientPeriods(const Eigen::MatrixXd& y, int period) {
   return transient;
 }
 
+// The blocks of an antiperiodic record with every other one negated (a record periodic in
+// half periods once its mean is gone), for the transient's search.
+Eigen::MatrixXd Unfolded(const Eigen::MatrixXd& x, int block) {
+  Eigen::MatrixXd out = x;
+  RemoveMean(out);
+  for (Eigen::Index m = 1; (m + 1) * block <= out.rows(); m += 2) out.middleRows(m * block, block) *= -1.0;
+  return out;
+}
+
+// An antiperiodic record's offset (and ramp) from whole periods, which the signal does not
+// reach: the ramp from the mean of the first period to that of the last (three half periods
+// or more), then the mean over whole periods. A half period's mean would reach the odd lines.
+void RemoveAntiperiodicTrend(Eigen::Ref<Eigen::MatrixXd> x, int half, bool ramp) {
+  const Eigen::Index blocks = x.rows() / half;
+  const Eigen::Index whole = 2 * (blocks / 2) * half;
+  const Eigen::VectorXd t = Eigen::VectorXd::LinSpaced(x.rows(), 0.0, static_cast<double>(x.rows() - 1));
+  for (Eigen::Index c = 0; c < x.cols(); ++c) {
+    if (ramp && blocks >= 3) {
+      const double first = x.col(c).head(2 * half).mean();
+      const double last = x.col(c).segment((blocks - 2) * half, 2 * half).mean();
+      x.col(c) -= (last - first) / static_cast<double>((blocks - 2) * half) * t;
+    }
+    x.col(c).array() -= x.col(c).head(whole).mean();
+  }
+}
+
+// Detrending of the blocks in use. Periodic: the mean is never seen (no DC line) and a ramp
+// is measured from period to period. Antiperiodic: the offset reaches the odd lines once the
+// half periods are signed, so it goes first (RemoveAntiperiodicTrend).
+void DetrendBlocks(Detrend detrend, bool antiperiodic, int period, Eigen::MatrixXd* u,
+                   Eigen::MatrixXd* y) {
+  const bool input = detrend == Detrend::kLinear;
+  const bool output = detrend == Detrend::kLinear || detrend == Detrend::kDrift;
+  if (!antiperiodic) {
+    if (input) RemovePeriodicRamp(*u, period);
+    if (output) RemovePeriodicRamp(*y, period);
+    return;
+  }
+  if (detrend == Detrend::kNone) return;
+  RemoveAntiperiodicTrend(*u, period / 2, input);
+  RemoveAntiperiodicTrend(*y, period / 2, output);
+}
+
 }  // namespace
 
 StatusOr<NativeEstimate> EstimatePeriodic(const TimeSeriesExperiment& e, const std::string& path,
-                                          double sample_time_s, int period, double mismatch,
+                                          double sample_time_s, const PeriodSearch& found,
                                           const EstimationOptions& options, Dft& dft) {
   if (e.u.cols() != 1) {
     return InvalidArgument(path + ".u",
@@ -156,38 +211,43 @@ StatusOr<NativeEstimate> EstimatePeriodic(const TimeSeriesExperiment& e, const s
                                "): several inputs excited at once need uncorrelated random signals "
                                "and the welch method");
   }
+  const int period = found.period;
+  const bool anti = found.antiperiodic;
+  const int block = anti ? period / 2 : period;  // one realisation: a period or a half period
   const int n = static_cast<int>(e.u.rows());
-  const int whole = n / period;
+  const int whole = n / block;
   const int stated = options.periodic.discard_periods;
-  const int discarded =
-      stated >= 0 || whole < 3 ? std::max(stated, 0)
-                               : TransientPeriods(e.y.bottomRows(static_cast<Eigen::Index>(whole) * period), period);
-  const int periods = whole - discarded;
-  if (period < 3 || periods < 2) {
+  const Eigen::MatrixXd tail = e.y.bottomRows(static_cast<Eigen::Index>(whole) * block);
+  const int discarded = stated >= 0 || whole < 3
+                            ? std::max(stated, 0) * (anti ? 2 : 1)
+                            : TransientPeriods(anti ? Unfolded(tail, block) : tail, block);
+  const int blocks = whole - discarded;
+  if (period < 3 || blocks < 2) {
     return InvalidArgument(
         path + ".u", std::to_string(n) + " samples hold " + std::to_string(whole) +
-                         " whole period(s) of " + std::to_string(period) + " samples" +
+                         (anti ? " whole half period(s) of " : " whole period(s) of ") +
+                         std::to_string(block) + " samples" +
                          (stated > 0 ? " (" + std::to_string(stated) + " discarded)" : std::string()) +
-                         ": fewer than two periods remain (the noise is measured from period to period)");
+                         ": fewer than two " + (anti ? "half periods" : "periods") +
+                         " remain (the noise is measured from period to period)");
   }
   NativeEstimate out;
   ExperimentEstimate& r = out.report;
   r.id = e.id;
   r.method = EstimationMethod::kPeriodic;
   r.period_samples = period;
-  r.periods = periods;
-  r.transient_periods = stated >= 0 ? 0 : discarded;
-  r.period_mismatch = mismatch;
-  r.samples_used = periods * period;
+  r.antiperiodic = anti;
+  r.periods = anti ? blocks / 2 : blocks;
+  r.half_periods = anti ? blocks : 0;
+  r.transient_periods = stated >= 0 ? 0 : anti ? discarded / 2 : discarded;
+  r.period_mismatch = found.mismatch;
+  r.samples_used = blocks * block;
   r.samples_skipped = n - r.samples_used;
   Eigen::MatrixXd u = e.u.bottomRows(r.samples_used);
   Eigen::MatrixXd y = e.y.bottomRows(r.samples_used);
-  if (options.detrend == Detrend::kLinear) RemovePeriodicRamp(u, period);
-  if (options.detrend == Detrend::kLinear || options.detrend == Detrend::kDrift) {
-    RemovePeriodicRamp(y, period);
-  }
-  const Eigen::MatrixXcd uk = PeriodSpectra(u, period, dft)[0];
-  const std::vector<Eigen::MatrixXcd> yk = PeriodSpectra(y, period, dft);
+  DetrendBlocks(options.detrend, anti, period, &u, &y);
+  const Eigen::MatrixXcd uk = PeriodSpectra(u, period, anti, dft)[0];
+  const std::vector<Eigen::MatrixXcd> yk = PeriodSpectra(y, period, anti, dft);
   const Eigen::VectorXcd u_mean = uk.rowwise().mean();
   const double strongest = u_mean.cwiseAbs2().maxCoeff();
   if (!(strongest > 0.0)) return InvalidArgument(path + ".u", "the input carries no excitation");
@@ -209,7 +269,8 @@ StatusOr<NativeEstimate> EstimatePeriodic(const TimeSeriesExperiment& e, const s
     }
   }
   EstimateAtLines(uk, yk, lines, options.excitation_floor * strongest, options.min_snr, &out);
-  r.odd_multisine = all_odd && excited_count >= 2;
+  // Folded half periods show no even line: the distortion report needs whole periods.
+  r.odd_multisine = !anti && all_odd && excited_count >= 2;
   if (r.odd_multisine) {
     r.distortion = DistortionReport(yk, lines, r.excited, r.frequencies_rad_s, period,
                                     options.distortion_bands);

@@ -56,14 +56,25 @@ PeriodSearch DetectPeriod(const Eigen::MatrixXd& u, double tolerance, Dft& dft) 
   Eigen::MatrixXd centred = u;
   RemoveMean(centred);
   const std::vector<double> e = MismatchCurve(centred, std::min<int>(max_lag + 1, u.rows() - 1), dft);
+  const auto last = [&](int lag) { return lag + 1 >= static_cast<int>(e.size()); };
   for (int lag = 2; lag <= max_lag; ++lag) {
     search.mismatch = std::min(search.mismatch, e[lag]);
-    const bool local_minimum =
-        e[lag] <= e[lag - 1] && (lag + 1 >= static_cast<int>(e.size()) || e[lag] <= e[lag + 1]);
+    const bool local_minimum = e[lag] <= e[lag - 1] && (last(lag) || e[lag] <= e[lag + 1]);
     if (local_minimum && e[lag] <= tolerance) {
       // The curve is exact only to the transform's rounding: report the direct value.
       search.period = lag;
       search.mismatch = PeriodMismatch(u, lag);
+      return search;
+    }
+  }
+  // A signal with only odd harmonics of its period (an odd multisine, the DaISy sweep) changes
+  // sign every half period: one period of it is two realisations of the odd lines.
+  for (int lag = 2; lag <= max_lag; ++lag) {
+    const bool local_maximum = e[lag] >= e[lag - 1] && (last(lag) || e[lag] >= e[lag + 1]);
+    if (local_maximum && 2.0 - e[lag] <= tolerance) {
+      search.period = 2 * lag;
+      search.antiperiodic = true;
+      search.mismatch = 2.0 - PeriodMismatch(u, lag);
       return search;
     }
   }

@@ -84,9 +84,9 @@ TimeSeriesExperiment ReadExperiment(const JsonCursor& e, const TimeSeries& serie
 }
 
 // Fields separated by commas, semicolons or tabs (spaces around them trimmed), or by spaces
-// alone when the line has none of those.
+// alone when the line has none of those. Whitespace (tabs too) at the end of a line is no field.
 std::vector<std::string> SplitFields(std::string line) {
-  if (!line.empty() && line.back() == '\r') line.pop_back();
+  line.erase(line.find_last_not_of(" \t\r") + 1);
   const bool delimited = line.find_first_of(",;\t") != std::string::npos;
   std::vector<std::string> fields;
   std::string field;
@@ -156,6 +156,31 @@ void CheckRead(const JsonCursor& cursor, const TimeSeries& series) {
   }
 }
 
+// The parsed rows as a log; the time column's steps checked.
+StatusOr<CsvTimeSeries> AssembleCsvLog(const std::vector<double>& t, const std::vector<int>& lines,
+                                       const std::vector<std::vector<double>>& u_rows,
+                                       const std::vector<std::vector<double>>& y_rows,
+                                       bool no_header, const std::string& path) {
+  if (no_header) return InvalidArgument(path, "no header line (naming t and the channels)");
+  if (t.size() < 2) return InvalidArgument(path, "fewer than 2 samples");
+  const StatusOr<double> step =
+      UniformSampleTime(t, [&](size_t i) { return "line " + std::to_string(lines[i]); });
+  if (!step.ok()) {
+    return InvalidArgument(path, step.status().field_path() + ": " + step.status().message());
+  }
+  CsvTimeSeries out;
+  out.sample_time_s = *step;
+  out.start_time_s = t.front();
+  const Eigen::Index inputs = u_rows.front().size(), outputs = y_rows.front().size();
+  out.u.resize(static_cast<Eigen::Index>(t.size()), inputs);
+  out.y.resize(static_cast<Eigen::Index>(t.size()), outputs);
+  for (size_t r = 0; r < t.size(); ++r) {
+    for (Eigen::Index c = 0; c < inputs; ++c) out.u(r, c) = u_rows[r][c];
+    for (Eigen::Index c = 0; c < outputs; ++c) out.y(r, c) = y_rows[r][c];
+  }
+  return out;
+}
+
 }  // namespace
 
 StatusOr<TimeSeries> ReadTimeSeries(const JsonCursor& cursor) {
@@ -188,7 +213,7 @@ StatusOr<TimeSeries> ReadTimeSeries(const JsonCursor& cursor) {
 StatusOr<TimeSeries> ReadTimeSeriesCsvSource(const JsonCursor& cursor, const ReadSourceFile& read_file) {
   TimeSeries series;
   series.source = cursor.path();
-  cursor.ExpectOnlyKeys({"format", "file", "content", "text", "inputs", "outputs", "id",
+  cursor.ExpectOnlyKeys({"format", "file", "content", "text", "columns", "inputs", "outputs", "id",
                          "amplitude", "start_s", "sample_time_s", "units"});
   cursor.Member("format").AsEnum({"timeseries/1"});
   series.inputs = cursor.Member("inputs").AsStringArray(1);
@@ -198,6 +223,15 @@ StatusOr<TimeSeries> ReadTimeSeriesCsvSource(const JsonCursor& cursor, const Rea
   if (auto a = cursor.OptionalMember("amplitude")) e.amplitude = a->AsNumber(NumberRule::Positive());
   if (auto units = cursor.OptionalMember("units")) series.units = ReadUnits(*units, series);
   if (cursor.Has("text") && cursor.Has("file")) cursor.Member("text").Fail("give either file or text, not both");
+  CsvColumns columns;
+  if (auto names = cursor.OptionalMember("columns")) {
+    columns.names = names->AsStringArray(1);
+    const bool timed = std::find(columns.names.begin(), columns.names.end(), "t") != columns.names.end();
+    if (!timed && cursor.ok()) {
+      const JsonCursor step = cursor.Member("sample_time_s");  // required: the rows carry no time
+      columns.sample_time_s = step.AsNumber(NumberRule::Positive());
+    }
+  }
   RDESIGN_RETURN_IF_ERROR(cursor.status());
   const JsonCursor data = cursor.Has("text") ? cursor.Member("text") : cursor.Member("file");
   std::optional<std::string> text;
@@ -209,7 +243,7 @@ StatusOr<TimeSeries> ReadTimeSeriesCsvSource(const JsonCursor& cursor, const Rea
   }
   RDESIGN_RETURN_IF_ERROR(cursor.status());
   if (!text) return InternalError("the reader of " + data.path() + " gave no bytes and no error");
-  auto log = ParseTimeSeriesCsv(*text, series.inputs, series.outputs, data.path());
+  auto log = ParseTimeSeriesCsv(*text, series.inputs, series.outputs, data.path(), columns);
   if (!log.ok()) data.Fail(log.status().message());
   RDESIGN_RETURN_IF_ERROR(cursor.status());
   series.sample_time_s = log->sample_time_s;
@@ -236,7 +270,8 @@ StatusOr<TimeSeries> ReadTimeSeriesCsvSource(const JsonCursor& cursor, const Rea
 StatusOr<CsvTimeSeries> ParseTimeSeriesCsv(std::string_view text,
                                            const std::vector<std::string>& inputs,
                                            const std::vector<std::string>& outputs,
-                                           const std::string& path) {
+                                           const std::string& path, const CsvColumns& columns) {
+  const bool headerless = !columns.names.empty();
   std::istringstream in{std::string(text)};
   std::string line;
   int line_number = 0;
@@ -245,6 +280,24 @@ StatusOr<CsvTimeSeries> ParseTimeSeriesCsv(std::string_view text,
   std::vector<double> t;
   std::vector<int> lines;
   std::vector<std::vector<double>> u_rows, y_rows;
+  // The columns' names: the header line's, or the stated ones.
+  const auto name_columns = [&](const std::vector<std::string>& names) -> Status {
+    width = names.size();
+    const bool timed = std::find(names.begin(), names.end(), "t") != names.end();
+    if (timed || !headerless) {
+      RDESIGN_ASSIGN_OR_RETURN(t_column, Columns(names, {"t"}, line_number, path));
+    }
+    RDESIGN_ASSIGN_OR_RETURN(u_columns, Columns(names, inputs, line_number, path));
+    RDESIGN_ASSIGN_OR_RETURN(y_columns, Columns(names, outputs, line_number, path));
+    return Status::Ok();
+  };
+  if (headerless) {
+    if (!(columns.sample_time_s > 0.0) &&
+        std::find(columns.names.begin(), columns.names.end(), "t") == columns.names.end()) {
+      return InvalidArgument(path, "columns without \"t\" need sample_time_s");
+    }
+    RDESIGN_RETURN_IF_ERROR(name_columns(columns.names));
+  }
   while (std::getline(in, line)) {
     ++line_number;
     const std::vector<std::string> fields = SplitFields(line);
@@ -252,16 +305,14 @@ StatusOr<CsvTimeSeries> ParseTimeSeriesCsv(std::string_view text,
       continue;
     }
     if (width == 0) {  // the header
-      width = fields.size();
-      RDESIGN_ASSIGN_OR_RETURN(t_column, Columns(fields, {"t"}, line_number, path));
-      RDESIGN_ASSIGN_OR_RETURN(u_columns, Columns(fields, inputs, line_number, path));
-      RDESIGN_ASSIGN_OR_RETURN(y_columns, Columns(fields, outputs, line_number, path));
+      RDESIGN_RETURN_IF_ERROR(name_columns(fields));
       continue;
     }
     const std::string where = "line " + std::to_string(line_number);
     if (fields.size() != width) {
-      return InvalidArgument(path, where + ": " + std::to_string(fields.size()) +
-                                       " fields, the header has " + std::to_string(width));
+      return InvalidArgument(path, where + ": " + std::to_string(fields.size()) + " fields, " +
+                                       (headerless ? "columns names " : "the header has ") +
+                                       std::to_string(width));
     }
     std::vector<double> row(width);
     for (size_t k = 0; k < width; ++k) {
@@ -272,7 +323,8 @@ StatusOr<CsvTimeSeries> ParseTimeSeriesCsv(std::string_view text,
                                          ": not a finite number (\"" + fields[k] + "\")");
       }
     }
-    t.push_back(row[t_column[0]]);
+    t.push_back(t_column.empty() ? static_cast<double>(t.size()) * columns.sample_time_s
+                                 : row[t_column[0]]);
     lines.push_back(line_number);
     std::vector<double> u, y;
     for (size_t c : u_columns) u.push_back(row[c]);
@@ -280,23 +332,7 @@ StatusOr<CsvTimeSeries> ParseTimeSeriesCsv(std::string_view text,
     u_rows.push_back(std::move(u));
     y_rows.push_back(std::move(y));
   }
-  if (width == 0) return InvalidArgument(path, "no header line (naming t and the channels)");
-  if (t.size() < 2) return InvalidArgument(path, "fewer than 2 samples");
-  const StatusOr<double> step =
-      UniformSampleTime(t, [&](size_t i) { return "line " + std::to_string(lines[i]); });
-  if (!step.ok()) {
-    return InvalidArgument(path, step.status().field_path() + ": " + step.status().message());
-  }
-  CsvTimeSeries out;
-  out.sample_time_s = *step;
-  out.start_time_s = t.front();
-  out.u.resize(static_cast<Eigen::Index>(t.size()), static_cast<Eigen::Index>(inputs.size()));
-  out.y.resize(static_cast<Eigen::Index>(t.size()), static_cast<Eigen::Index>(outputs.size()));
-  for (size_t r = 0; r < t.size(); ++r) {
-    for (size_t c = 0; c < inputs.size(); ++c) out.u(r, c) = u_rows[r][c];
-    for (size_t c = 0; c < outputs.size(); ++c) out.y(r, c) = y_rows[r][c];
-  }
-  return out;
+  return AssembleCsvLog(t, lines, u_rows, y_rows, width == 0, path);
 }
 
 StatusOr<EstimationOptions> ReadEstimationOptions(const JsonCursor& cursor) {
@@ -382,6 +418,8 @@ nlohmann::json ExperimentReportToJson(const ExperimentEstimate& r) {
   if (r.method == EstimationMethod::kPeriodic) {
     e["period_samples"] = r.period_samples;
     e["periods"] = r.periods;
+    e["antiperiodic"] = r.antiperiodic;
+    e["half_periods"] = r.half_periods;
     e["transient_periods"] = r.transient_periods;
     e["period_mismatch"] = r.period_mismatch;
     e["odd_multisine"] = r.odd_multisine;

@@ -131,6 +131,91 @@ TEST(PeriodicEstimate, EveryOutputOfOneInputGetsItsOwnResponse) {
   }
 }
 
+// An odd multisine (odd lines only) changes sign every half period. Logged for 1.5 periods
+// it holds no two periods, but three half periods, each a realisation of the odd lines.
+TimeSeries OddSignalTail(const Multisine& ms, int period, int half_periods, double T,
+                         const DifferenceEquation& plant) {
+  const Eigen::VectorXd u = ms.Sample(T, 10 * period);  // the tail is in steady state
+  const Eigen::Index n = static_cast<Eigen::Index>(half_periods) * period / 2;
+  return Siso(T, u.tail(n), plant.Filter(u).tail(n));
+}
+
+TEST(PeriodicEstimate, AnOddSignalShorterThanTwoPeriodsIsEstimatedOverItsHalfPeriods) {
+  const double T = 0.01;
+  const int P = 256;
+  const Multisine ms = Multisine::Random(OddLines(1, 61), P * T, 21);
+  const DifferenceEquation plant = testing::Resonance();
+  const TimeSeries log = OddSignalTail(ms, P, 3, T, plant);
+  EXPECT_EQ(DetectInputPeriod(log.experiments[0].u), P);
+  auto estimate = EstimateFrequencyResponse(log, EstimationOptions{}, RunControl{});
+  ASSERT_TRUE(estimate.ok()) << estimate.status().ToString();
+  const ExperimentEstimate& r = estimate->experiments[0];
+  EXPECT_EQ(r.method, EstimationMethod::kPeriodic);
+  EXPECT_EQ(r.period_samples, P);
+  EXPECT_TRUE(r.antiperiodic);
+  EXPECT_EQ(r.half_periods, 3);
+  EXPECT_EQ(r.samples_used, 3 * P / 2);
+  EXPECT_FALSE(r.odd_multisine);  // no even line is seen: no distortion report
+  ASSERT_EQ(estimate->data.frequencies_rad_s.size(), ms.lines.size());
+  for (size_t i = 0; i < ms.lines.size(); ++i) {
+    EXPECT_NEAR(estimate->data.frequencies_rad_s[i], 2.0 * M_PI * ms.lines[i] / (P * T), 1e-12);
+  }
+  EXPECT_LT(LargestRelativeError(estimate->data, [&](double w) { return plant.Response(w, T); }), 1e-10);
+}
+
+TEST(PeriodicEstimate, AnOffsetDoesNotReachTheOddLinesOfHalfPeriods) {
+  const double T = 0.01;
+  const int P = 200;
+  Multisine ms = Multisine::Random(OddLines(1, 41), P * T, 4);
+  const DifferenceEquation plant = testing::Resonance(0.8, 0.7);
+  TimeSeries log = OddSignalTail(ms, P, 2, T, plant);
+  log.experiments[0].u.array() += 0.3;  // offsets of a sensor on either channel
+  log.experiments[0].y.array() -= 2.0;
+  auto estimate = EstimateFrequencyResponse(log, EstimationOptions{}, RunControl{});
+  ASSERT_TRUE(estimate.ok()) << estimate.status().ToString();
+  EXPECT_TRUE(estimate->experiments[0].antiperiodic);
+  EXPECT_LT(LargestRelativeError(estimate->data, [&](double w) { return plant.Response(w, T); }), 1e-10);
+}
+
+TEST(PeriodicEstimate, TheStatedVarianceOfAHalfPeriodEstimateIsThatOverNoiseRealisations) {
+  // Monte Carlo: over 300 noise realisations, the mean stated variance of every component at
+  // every line against the variance of the estimates themselves.
+  const double T = 0.01;
+  const int P = 128;
+  const Multisine ms = Multisine::Random(OddLines(1, 31), P * T, 9);
+  const DifferenceEquation plant = testing::Resonance(0.85, 0.9);
+  const TimeSeries clean = OddSignalTail(ms, P, 3, T, plant);
+  const int runs = 300;
+  const size_t lines = ms.lines.size();
+  std::vector<std::vector<cd>> g(lines);
+  std::vector<double> stated(lines, 0.0);
+  for (int k = 0; k < runs; ++k) {
+    TimeSeries log = clean;
+    log.experiments[0].y += WhiteNoise(log.experiments[0].y.rows(), 0.05, 1000 + k);
+    auto estimate = EstimateFrequencyResponse(log, EstimationOptions{}, RunControl{});
+    ASSERT_TRUE(estimate.ok()) << estimate.status().ToString();
+    ASSERT_TRUE(estimate->experiments[0].antiperiodic);
+    ASSERT_EQ(estimate->data.frequencies_rad_s.size(), lines);  // the noise is far below min_snr
+    for (size_t f = 0; f < lines; ++f) {
+      g[f].push_back(estimate->data.experiments[0].response[f](0, 0));
+      stated[f] += std::pow(estimate->data.experiments[0].standard_deviation[f](0, 0), 2) / runs;
+    }
+  }
+  double ratio = 0.0;  // mean over lines and both components of empirical / stated variance
+  for (size_t f = 0; f < lines; ++f) {
+    cd mean = 0.0;
+    for (const cd& v : g[f]) mean += v / static_cast<double>(runs);
+    double re = 0.0, im = 0.0;
+    for (const cd& v : g[f]) {
+      re += std::pow((v - mean).real(), 2) / (runs - 1);
+      im += std::pow((v - mean).imag(), 2) / (runs - 1);
+    }
+    ratio += (re + im) / (2.0 * stated[f] * lines);
+  }
+  std::cout << "empirical / stated variance over " << lines << " lines: " << ratio << "\n";
+  EXPECT_NEAR(ratio, 1.0, 0.06);  // 16 lines x 2 components x 300 runs: about 1.5 % sd
+}
+
 TEST(PeriodicEstimate, APrimePeriodLengthIsEstimatedExactlyToo) {
   // 251 samples: no fast factorisation, the transform goes through Bluestein's algorithm.
   const double T = 0.002;

@@ -212,6 +212,66 @@ TEST(ParseTimeSeriesCsv, AHeaderWithoutAChannelOrTimeIsAnError) {
   ExpectInvalid(ParseTimeSeriesCsv("", {"u"}, {"y"}, "log.csv").status(), "log.csv", "no header");
 }
 
+// A DaISy-style file: no header, whitespace-padded columns that end with a tab.
+constexpr const char* kHeaderless =
+    "   2.2183165e-01\t  -1.7703630e-01\t\r\n"
+    "   3.9027807e-02\t  -1.1470789e-01\t\r\n"
+    "  -5.0295887e-02\t  -1.7257803e-02\t\r\n";
+
+TEST(ParseTimeSeriesCsv, AHeaderlessFileIsReadWithItsStatedColumnsAndSampleTime) {
+  auto log = ParseTimeSeriesCsv(kHeaderless, {"torque"}, {"acc"}, "arm.dat", {{"torque", "acc"}, 0.5});
+  ASSERT_TRUE(log.ok()) << log.status().ToString();
+  EXPECT_EQ(log->sample_time_s, 0.5);
+  EXPECT_EQ(log->start_time_s, 0.0);
+  ASSERT_EQ(log->u.rows(), 3);
+  EXPECT_EQ(log->u(2, 0), -5.0295887e-02);
+  EXPECT_EQ(log->y(0, 0), -1.7703630e-01);
+  // A stated time column is used, and checked, like a header's.
+  auto timed = ParseTimeSeriesCsv("0 1 2\n0.1 3 4\n0.2 5 6\n", {"u"}, {"y"}, "log.dat", {{"t", "u", "y"}, 0.0});
+  ASSERT_TRUE(timed.ok()) << timed.status().ToString();
+  EXPECT_NEAR(timed->sample_time_s, 0.1, 1e-12);
+  ExpectInvalid(ParseTimeSeriesCsv("0 1 2\n0.1 3 4\n0.2 5 6\n0.4 7 8\n0.5 9 0\n", {"u"}, {"y"}, "log.dat",
+                                 {{"t", "u", "y"}, 0.0})
+                    .status(),
+                "log.dat", "line 4: the sampling is not uniform");
+}
+
+TEST(ParseTimeSeriesCsv, AHeaderlessFilesBadLinesAreNamed) {
+  const CsvColumns columns{{"u", "y"}, 1.0};
+  ExpectInvalid(ParseTimeSeriesCsv("1 2\n3\n", {"u"}, {"y"}, "arm.dat", columns).status(), "arm.dat",
+                "line 2: 1 fields, columns names 2");
+  ExpectInvalid(ParseTimeSeriesCsv("u y\n1 2\n", {"u"}, {"y"}, "arm.dat", columns).status(), "arm.dat",
+                "line 1, column 1: not a finite number (\"u\")");
+  ExpectInvalid(ParseTimeSeriesCsv("1 2\n3 nan\n", {"u"}, {"y"}, "arm.dat", columns).status(), "arm.dat",
+                "line 2, column 2");
+  ExpectInvalid(ParseTimeSeriesCsv("1 2\n", {"u"}, {"y"}, "arm.dat", columns).status(), "arm.dat",
+                "fewer than 2 samples");
+  ExpectInvalid(ParseTimeSeriesCsv("1 2\n3 4\n", {"u"}, {"y"}, "arm.dat", {{"u", "v"}, 1.0}).status(),
+                "arm.dat", "no column \"y\"");
+  ExpectInvalid(ParseTimeSeriesCsv("1 2\n3 4\n", {"u"}, {"y"}, "arm.dat", {{"u", "y"}, 0.0}).status(),
+                "arm.dat", "need sample_time_s");
+}
+
+TEST(ReadTimeSeriesCsvSource, StatedColumnsNeedASampleTimeNamedAtItsPath) {
+  const auto read = [](const json& source) {
+    const json request = {{"measured", source}};
+    return ReadTimeSeriesCsvSource(io::JsonCursor::Root(request).Member("measured"),
+                                   [](const io::JsonCursor&, const std::string&) { return std::nullopt; });
+  };
+  json source = {{"format", "timeseries/1"}, {"text", kHeaderless}, {"columns", {"torque", "acc"}},
+                 {"inputs", {"torque"}}, {"outputs", {"acc"}}};
+  ExpectInvalid(read(source).status(), "$.measured.sample_time_s", "");
+  source["sample_time_s"] = 0.01;
+  auto series = read(source);
+  ASSERT_TRUE(series.ok()) << series.status().ToString();
+  EXPECT_EQ(series->sample_time_s, 0.01);
+  EXPECT_EQ(series->experiments[0].y.rows(), 3);
+  source["text"] = "1 2\n3 x\n";
+  ExpectInvalid(read(source).status(), "$.measured.text", "line 2, column 2");
+  source["columns"] = json::array();
+  EXPECT_EQ(read(source).status().field_path(), "$.measured.columns");
+}
+
 // ---------------------------------------------------------------- options
 
 StatusOr<EstimationOptions> Options(const json& options) {

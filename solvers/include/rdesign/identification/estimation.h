@@ -9,7 +9,9 @@
 // - periodic: whole periods of a periodic excitation, the DFT of every period at the exact
 //   lines k / (P T); G = mean(Y) / mean(U) at the excited lines, its variance from the
 //   period-to-period variation (sum_m |Y_m - G U_m|^2 / (M (M - 1) |mean U|^2)). Exact for a
-//   linear system in periodic steady state. One input (any number of outputs).
+//   linear system in periodic steady state. One input (any number of outputs). An input with
+//   only odd harmonics of a period that the log holds fewer than twice (u[k + P/2] = -u[k]) is
+//   estimated over its half periods, each with its sign, at the odd lines (antiperiodic).
 // - welch: H1 = S_yu S_uu^-1 from Hann-windowed, overlapping segments; variance
 //   S_nn [S_uu^-1]_jj / (n_eff - inputs), n_eff the number of segments corrected for their
 //   overlap (Welch 1967). MIMO where every input is excited at once by signals that are not
@@ -121,7 +123,9 @@ struct ExperimentEstimate {
   int samples_skipped = 0;  // at the start: partial and discarded periods
   // Periodic.
   int period_samples = 0;
-  int periods = 0;
+  int periods = 0;              // whole periods averaged (antiperiodic: half_periods / 2)
+  bool antiperiodic = false;    // averaged over half periods, each with its sign (odd lines)
+  int half_periods = 0;         // antiperiodic: the half periods averaged
   int transient_periods = 0;   // of samples_skipped: periods found to hold the transient
   double period_mismatch = 0;  // the detection measure at the period (0: exactly periodic)
   bool odd_multisine = false;  // every excited line odd
@@ -155,8 +159,8 @@ StatusOr<EstimatedResponse> EstimateFrequencyResponse(const TimeSeries& series,
                                                       const RunControl& control);
 
 // The period in samples of a logged input (N x inputs), found as the periodic estimate finds
-// it (the smallest lag at which u repeats within `tolerance`, PeriodicOptions); 0 when u does
-// not repeat within its first half.
+// it (the smallest lag at which u repeats within `tolerance`, PeriodicOptions; else twice the
+// smallest at which it changes sign); 0 when u does neither within its first half.
 int DetectInputPeriod(const Eigen::MatrixXd& u, double tolerance = PeriodicOptions{}.period_tolerance);
 
 }  // namespace rdesign::identification

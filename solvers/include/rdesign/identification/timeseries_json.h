@@ -28,9 +28,17 @@ StatusOr<TimeSeries> ReadTimeSeries(const io::JsonCursor& cursor);
 
 // One experiment logged as CSV text: a header line naming `t` and every channel of `inputs` and
 // `outputs` (in any order; other columns are ignored), then one line of numbers per sample,
-// separated by commas, semicolons, tabs or spaces; blank lines and lines starting with '#' are
-// skipped. The time column must be uniform (UniformSampleTime). Errors name `path` and the line
-// ("line 14: ...").
+// separated by commas, semicolons, tabs or spaces (whitespace at a line's end ignored); blank
+// lines and lines starting with '#' are skipped. The time column must be uniform
+// (UniformSampleTime). Errors name `path` and the line ("line 14: ...").
+//
+// Without a header (a whitespace-separated `.dat` such as DaISy's): `columns.names` names the
+// columns in order (every line has exactly that many; names that are no channel are ignored).
+// When no column is `t`, sample k is at k * `columns.sample_time_s` (> 0, required then).
+struct CsvColumns {
+  std::vector<std::string> names;  // empty: the first data line is the header
+  double sample_time_s = 0;
+};
 struct CsvTimeSeries {
   double sample_time_s = 0;
   double start_time_s = 0;  // t of the first sample
@@ -40,11 +48,14 @@ struct CsvTimeSeries {
 StatusOr<CsvTimeSeries> ParseTimeSeriesCsv(std::string_view text,
                                            const std::vector<std::string>& inputs,
                                            const std::vector<std::string>& outputs,
-                                           const std::string& path);
+                                           const std::string& path,
+                                           const CsvColumns& columns = {});
 
 // The CSV form as a measured source, one experiment: {"format": "timeseries/1", "file" | "text",
-// "inputs", "outputs", "id"?, "amplitude"?, "start_s"? (from the first sample),
-// "sample_time_s"? (checked against the time column, 0.1 %), "units"?}. `read_file(cursor,
+// "columns"? (a file without header: its columns' names in order, CsvColumns), "inputs",
+// "outputs", "id"?, "amplitude"?, "start_s"? (from the first sample), "sample_time_s"?
+// (checked against the time column, 0.1 %; required, and the step, when "columns" names no
+// "t"), "units"?}. `read_file(cursor,
 // name)` returns the bytes of the file the source names, or nullopt after recording its error
 // at the cursor. CSV errors are named at "<path>.file" (or ".text") with the line.
 using ReadSourceFile =
@@ -61,7 +72,8 @@ StatusOr<TimeSeries> ReadTimeSeriesCsvSource(const io::JsonCursor& cursor,
 StatusOr<EstimationOptions> ReadEstimationOptions(const io::JsonCursor& cursor);
 
 // What an estimate did, for a result: {"summary", "outputs", "experiments": [{"id", "method",
-// "samples_used", "samples_skipped", "period_samples", "periods", "transient_periods",
+// "samples_used", "samples_skipped", "period_samples", "periods", "antiperiodic", "half_periods",
+// "transient_periods",
 // "period_mismatch",
 // "odd_multisine", "segment_samples", "segments", "effective_segments", "usable_frequencies",
 // "usable_band_rad_s": [min, max], "distortion": [{"band_rad_s", "excited_lines",
