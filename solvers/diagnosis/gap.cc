@@ -134,11 +134,11 @@ void EstimateNoise(const std::vector<std::vector<std::vector<double>>>& spread,
 
 // Where every experiment of a group states the standard deviation of its estimate (a response
 // estimated from a logged time series), that is the noise: the median over the group's
-// experiments, in place of the repeats' spread.
-void UseStatedNoise(const FrequencyResponseData& measured, const std::vector<int>& experiments,
+// experiments, in place of the repeats' spread. Whether it did.
+bool UseStatedNoise(const FrequencyResponseData& measured, const std::vector<int>& experiments,
                     int g, Dataset* data) {
   for (int e : experiments) {
-    if (measured.experiments[e].standard_deviation.size() != data->omega.size()) return;
+    if (measured.experiments[e].standard_deviation.size() != data->omega.size()) return false;
   }
   for (size_t i = 0; i < data->omega.size(); ++i) {
     for (int r = 0; r < data->rows; ++r) {
@@ -150,6 +150,7 @@ void UseStatedNoise(const FrequencyResponseData& measured, const std::vector<int
       }
     }
   }
+  return true;
 }
 
 // The fraction of (frequency, channel) pairs among `frequencies` where consecutive amplitude
@@ -218,6 +219,7 @@ void GroupRepeats(const FrequencyResponseData& measured, const std::vector<int>&
   data->measured.assign(groups.size(), {});
   data->noise.assign(groups.size(), {});
   bool any_repeats = false;
+  bool all_stated = true;
   for (size_t g = 0; g < groups.size(); ++g) {
     const int repeats = static_cast<int>(groups[g].experiments.size());
     any_repeats = any_repeats || repeats >= 2;
@@ -237,12 +239,15 @@ void GroupRepeats(const FrequencyResponseData& measured, const std::vector<int>&
       }
     }
     EstimateNoise(spread, fold, repeats, options, static_cast<int>(g), data);
-    UseStatedNoise(measured, groups[g].experiments, static_cast<int>(g), data);
+    all_stated = UseStatedNoise(measured, groups[g].experiments, static_cast<int>(g), data) && all_stated;
   }
   result->gap.noise_from_repeats = any_repeats;
   result->gap.amplitude_groups = static_cast<int>(groups.size());
   result->interpretation.push_back(
-      any_repeats ? "noise per channel and frequency from the spread of repeated experiments "
+      all_stated ? "noise per channel and frequency: the standard deviation stated with each "
+                   "estimate (a response estimated from a logged run), the median over an "
+                   "amplitude group's experiments"
+      : any_repeats ? "noise per channel and frequency from the spread of repeated experiments "
                     "about their medoid, pooled over the 5 nearest frequencies of the same fold "
                     "(median, robust to outliers)"
                   : "no repeated experiments: the noise is the assumed relative noise " +
