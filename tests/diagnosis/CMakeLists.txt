@@ -40,3 +40,7 @@ rdesign_add_test(diagnosis_loop_test diagnosis_loop_test.cc
 rdesign_add_test(diagnosis_excite_test diagnosis_excite_test.cc
   LIBS rdesign::diagnosis_json LABELS diagnosis TIMEOUT 300)
 add_dependencies(diagnosis_excite_test rdesign)
+
+# The DaISy robot-arm example's log against a plain DFT of the file (examples/data).
+rdesign_add_test(diagnosis_daisy_test diagnosis_daisy_test.cc
+  LIBS rdesign::diagnosis_json LABELS diagnosis)
