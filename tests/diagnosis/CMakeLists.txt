@@ -44,3 +44,6 @@ add_dependencies(diagnosis_excite_test rdesign)
 # The DaISy robot-arm example's log against a plain DFT of the file (examples/data).
 rdesign_add_test(diagnosis_daisy_test diagnosis_daisy_test.cc
   LIBS rdesign::diagnosis_json LABELS diagnosis)
+
+# The time-domain blind suite: logs from the physical suite's physics, diagnosed and scored.
+add_subdirectory(timeseries_suite)

@@ -2,26 +2,31 @@
 # Generates the physical blind suite, diagnoses every case with the rdesign CLI (two at a
 # time; a case whose diagnosis fails is recorded in results/caseNNN.failed, never dropped)
 # and scores it.
-#   run_suite.sh BUILD_DIR SEED DIR [CASES] [--report-only]
-# The frozen seed 20261217 is reserved for one final run (README.md).
+#   run_suite.sh BUILD_DIR SEED DIR [CASES] [--report-only] [--suite NAME]
+# The frozen seed 20261217 is reserved for one final run (README.md). --suite runs another
+# suite with the same generate / score commands (timeseries_suite, the time-domain one).
 set -euo pipefail
 
 if [[ $# -lt 3 ]]; then
-  echo "usage: $0 BUILD_DIR SEED DIR [CASES] [--report-only]" >&2
+  echo "usage: $0 BUILD_DIR SEED DIR [CASES] [--report-only] [--suite NAME]" >&2
   exit 2
 fi
 build=$1 seed=$2 dir=$3
 shift 3
 cases=312
 score_flags=()
-for arg in "$@"; do
+suite_name=physical_suite
+while [[ $# -gt 0 ]]; do
+  arg=$1
+  shift
   case $arg in
     --report-only) score_flags+=(--report-only) ;;
+    --suite) [[ $# -gt 0 ]] || { echo "$0: --suite needs a name" >&2; exit 2; }; suite_name=$1; shift ;;
     *[!0-9]*|'') echo "$0: CASES must be a positive integer (got '$arg')" >&2; exit 2 ;;
     *) cases=$arg ;;
   esac
 done
-suite=$build/bin/physical_suite
+suite=$build/bin/$suite_name
 rdesign=$build/bin/rdesign
 for exe in "$suite" "$rdesign"; do
   [[ -x $exe ]] || { echo "$0: $exe not built" >&2; exit 2; }
