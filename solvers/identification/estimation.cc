@@ -154,6 +154,9 @@ Status EstimationOptions::Validate() const {
   if (!(welch.overlap >= 0.0 && welch.overlap <= 0.9)) {
     return InvalidArgument("welch.overlap", "must be in [0, 0.9]");
   }
+  if (welch.bin_stride < 1 || welch.bin_stride > 8) {
+    return InvalidArgument("welch.bin_stride", "must be in 1..8");
+  }
   if (periodic.period_samples != 0 && periodic.period_samples < 3) {
     return InvalidArgument("periodic.period_samples", "must be 0 (detect) or >= 3");
   }

@@ -358,9 +358,10 @@ StatusOr<EstimationOptions> ReadEstimationOptions(const JsonCursor& cursor) {
                                 : Detrend::kMean;
   }
   if (auto w = cursor.OptionalMember("welch")) {
-    w->ExpectOnlyKeys({"segment_samples", "overlap"});
+    w->ExpectOnlyKeys({"segment_samples", "overlap", "bin_stride"});
     if (auto s = w->OptionalMember("segment_samples")) o.welch.segment_samples = static_cast<int>(s->AsInteger(0, 100000000));
     if (auto v = w->OptionalMember("overlap")) o.welch.overlap = v->AsNumber();
+    if (auto v = w->OptionalMember("bin_stride")) o.welch.bin_stride = static_cast<int>(v->AsInteger(1, 8));
   }
   if (auto p = cursor.OptionalMember("periodic")) {
     p->ExpectOnlyKeys({"period_samples", "period_tolerance", "discard_periods"});

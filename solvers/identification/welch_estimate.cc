@@ -167,7 +167,7 @@ StatusOr<NativeEstimate> EstimateWelch(const TimeSeriesExperiment& e, const std:
   r.samples_used = (segments - 1) * step + length;
   r.samples_skipped = 0;
   std::vector<int> bins;
-  for (int k = 1; k <= (length - 1) / 2; ++k) {
+  for (int k = 1; k <= (length - 1) / 2; k += options.welch.bin_stride) {
     const double w = 2.0 * M_PI * k / (length * series.sample_time_s);
     if (w < options.min_frequency_rad_s || w > options.max_frequency_rad_s) continue;
     bins.push_back(k);

@@ -515,6 +515,39 @@ TEST(PeriodicEstimate, ACancelledRunStopsWithCancelled) {
 
 // ---------------------------------------------------------------- Welch (H1)
 
+TEST(WelchEstimate, EveryOtherBinGivesNearlyIndependentEstimatesWhereNeighboursCorrelate) {
+  // White noise in, white noise out (no plant): the H1 errors at bins 1, 3, 5, ... against those
+  // of all bins, over 200 runs. The Hann window correlates neighbouring DFT bins by -2/3 and
+  // bins two apart by 1/6, so the errors of H1 (noise DFT over input DFT) by about 4/9 and 1/36.
+  const int runs = 200, n = 2048;
+  EstimationOptions all, every_other;
+  all.welch.segment_samples = every_other.welch.segment_samples = 256;
+  every_other.welch.bin_stride = 2;
+  all.min_coherence = every_other.min_coherence = 0.0;
+  double adjacent = 0.0, apart = 0.0, norm = 0.0;
+  for (int k = 0; k < runs; ++k) {
+    const Eigen::VectorXd u = WhiteNoise(n, 1.0, 500 + k);
+    const TimeSeries log = Siso(0.01, u, WhiteNoise(n, 1.0, 900 + k));
+    auto dense = EstimateFrequencyResponse(log, all, RunControl{});
+    auto sparse = EstimateFrequencyResponse(log, every_other, RunControl{});
+    ASSERT_TRUE(dense.ok() && sparse.ok());
+    const auto& d = dense->data;
+    const auto& s = sparse->data;
+    ASSERT_EQ(s.num_frequencies(), (d.num_frequencies() + 1) / 2);
+    for (int f = 0; f + 2 < d.num_frequencies(); f += 2) {
+      ASSERT_DOUBLE_EQ(s.frequencies_rad_s[f / 2], d.frequencies_rad_s[f]);
+      const cd a = d.experiments[0].response[f](0, 0), b = d.experiments[0].response[f + 1](0, 0),
+               c = d.experiments[0].response[f + 2](0, 0);
+      adjacent += (a * std::conj(b)).real();
+      apart += (a * std::conj(c)).real();
+      norm += std::norm(a);
+    }
+  }
+  std::cout << "error correlation: adjacent bins " << adjacent / norm << ", two apart " << apart / norm << "\n";
+  EXPECT_NEAR(adjacent / norm, 4.0 / 9.0, 0.08);  // strongly correlated
+  EXPECT_LT(std::abs(apart / norm), 0.08);        // nearly independent
+}
+
 TEST(WelchEstimate, WhiteNoiseInputGivesErrorsOfTheStatedStandardDeviation) {
   const double T = 0.001;
   const DifferenceEquation plant = testing::Resonance();

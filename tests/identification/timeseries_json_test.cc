@@ -310,6 +310,8 @@ TEST(ReadEstimationOptions, ValuesOutOfRangeAreNamedByTheirJsonPath) {
   ExpectInvalid(Options({{"band_rad_s", {10.0, 5.0}}}).status(), "$.estimation.band_rad_s[1]",
                 "above");
   EXPECT_EQ(Options({{"method", "lpm"}}).status().field_path(), "$.estimation.method");
+  EXPECT_EQ(Options({{"welch", {{"bin_stride", 2}}}})->welch.bin_stride, 2);
+  EXPECT_EQ(Options({{"welch", {{"bin_stride", 9}}}}).status().field_path(), "$.estimation.welch.bin_stride");
   EXPECT_NE(Options({{"min_coherance", 0.5}}).status().ToString().find("min_coherance"),
             std::string::npos);
 }

@@ -54,6 +54,12 @@ struct WelchOptions {
   int segment_samples = 0;
   // Fraction of a segment shared with the next one, in [0, 0.9]; default 0.5.
   double overlap = 0.5;
+  // Every bin_stride-th bin is estimated (1, 1 + s, ...), 1..8; default 1 (every bin). The Hann
+  // window correlates a bin's DFT with its neighbour's by -2/3 and with the next by 1/6 (0
+  // beyond), so H1's errors by about 4/9 and 1/36: with 2, the estimates are nearly
+  // independent, as the diagnosis' fits assume (with every bin they count the noise about
+  // twice). It does not make the diagnosis faster (BM_DiagnoseLog).
+  int bin_stride = 1;
 };
 
 struct PeriodicOptions {

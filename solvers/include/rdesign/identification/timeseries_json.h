@@ -65,7 +65,7 @@ StatusOr<TimeSeries> ReadTimeSeriesCsvSource(const io::JsonCursor& cursor,
 
 // The estimate's options, every one optional with EstimationOptions' default:
 // {"method": "auto"|"welch"|"periodic", "detrend": "none"|"mean"|"linear"|"drift",
-//  "welch": {"segment_samples", "overlap"}, "periodic": {"period_samples", "period_tolerance",
+//  "welch": {"segment_samples", "overlap", "bin_stride"}, "periodic": {"period_samples", "period_tolerance",
 //  "discard_periods" (a count, or "auto")}, "excitation_floor", "min_coherence", "min_snr", "min_input_independence",
 //  "band_rad_s": [min, max], "distortion_bands"}. Validate()'s errors are named under the
 // cursor's path.
