@@ -107,7 +107,12 @@ std::string Summary(const EstimatedResponse& result) {
     if (i > 0) s << "; ";
     s << (r.id.empty() ? "#" + std::to_string(i + 1) : r.id) << " ";
     if (r.method == EstimationMethod::kPeriodic) {
-      s << r.periods << " periods of " << r.period_samples << " samples";
+      if (r.antiperiodic) {
+        s << r.half_periods << " half periods (antiperiodic, odd lines) of a " << r.period_samples
+          << "-sample period";
+      } else {
+        s << r.periods << " periods of " << r.period_samples << " samples";
+      }
       if (r.transient_periods > 0) s << " (" << r.transient_periods << " more dropped: transient)";
       if (r.odd_multisine) s << " (odd multisine)";
     } else {
@@ -148,6 +153,9 @@ Status EstimationOptions::Validate() const {
   }
   if (!(welch.overlap >= 0.0 && welch.overlap <= 0.9)) {
     return InvalidArgument("welch.overlap", "must be in [0, 0.9]");
+  }
+  if (welch.bin_stride < 1 || welch.bin_stride > 8) {
+    return InvalidArgument("welch.bin_stride", "must be in 1..8");
   }
   if (periodic.period_samples != 0 && periodic.period_samples < 3) {
     return InvalidArgument("periodic.period_samples", "must be 0 (detect) or >= 3");
@@ -210,8 +218,7 @@ StatusOr<EstimatedResponse> EstimateFrequencyResponse(const TimeSeries& series,
     const TimeSeriesExperiment& e = series.experiments[i];
     const std::string path = ExperimentPath(series, i);
     StatusOr<NativeEstimate> estimate =
-        periodic ? internal::EstimatePeriodic(e, path, series.sample_time_s, periods[i].period,
-                                              periods[i].mismatch, options, dft)
+        periodic ? internal::EstimatePeriodic(e, path, series.sample_time_s, periods[i], options, dft)
                  : internal::EstimateWelch(e, path, series, segment, options, dft);
     if (!estimate.ok()) return estimate.status();
     SummariseBand(&estimate->report);
