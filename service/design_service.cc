@@ -104,7 +104,7 @@ Status DesignService::Start() {
   cancel_filter_ = participant_->CreateFilter(
       std::string(dds::kCancelTopic) + "/for/" + options_.instance_id, cancel_topic,
       "target_instance", {dds::SqlString(options_.instance_id), dds::SqlString("")});
-  cancel_listener_.on_data = wake;
+  cancel_listener_.on_data = [wake](auto*) { wake(); };
   cancel_reader_ =
       participant_->CreateReader(cancel_filter_, "rdesign_cancel_reader", &cancel_listener_);
   if (status_writer_ == nullptr || progress_topic == nullptr || cancel_reader_ == nullptr) {

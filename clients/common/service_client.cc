@@ -61,7 +61,7 @@ StatusOr<std::unique_ptr<ServiceClient>> ServiceClient::Create(ClientOptions opt
       dds::kProgressTopic, dds::GuardedTypeSupport<idl::ProgressPubSubType>());
   fdds::Topic* cancel_topic = self->participant_->GetTopic(
       dds::kCancelTopic, dds::GuardedTypeSupport<idl::CancelPubSubType>());
-  self->status_listener_.on_data = [raw] { raw->OnStatus(); };
+  self->status_listener_.on_data = [raw](fdds::DataReader* reader) { raw->OnStatus(reader); };
   self->status_reader_ = self->participant_->CreateReader(status_topic, "rdesign_status_reader",
                                                           &self->status_listener_);
   // Replies and progress for this client arrive in its own partition: the service writes them
@@ -77,7 +77,7 @@ StatusOr<std::unique_ptr<ServiceClient>> ServiceClient::Create(ClientOptions opt
   self->progress_filter_ = self->participant_->CreateFilter(
       std::string(dds::kProgressTopic) + "/for/" + options.client_id, progress_topic, "client_id",
       {dds::SqlString(options.client_id)});
-  self->progress_listener_.on_data = [raw] { raw->OnProgress(); };
+  self->progress_listener_.on_data = [raw](fdds::DataReader* reader) { raw->OnProgress(reader); };
   self->progress_reader_ =
       self->participant_->CreateReader(self->progress_filter_, "rdesign_progress_reader",
                                        &self->progress_listener_, self->reply_subscriber_);
@@ -100,8 +100,6 @@ StatusOr<std::unique_ptr<ServiceClient>> ServiceClient::Create(ClientOptions opt
       self->cancel_writer_ == nullptr) {
     return Unavailable("cannot create the status/progress/cancel endpoints");
   }
-  self->ready_ = true;
-  self->OnStatus();  // whatever arrived before the reader pointer was set
   spdlog::debug("client {}: participant and status/progress/cancel endpoints ready",
                 options.client_id);
   for (const auto& kind : options.kinds) {
@@ -112,11 +110,15 @@ StatusOr<std::unique_ptr<ServiceClient>> ServiceClient::Create(ClientOptions opt
 }
 
 ServiceClient::~ServiceClient() {
-  // Endpoints and readers first: their listeners point into this object.
+  // Endpoints and readers first: their listeners point into this object. Deleted after
+  // endpoints_mutex_ is released: deleting a reader waits for its running listener, which may
+  // be waiting for that lock in OnReplies (and then finds no endpoint).
+  std::map<std::string, std::unique_ptr<dds::ClientEndpoint>> endpoints;
   {
     std::lock_guard<std::mutex> lock(endpoints_mutex_);
-    endpoints_.clear();
+    endpoints.swap(endpoints_);
   }
+  endpoints.clear();
   if (participant_ != nullptr) {
     participant_->DeleteReader(status_reader_);
     participant_->DeleteReader(progress_reader_);
@@ -169,39 +171,43 @@ void ServiceClient::OnReplies(const std::string& kind) {
   changed_.notify_all();
 }
 
-void ServiceClient::OnStatus() {
-  // Listeners can fire while create_datareader() is still returning: nothing to take yet, the
-  // samples stay in the reader and Create() takes them once the reader is set.
-  if (!ready_) return;
+void ServiceClient::OnStatus(fdds::DataReader* reader) {
+  // Taken before mutex_ is locked: this runs with the reader's lock held (dds/match_tracker.h),
+  // so no thread may hold mutex_ while it calls into the reader, or the two deadlock.
+  std::vector<std::pair<idl::ServiceStatus, fdds::SampleInfo>> samples;
   idl::ServiceStatus status;
   fdds::SampleInfo info;
-  std::lock_guard<std::mutex> lock(mutex_);
-  while (dds::TakeNextValid(status_reader_, &status, &info, /*keep_invalid=*/true)) {
-    if (info.valid_data) {
-      InstanceInfo& instance = instances_[status.instance_id()];
-      instance.status = status;
-      instance.last_seen = Clock::now();
-      // A sample is proof of life; a lost writer shows as a status older than the lease.
-      // (instance_state is not used: a restarted instance with the same id writes the same
-      // key while the dead incarnation's NOT_ALIVE_NO_WRITERS may still arrive.)
-      instance.alive = true;
-    } else if (info.instance_state == fdds::NOT_ALIVE_DISPOSED_INSTANCE_STATE) {
-      // Disposed by a clean stop: find it by its key's handle.
-      for (auto& [id, instance] : instances_) {
-        idl::ServiceStatus key;
-        key.instance_id(id);
-        if (status_reader_->lookup_instance(&key) == info.instance_handle) instance.alive = false;
+  while (dds::TakeNextValid(reader, &status, &info, /*keep_invalid=*/true)) {
+    samples.emplace_back(status, info);
+  }
+  if (samples.empty()) return;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (const auto& [sample, sample_info] : samples) {
+      if (sample_info.valid_data) {
+        InstanceInfo& instance = instances_[sample.instance_id()];
+        instance.status = sample;
+        instance.last_seen = Clock::now();
+        // A sample is proof of life; a lost writer shows as a status older than the lease.
+        // (instance_state is not used: a restarted instance with the same id writes the same
+        // key while the dead incarnation's NOT_ALIVE_NO_WRITERS may still arrive.)
+        instance.alive = true;
+        instance_handles_[sample.instance_id()] = sample_info.instance_handle;
+      } else if (sample_info.instance_state == fdds::NOT_ALIVE_DISPOSED_INSTANCE_STATE) {
+        // Disposed by a clean stop: found by its key's handle.
+        for (const auto& [id, handle] : instance_handles_) {
+          if (handle == sample_info.instance_handle) instances_[id].alive = false;
+        }
       }
     }
   }
   changed_.notify_all();
 }
 
-void ServiceClient::OnProgress() {
-  if (!ready_) return;
+void ServiceClient::OnProgress(fdds::DataReader* reader) {
   idl::Progress progress;
   fdds::SampleInfo info;
-  while (dds::TakeNextValid(progress_reader_, &progress, &info)) {
+  while (dds::TakeNextValid(reader, &progress, &info)) {
     std::function<void(double, const std::string&)> callback;
     {
       std::lock_guard<std::mutex> lock(mutex_);

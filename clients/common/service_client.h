@@ -127,8 +127,10 @@ class ServiceClient {
   std::optional<InstanceInfo> Pick(const std::string& kind, const std::set<std::string>& avoid);
   bool IsAlive(const std::string& instance_id, const std::string& prefix);
   void OnReplies(const std::string& kind);
-  void OnStatus();
-  void OnProgress();
+  // Listeners of the status and progress readers (on DDS threads, `reader` the one holding the
+  // samples): each takes its samples first and only then locks mutex_.
+  void OnStatus(eprosima::fastdds::dds::DataReader* reader);
+  void OnProgress(eprosima::fastdds::dds::DataReader* reader);
   void SendCancel(const std::string& instance, std::uint64_t request_id);
 
   ClientOptions options_;
@@ -149,9 +151,10 @@ class ServiceClient {
   std::condition_variable changed_;
   std::map<std::uint64_t, Pending> pending_;
   std::map<std::string, InstanceInfo> instances_;
+  // The status topic's instance handle of each instance id (to find a disposed one).
+  std::map<std::string, eprosima::fastrtps::rtps::InstanceHandle_t> instance_handles_;
   std::atomic<std::uint64_t> duplicates_{0};
   std::atomic<std::uint64_t> uncorrelated_{0};
-  std::atomic<bool> ready_{false};  // readers created; listeners may take
   std::atomic<std::uint64_t> next_request_id_{0};
 };
 

@@ -129,7 +129,7 @@ class TypedServerEndpoint final : public ServerEndpoint {
         participant_.CreateFilter(RequestTopicName(kind) + "/for/" + instance_id, request_topic,
                                   "target_instance", {SqlString(instance_id), SqlString("")});
     if (filter_ == nullptr) return Unavailable("cannot create the " + kind + " request filter");
-    request_listener_.on_data = std::move(on_request);
+    request_listener_.on_data = [on_request = std::move(on_request)](auto*) { on_request(); };
     reader_ = participant_.CreateReader(filter_, "rdesign_request_reader", &request_listener_);
     if (reader_ == nullptr) return Unavailable("cannot create the " + kind + " request reader");
     return Status::Ok();
@@ -185,7 +185,7 @@ class TypedClientEndpoint final : public ClientEndpoint {
     filter_ = participant_.CreateFilter(ReplyTopicName(kind) + "/for/" + client_id, reply_topic,
                                         "client_id", {SqlString(client_id)});
     if (filter_ == nullptr) return Unavailable("cannot create the " + kind + " reply filter");
-    reply_listener_.on_data = std::move(on_reply);
+    reply_listener_.on_data = [on_reply = std::move(on_reply)](auto*) { on_reply(); };
     writer_ =
         participant_.CreateWriter(request_topic, "rdesign_request_writer", &request_listener_);
     reader_ = participant_.CreateReader(filter_, "rdesign_reply_reader", &reply_listener_,

@@ -87,12 +87,15 @@ class ReaderMatchListener : public eprosima::fastdds::dds::DataReaderListener {
       const eprosima::fastdds::dds::SubscriptionMatchedStatus& info) override {
     tracker.Update(info.last_publication_handle, info.current_count_change);
   }
-  void on_data_available(eprosima::fastdds::dds::DataReader*) override {
-    if (on_data) on_data();
+  void on_data_available(eprosima::fastdds::dds::DataReader* reader) override {
+    if (on_data) on_data(reader);
   }
   MatchTracker tracker;
-  // Called on the listener thread when samples arrive; set before the reader is created.
-  std::function<void()> on_data;
+  // Called on the listener thread when samples arrive, with the reader that holds them (valid
+  // already while create_datareader is returning); set before the reader is created. Fast DDS
+  // 2.9 calls it holding that reader's lock: it must not wait for a lock whose holder may call
+  // into the reader (take, lookup_instance, delete), or the two threads deadlock.
+  std::function<void(eprosima::fastdds::dds::DataReader*)> on_data;
 };
 
 }  // namespace rdesign::dds
