@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -100,7 +101,7 @@ std::string Process::Log() const { return ReadFile(log_path_); }
 
 RunResult Run(const std::vector<std::string>& argv, const std::map<std::string, std::string>& env,
               std::chrono::seconds timeout) {
-  static int counter = 0;
+  static std::atomic<int> counter{0};
   const std::string base =
       "/tmp/rdesign-test-" + std::to_string(getpid()) + "-" + std::to_string(counter++);
   const pid_t pid = Spawn(argv, env, base + ".out", base + ".err");

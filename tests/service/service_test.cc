@@ -807,11 +807,9 @@ class ReplySpy {
         dds::ReplyTopicName(kind),
         eprosima::fastdds::dds::TypeSupport(new idl::GenericReplyPubSubType()));
     subscriber_ = partition.empty() ? nullptr : participant.CreateSubscriber(partition);
-    listener_.on_data = [this] { Take(); };
+    listener_.on_data = [this](eprosima::fastdds::dds::DataReader* reader) { Take(reader); };
     reader_ = participant.CreateReader(topic, "rdesign_reply_reader", &listener_, subscriber_);
     EXPECT_NE(reader_, nullptr) << partition;
-    ready_ = true;
-    Take();
   }
   ~ReplySpy() {
     participant_.DeleteReader(reader_);
@@ -825,18 +823,19 @@ class ReplySpy {
   const dds::MatchTracker& matches() const { return listener_.tracker; }
 
  private:
-  void Take() {
-    if (!ready_) return;
+  // On the listener thread, with the reader's lock held: mutex_ only after taking.
+  void Take(eprosima::fastdds::dds::DataReader* reader) {
     idl::GenericReply reply;
     eprosima::fastdds::dds::SampleInfo info;
+    std::vector<std::uint64_t> taken;
+    while (dds::TakeNextValid(reader, &reply, &info)) taken.push_back(reply.header().request_id());
     std::lock_guard<std::mutex> lock(mutex_);
-    while (dds::TakeNextValid(reader_, &reply, &info)) ids_.insert(reply.header().request_id());
+    ids_.insert(taken.begin(), taken.end());
   }
   dds::Participant& participant_;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
   eprosima::fastdds::dds::DataReader* reader_ = nullptr;
   dds::ReaderMatchListener listener_;
-  std::atomic<bool> ready_{false};
   mutable std::mutex mutex_;
   std::multiset<std::uint64_t> ids_;
 };
