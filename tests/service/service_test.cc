@@ -304,6 +304,75 @@ TEST_P(ServiceTest, ProductExamplesOverRdesignEqualTheLocalPath) {
   }
 }
 
+// Status samples arriving while a client is being created (a CLI starting while instances
+// announce themselves) must not stop it: the client's lock and the status reader's lock (which
+// Fast DDS holds while it runs the listener) taken in opposite orders hang the CLI before it
+// sends its request. Other "instances" (no kinds, never picked) announce themselves continuously
+// while short-lived rdesign processes start, four at a time; every one must be answered, with
+// the local path's result. (Each run's bound catches a hang; it is no timing claim.)
+TEST_P(ServiceTest, ClientsStartingWhileStatusSamplesStreamInAreAllAnswered) {
+  Process daemon = StartDaemon(kBin + "rdesignd", "product");
+  auto flooder = dds::Participant::Create(TestDds(), "status flood");
+  ASSERT_TRUE(flooder.ok()) << flooder.status().ToString();
+  auto* topic = (*flooder)->GetTopic(
+      dds::kStatusTopic, eprosima::fastdds::dds::TypeSupport(new idl::ServiceStatusPubSubType()));
+  auto* writer = (*flooder)->CreateWriter(topic, "rdesign_status_writer", nullptr);
+  ASSERT_NE(writer, nullptr);
+  // A few instances only: a status reader keeps at most 10 (Fast DDS's default max_instances).
+  struct Flood {
+    std::atomic<bool> on{true};
+    std::thread thread;
+    ~Flood() {
+      on = false;
+      if (thread.joinable()) thread.join();
+    }
+  } flood;
+  flood.thread = std::thread([&] {
+    idl::ServiceStatus status;
+    status.host("nowhere");
+    status.participant_guid_prefix((*flooder)->GuidPrefixString());
+    status.accepting(true);  // no kinds: never picked
+    for (std::uint64_t round = 0; flood.on; ++round) {
+      for (int i = 0; i < 6; ++i) {
+        status.instance_id("flood-" + std::to_string(i));
+        status.uptime_s(static_cast<double>(round));
+        writer->write(&status);
+      }
+      std::this_thread::sleep_for(200us);
+    }
+  });
+  const std::string request_path =
+      std::string(RDESIGN_SOURCE_DIR) + "/examples/weighting_paper.request.json";
+  auto request = io::ReadJsonFile(request_path);
+  ASSERT_TRUE(request.ok());
+  auto local = io::FindDesignKind("weighting")->run(*request, RunControl());
+  ASSERT_TRUE(local.ok()) << local.status().ToString();
+  // Four at a time, as under a parallel test run: starts that contend for the CPU widen the
+  // window in which a sample arrives mid-Create.
+  for (int wave = 0; wave < 8; ++wave) {
+    std::vector<std::future<RunResult>> runs;
+    for (int i = 0; i < 4; ++i) {
+      const std::string out = TempPath("flood-" + std::to_string(4 * wave + i) + ".json");
+      runs.push_back(std::async(std::launch::async, [&, out] {
+        return rdesign::testing::Run({kBin + "rdesign", "weighting", request_path, "--output", out,
+                                      "--no-artifacts", "--no-progress"},
+                                     Env(), 60s);
+      }));
+    }
+    for (int i = 0; i < 4; ++i) {
+      SCOPED_TRACE("rdesign run " + std::to_string(4 * wave + i));
+      const RunResult run = runs[i].get();
+      ASSERT_EQ(run.exit_code, 0) << run.err;
+      auto remote = io::ReadJsonFile(TempPath("flood-" + std::to_string(4 * wave + i) + ".json"));
+      ASSERT_TRUE(remote.ok());
+      EXPECT_EQ(WithoutTimings(*remote).dump(), WithoutTimings(*local).dump());
+    }
+  }
+  flood.on = false;
+  flood.thread.join();
+  (*flooder)->DeleteWriter(writer);
+}
+
 TEST_P(ServiceTest, EveryBadRequestClassGetsItsCodeAndTheServiceKeepsServing) {
   Process daemon = StartDaemon(kTestDaemon, "svc", {"--workers", "1"});
   auto client = Client();
