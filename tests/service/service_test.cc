@@ -304,6 +304,80 @@ TEST_P(ServiceTest, ProductExamplesOverRdesignEqualTheLocalPath) {
   }
 }
 
+// Status samples arriving while a client is being created (a CLI starting while instances
+// announce themselves) must not stop it: the client's lock and the status reader's lock (which
+// Fast DDS holds while it runs the listener) taken in opposite orders hang the CLI before it
+// sends its request. Other "instances" (no kinds, never picked) announce themselves continuously
+// while short-lived rdesign processes start, four at a time; every one must be answered, with
+// the local path's result. (Each run's bound catches a hang; it is no timing claim.)
+// Over UDP only: the lock order is the client's, whatever the transport, and under this load
+// shared memory shows a loss of its own (a reply the service wrote, and its replays, never
+// reaching one of the CLIs; docs/service.md, Limits) that would make this test flaky.
+class ClientStartTest : public ServiceTest {};
+
+TEST_P(ClientStartTest, ClientsStartingWhileStatusSamplesStreamInAreAllAnswered) {
+  Process daemon = StartDaemon(kBin + "rdesignd", "product");
+  auto flooder = dds::Participant::Create(TestDds(), "status flood");
+  ASSERT_TRUE(flooder.ok()) << flooder.status().ToString();
+  auto* topic = (*flooder)->GetTopic(
+      dds::kStatusTopic, eprosima::fastdds::dds::TypeSupport(new idl::ServiceStatusPubSubType()));
+  auto* writer = (*flooder)->CreateWriter(topic, "rdesign_status_writer", nullptr);
+  ASSERT_NE(writer, nullptr);
+  // A few instances only: a status reader keeps at most 10 (Fast DDS's default max_instances).
+  struct Flood {
+    std::atomic<bool> on{true};
+    std::thread thread;
+    ~Flood() {
+      on = false;
+      if (thread.joinable()) thread.join();
+    }
+  } flood;
+  flood.thread = std::thread([&] {
+    idl::ServiceStatus status;
+    status.host("nowhere");
+    status.participant_guid_prefix((*flooder)->GuidPrefixString());
+    status.accepting(true);  // no kinds: never picked
+    for (std::uint64_t round = 0; flood.on; ++round) {
+      for (int i = 0; i < 6; ++i) {
+        status.instance_id("flood-" + std::to_string(i));
+        status.uptime_s(static_cast<double>(round));
+        writer->write(&status);
+      }
+      std::this_thread::sleep_for(200us);
+    }
+  });
+  const std::string request_path =
+      std::string(RDESIGN_SOURCE_DIR) + "/examples/weighting_paper.request.json";
+  auto request = io::ReadJsonFile(request_path);
+  ASSERT_TRUE(request.ok());
+  auto local = io::FindDesignKind("weighting")->run(*request, RunControl());
+  ASSERT_TRUE(local.ok()) << local.status().ToString();
+  // Four at a time, as under a parallel test run: starts that contend for the CPU widen the
+  // window in which a sample arrives mid-Create.
+  for (int wave = 0; wave < 8; ++wave) {
+    std::vector<std::future<RunResult>> runs;
+    for (int i = 0; i < 4; ++i) {
+      const std::string out = TempPath("flood-" + std::to_string(4 * wave + i) + ".json");
+      runs.push_back(std::async(std::launch::async, [&, out] {
+        return rdesign::testing::Run({kBin + "rdesign", "weighting", request_path, "--output", out,
+                                      "--no-artifacts", "--no-progress"},
+                                     Env(), 60s);
+      }));
+    }
+    for (int i = 0; i < 4; ++i) {
+      SCOPED_TRACE("rdesign run " + std::to_string(4 * wave + i));
+      const RunResult run = runs[i].get();
+      ASSERT_EQ(run.exit_code, 0) << run.err;
+      auto remote = io::ReadJsonFile(TempPath("flood-" + std::to_string(4 * wave + i) + ".json"));
+      ASSERT_TRUE(remote.ok());
+      EXPECT_EQ(WithoutTimings(*remote).dump(), WithoutTimings(*local).dump());
+    }
+  }
+  flood.on = false;
+  flood.thread.join();
+  (*flooder)->DeleteWriter(writer);
+}
+
 TEST_P(ServiceTest, EveryBadRequestClassGetsItsCodeAndTheServiceKeepsServing) {
   Process daemon = StartDaemon(kTestDaemon, "svc", {"--workers", "1"});
   auto client = Client();
@@ -807,11 +881,9 @@ class ReplySpy {
         dds::ReplyTopicName(kind),
         eprosima::fastdds::dds::TypeSupport(new idl::GenericReplyPubSubType()));
     subscriber_ = partition.empty() ? nullptr : participant.CreateSubscriber(partition);
-    listener_.on_data = [this] { Take(); };
+    listener_.on_data = [this](eprosima::fastdds::dds::DataReader* reader) { Take(reader); };
     reader_ = participant.CreateReader(topic, "rdesign_reply_reader", &listener_, subscriber_);
     EXPECT_NE(reader_, nullptr) << partition;
-    ready_ = true;
-    Take();
   }
   ~ReplySpy() {
     participant_.DeleteReader(reader_);
@@ -825,18 +897,19 @@ class ReplySpy {
   const dds::MatchTracker& matches() const { return listener_.tracker; }
 
  private:
-  void Take() {
-    if (!ready_) return;
+  // On the listener thread, with the reader's lock held: mutex_ only after taking.
+  void Take(eprosima::fastdds::dds::DataReader* reader) {
     idl::GenericReply reply;
     eprosima::fastdds::dds::SampleInfo info;
+    std::vector<std::uint64_t> taken;
+    while (dds::TakeNextValid(reader, &reply, &info)) taken.push_back(reply.header().request_id());
     std::lock_guard<std::mutex> lock(mutex_);
-    while (dds::TakeNextValid(reader_, &reply, &info)) ids_.insert(reply.header().request_id());
+    ids_.insert(taken.begin(), taken.end());
   }
   dds::Participant& participant_;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
   eprosima::fastdds::dds::DataReader* reader_ = nullptr;
   dds::ReaderMatchListener listener_;
-  std::atomic<bool> ready_{false};
   mutable std::mutex mutex_;
   std::multiset<std::uint64_t> ids_;
 };
@@ -1434,6 +1507,8 @@ TEST_P(ServiceTest, MalformedStatusSampleIsDroppedAndTheClientKeepsWorking) {
   (*rogue)->DeleteWriter(writer);
 }
 
+INSTANTIATE_TEST_SUITE_P(Transports, ClientStartTest, ::testing::Values("rdesign_udp"),
+                         [](const auto&) { return std::string("Udp"); });
 INSTANTIATE_TEST_SUITE_P(Transports, ServiceTest, ::testing::Values("rdesign_udp", "rdesign_shm"),
                          [](const auto& info) {
                            return info.param == "rdesign_udp" ? std::string("Udp")
