@@ -14,6 +14,7 @@
 #include <fstream>
 #include <iterator>
 #include <new>
+#include <set>
 
 #include "codec/codec.h"
 #include "rdesign/io/design_registry.h"
@@ -336,10 +337,17 @@ std::string Pointers(const idl::Envelope& envelope) {
   return out;
 }
 // The members the IDL documents as travelling in the envelope (idl/rdesign.idl, above
-// DiagnoseRequestBody): everything else must be typed.
+// DiagnoseRequestBody): `loop`, a logged run's source members that a frequency-response source
+// lacks, and the result's `measured_estimate`. Everything else must be typed.
 bool OnlyDocumentedExtensions(const idl::Envelope& envelope) {
+  const std::set<std::string> logged_run = {"sample_time_s", "inputs", "outputs", "columns",
+                                            "id", "start_s", "period_samples", "units"};
   for (const auto& extension : envelope.extensions()) {
-    if (extension.pointer() != "/loop") return false;
+    const std::string& pointer = extension.pointer();
+    if (pointer == "/loop" || pointer == "/measured_estimate") continue;
+    const std::string member = pointer.substr(pointer.rfind('/') + 1);
+    if (pointer.rfind("/measured/", 0) == 0 && logged_run.count(member) > 0) continue;
+    return false;
   }
   return true;
 }
