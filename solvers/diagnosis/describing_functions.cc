@@ -231,20 +231,35 @@ cd ContactStiffness(const GearSplit& split, cd ratio, cd offset, double drive, d
   const double reach = drive / square_wave;
   const double inertial = std::max(-(split.motor * split.load / split.impedance).real(), 0.0);
   const double impact = 1.7;
-  double eta = 0.0;
-  double k = 0.0;
-  for (int iteration = 0; iteration < 40; ++iteration) {
+  auto eta_at = [&](double k) { return k > 0.0 ? impact * std::cbrt(inertial / k) : 0.0; };
+  // The k for a given eta (the larger root of the quadratic), or -1 when there is none.
+  auto stiffness_for = [&](double eta) {
     const cd v = cd(1.0, eta) * ratio;
     const double linear = (v * std::conj(offset)).real();
     const double discriminant = linear * linear - std::norm(v) * (std::norm(offset) - reach * reach);
-    if (!(discriminant >= 0.0) || !(-linear + std::sqrt(discriminant) > 0.0)) return 0.0;
-    const double next = (-linear + std::sqrt(discriminant)) / std::norm(v);
-    const bool settled = std::abs(next - k) <= 1e-10 * next;
-    k = next;
-    eta = impact * std::cbrt(inertial / k);
-    if (settled) break;
+    if (!(discriminant >= 0.0)) return -1.0;
+    const double k = (-linear + std::sqrt(discriminant)) / std::norm(v);
+    return k > 0.0 ? k : -1.0;
+  };
+  // The fixed point k = stiffness_for(eta_at(k)), by Steffensen's acceleration of the plain
+  // iteration (a few rounds instead of tens of steps near the engagement).
+  auto next = [&](double k) { return stiffness_for(eta_at(k)); };
+  double k = stiffness_for(0.0);
+  for (int round = 0; round < 12 && k > 0.0; ++round) {
+    const double k1 = next(k);
+    if (!(k1 > 0.0)) return 0.0;
+    if (std::abs(k1 - k) <= 1e-10 * k1) {
+      k = k1;
+      break;
+    }
+    const double k2 = next(k1);
+    if (!(k2 > 0.0)) return 0.0;
+    const double curvature = k2 - 2.0 * k1 + k;
+    const double accelerated = curvature != 0.0 ? k - (k1 - k) * (k1 - k) / curvature : k2;
+    k = accelerated > 0.0 ? accelerated : k2;
   }
-  return k * cd(1.0, eta);
+  if (!(k > 0.0)) return 0.0;
+  return k * cd(1.0, eta_at(k));
 }
 
 }  // namespace
