@@ -17,6 +17,7 @@
 #include <set>
 
 #include "codec/codec.h"
+#include "service/process.h"
 #include "rdesign/io/design_registry.h"
 #include "rdesign/io/json_cursor.h"
 #include "rdesignPubSubTypes.h"
@@ -359,8 +360,7 @@ TEST(IdlCodec, EveryDiagnoseExampleAndResultTravelsTypedAndExactThroughCdr) {
   const io::DesignKind* kind = io::FindDesignKind("diagnose");
   ASSERT_NE(kind, nullptr);
   // The examples name their data files relative to the repository root.
-  const std::filesystem::path cwd = std::filesystem::current_path();
-  std::filesystem::current_path(RDESIGN_SOURCE_DIR);
+  const rdesign::testing::CurrentDirectory at_repository_root(RDESIGN_SOURCE_DIR);
   int checked = 0;
   int null_amplitudes = 0;
   for (const auto& entry : std::filesystem::directory_iterator("examples")) {
@@ -408,7 +408,6 @@ TEST(IdlCodec, EveryDiagnoseExampleAndResultTravelsTypedAndExactThroughCdr) {
     EXPECT_LT(2 * typed_bytes, tree_bytes);
     ++checked;
   }
-  std::filesystem::current_path(cwd);
   EXPECT_GE(checked, 4);
   // The Quanser data state no amplitude: its plot groups carry a typed null.
   EXPECT_GE(null_amplitudes, 1);

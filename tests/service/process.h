@@ -7,6 +7,7 @@
 #include <sys/types.h>
 
 #include <chrono>
+#include <filesystem>
 #include <map>
 #include <optional>
 #include <string>
@@ -35,6 +36,21 @@ class Process {
   pid_t pid_ = -1;
   std::optional<int> exit_code_;
   std::string log_path_;
+};
+
+// Changes the working directory for its lifetime (children started meanwhile inherit it).
+class CurrentDirectory {
+ public:
+  explicit CurrentDirectory(const std::filesystem::path& dir)
+      : previous_(std::filesystem::current_path()) {
+    std::filesystem::current_path(dir);
+  }
+  ~CurrentDirectory() { std::filesystem::current_path(previous_); }
+  CurrentDirectory(const CurrentDirectory&) = delete;
+  CurrentDirectory& operator=(const CurrentDirectory&) = delete;
+
+ private:
+  std::filesystem::path previous_;
 };
 
 // Runs to completion (bounded); exit code and stdout (stderr goes to `log_path`).

@@ -247,21 +247,6 @@ TEST_P(ServiceTest, ResultsOverTheServiceEqualTheInProcessResults) {
   EXPECT_EQ(reply.attempts, 1);
 }
 
-// Changes the working directory for its lifetime.
-class CurrentDirectory {
- public:
-  explicit CurrentDirectory(const std::filesystem::path& dir)
-      : previous_(std::filesystem::current_path()) {
-    std::filesystem::current_path(dir);
-  }
-  ~CurrentDirectory() { std::filesystem::current_path(previous_); }
-  CurrentDirectory(const CurrentDirectory&) = delete;
-  CurrentDirectory& operator=(const CurrentDirectory&) = delete;
-
- private:
-  std::filesystem::path previous_;
-};
-
 // The product kinds, through the rdesign CLI and the real rdesignd, against kind.run in this
 // process, for every example request that exists.
 TEST_P(ServiceTest, ProductExamplesOverRdesignEqualTheLocalPath) {
@@ -280,7 +265,7 @@ TEST_P(ServiceTest, ProductExamplesOverRdesignEqualTheLocalPath) {
   if (cases.empty()) GTEST_SKIP() << "no registered kind has an example request yet";
   // The examples name their data files relative to the repository root, where the README runs
   // them: the CLI (a child, inheriting it) and kind.run here both read them from there.
-  const CurrentDirectory at_repository_root(RDESIGN_SOURCE_DIR);
+  const rdesign::testing::CurrentDirectory at_repository_root(RDESIGN_SOURCE_DIR);
   Process daemon = StartDaemon(kBin + "rdesignd", "product");
   std::set<std::string> bad_checked;
   for (const auto& [kind, path] : cases) {
