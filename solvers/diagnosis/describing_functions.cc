@@ -274,7 +274,7 @@ GearFactors GearBacklash(cd response, double amplitude, double half_width, doubl
   // Disengaged, the motor turns inside the play and the load stays behind.
   if (stiffness == 0.0) return {split.impedance / split.motor, 0.0};
   const cd transmitted = stiffness / (stiffness + split.load);
-  const cd motor = split.impedance / (split.motor + stiffness * split.load / (stiffness + split.load));
+  const cd motor = split.impedance / (split.motor + transmitted * split.load);
   return {motor, motor * transmitted};
 }
 

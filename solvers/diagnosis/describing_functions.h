@@ -10,12 +10,12 @@
 // Sticking (dwell at the reversals) is outside a describing function.
 //
 // Backlash: `input play` is play between the drive and the plant (the plant sees the play
-// operator of the input); `gear` is a two-mass gear with rigid, plastic teeth: the motor (a
-// share alpha of the drive's impedance) drives the load (1 - alpha) through the play. To first
-// harmonic the contact is a stiffness k (1 + j eta) that keeps the relative motion at the
+// operator of the input); `gear` is a two-mass gear with rigid, plastic teeth: the load takes
+// the share 1 - alpha of the drive's inertia, the motor the rest of its impedance. To first
+// harmonic the contact is a stiffness k' = k (1 + j eta) that keeps the relative motion at the
 // play's square wave and dissipates the impacts' energy; the motor-side response is the
-// nominal divided by alpha + (1 - alpha) t, t = k (1 + j eta) / (k (1 + j eta) + load
-// impedance) the load's share of the motor's motion (GearBacklashFactor).
+// nominal times Z / (Z_motor + t Z_load), t = k' / (k' + Z_load) the load's share of the
+// motor's motion (GearBacklash).
 #pragma once
 
 #include "diagnosis/small_matrix.h"
@@ -48,6 +48,5 @@ struct GearFactors {
   cd load;
 };
 GearFactors GearBacklash(cd response, double amplitude, double half_width, double motor_share);
-
 
 }  // namespace rdesign::diagnosis::internal
