@@ -2,8 +2,11 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
+#include <cstdint>
 #include <cstdio>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <filesystem>
 #include <sstream>
 
 #include "dds/field_filter.h"
@@ -12,6 +15,38 @@
 namespace rdesign::dds {
 
 namespace fdds = eprosima::fastdds::dds;
+
+namespace {
+
+// Whether a shared-memory port's exclusive-lock file is in /dev/shm: held by a live reader, or
+// left behind by one that died without closing (Fast DDS 2.9 names it
+// "fastrtps_port<port>_el" and removes it on a clean close).
+bool PortLockFileExists(std::uint32_t port) {
+  std::error_code error;
+  return std::filesystem::exists("/dev/shm/fastrtps_port" + std::to_string(port) + "_el", error);
+}
+
+// A participant id whose unicast shared-memory ports no process holds or has left behind, or -1
+// (Fast DDS then picks one). Why: when a process is SIGKILLed while its receive thread is busy,
+// Fast DDS 2.9's port watchdog never marks its ports dead; a new participant that takes the same
+// id unlinks and recreates them, and every writer that outlived the dead process keeps pushing
+// into the unlinked copy: the restarted rdesignd (or client) never hears from them.
+int FreshParticipantId(const fdds::DomainParticipantQos& qos, int domain) {
+  const eprosima::fastrtps::rtps::PortParameters& port = qos.wire_protocol().port;
+  constexpr int kMaxParticipantId = 119;  // the 250 ports a domain spans
+  for (int id = 0; id <= kMaxParticipantId; ++id) {
+    // As PortParameters::getUnicastPort, which exits the process past 65535.
+    const std::uint64_t metatraffic = std::uint64_t{port.portBase} +
+                                      std::uint64_t{port.domainIDGain} * domain + port.offsetd1 +
+                                      std::uint64_t{port.participantIDGain} * id;
+    const std::uint64_t user = metatraffic - port.offsetd1 + port.offsetd3;
+    if (std::max(metatraffic, user) > 65535) break;
+    if (!PortLockFileExists(metatraffic) && !PortLockFileExists(user)) return id;
+  }
+  return -1;
+}
+
+}  // namespace
 
 StatusOr<std::unique_ptr<Participant>> Participant::Create(const DdsOptions& options,
                                                            const std::string& name) {
@@ -31,9 +66,28 @@ StatusOr<std::unique_ptr<Participant>> Participant::Create(const DdsOptions& opt
       loaded_file = options.profiles_file;
     }
   }
+  fdds::DomainParticipantQos qos;
+  if (factory->get_participant_qos_from_profile(options.profile, qos) != ReturnCode_t::RETCODE_OK) {
+    return Unavailable("no participant profile \"" + options.profile + "\" in " +
+                       options.profiles_file);
+  }
   std::unique_ptr<Participant> self(new Participant(options));
-  self->participant_ = factory->create_participant_with_profile(
-      options.domain, options.profile, &self->event_logger_, fdds::StatusMask::none());
+  {
+    // Choosing and taking the id is one step per process; across processes, a lost race only
+    // costs Fast DDS's usual move to the next free port.
+    static std::mutex id_mutex;
+    std::lock_guard<std::mutex> lock(id_mutex);
+    const bool automatic = qos.wire_protocol().participant_id < 0;
+    if (automatic) qos.wire_protocol().participant_id = FreshParticipantId(qos, options.domain);
+    self->participant_ = factory->create_participant(options.domain, qos, &self->event_logger_,
+                                                     fdds::StatusMask::none());
+    if (self->participant_ == nullptr && automatic && qos.wire_protocol().participant_id >= 0) {
+      // The id is taken in this process by a participant without shared memory.
+      qos.wire_protocol().participant_id = -1;
+      self->participant_ = factory->create_participant(options.domain, qos, &self->event_logger_,
+                                                       fdds::StatusMask::none());
+    }
+  }
   if (self->participant_ == nullptr) {
     return Unavailable("cannot create a DDS participant with profile \"" + options.profile +
                        "\" on domain " + std::to_string(options.domain) +

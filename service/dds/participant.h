@@ -59,7 +59,8 @@ class ParticipantEventLogger final : public eprosima::fastdds::dds::DomainPartic
 class Participant {
  public:
   // Loads options.profiles_file, creates the participant from options.profile on
-  // options.domain. UNAVAILABLE with the reason when Fast DDS refuses.
+  // options.domain, with a participant id whose shared-memory ports no killed process left
+  // behind (unless the profile sets one). UNAVAILABLE with the reason when Fast DDS refuses.
   static StatusOr<std::unique_ptr<Participant>> Create(const DdsOptions& options,
                                                        const std::string& name);
   ~Participant();

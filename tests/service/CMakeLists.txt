@@ -31,6 +31,14 @@ rdesign_add_test(restart_journal_test restart_journal_test.cc
   LIBS rdesign_service_testing rdesign::service_client LABELS service TIMEOUT 120)
 add_dependencies(restart_journal_test rdesignd-test)
 
+# A participant SIGKILLed inside a sample and restarted is heard again over shared memory.
+add_executable(shm_peer shm_peer.cc)
+target_link_libraries(shm_peer PRIVATE rdesign::dds)
+set_target_properties(shm_peer PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
+rdesign_add_test(shm_restart_test shm_restart_test.cc
+  LIBS rdesign_service_testing rdesign::dds LABELS service TIMEOUT 120)
+add_dependencies(shm_restart_test shm_peer)
+
 # Placement solves in helper processes (service/solve_helpers.h): results, a killed helper, cancel.
 rdesign_add_test(solve_helper_test solve_helper_test.cc LIBS rdesign::service LABELS service TIMEOUT 300)
 add_dependencies(solve_helper_test rdesignd)

@@ -673,7 +673,7 @@ TEST_P(ServiceTest, SigkillAndRestartMidRunStillAnswersEveryRequestExactlyOnce) 
   std::this_thread::sleep_for(1s);
   Process restarted = StartDaemon(kTestDaemon, "svc", {"--workers", "2"});
   const std::optional<int> exit_code = load.Wait(150s);
-  ASSERT_TRUE(exit_code) << "rdesign-load did not finish";
+  ASSERT_TRUE(exit_code) << "rdesign-load did not finish:\n" << load.Log();
   std::ifstream in(report_path);
   ASSERT_TRUE(in) << load.Log();
   const json report = json::parse(in);
