@@ -115,8 +115,8 @@ Model::Model(const Dataset* data, std::vector<TermPtr> terms)
 SmallMatrix ClosedLoop(const SmallMatrix& plant, const Eigen::MatrixXcd& controller) {
   const SmallMatrix loop = plant * controller;
   const SmallMatrix return_difference = SmallMatrix::Identity(loop.rows(), loop.cols()) + loop;
-  Eigen::PartialPivLU<Eigen::Matrix<cd, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxChannels,
-                                    kMaxChannels>>
+  Eigen::PartialPivLU<
+      Eigen::Matrix<cd, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxChannels, kMaxChannels>>
       lu(return_difference);
   if (!(std::abs(lu.determinant()) > 0.0)) {
     return SmallMatrix::Constant(loop.rows(), loop.cols(), cd(kNaN, kNaN));
@@ -142,8 +142,7 @@ SmallMatrix Model::Compose(const double* theta, const SmallMatrix& plant, double
       if (n->gear_play(j) > 0.0) {
         // The drive's own angle is the motor's or the load's, as sensed; every other output
         // moves with the load.
-        const GearFactors gear =
-            GearBacklash(p(j, j), a, n->gear_play(j), n->gear_motor_share(j));
+        const GearFactors gear = GearBacklash(p(j, j), a, n->gear_play(j), n->gear_motor_share(j));
         for (int i = 0; i < data_->rows; ++i) {
           p(i, j) *= i == j && !n->gear_load_side ? gear.motor : gear.load;
         }
@@ -229,6 +228,66 @@ bool Model::ForEachPoint(const double* theta, const std::vector<Point>& points,
   return true;
 }
 
+namespace {
+
+// J^T C J for the fit's whitened residuals, C their errors' covariance. Each residual is H - M
+// over w = sqrt(sigma^2 + (allowance / 2)^2), as if the allowance were noise drawn afresh at
+// every point; but a nominal off within its stated set (a plant parameter off within its range)
+// moves the whole curve, so that share is correlated over frequency: exp(-|ln w_i - ln w_j| /
+// ln 10) (about the decade one moving pole or zero reaches), per channel and component, alike
+// across amplitude groups (one plant). The noise share stays diagonal. The kernel is Markov
+// along sorted log frequency, so each channel's sum runs in one forward pass.
+Eigen::MatrixXd ResidualErrorMoment(const Model& model, const Dataset& data,
+                                    const std::vector<Point>& points, const double* theta,
+                                    const Eigen::MatrixXd& j) {
+  const int per_point = 2 * data.rows * data.cols;
+  const int k_free = static_cast<int>(j.cols());
+  std::vector<double> unscaled(points.size() * per_point);
+  Eigen::MatrixXd moment = Eigen::MatrixXd::Zero(k_free, k_free);
+  if (!PointResiduals(model, data, points, theta, false, unscaled.data())) return moment;
+  const double c = data.huber_scale_sigma * std::sqrt(static_cast<double>(data.rows * data.cols));
+  std::vector<double> huber(points.size());
+  for (size_t k = 0; k < points.size(); ++k) {
+    double squared = 0.0;
+    for (int i = 0; i < per_point; ++i) squared += std::pow(unscaled[k * per_point + i], 2);
+    huber[k] = HuberScale(squared, c);
+  }
+  std::vector<size_t> order(points.size());
+  for (size_t k = 0; k < order.size(); ++k) order[k] = k;
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+    return data.omega[points[a].frequency] < data.omega[points[b].frequency];
+  });
+  const double reach = std::log(10.0);
+  for (int row = 0; row < data.rows; ++row) {
+    for (int col = 0; col < data.cols; ++col) {
+      for (int part = 0; part < 2; ++part) {
+        const int offset = 2 * (row * data.cols + col) + part;
+        Eigen::VectorXd forward = Eigen::VectorXd::Zero(k_free);
+        double last_log_omega = 0.0;
+        for (size_t n = 0; n < order.size(); ++n) {
+          const Point& p = points[order[n]];
+          const double sigma = data.noise[p.group][p.frequency](row, col);
+          const double half_allowance = 0.5 * data.allowance[p.frequency](row, col);
+          const double w2 = sigma * sigma + half_allowance * half_allowance;
+          const Eigen::VectorXd g = j.row(order[n] * per_point + offset).transpose();
+          moment += huber[order[n]] * huber[order[n]] * sigma * sigma / w2 * g * g.transpose();
+          const Eigen::VectorXd shared = huber[order[n]] * half_allowance / std::sqrt(w2) * g;
+          const double log_omega = std::log(data.omega[p.frequency]);
+          forward =
+              (n == 0 ? 0.0 : std::exp(-(log_omega - last_log_omega) / reach)) * forward + shared;
+          last_log_omega = log_omega;
+          // sum_{m <= n} R_nm s_m s_n^T, both triangles: the diagonal counted once.
+          moment += shared * forward.transpose() + forward * shared.transpose() -
+                    shared * shared.transpose();
+        }
+      }
+    }
+  }
+  return moment;
+}
+
+}  // namespace
+
 FitOutcome Fit(const Model& model, const Dataset& data, const std::vector<Point>& points,
                std::vector<double> theta, const std::vector<bool>& free,
                const FitSettings& settings) {
@@ -241,8 +300,8 @@ FitOutcome Fit(const Model& model, const Dataset& data, const std::vector<Point>
   const int n_residuals = static_cast<int>(points.size()) * 2 * data.rows * data.cols;
   std::vector<double> x;
   for (int i : functor->free_index) x.push_back(theta[i]);
-  auto* cost = new ceres::DynamicNumericDiffCostFunction<FreeParameterResiduals, ceres::FORWARD>(
-      functor);
+  auto* cost =
+      new ceres::DynamicNumericDiffCostFunction<FreeParameterResiduals, ceres::FORWARD>(functor);
   cost->AddParameterBlock(k_free);
   cost->SetNumResiduals(n_residuals);
   ceres::Problem problem;
@@ -270,8 +329,13 @@ FitOutcome Fit(const Model& model, const Dataset& data, const std::vector<Point>
   const double dof = std::max(1, n_residuals - k_free);
   const double reduced = std::max(1.0, outcome.chi2 / dof);
   Eigen::FullPivLU<Eigen::MatrixXd> lu(j.transpose() * j);
-  outcome.covariance = lu.isInvertible() ? Eigen::MatrixXd(lu.inverse() * reduced)
-                                         : Eigen::MatrixXd::Constant(k_free, k_free, kNaN);
+  if (lu.isInvertible()) {
+    const Eigen::MatrixXd bread = lu.inverse();
+    const Eigen::MatrixXd meat = ResidualErrorMoment(model, data, points, theta.data(), j);
+    outcome.covariance = reduced * bread * meat * bread;
+  } else {
+    outcome.covariance = Eigen::MatrixXd::Constant(k_free, k_free, kNaN);
+  }
   return outcome;
 }
 

@@ -112,7 +112,8 @@ struct FitOutcome {
 };
 
 // Fits the parameters marked free (others stay at `theta`) on `points`, from `theta`; robust
-// (Huber per point) chi^2 of the excess residuals. Covariance: Gauss-Newton at the optimum,
+// (Huber per point) chi^2 of the excess residuals. Covariance: the sandwich (J^T J)^-1 J^T C J
+// (J^T J)^-1 at the optimum, C with the model set's share correlated over frequency (model.cc),
 // scaled by max(1, reduced chi^2).
 FitOutcome Fit(const Model& model, const Dataset& data, const std::vector<Point>& points,
                std::vector<double> theta, const std::vector<bool>& free,

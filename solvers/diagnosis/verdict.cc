@@ -70,7 +70,7 @@ std::vector<std::vector<Eigen::MatrixXcd>> Curves(const Dataset& data, const Fit
   return out;
 }
 
-// Standard errors: the larger of the Gauss-Newton one (the covariance of the training fit, when
+// Standard errors: the larger of the fit's one (the sandwich covariance of the training fit, when
 // it covers every parameter) and the grouped jackknife over the cross-validation folds,
 // (K - 1) / K sum_k (v_k - mean v)^2 of the physical value refitted without fold k, which also
 // sees what a misspecified model's curvature does not (a fit that leans on a few frequencies).

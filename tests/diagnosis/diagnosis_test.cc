@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <string>
 
 #include "diagnosis/blind_cases.h"
@@ -263,6 +264,50 @@ TEST(Diagnose, FitsAKnownDelayAndReportsItsUncertainty) {
   EXPECT_GT(best.parameters[0].std_error, 0.0);
   EXPECT_LT(best.parameters[0].std_error, 1e-4);
   EXPECT_GT(best.shrink_pct, 90.0);
+}
+
+// The plant is off within its stated 6 % set (gain and lag each drawn within +-3 %, a fixed
+// seed per case) on top of an amplifier gain 1.3: the fit cannot tell the in-set part from the
+// gain error, and the 95 % interval must say so. Weighting the set as noise drawn afresh at
+// every frequency (as the fit does) gave intervals that covered the truth in 11 of 40 cases.
+TEST(Diagnose, TheGainIntervalCoversTheTruthWhenTheNominalIsOffWithinItsStatedSet) {
+  const double gain = 20.0, lag = 0.05, relative_set = 0.06, amplifier = 1.3;
+  TransferMatrix nominal_tm(1, 1);
+  nominal_tm.at(0, 0) = TransferFunction(Polynomial(std::vector<double>{gain}),
+                                         Polynomial(std::vector<double>{lag, 1.0, 0.0}));
+  const NominalModel nominal = MakeTransferFunctionNominal(nominal_tm, {"y"}, {"u"}, relative_set);
+  DiagnosisOptions diag;
+  diag.effects = {Effect::kGainError, Effect::kDelay, Effect::kActuatorLag};
+  int covered = 0, cases = 0;
+  for (std::uint64_t seed = 1; seed <= 40; ++seed) {
+    std::mt19937_64 random(seed);
+    std::uniform_real_distribution<double> within(-0.03, 0.03);
+    const double truth_gain = amplifier * gain * (1.0 + within(random));
+    const double truth_lag = lag * (1.0 + within(random));
+    rig::RigPlant plant{{"u"},
+                        {"y"},
+                        [=](double w) {
+                          const std::complex<double> s(0.0, w);
+                          return Eigen::MatrixXcd::Constant(
+                              1, 1, truth_gain / (s * (truth_lag * s + 1.0)));
+                        },
+                        std::nullopt};
+    rig::RigOptions options;
+    options.frequencies_rad_s = MakeFrequencyGrid(1.0, 300.0, 40, GridSpacing::kLog);
+    options.noise_relative = 0.005;
+    options.seed = seed;
+    auto data = rig::RunExperiments(plant, rig::HiddenEffect{}, options);
+    ASSERT_TRUE(data.ok());
+    const DiagnosisResult result = Diagnose(nominal, *data, diag, RunControl{});
+    ASSERT_TRUE(result.is_success()) << result.status.ToString();
+    ASSERT_EQ(result.verdict.effect, "gain_error") << "seed " << seed;
+    const FittedParameter& factor = result.verdict.effects.front().parameters.front();
+    ++cases;
+    if (std::abs(factor.value - amplifier) <= 1.96 * factor.std_error) ++covered;
+    // No wider than the stated set itself allows.
+    EXPECT_LT(factor.std_error, amplifier * relative_set) << "seed " << seed;
+  }
+  EXPECT_GE(covered, 34) << covered << " of " << cases << " intervals cover the truth";
 }
 
 // A gain 4 % off with 0.5 % noise: outside a 1 % model set it is a gain error, inside a 6 %

@@ -131,7 +131,9 @@ struct FittedParameter {
   std::string name;
   std::string unit;
   double value = 0.0;
-  double std_error = 0.0;  // from the Gauss-Newton covariance at the optimum
+  // The larger of the fit's sandwich covariance (the model set's share correlated over
+  // frequency) and the jackknife over the cross-validation folds; NaN when not determined.
+  double std_error = 0.0;
 };
 
 // One effect alone on the nominal, at its best location and variant (the first step of the
