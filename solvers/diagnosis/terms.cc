@@ -152,8 +152,7 @@ class SecondOrderLagTerm : public Term {
 // optionally with its anti-resonance; unit gain at DC.
 class ResonanceTerm : public Term {
  public:
-  ResonanceTerm(bool with_zero, Location at, std::string where, double omega_min,
-                double omega_max)
+  ResonanceTerm(bool with_zero, Location at, std::string where, double omega_min, double omega_max)
       : Term(Effect::kResonance, with_zero ? "mode_with_antiresonance" : "mode", at,
              std::move(where), with_zero ? 4 : 2),
         with_zero_(with_zero),
@@ -196,8 +195,8 @@ class ResonanceTerm : public Term {
   }
   void Describe(const double* p, std::vector<FittedParameter>* out,
                 std::vector<double>* slope) const override {
-    static const char* kNames[] = {"natural_frequency", "damping_ratio",
-                                   "antiresonance_frequency", "antiresonance_damping_ratio"};
+    static const char* kNames[] = {"natural_frequency", "damping_ratio", "antiresonance_frequency",
+                                   "antiresonance_damping_ratio"};
     for (int k = 0; k < num_parameters(); ++k) {
       const bool frequency = k % 2 == 0;
       out->push_back({kNames[k], frequency ? "rad/s" : "",
@@ -459,8 +458,9 @@ void AddNonlinearTerms(const NominalModel& n, const LibraryScope& scope, Library
     if (!Wanted(scope, effect)) continue;
     if (scope.closed_loop) {
       library->skipped.push_back(
-          {effect, "closed-loop data: the amplitude at the drive is set by the loop, not by the "
-                   "stated excitation amplitude"});
+          {effect,
+           "closed-loop data: the amplitude at the drive is set by the loop, not by the "
+           "stated excitation amplitude"});
       continue;
     }
     if (!amplitudes) {
@@ -483,9 +483,8 @@ void AddNonlinearTerms(const NominalModel& n, const LibraryScope& scope, Library
       }
       for (auto kind : {BacklashTerm::Kind::kInputPlay, BacklashTerm::Kind::kGearMotorSide,
                         BacklashTerm::Kind::kGearLoadSide}) {
-        library->terms.push_back(std::make_shared<BacklashTerm>(kind, place.location, place.where,
-                                                                scope.min_amplitude,
-                                                                scope.largest_motion));
+        library->terms.push_back(std::make_shared<BacklashTerm>(
+            kind, place.location, place.where, scope.min_amplitude, scope.largest_motion));
       }
     }
   }
@@ -536,7 +535,6 @@ bool AmplitudeDependence::active() const {
          (gear_play.array() > 0.0).any();
 }
 
-
 Library MakeLibrary(const NominalModel& n, const LibraryScope& scope) {
   Library library;
   const double lo = scope.omega_min;
@@ -569,9 +567,9 @@ Library MakeLibrary(const NominalModel& n, const LibraryScope& scope) {
     if (n.num_inputs() > 1 && n.num_outputs() > 1) {
       for (int i = 0; i < n.num_outputs(); ++i) {
         for (int j = 0; j < n.num_inputs(); ++j) {
-          library.terms.push_back(std::make_shared<GainTerm>(
-              Location{Side::kChannel, i * n.num_inputs() + j},
-              "channel " + n.outputs[i] + " <- " + n.inputs[j]));
+          library.terms.push_back(
+              std::make_shared<GainTerm>(Location{Side::kChannel, i * n.num_inputs() + j},
+                                         "channel " + n.outputs[i] + " <- " + n.inputs[j]));
         }
       }
     }
@@ -580,8 +578,10 @@ Library MakeLibrary(const NominalModel& n, const LibraryScope& scope) {
     if (n.num_outputs() < 2 && n.num_inputs() < 2) {
       library.skipped.push_back({Effect::kCrossCoupling, "needs two or more channels"});
     }
-    if (n.num_outputs() >= 2) library.terms.push_back(std::make_shared<CouplingTerm>(true, n.outputs));
-    if (n.num_inputs() >= 2) library.terms.push_back(std::make_shared<CouplingTerm>(false, n.inputs));
+    if (n.num_outputs() >= 2)
+      library.terms.push_back(std::make_shared<CouplingTerm>(true, n.outputs));
+    if (n.num_inputs() >= 2)
+      library.terms.push_back(std::make_shared<CouplingTerm>(false, n.inputs));
   }
   AddNonlinearTerms(n, scope, &library);
   for (Effect effect : {Effect::kTruncatedMode, Effect::kPayloadMismatch}) {

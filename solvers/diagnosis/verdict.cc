@@ -137,8 +137,8 @@ std::vector<FittedModel> Prefixes(const Dataset& data, const Folds& folds, const
 }
 
 // The ranking: each effect alone on the nominal, at its best location and variant by BIC.
-void Rank(const Dataset& data, const Folds& folds, const Library& library,
-          const SearchTrace& trace, DiagnosisResult* result) {
+void Rank(const Dataset& data, const Folds& folds, const Library& library, const SearchTrace& trace,
+          DiagnosisResult* result) {
   const double before = RmsDistance(data, folds.test, Model(&data, {}), {});
   std::vector<Effect> seen;
   if (!trace.screened.empty()) {
@@ -160,8 +160,8 @@ void Rank(const Dataset& data, const Folds& folds, const Library& library,
       fit.ceres_iterations = s.model.fit.iterations;
       fit.converged = s.model.fit.converged;
       fit.heldout_before = before;
-      fit.heldout_after = RmsDistance(data, folds.test, Model(&data, s.model.terms),
-                                      s.model.fit.theta);
+      fit.heldout_after =
+          RmsDistance(data, folds.test, Model(&data, s.model.terms), s.model.fit.theta);
       fit.shrink_pct = Shrink(before, fit.heldout_after);
       result->ranking.push_back(std::move(fit));
     }
@@ -198,9 +198,9 @@ struct Leftover {
 std::vector<std::vector<Eigen::MatrixXd>> FirstHarmonicMargin(
     const Dataset& data, const FittedModel& chosen,
     const std::vector<std::vector<Eigen::MatrixXcd>>& curves, double tolerance) {
-  const bool nonlinear = std::any_of(chosen.terms.begin(), chosen.terms.end(), [](const TermPtr& t) {
-    return IsAmplitudeDependent(t->effect());
-  });
+  const bool nonlinear =
+      std::any_of(chosen.terms.begin(), chosen.terms.end(),
+                  [](const TermPtr& t) { return IsAmplitudeDependent(t->effect()); });
   if (!nonlinear || !(tolerance > 0.0)) return {};
   const Model model(&data, chosen.terms);
   const double* theta = chosen.fit.theta.data();
@@ -348,10 +348,9 @@ void BuildVerdict(const Dataset& data, const Folds& folds, const Folds& block_fo
   if (!gap) {
     verdict.status = VerdictStatus::kNone;
     verdict.effect = "none";
-    verdict.reason =
-        "the training frequencies lie within the model set and the noise (no " +
-        std::to_string(options.min_band_points) + " in a row beyond " +
-        Number(options.gap_threshold_sigma) + " sigma, no amplitude dependence)";
+    verdict.reason = "the training frequencies lie within the model set and the noise (no " +
+                     std::to_string(options.min_band_points) + " in a row beyond " +
+                     Number(options.gap_threshold_sigma) + " sigma, no amplitude dependence)";
     verdict.confidence = Confidence(verdict.status, 0, evidence);
     Summarise(result);
     return;
@@ -382,8 +381,7 @@ void BuildVerdict(const Dataset& data, const Folds& folds, const Folds& block_fo
   }
   verdict.shrink_pct = previous;
   result->augmented_at = MakeModelResponse(data, chosen.terms, chosen.fit.theta);
-  const FittedModel block =
-      FitJointly(data, block_folds, chosen.terms, chosen.fit.theta, settings);
+  const FittedModel block = FitJointly(data, block_folds, chosen.terms, chosen.fit.theta, settings);
   if (block.ok()) {
     verdict.block_shrink_pct =
         Shrink(RmsDistance(data, block_folds.test, Model(&data, {}), {}),
@@ -391,10 +389,12 @@ void BuildVerdict(const Dataset& data, const Folds& folds, const Folds& block_fo
   }
   for (const auto& alternative : trace.alternatives) {
     std::vector<VerdictEffect> effects;
-    for (size_t k = 0; k < alternative.terms.size(); ++k) effects.push_back(Describe(alternative, k));
+    for (size_t k = 0; k < alternative.terms.size(); ++k)
+      effects.push_back(Describe(alternative, k));
     for (const auto& e : effects) {
-      const bool in_chosen = std::any_of(verdict.effects.begin(), verdict.effects.end(),
-                                         [&](const VerdictEffect& c) { return c.effect == e.effect; });
+      const bool in_chosen =
+          std::any_of(verdict.effects.begin(), verdict.effects.end(),
+                      [&](const VerdictEffect& c) { return c.effect == e.effect; });
       if (!in_chosen) verdict.contenders.push_back(e.effect);
     }
     verdict.alternatives.push_back(std::move(effects));
@@ -423,13 +423,12 @@ void BuildVerdict(const Dataset& data, const Folds& folds, const Folds& block_fo
                      (left.empty() ? std::string() : ": " + left);
   } else {
     verdict.status = VerdictStatus::kExplained;
-    verdict.reason = CombinationText(verdict.effects) +
-                     " leaves no structured gap out of fold";
+    verdict.reason = CombinationText(verdict.effects) + " leaves no structured gap out of fold";
   }
   verdict.where = verdict.effects.front().where;
-  if (verdict.status == VerdictStatus::kPartial && !left.empty()) verdict.where += "; left: " + left;
-  verdict.confidence =
-      Confidence(verdict.status, static_cast<int>(chosen.terms.size()), evidence);
+  if (verdict.status == VerdictStatus::kPartial && !left.empty())
+    verdict.where += "; left: " + left;
+  verdict.confidence = Confidence(verdict.status, static_cast<int>(chosen.terms.size()), evidence);
   Summarise(result);
 }
 
