@@ -13,6 +13,13 @@ double Logit(double y) {
   return std::log(y / (1.0 - y));
 }
 
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// A logistic map saturated to within 1e-6 of a bound: the value sits at the end of its search
+// range, where the fit's curvature says nothing about its spread (the slope is NaN there, so
+// its standard error is reported as not determined rather than as zero).
+bool AtBound(double y) { return y * (1.0 - y) < 1e-6; }
+
 std::vector<double> LogGrid(double lo, double hi, int count) {
   std::vector<double> out;
   if (count == 1 || hi <= lo) return {std::sqrt(lo * hi)};
@@ -31,7 +38,7 @@ struct LogBounded {
   }
   double Slope(double p) const {
     const double y = Logistic(p);
-    return Value(p) * (log_hi - log_lo) * y * (1.0 - y);
+    return AtBound(y) ? kNaN : Value(p) * (log_hi - log_lo) * y * (1.0 - y);
   }
 };
 
@@ -43,7 +50,7 @@ struct Bounded {
   double Internal(double value) const { return Logit((value - lo) / (hi - lo)); }
   double Slope(double p) const {
     const double y = Logistic(p);
-    return (hi - lo) * y * (1.0 - y);
+    return AtBound(y) ? kNaN : (hi - lo) * y * (1.0 - y);
   }
 };
 

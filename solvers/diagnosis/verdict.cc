@@ -95,6 +95,10 @@ std::vector<FittedParameter> PhysicalParameters(const FittedModel& m, size_t ter
     if (full_covariance && m.fit.covariance(i, i) >= 0.0) {
       se = std::abs(slope[q]) * std::sqrt(m.fit.covariance(i, i));
     }
+    if (!std::isfinite(slope[q])) {
+      out[q].std_error = se;  // at a bound of its range: not determined
+      continue;
+    }
     if (folds.size() >= 2) {
       double mean = 0.0;
       for (const auto& f : folds) mean += f[q].value;

@@ -310,6 +310,46 @@ TEST(Diagnose, TheGainIntervalCoversTheTruthWhenTheNominalIsOffWithinItsStatedSe
   EXPECT_GE(covered, 34) << covered << " of " << cases << " intervals cover the truth";
 }
 
+// A sensor mode damped at zeta = 0.9, beyond the resonance's search range (zeta <= 0.5): the
+// fit leaves the damping at the end of its range, and its standard error is not determined
+// there (NaN, null in JSON), not the zero the saturated map's slope would give.
+TEST(Diagnose, AParameterLeftAtTheEndOfItsRangeHasNoStandardError) {
+  TransferMatrix tm(1, 1);
+  tm.at(0, 0) = TransferFunction(Polynomial(std::vector<double>{20.0}),
+                                 Polynomial(std::vector<double>{0.05, 1.0, 0.0}));
+  const double wn = 40.0, zeta = 0.9;
+  rig::RigPlant plant{{"u"},
+                      {"y"},
+                      [=](double w) {
+                        const std::complex<double> s(0.0, w);
+                        const std::complex<double> mode =
+                            wn * wn / (s * s + 2.0 * zeta * wn * s + wn * wn);
+                        return Eigen::MatrixXcd(tm.AtFrequency(w) * mode);
+                      },
+                      std::nullopt};
+  rig::RigOptions options;
+  options.frequencies_rad_s = MakeFrequencyGrid(1.0, 300.0, 40, GridSpacing::kLog);
+  options.noise_relative = 0.003;
+  auto data = rig::RunExperiments(plant, rig::HiddenEffect{}, options);
+  ASSERT_TRUE(data.ok());
+  DiagnosisOptions diag;
+  diag.effects = {Effect::kResonance};
+  const DiagnosisResult result =
+      Diagnose(MakeTransferFunctionNominal(tm, {"y"}, {"u"}, 0.0), *data, diag, RunControl{});
+  ASSERT_TRUE(result.is_success()) << result.status.ToString();
+  ASSERT_FALSE(result.verdict.effects.empty());
+  const VerdictEffect& mode = result.verdict.effects.front();
+  ASSERT_EQ(mode.effect, "resonance");
+  bool checked = false;
+  for (const FittedParameter& p : mode.parameters) {
+    if (p.name != "damping_ratio") continue;
+    EXPECT_NEAR(p.value, 0.5, 1e-6);
+    EXPECT_TRUE(std::isnan(p.std_error)) << p.std_error;
+    checked = true;
+  }
+  EXPECT_TRUE(checked);
+}
+
 // A gain 4 % off with 0.5 % noise: outside a 1 % model set it is a gain error, inside a 6 %
 // model set it is no unmodelled effect at all.
 TEST(Diagnose, AGapInsideTheModelSetIsNoEffect) {
