@@ -13,6 +13,7 @@
 
 #include "rdesign/io/design_registry.h"
 #include "rdesign/io/json_cursor.h"
+#include "service/process.h"
 
 namespace {
 
@@ -219,7 +220,7 @@ json ScaleFloats(json value, double scale) {
 // by 1e8: answered with a clear error or a finite result within the deadline.
 TEST(PathologicalScales, EveryExampleScaledHugeOrTinyIsAnsweredClearly) {
   // Examples name data files relative to the source tree.
-  std::filesystem::current_path(RDESIGN_SOURCE_DIR);
+  const rdesign::testing::CurrentDirectory at_source_root(RDESIGN_SOURCE_DIR);
   int examples = 0;
   for (const auto& entry : std::filesystem::directory_iterator(Examples())) {
     const std::string name = entry.path().filename().string();
