@@ -8,9 +8,11 @@
 
 #include <chrono>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace rdesign::testing {
@@ -37,6 +39,16 @@ class Process {
   std::optional<int> exit_code_;
   std::string log_path_;
 };
+
+// Polls `condition` every 10 ms until it holds or `timeout` has passed; its last value.
+inline bool WaitUntil(const std::function<bool()>& condition, std::chrono::milliseconds timeout) {
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < end) {
+    if (condition()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return condition();
+}
 
 // Changes the working directory for its lifetime (children started meanwhile inherit it).
 class CurrentDirectory {

@@ -59,14 +59,7 @@ dds::DdsOptions InProcessUdpDds() {
   return options;
 }
 
-bool WaitUntil(const std::function<bool()>& condition, std::chrono::milliseconds timeout) {
-  const auto end = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < end) {
-    if (condition()) return true;
-    std::this_thread::sleep_for(10ms);
-  }
-  return condition();
-}
+using rdesign::testing::WaitUntil;
 
 json WithoutTimings(json value) {
   if (value.is_object()) {

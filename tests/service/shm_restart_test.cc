@@ -19,6 +19,7 @@ namespace {
 using namespace std::chrono_literals;
 namespace fdds = eprosima::fastdds::dds;
 using testing::Process;
+using testing::WaitUntil;
 
 const std::string kPeer = std::string(RDESIGN_BINARY_DIR) + "/tests/shm_peer";
 
@@ -37,14 +38,6 @@ std::string TempPath(const std::string& name) {
   return dir + "/" + name;
 }
 
-bool WaitFor(const std::function<bool()>& condition, std::chrono::milliseconds timeout) {
-  const auto end = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < end) {
-    if (condition()) return true;
-    std::this_thread::sleep_for(10ms);
-  }
-  return condition();
-}
 
 bool LogHas(const Process& process, const std::string& line) {
   return process.Log().find(line) != std::string::npos;
@@ -52,7 +45,7 @@ bool LogHas(const Process& process, const std::string& line) {
 
 TEST(ShmRestartTest, APeerRestartedAfterDyingInsideASampleHearsTheWriterThatOutlivedIt) {
   Process first({kPeer, "block"}, ShmEnv(), TempPath("first.log"));
-  ASSERT_TRUE(WaitFor([&] { return LogHas(first, "ready"); }, 20s)) << first.Log();
+  ASSERT_TRUE(WaitUntil([&] { return LogHas(first, "ready"); }, 20s)) << first.Log();
 
   dds::DdsOptions options;
   options.domain = TestDomain();
@@ -69,10 +62,10 @@ TEST(ShmRestartTest, APeerRestartedAfterDyingInsideASampleHearsTheWriterThatOutl
     writer->get_publication_matched_status(status);
     return status.current_count;
   };
-  ASSERT_TRUE(WaitFor([&] { return matched() == 1; }, 20s));
+  ASSERT_TRUE(WaitUntil([&] { return matched() == 1; }, 20s));
   idl::Cancel cancel;
   cancel.client_id("shm-restart-test");
-  ASSERT_TRUE(WaitFor(
+  ASSERT_TRUE(WaitUntil(
       [&] {
         ++cancel.request_id();
         writer->write(&cancel);
@@ -84,9 +77,9 @@ TEST(ShmRestartTest, APeerRestartedAfterDyingInsideASampleHearsTheWriterThatOutl
   first.Signal(SIGKILL);
   ASSERT_TRUE(first.Wait(10s));
   Process second({kPeer, "expect", "--timeout-s", "30"}, ShmEnv(), TempPath("second.log"));
-  ASSERT_TRUE(WaitFor([&] { return LogHas(second, "ready"); }, 20s)) << second.Log();
+  ASSERT_TRUE(WaitUntil([&] { return LogHas(second, "ready"); }, 20s)) << second.Log();
   // Written until the restarted peer has one (reliable, volatile: only what follows its match).
-  EXPECT_TRUE(WaitFor(
+  EXPECT_TRUE(WaitUntil(
       [&] {
         ++cancel.request_id();
         writer->write(&cancel);
