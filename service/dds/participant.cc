@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <filesystem>
+#include <set>
 #include <sstream>
 
 #include "dds/field_filter.h"
@@ -31,7 +32,8 @@ bool PortLockFileExists(std::uint32_t port) {
 // Fast DDS 2.9's port watchdog never marks its ports dead; a new participant that takes the same
 // id unlinks and recreates them, and every writer that outlived the dead process keeps pushing
 // into the unlinked copy: the restarted rdesignd (or client) never hears from them.
-int FreshParticipantId(const fdds::DomainParticipantQos& qos, int domain) {
+int FreshParticipantId(const fdds::DomainParticipantQos& qos, int domain,
+                       const std::set<int>& taken_here) {
   const eprosima::fastrtps::rtps::PortParameters& port = qos.wire_protocol().port;
   constexpr int kMaxParticipantId = 119;  // the 250 ports a domain spans
   for (int id = 0; id <= kMaxParticipantId; ++id) {
@@ -41,9 +43,37 @@ int FreshParticipantId(const fdds::DomainParticipantQos& qos, int domain) {
                                       std::uint64_t{port.participantIDGain} * id;
     const std::uint64_t user = metatraffic - port.offsetd1 + port.offsetd3;
     if (std::max(metatraffic, user) > 65535) break;
-    if (!PortLockFileExists(metatraffic) && !PortLockFileExists(user)) return id;
+    if (taken_here.count(id) == 0 && !PortLockFileExists(metatraffic) &&
+        !PortLockFileExists(user)) {
+      return id;
+    }
   }
   return -1;
+}
+
+// The ids this process's participants hold: Fast DDS refuses a second participant with an id
+// used in the same process, and one without shared memory leaves no lock file to see.
+struct IdsInUse {
+  std::mutex mutex;
+  std::set<int> ids;
+};
+IdsInUse& ParticipantIdsInUse() {
+  static IdsInUse* ids = new IdsInUse;  // never destroyed: participants may outlive statics
+  return *ids;
+}
+
+// A participant from `qos`, or nullptr. Fast DDS 2.9 hands back a participant that failed to
+// enable (a duplicate id, for one) instead of nullptr; it is deleted here.
+fdds::DomainParticipant* CreateEnabled(int domain, const fdds::DomainParticipantQos& qos,
+                                       fdds::DomainParticipantListener* listener) {
+  fdds::DomainParticipantFactory* factory = fdds::DomainParticipantFactory::get_instance();
+  fdds::DomainParticipant* participant =
+      factory->create_participant(domain, qos, listener, fdds::StatusMask::none());
+  if (participant != nullptr && !participant->is_enabled()) {
+    factory->delete_participant(participant);
+    participant = nullptr;
+  }
+  return participant;
 }
 
 }  // namespace
@@ -66,6 +96,9 @@ StatusOr<std::unique_ptr<Participant>> Participant::Create(const DdsOptions& opt
       loaded_file = options.profiles_file;
     }
   }
+  // The environment's default profiles file (FASTRTPS_DEFAULT_PROFILES_FILE: the secured set-ups
+  // name their profiles there), which create_participant_with_profile would have loaded itself.
+  factory->load_profiles();
   fdds::DomainParticipantQos qos;
   if (factory->get_participant_qos_from_profile(options.profile, qos) != ReturnCode_t::RETCODE_OK) {
     return Unavailable("no participant profile \"" + options.profile + "\" in " +
@@ -75,17 +108,26 @@ StatusOr<std::unique_ptr<Participant>> Participant::Create(const DdsOptions& opt
   {
     // Choosing and taking the id is one step per process; across processes, a lost race only
     // costs Fast DDS's usual move to the next free port.
-    static std::mutex id_mutex;
-    std::lock_guard<std::mutex> lock(id_mutex);
-    const bool automatic = qos.wire_protocol().participant_id < 0;
-    if (automatic) qos.wire_protocol().participant_id = FreshParticipantId(qos, options.domain);
-    self->participant_ = factory->create_participant(options.domain, qos, &self->event_logger_,
-                                                     fdds::StatusMask::none());
+    IdsInUse& in_use = ParticipantIdsInUse();
+    std::lock_guard<std::mutex> lock(in_use.mutex);
+    // Only where discovery is by multicast: initial peers are reached at the ports of the
+    // first few participant ids (maxInitialPeersRange, 4), so a chosen id past them could leave
+    // two participants that never meet.
+    const bool automatic = qos.wire_protocol().participant_id < 0 &&
+                           qos.wire_protocol().builtin.initialPeersList.empty();
+    if (automatic) {
+      qos.wire_protocol().participant_id = FreshParticipantId(qos, options.domain, in_use.ids);
+    }
+    self->participant_ = CreateEnabled(options.domain, qos, &self->event_logger_);
     if (self->participant_ == nullptr && automatic && qos.wire_protocol().participant_id >= 0) {
-      // The id is taken in this process by a participant without shared memory.
+      // Refused with the chosen id (held by a participant made elsewhere in this process):
+      // Fast DDS's own choice.
       qos.wire_protocol().participant_id = -1;
-      self->participant_ = factory->create_participant(options.domain, qos, &self->event_logger_,
-                                                       fdds::StatusMask::none());
+      self->participant_ = CreateEnabled(options.domain, qos, &self->event_logger_);
+    }
+    if (self->participant_ != nullptr && automatic && qos.wire_protocol().participant_id >= 0) {
+      self->chosen_id_ = qos.wire_protocol().participant_id;
+      in_use.ids.insert(self->chosen_id_);
     }
   }
   if (self->participant_ == nullptr) {
@@ -138,6 +180,11 @@ Participant::~Participant() {
   if (participant_ == nullptr) return;
   participant_->delete_contained_entities();
   fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+  if (chosen_id_ >= 0) {
+    IdsInUse& in_use = ParticipantIdsInUse();
+    std::lock_guard<std::mutex> lock(in_use.mutex);
+    in_use.ids.erase(chosen_id_);
+  }
 }
 
 fdds::Topic* Participant::GetTopic(const std::string& topic_name, fdds::TypeSupport type) {

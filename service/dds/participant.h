@@ -60,7 +60,8 @@ class Participant {
  public:
   // Loads options.profiles_file, creates the participant from options.profile on
   // options.domain, with a participant id whose shared-memory ports no killed process left
-  // behind (unless the profile sets one). UNAVAILABLE with the reason when Fast DDS refuses.
+  // behind (unless the profile sets an id or initial peers). UNAVAILABLE with the reason when
+  // Fast DDS refuses.
   static StatusOr<std::unique_ptr<Participant>> Create(const DdsOptions& options,
                                                        const std::string& name);
   ~Participant();
@@ -117,6 +118,7 @@ class Participant {
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
   std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
+  int chosen_id_ = -1;  // the participant id Create chose (-1: the profile's or Fast DDS's)
 };
 
 // Hex text of a GUID prefix, and back (false for malformed text).
