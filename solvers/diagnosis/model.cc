@@ -20,11 +20,25 @@ double HuberScale(double squared_norm, double c) {
   return std::sqrt((2.0 * c * norm - c * c) / squared_norm);
 }
 
+// The Huber scale of one point from its unscaled residuals (2 per channel).
+double PointHuberScale(const double* residuals, const Dataset& data) {
+  const int per_point = 2 * data.rows * data.cols;
+  const double c = data.huber_scale_sigma * std::sqrt(static_cast<double>(data.rows * data.cols));
+  double squared = 0.0;
+  for (int i = 0; i < per_point; ++i) squared += residuals[i] * residuals[i];
+  return HuberScale(squared, c);
+}
+
+// The noise a fit residual is divided by: sigma widened by the model set, as if the allowance
+// were noise of standard deviation allowance / 2 (FitResidual).
+double WidenedNoise(double noise, double allowance) {
+  return std::sqrt(noise * noise + 0.25 * allowance * allowance);
+}
+
 // Residuals of every point (2 per channel), Huber-scaled per point when `robust`.
 bool PointResiduals(const Model& model, const Dataset& data, const std::vector<Point>& points,
                     const double* theta, bool robust, double* residuals) {
   const int per_point = 2 * data.rows * data.cols;
-  const double c = data.huber_scale_sigma * std::sqrt(static_cast<double>(data.rows * data.cols));
   return model.ForEachPoint(theta, points, [&](size_t k, const SmallMatrix& value) {
     const Point& p = points[k];
     double* r = residuals + k * per_point;
@@ -37,9 +51,7 @@ bool PointResiduals(const Model& model, const Dataset& data, const std::vector<P
       }
     }
     if (!robust) return;
-    double s = 0.0;
-    for (int i = 0; i < per_point; ++i) s += r[i] * r[i];
-    const double scale = HuberScale(s, c);
+    const double scale = PointHuberScale(r, data);
     for (int i = 0; i < per_point; ++i) r[i] *= scale;
   });
 }
@@ -93,7 +105,7 @@ void ExcessResidual(cd measured, cd model, double allowance, double noise, doubl
 void FitResidual(cd measured, cd model, double allowance, double noise, double min_snr,
                  double* residual) {
   const double magnitude = Magnitude(measured);
-  const double widened = std::sqrt(noise * noise + 0.25 * allowance * allowance);
+  const double widened = WidenedNoise(noise, allowance);
   if (magnitude < min_snr * noise) {
     residual[0] = std::max(0.0, Magnitude(model) - magnitude) / widened;
     residual[1] = 0.0;
@@ -245,37 +257,38 @@ Eigen::MatrixXd ResidualErrorMoment(const Model& model, const Dataset& data,
   std::vector<double> unscaled(points.size() * per_point);
   Eigen::MatrixXd moment = Eigen::MatrixXd::Zero(k_free, k_free);
   if (!PointResiduals(model, data, points, theta, false, unscaled.data())) return moment;
-  const double c = data.huber_scale_sigma * std::sqrt(static_cast<double>(data.rows * data.cols));
   std::vector<double> huber(points.size());
   for (size_t k = 0; k < points.size(); ++k) {
-    double squared = 0.0;
-    for (int i = 0; i < per_point; ++i) squared += std::pow(unscaled[k * per_point + i], 2);
-    huber[k] = HuberScale(squared, c);
+    huber[k] = PointHuberScale(unscaled.data() + k * per_point, data);
   }
   std::vector<size_t> order(points.size());
   for (size_t k = 0; k < order.size(); ++k) order[k] = k;
   std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
     return data.omega[points[a].frequency] < data.omega[points[b].frequency];
   });
+  // R between each point and the one before it in that order, the same for every channel.
   const double reach = std::log(10.0);
+  std::vector<double> decay(order.size(), 0.0);
+  for (size_t n = 1; n < order.size(); ++n) {
+    decay[n] = std::exp(-std::log(data.omega[points[order[n]].frequency] /
+                                  data.omega[points[order[n - 1]].frequency]) /
+                        reach);
+  }
   for (int row = 0; row < data.rows; ++row) {
     for (int col = 0; col < data.cols; ++col) {
       for (int part = 0; part < 2; ++part) {
         const int offset = 2 * (row * data.cols + col) + part;
         Eigen::VectorXd forward = Eigen::VectorXd::Zero(k_free);
-        double last_log_omega = 0.0;
         for (size_t n = 0; n < order.size(); ++n) {
           const Point& p = points[order[n]];
           const double sigma = data.noise[p.group][p.frequency](row, col);
           const double half_allowance = 0.5 * data.allowance[p.frequency](row, col);
-          const double w2 = sigma * sigma + half_allowance * half_allowance;
+          const double widened = WidenedNoise(sigma, data.allowance[p.frequency](row, col));
           const Eigen::VectorXd g = j.row(order[n] * per_point + offset).transpose();
-          moment += huber[order[n]] * huber[order[n]] * sigma * sigma / w2 * g * g.transpose();
-          const Eigen::VectorXd shared = huber[order[n]] * half_allowance / std::sqrt(w2) * g;
-          const double log_omega = std::log(data.omega[p.frequency]);
-          forward =
-              (n == 0 ? 0.0 : std::exp(-(log_omega - last_log_omega) / reach)) * forward + shared;
-          last_log_omega = log_omega;
+          const double noise_share = huber[order[n]] * sigma / widened;
+          moment += noise_share * noise_share * g * g.transpose();
+          const Eigen::VectorXd shared = huber[order[n]] * half_allowance / widened * g;
+          forward = decay[n] * forward + shared;
           // sum_{m <= n} R_nm s_m s_n^T, both triangles: the diagonal counted once.
           moment += shared * forward.transpose() + forward * shared.transpose() -
                     shared * shared.transpose();
