@@ -552,7 +552,8 @@ Library MakeLibrary(const NominalModel& n, const LibraryScope& scope) {
     }
   }
   if (Wanted(scope, Effect::kActuatorLag)) {
-    for (const Place& p : ScalarPlaces(n, true, false, false)) {
+    // On an output too: a sensor's filter (anti-aliasing, a tachometer's RC) lags alike.
+    for (const Place& p : ScalarPlaces(n, true, true, false)) {
       library.terms.push_back(std::make_shared<FirstOrderLagTerm>(p.location, p.where));
       library.terms.push_back(std::make_shared<SecondOrderLagTerm>(p.location, p.where, lo, hi));
     }
