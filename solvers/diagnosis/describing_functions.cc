@@ -202,34 +202,19 @@ SmallVector FrictionColumn(const SmallMatrix& plant, int column, double amplitud
 
 namespace {
 
-// The drive's impedance Z = 1 / response: the load behind the gear takes the share 1 - alpha
-// of its inertia (the real part), the motor keeps the rest (its inertia, the damping, an
-// amplifier's or a winding's dynamics).
-struct GearSplit {
-  cd impedance;
-  double load;
-  cd motor;
-  bool valid() const { return std::abs(load) > 0.0 && std::abs(motor) > 0.0; }
-};
-GearSplit SplitDrive(cd response, double motor_share) {
-  const cd impedance = 1.0 / response;
-  const double load = (1.0 - motor_share) * impedance.real();
-  return {impedance, load, impedance - load};
-}
-
-// To first harmonic the teeth are a stiffness k (1 + j eta), and the relative motion is
-// `drive` / |k (1 + j eta) ratio + offset|. Rigid teeth keep it at +-b, switching sides at each
-// reversal: a square wave, whose first harmonic 4 b / pi fixes k. Plastic impacts dissipate
-// mu v^2 per cycle, v the relative speed after crossing the play under the contact force that
-// vanished: eta = c (mu w^2 / k)^(1/3), mu w^2 = -Re of the reduced impedance. A force
-// vanishing linearly over the whole crossing gives c = 12^(4/3) / (4 pi) = 2.19; c = 1.7
-// matches an event-driven simulation of the gear within a few per cent of the effect
-// (describing_functions_test.cc). Returns k (1 + j eta), or 0 when the teeth never meet.
-cd ContactStiffness(const GearSplit& split, cd ratio, cd offset, double drive, double half_width) {
+// To first harmonic rigid teeth are a stiffness k (1 + j eta) that keeps the relative motion
+// x = drive / |k (1 + j eta) ratio + offset| at +-b, switching sides at each reversal: a square
+// wave, whose first harmonic 4 b / pi fixes k. Plastic impacts dissipate mu v^2 per cycle, v the
+// relative speed after crossing the play under the contact force that vanished:
+// eta = c (mu w^2 / k)^(1/3), mu w^2 = `inertial`, minus the real part of the impedance the
+// contact sees. A force vanishing linearly over the whole crossing gives
+// c = 12^(4/3) / (4 pi) = 2.19; c = 1.7 matches an event-driven simulation of the gear within a
+// few per cent of the effect (describing_functions_test.cc). Returns k (1 + j eta), or 0 when
+// the teeth never meet.
+cd ContactStiffness(cd ratio, cd offset, double drive, double half_width, double inertial) {
   const double square_wave = 4.0 / kPi * half_width;
   if (drive / std::abs(offset) < square_wave) return 0.0;  // inside the play even when free
   const double reach = drive / square_wave;
-  const double inertial = std::max(-(split.motor * split.load / split.impedance).real(), 0.0);
   const double impact = 1.7;
   auto eta_at = [&](double k) { return k > 0.0 ? impact * std::cbrt(inertial / k) : 0.0; };
   // The k for a given eta (the larger root of the quadratic), or -1 when there is none.
@@ -262,20 +247,145 @@ cd ContactStiffness(const GearSplit& split, cd ratio, cd offset, double drive, d
   return k * cd(1.0, eta_at(k));
 }
 
+// One split drive: the load's and the motor's impedance, the phase of the drive's units, and
+// the shaft's or contact's stiffness between them (drive units).
+struct SplitDrive {
+  int drive = 0;
+  cd load;
+  cd motor;
+  cd phase;
+  cd coupling;
+  bool gear = false;
+};
+
+// The drives' impedance Z = P_d^-1 (P_d the drives' own angles) split: per split drive j the
+// load takes the share 1 - alpha of the inertia's part of Z_jj, the motor keeps the rest (its
+// inertia, the damping and back-EMF, an amplifier's or a winding's dynamics). The inertia's
+// part is Z_jj less its value and slope at zero frequency; with a winding it is
+// (R + j w L) J (j w)^2 / K, not real, and the phase -Z_load / |Z_load| is its direction against
+// a pure inertia's: the phase of the drive's units, which a stiffness in them carries too.
+std::vector<SplitDrive> SplitDrives(const SmallMatrix& z, const DriveSplits& splits,
+                                    const DrivesAtRest& rest, double omega) {
+  std::vector<SplitDrive> split;
+  for (int j = 0; j < z.rows(); ++j) {
+    if (!(splits.motor_share(j) > 0.0)) continue;
+    SplitDrive d;
+    d.drive = j;
+    const bool known = j < static_cast<int>(rest.stiffness.size()) &&
+                       std::isfinite(rest.stiffness[j]) && std::isfinite(rest.damping[j]);
+    const cd inertial = known ? z(j, j) - cd(rest.stiffness[j], omega * rest.damping[j])
+                              : cd(z(j, j).real(), 0.0);
+    const double alpha = splits.motor_share(j);
+    d.load = (1.0 - alpha) * inertial;
+    d.motor = z(j, j) - d.load;
+    const double size = std::abs(d.load);
+    d.phase = size > 0.0 ? -d.load / size : cd(1.0, 0.0);
+    d.gear = splits.gear_play(j) > 0.0;
+    if (!d.gear && omega > 0.0) {
+      // The load's inertia J_L = -Z_load / w^2 (drive units); the shaft k + j w c with
+      // k = J_L w_a^2, w_a^2 = alpha w_r^2 the load's own frequency on the shaft, and
+      // c = 2 zeta w_r J_M J_L / J, so c / J_L = 2 zeta w_r alpha.
+      const double wr = splits.mode_frequency(j);
+      d.coupling = (-d.load / (omega * omega)) *
+                   cd(alpha * wr * wr, 2.0 * splits.damping_ratio(j) * wr * alpha * omega);
+    }
+    split.push_back(d);
+  }
+  return split;
+}
+
+// The loads' equations with each motor eliminated: it hangs on its load through k in series
+// (k Z_m / (k + Z_m) on the diagonal) and passes k / (k + Z_m) of its input on; well
+// conditioned however stiff k is. `drive`: the excited input.
+struct LoadSystem {
+  SmallMatrix impedance;
+  SmallVector force;
+};
+LoadSystem Loads(const SmallMatrix& z, const std::vector<SplitDrive>& split, int drive) {
+  LoadSystem s{z, SmallVector::Zero(z.rows())};
+  s.force(drive) = 1.0;
+  for (const SplitDrive& d : split) {
+    const cd through = d.coupling / (d.coupling + d.motor);
+    s.impedance(d.drive, d.drive) = d.load + through * d.motor;
+    s.force(d.drive) *= through;
+  }
+  return s;
+}
+
+// Each gear's contact stiffness for the others' (Gauss-Seidel sweeps; one gear: one step).
+// The relative motion x of gear g is x0 / (1 + k' s0) (the contact is a rank-one change of the
+// drives' equations): x0 = (u_g - Z_m theta_L(0)) / Z_m and s0 = 1 / Z_m + (Z_0^-1)_gg from the
+// loads' equations without it; the scalar problem of ContactStiffness with ratio = phase s0,
+// offset 1, and 1 / s0 the impedance the contact sees.
+void SolveContacts(const SmallMatrix& z, int drive, double amplitude, const SmallReals& play,
+                   std::vector<SplitDrive>* split) {
+  const int gears = static_cast<int>(std::count_if(
+      split->begin(), split->end(), [](const SplitDrive& d) { return d.gear; }));
+  for (int sweep = 0; sweep < (gears > 1 ? 12 : 1); ++sweep) {
+    double change = 0.0;
+    for (SplitDrive& d : *split) {
+      if (!d.gear) continue;
+      const cd previous = d.coupling;
+      d.coupling = 0.0;
+      const LoadSystem s = Loads(z, *split, drive);
+      const Eigen::PartialPivLU<SmallMatrix> lu(s.impedance);
+      const cd load_angle = lu.solve(s.force)(d.drive);
+      const cd input = d.drive == drive ? 1.0 : 0.0;
+      const cd x0 = (input - d.motor * load_angle) / d.motor;
+      const cd s0 = 1.0 / d.motor + lu.solve(SmallVector::Unit(z.rows(), d.drive))(d.drive);
+      const double inertial = std::max(-(1.0 / (s0 * d.phase)).real(), 0.0);
+      const cd k = ContactStiffness(d.phase * s0, 1.0, amplitude * std::abs(x0), play(d.drive),
+                                    inertial) *
+                   d.phase;
+      change = std::max(change, std::abs(k - previous) / std::max(std::abs(k), 1e-300));
+      d.coupling = k;
+    }
+    if (change <= 1e-10) break;
+  }
+}
+
 }  // namespace
 
-GearFactors GearBacklash(cd response, double amplitude, double half_width, double motor_share) {
-  if (!(half_width > 0.0) || !(amplitude * std::abs(response) > 0.0)) return {1.0, 1.0};
-  const GearSplit split = SplitDrive(response, motor_share);
-  if (!split.valid()) return {1.0, 1.0};
-  // Driven at the motor: x_rel = T / (motor + k' Z / load).
-  const cd stiffness = ContactStiffness(split, split.impedance / split.load, split.motor,
-                                        amplitude, half_width);
-  // Disengaged, the motor turns inside the play and the load stays behind.
-  if (stiffness == 0.0) return {split.impedance / split.motor, 0.0};
-  const cd transmitted = stiffness / (stiffness + split.load);
-  const cd motor = split.impedance / (split.motor + transmitted * split.load);
-  return {motor, motor * transmitted};
+DriveSplits::DriveSplits(int inputs)
+    : motor_share(SmallReals::Zero(inputs)),
+      gear_play(SmallReals::Zero(inputs)),
+      mode_frequency(SmallReals::Ones(inputs)),
+      damping_ratio(SmallReals::Zero(inputs)) {}
+
+bool DriveSplits::any(bool with_gears) const {
+  for (int j = 0; j < motor_share.size(); ++j) {
+    if (motor_share(j) > 0.0 && (with_gears || !(gear_play(j) > 0.0))) return true;
+  }
+  return false;
+}
+
+SmallVector SplitDrivesColumn(const SmallMatrix& plant, int column, double amplitude, double omega,
+                              const DriveSplits& splits, const DrivesAtRest& rest) {
+  const int n = static_cast<int>(plant.cols());
+  DriveSplits used = splits;
+  if (!(std::isfinite(amplitude) && amplitude > 0.0)) {
+    for (int j = 0; j < n; ++j) {
+      if (used.gear_play(j) > 0.0) used.motor_share(j) = 0.0;  // linear: the gears rigid
+    }
+  }
+  if (!used.any(true) || plant.rows() < n) return plant.col(column);
+  const SmallMatrix z = Eigen::PartialPivLU<SmallMatrix>(plant.topRows(n)).inverse();
+  if (!z.allFinite()) return plant.col(column);
+  std::vector<SplitDrive> split = SplitDrives(z, used, rest, omega);
+  SolveContacts(z, column, amplitude, used.gear_play, &split);
+  const LoadSystem s = Loads(z, split, column);
+  const SmallVector load = s.impedance.partialPivLu().solve(s.force);
+  // The drives' own outputs: the motor's or the load's angle, as sensed; every other output
+  // moves with the loads, as the rigid plant has it (P_other Z theta_load).
+  SmallVector out(plant.rows());
+  out.head(n) = load;
+  for (const SplitDrive& d : split) {
+    if (splits.load_side[d.drive]) continue;
+    const cd input = d.drive == column ? 1.0 : 0.0;
+    out(d.drive) = (input + d.coupling * load(d.drive)) / (d.motor + d.coupling);
+  }
+  if (plant.rows() > n) out.tail(plant.rows() - n) = plant.bottomRows(plant.rows() - n) * (z * load);
+  return out;
 }
 
 }  // namespace rdesign::diagnosis::internal

@@ -13,10 +13,12 @@
 // operator of the input); `gear` is a two-mass gear with rigid, plastic teeth: the load takes
 // the share 1 - alpha of the drive's inertia, the motor the rest of its impedance. To first
 // harmonic the contact is a stiffness k' = k (1 + j eta) that keeps the relative motion at the
-// play's square wave and dissipates the impacts' energy; the motor-side response is the
-// nominal times Z / (Z_motor + t Z_load), t = k' / (k' + Z_load) the load's share of the
-// motor's motion (GearBacklash).
+// play's square wave and dissipates the impacts' energy (SplitDrivesColumn). A two-mass drive (a
+// resonance at the drive) is the same split with a linear shaft k + j w c in place of k'.
 #pragma once
+
+#include <array>
+#include <vector>
 
 #include "diagnosis/small_matrix.h"
 
@@ -40,13 +42,32 @@ using FrictionLaws = Eigen::Matrix<double, Eigen::Dynamic, 3, 0, kMaxChannels, 3
 SmallVector FrictionColumn(const SmallMatrix& plant, int column, double amplitude, double omega,
                            const FrictionLaws& laws);
 
-// The factors a gear with play `half_width` and motor share `motor_share` puts on the drive's
-// response `response` (the nominal's entry from drive j to its own angle) at drive amplitude
-// `amplitude`: on the motor's angle, and on the load's (and on what the load drives).
-struct GearFactors {
-  cd motor;
-  cd load;
+// Drives split into a motor and its load (drive j moves output j; inputs <= outputs): through a
+// gear with play (to first harmonic, at the drive's amplitude) or a compliant shaft (a two-mass
+// drive, linear).
+struct DriveSplits {
+  explicit DriveSplits(int inputs);
+  SmallReals motor_share;     // the motor's share of the drive's inertia; 0: a rigid drive
+  SmallReals gear_play;       // > 0: a gear with this half-width (drive units); 0: a shaft
+  SmallReals mode_frequency;  // a shaft's isolated two-mass mode w_r (w_r^2 = k / J_red)
+  SmallReals damping_ratio;   // and its damping ratio
+  std::array<bool, kMaxChannels> load_side{};  // drive j's output is the load's angle
+  bool any(bool with_gears) const;
 };
-GearFactors GearBacklash(cd response, double amplitude, double half_width, double motor_share);
+
+// Per drive j, the value and slope at zero frequency of the drives' impedance Z_jj, Z = P_d^-1
+// (a spring, the damping and back-EMF: what stays with the motor when the drive is split; NaN
+// or missing when the nominal gives none, and then the inertia's part is Z_jj's real part).
+struct DrivesAtRest {
+  std::vector<double> stiffness;
+  std::vector<double> damping;
+};
+
+// Column `column` of `plant` at `omega` with the drives split as `splits` says, the gears'
+// contacts for the excitation `amplitude` at that input (NaN: gears rigid, shafts still in).
+// Every drive's motion is solved together, so a gear or shaft in one drive of a coupled plant
+// acts on every column.
+SmallVector SplitDrivesColumn(const SmallMatrix& plant, int column, double amplitude, double omega,
+                              const DriveSplits& splits, const DrivesAtRest& rest);
 
 }  // namespace rdesign::diagnosis::internal

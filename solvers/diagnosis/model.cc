@@ -151,14 +151,13 @@ SmallMatrix Model::Compose(const double* theta, const SmallMatrix& plant, double
     for (int j = 0; j < data_->cols; ++j) {
       const double a = amplitude * Magnitude(c.input_factor(j));
       p.col(j) = FrictionColumn(driven, j, a, omega, n->friction);
-      if (n->gear_play(j) > 0.0) {
-        // The drive's own angle is the motor's or the load's, as sensed; every other output
-        // moves with the load.
-        const GearFactors gear = GearBacklash(p(j, j), a, n->gear_play(j), n->gear_motor_share(j));
-        for (int i = 0; i < data_->rows; ++i) {
-          p(i, j) *= i == j && !n->gear_load_side ? gear.motor : gear.load;
-        }
-      }
+    }
+  }
+  if (c.splits() && c.splits()->any(std::isfinite(amplitude))) {
+    const SmallMatrix rigid = p;
+    for (int j = 0; j < data_->cols; ++j) {
+      const double a = amplitude * Magnitude(c.input_factor(j));
+      p.col(j) = SplitDrivesColumn(rigid, j, a, omega, *c.splits(), data_->drives_at_rest);
     }
   }
   for (int j = 0; j < data_->cols; ++j) p.col(j) *= c.input_factor(j);
@@ -198,12 +197,13 @@ Eigen::MatrixXcd Model::ResponseAt(const double* theta, const PlantResponse& var
 ModelResponse MakeModelResponse(const Dataset& data, std::vector<TermPtr> terms,
                                 std::vector<double> theta) {
   // The diagnosis' Dataset is gone when this is called: a copy of the nominal and a shell of
-  // the data (channel counts) keep the model valid.
+  // the data (channel counts, the drives at rest) keep the model valid.
   auto nominal = std::make_shared<const NominalModel>(*data.nominal);
   auto shell = std::make_shared<Dataset>();
   shell->nominal = nominal.get();
   shell->rows = data.rows;
   shell->cols = data.cols;
+  shell->drives_at_rest = data.drives_at_rest;
   auto model = std::make_shared<const Model>(shell.get(), std::move(terms));
   PlantResponse varied = model->VariedPlant(theta.data());  // built once, not per frequency
   return [nominal, shell, model, theta, varied](double omega, double amplitude) {

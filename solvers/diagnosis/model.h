@@ -29,6 +29,8 @@ struct Dataset {
   std::vector<Eigen::MatrixXcd> nominal_response;
   std::vector<Eigen::MatrixXd> allowance;
   std::vector<Eigen::MatrixXcd> plant_response;
+  // The drives' impedance at zero frequency (inputs <= outputs; describing_functions.h).
+  DrivesAtRest drives_at_rest;
   // Closed-loop data: the controller per frequency (empty: the data are the plant's).
   std::vector<Eigen::MatrixXcd> controller;
   std::vector<std::vector<Eigen::MatrixXcd>> measured;  // [group][frequency], the medoid

@@ -155,6 +155,16 @@ class SecondOrderLagTerm : public Term {
   Bounded damping_{0.5, 2.0};
 };
 
+// The inputs a drive-side term acts on: one, or every one.
+template <typename Action>
+void AtInputs(const Location& at, int inputs, const Action& action) {
+  if (at.side == Side::kInput) {
+    action(at.index);
+    return;
+  }
+  for (int j = 0; j < inputs; ++j) action(j);
+}
+
 // A lightly damped mode (damping ratios in (0, 0.5)) inside the measured band widened by 2,
 // optionally with its anti-resonance; unit gain at DC.
 class ResonanceTerm : public Term {
@@ -218,6 +228,62 @@ class ResonanceTerm : public Term {
   Bounded damping_{0.0, 0.5};
 };
 
+// A resonance inside a drive: a compliant shaft between the motor and its load (two masses),
+// the drive's angle sensed on the motor (with the anti-resonance of the load alone) or on the
+// load. Physical where a mode at one input has the drive's own inertia split in two: three
+// parameters (the isolated mode's frequency and damping, the motor's share of the inertia)
+// where a mode with anti-resonance needs four. The mode inside the measured band: outside it
+// the split is only a gain (1 / share above the mode) or nothing.
+class TwoMassDriveTerm : public Term {
+ public:
+  TwoMassDriveTerm(bool load_side, Location at, std::string where, double omega_min,
+                   double omega_max)
+      : Term(Effect::kResonance, load_side ? "two_mass_load_side" : "two_mass_motor_side", at,
+             std::move(where), 3),
+        load_side_(load_side),
+        frequency_(omega_min, omega_max) {}
+  void Apply(const double* p, double, Composition* c) const override {
+    DriveSplits& d = c->Splits();
+    AtInputs(location(), c->inputs(), [&](int j) {
+      d.mode_frequency(j) = frequency_.Value(p[0]);
+      d.damping_ratio(j) = damping_.Value(p[1]);
+      d.motor_share(j) = share_.Value(p[2]);
+      d.load_side[j] = load_side_;
+    });
+  }
+  std::vector<std::vector<double>> Starts(const StartContext& c) const override {
+    std::vector<double> centres;
+    for (size_t k = 0; k < c.feature_frequencies.size() && k < 4; ++k) {
+      for (double f : {0.85, 1.0, 1.18}) centres.push_back(c.feature_frequencies[k] * f);
+    }
+    for (double w : LogGrid(c.omega_min, c.omega_max, 8)) centres.push_back(w);
+    std::vector<std::vector<double>> starts;
+    for (double w : centres) {
+      for (double zeta : {0.03, 0.15}) {
+        for (double share : {0.3, 0.6}) {
+          starts.push_back({frequency_.Internal(w), damping_.Internal(zeta), share_.Internal(share)});
+        }
+      }
+    }
+    return starts;
+  }
+  void Describe(const double* p, std::vector<FittedParameter>* out,
+                std::vector<double>* slope) const override {
+    out->push_back({"natural_frequency", "rad/s", frequency_.Value(p[0]), 0.0});
+    out->push_back({"damping_ratio", "", damping_.Value(p[1]), 0.0});
+    out->push_back({"motor_inertia_share", "", share_.Value(p[2]), 0.0});
+    slope->push_back(frequency_.Slope(p[0]));
+    slope->push_back(damping_.Slope(p[1]));
+    slope->push_back(share_.Slope(p[2]));
+  }
+
+ private:
+  bool load_side_;
+  LogBounded frequency_;
+  Bounded damping_{0.0, 0.5};
+  Bounded share_{0.02, 0.98};
+};
+
 class GainTerm : public Term {
  public:
   GainTerm(Location at, std::string where)
@@ -273,16 +339,6 @@ class CouplingTerm : public Term {
  private:
   std::vector<std::string> names_;
 };
-
-// The inputs a drive-side term acts on: one, or every one.
-template <typename Action>
-void AtInputs(const Location& at, int inputs, const Action& action) {
-  if (at.side == Side::kInput) {
-    action(at.index);
-    return;
-  }
-  for (int j = 0; j < inputs; ++j) action(j);
-}
 
 // Friction at one input or every input: Coulomb, or with the Stribeck drop from a static level
 // (describing_functions.h).
@@ -352,19 +408,20 @@ class BacklashTerm : public Term {
         width_{0.0, reference_amplitude},
         gear_width_{0.0, largest_motion > 0.0 ? largest_motion : 1.0} {}
   void Apply(const double* p, double, Composition* c) const override {
-    AmplitudeDependence& n = c->Nonlinear();
     if (kind_ == Kind::kInputPlay) {
+      AmplitudeDependence& n = c->Nonlinear();
       const double b = width_.Value(p[0]);
       AtInputs(location(), c->inputs(), [&](int j) { n.play(j) = std::max(n.play(j), b); });
       return;
     }
+    DriveSplits& d = c->Splits();
     const double b = gear_width_.Value(p[0]);
     const double share = share_.Value(p[1]);
     AtInputs(location(), c->inputs(), [&](int j) {
-      n.gear_play(j) = b;
-      n.gear_motor_share(j) = share;
+      d.gear_play(j) = b;
+      d.motor_share(j) = share;
+      d.load_side[j] = kind_ == Kind::kGearLoadSide;
     });
-    n.gear_load_side = kind_ == Kind::kGearLoadSide;
   }
   std::vector<std::vector<double>> Starts(const StartContext& c) const override {
     std::vector<std::vector<double>> starts;
@@ -520,6 +577,11 @@ SmallMatrix& Composition::ChannelFactor() {
   return *channel_factor_;
 }
 
+DriveSplits& Composition::Splits() {
+  if (!splits_) splits_.emplace(inputs_);
+  return *splits_;
+}
+
 AmplitudeDependence& Composition::Nonlinear() {
   if (!nonlinear_) nonlinear_.emplace(inputs_);
   return *nonlinear_;
@@ -531,15 +593,12 @@ const AmplitudeDependence* Composition::nonlinear() const {
 
 AmplitudeDependence::AmplitudeDependence(int inputs)
     : friction(FrictionLaws::Zero(inputs, 3)),
-      play(SmallReals::Zero(inputs)),
-      gear_play(SmallReals::Zero(inputs)),
-      gear_motor_share(SmallReals::Ones(inputs)) {
+      play(SmallReals::Zero(inputs)) {
   friction.col(2).setOnes();
 }
 
 bool AmplitudeDependence::active() const {
-  return (friction.col(0).array() > 0.0).any() || (play.array() > 0.0).any() ||
-         (gear_play.array() > 0.0).any();
+  return (friction.col(0).array() > 0.0).any() || (play.array() > 0.0).any();
 }
 
 Library MakeLibrary(const NominalModel& n, const LibraryScope& scope) {
@@ -563,6 +622,15 @@ Library MakeLibrary(const NominalModel& n, const LibraryScope& scope) {
       for (bool with_zero : {false, true}) {
         library.terms.push_back(
             std::make_shared<ResonanceTerm>(with_zero, p.location, p.where, lo, hi));
+      }
+    }
+    // Inside a drive (drive c moves output c, as for backlash).
+    if (n.num_inputs() <= n.num_outputs()) {
+      for (const Place& p : ScalarPlaces(n, true, false, false)) {
+        for (bool load_side : {false, true}) {
+          library.terms.push_back(
+              std::make_shared<TwoMassDriveTerm>(load_side, p.location, p.where, lo, hi));
+        }
       }
     }
   }
@@ -605,18 +673,29 @@ Library MakeLibrary(const NominalModel& n, const LibraryScope& scope) {
   return library;
 }
 
+namespace {
+// A gear or a shaft between a drive's motor and its load: one split per drive.
+bool SplitsDrive(const Term& t) {
+  return (t.effect() == Effect::kBacklash && t.variant().rfind("gear_", 0) == 0) ||
+         (t.effect() == Effect::kResonance && t.variant().rfind("two_mass_", 0) == 0);
+}
+bool Overlap(const Location& a, const Location& b) {
+  return a.side == Side::kEveryChannel || b.side == Side::kEveryChannel || a == b;
+}
+}  // namespace
+
 bool Conflicts(const Term& a, const Term& b) {
   const Side sa = a.location().side;
   const Side sb = b.location().side;
   if (sa == Side::kPlant && sb == Side::kPlant) return true;
+  if (SplitsDrive(a) && SplitsDrive(b) && Overlap(a.location(), b.location())) return true;
   if (a.effect() != b.effect()) return false;
   // Two modes may sit anywhere, the same place included (a structure has several); the second
   // one's starts come from what the first leaves.
   if (a.effect() == Effect::kResonance) return false;
   // Any other effect twice: only at two different single inputs or outputs (two drives with
   // their own delay), never overlapping with the common location or itself.
-  if (sa == Side::kEveryChannel || sb == Side::kEveryChannel) return true;
-  return a.location() == b.location();
+  return Overlap(a.location(), b.location());
 }
 
 }  // namespace rdesign::diagnosis::internal

@@ -39,17 +39,14 @@ struct Location {
 
 // What the terms contribute at one frequency; the model composes it as
 //   M = (I + C_out) [channel_factor .* (diag(output_factor) P_nl diag(input_factor))] (I + C_in)
-// where P_nl is the (possibly re-parametrised) plant with play, friction and gear backlash at
-// its inputs (describing_functions.h), driven at the excitation amplitude times
+// where P_nl is the (possibly re-parametrised) plant with play and friction at its inputs, then
+// its drives split by gears or shafts (describing_functions.h), driven at the excitation amplitude times
 // |input_factor|. A part no term writes stays empty (identity, ones, linear): it is made on a
 // term's first write, so composing a model costs only what its terms use.
 struct AmplitudeDependence {
   explicit AmplitudeDependence(int inputs);
   FrictionLaws friction;        // per input (zero: none)
   SmallReals play;              // play between drive and plant, half-width per input
-  SmallReals gear_play;         // gear play per input, in units of its own output (motor angle)
-  SmallReals gear_motor_share;  // the motor's share of the inertia behind the gear
-  bool gear_load_side = false;  // the output is the load's angle, not the motor's
   bool active() const;
 };
 
@@ -64,7 +61,9 @@ class Composition {
   SmallMatrix& OutputMix();      // I + C_out
   SmallMatrix& ChannelFactor();  // per entry
   AmplitudeDependence& Nonlinear();
+  DriveSplits& Splits();
   const std::optional<SmallMatrix>& input_mix() const { return input_mix_; }
+  const std::optional<DriveSplits>& splits() const { return splits_; }
   const std::optional<SmallMatrix>& output_mix() const { return output_mix_; }
   const std::optional<SmallMatrix>& channel_factor() const { return channel_factor_; }
   // The amplitude-dependent part, when a term wrote a non-zero one.
@@ -77,6 +76,7 @@ class Composition {
   std::optional<SmallMatrix> output_mix_;
   std::optional<SmallMatrix> channel_factor_;
   std::optional<AmplitudeDependence> nonlinear_;
+  std::optional<DriveSplits> splits_;
 };
 
 // The training data a term's starts are derived from.

@@ -1,12 +1,13 @@
 // The describing functions' numerics against independent computations: Dawson's integral
 // against published values, the two-mass gear against an event-driven simulation of its
-// teeth, friction at several inputs against the harmonic balance of the friction laws
+// teeth, the two-mass drive against the drive solved directly, friction at several inputs against the harmonic balance of the friction laws
 // integrated by quadrature.
 #include "diagnosis/describing_functions.h"
 
 #include <Eigen/Dense>
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <complex>
 
@@ -105,6 +106,33 @@ GearHarmonics SimulateGear(double JM, double JL, double c, double b, double w) {
 // side, three motor shares, light damping, rigid motion 3 to 30 times the play. The model
 // must carry the gear's effect (the harmonic's departure from the rigid drive) to within 12 %
 // of that effect (the play operator's describing function in its place is off by 105-133 %).
+DriveSplits Gear(double share, double play, bool load_side) {
+  DriveSplits s(1);
+  s.motor_share(0) = share;
+  s.gear_play(0) = play;
+  s.load_side[0] = load_side;
+  return s;
+}
+
+DriveSplits Shaft(double share, double mode, double zeta, bool load_side) {
+  DriveSplits s(1);
+  s.motor_share(0) = share;
+  s.mode_frequency(0) = mode;
+  s.damping_ratio(0) = zeta;
+  s.load_side[0] = load_side;
+  return s;
+}
+
+// The split one-drive plant over the rigid one, driven at unit amplitude; `rest`: the rigid
+// drive's impedance's value and slope at zero frequency.
+std::complex<double> SplitFactor(std::complex<double> rigid, double w,
+                                 std::array<double, 2> rest, const DriveSplits& splits) {
+  SmallMatrix plant(1, 1);
+  plant(0, 0) = rigid;
+  const DrivesAtRest at_rest{{rest[0]}, {rest[1]}};
+  return SplitDrivesColumn(plant, 0, 1.0, w, splits, at_rest)(0) / rigid;
+}
+
 TEST(GearBacklash, FirstHarmonicMatchesAnEventDrivenSimulationOfRigidPlasticTeeth) {
   const double b = 1e-3, c = 0.1;
   for (double share : {0.2, 0.5, 0.8}) {
@@ -121,8 +149,7 @@ TEST(GearBacklash, FirstHarmonicMatchesAnEventDrivenSimulationOfRigidPlasticTeet
       SCOPED_TRACE("share " + std::to_string(share) + " ratio " + std::to_string(ratio));
       for (bool load : {false, true}) {
         const std::complex<double> simulated = (load ? sim.load : sim.motor) / rigid;
-        const GearFactors factors = GearBacklash(rigid, 1.0, b, share);
-        const std::complex<double> model = load ? factors.load : factors.motor;
+        const std::complex<double> model = SplitFactor(rigid, w, {0.0, c}, Gear(share, b, load));
         EXPECT_LT(std::abs(model - simulated), 0.12 * std::abs(simulated - 1.0))
             << (load ? "load" : "motor") << ": simulated " << simulated << ", model " << model;
       }
@@ -134,10 +161,101 @@ TEST(GearBacklash, PlayWiderThanTheMotionLeavesTheMotorAlone) {
   // Never engaged: the motor carries its own inertia only, a gain of 1 / share on the
   // inertia's response 1 / (-J w^2), and the load does not move.
   const std::complex<double> inertia(-1.0, 0.0);
-  const GearFactors f = GearBacklash(inertia, 1.0, 10.0, 0.25);
-  EXPECT_NEAR(f.motor.real(), 4.0, 1e-12);
-  EXPECT_NEAR(f.motor.imag(), 0.0, 1e-12);
-  EXPECT_EQ(f.load, std::complex<double>(0.0));
+  const std::complex<double> motor = SplitFactor(inertia, 1.0, {0.0, 0.0}, Gear(0.25, 10.0, false));
+  EXPECT_NEAR(motor.real(), 4.0, 1e-12);
+  EXPECT_NEAR(motor.imag(), 0.0, 1e-12);
+  EXPECT_EQ(SplitFactor(inertia, 1.0, {0.0, 0.0}, Gear(0.25, 10.0, true)),
+            std::complex<double>(0.0));
+}
+
+// A voltage-driven two-mass drive solved as it is built: motor and load angles and the
+// armature current, u = (R + j w L) i + Ke j w theta_m, Kt i = motor torque.
+struct TwoMassRig {
+  double motor = 0.3, load = 0.7, shaft = 40.0, shaft_damping = 0.05;
+  double motor_damping = 0.0, resistance = 2.0, inductance = 0.05, kt = 0.8, ke = 0.8;
+  // theta_m / u and theta_l / u at w.
+  std::array<std::complex<double>, 2> Response(double w) const {
+    const std::complex<double> jw(0.0, w), cs = shaft + jw * shaft_damping;
+    Eigen::Matrix3cd a;
+    a << -motor * w * w + jw * motor_damping + cs, -cs, -kt,
+         -cs, -load * w * w + cs, 0.0,
+         jw * ke, 0.0, resistance + jw * inductance;
+    const Eigen::Vector3cd x = a.partialPivLu().solve(Eigen::Vector3cd(0.0, 0.0, 1.0));
+    return {x(0), x(1)};
+  }
+  // The rigid drive (one inertia) the nominal states: u / theta = (R + j w L) (-J w^2 + j w b)
+  // / Kt + j w Ke.
+  std::complex<double> Rigid(double w) const {
+    const std::complex<double> jw(0.0, w);
+    const std::complex<double> mechanical = -(motor + load) * w * w + jw * motor_damping;
+    return 1.0 / ((resistance + jw * inductance) * mechanical / kt + jw * ke);
+  }
+};
+
+TEST(TwoMassDrive, EqualsTheTwoMassDriveWithItsWindingSolvedDirectly) {
+  const TwoMassRig rig;
+  const double share = rig.motor / (rig.motor + rig.load);
+  const double reduced = rig.motor * rig.load / (rig.motor + rig.load);
+  const double mode = std::sqrt(rig.shaft / reduced);
+  const double zeta = rig.shaft_damping / (2.0 * reduced * mode);
+  // The rigid drive's impedance u / theta = (R + j w L) (-J w^2) / Kt + j w Ke at rest: no
+  // spring, the back-EMF's slope Ke.
+  const double damping = rig.ke;
+  for (double w : {0.3, 3.0, 0.8 * mode, mode, 1.3 * mode, 40.0, 300.0}) {
+    SCOPED_TRACE("w " + std::to_string(w));
+    const auto exact = rig.Response(w);
+    const std::complex<double> rigid = rig.Rigid(w);
+    for (bool load : {false, true}) {
+      const std::complex<double> f =
+          SplitFactor(rigid, w, {0.0, damping}, Shaft(share, mode, zeta, load));
+      EXPECT_LT(std::abs(rigid * f - exact[load]), 1e-8 * std::abs(exact[load]));
+    }
+  }
+}
+
+TEST(TwoMassDrive, AStiffShaftIsTheRigidDrive) {
+  const std::complex<double> rigid = 1.0 / std::complex<double>(-4.0, 0.2);
+  for (bool load : {false, true}) {
+    EXPECT_LT(std::abs(SplitFactor(rigid, 2.0, {0.0, 0.1}, Shaft(0.4, 1e7, 0.02, load)) - 1.0),
+              1e-9);
+  }
+}
+
+TEST(TwoMassDrive, InOneDriveOfACoupledPairActsOnBothColumnsAsTheThreeMassSystemDoes) {
+  // Two torque-driven drives whose loads share inertia (J12), drive 0 split into motor and load
+  // by a shaft, solved directly on (motor 0, load 0, drive 1).
+  const double j1 = 2.0, j2 = 1.5, j12 = -0.6, c1 = 0.3, c2 = 0.2, share = 0.35;
+  const double jm = share * j1, jl = j1 - jm, shaft = 50.0, shaft_c = 0.08;
+  const double reduced = jm * jl / j1, mode = std::sqrt(shaft / reduced);
+  const double zeta = shaft_c / (2.0 * reduced * mode);
+  for (double w : {0.5, 0.7 * mode, mode, 1.4 * mode, 60.0}) {
+    SCOPED_TRACE("w " + std::to_string(w));
+    const std::complex<double> jw(0.0, w), cs = shaft + jw * shaft_c;
+    Eigen::Matrix3cd a;
+    a << -jm * w * w + jw * c1 + cs, -cs, 0.0,
+         -cs, -jl * w * w + cs, -j12 * w * w,
+         0.0, -j12 * w * w, -j2 * w * w + jw * c2;
+    const Eigen::Matrix3cd exact = a.inverse();  // columns: torque on motor 0, -, on drive 1
+    Eigen::Matrix2cd z;
+    z << -j1 * w * w + jw * c1, -j12 * w * w, -j12 * w * w, -j2 * w * w + jw * c2;
+    const SmallMatrix rigid = z.inverse();
+    DriveSplits splits(2);
+    splits.motor_share(0) = share;
+    splits.mode_frequency(0) = mode;
+    splits.damping_ratio(0) = zeta;
+    const DrivesAtRest rest{{0.0, 0.0}, {c1, c2}};
+    for (bool load_side : {false, true}) {
+      splits.load_side[0] = load_side;
+      for (int column : {0, 1}) {
+        const SmallVector model =
+            SplitDrivesColumn(rigid, column, std::nan(""), w, splits, rest);
+        const int input = column == 0 ? 0 : 2;
+        const std::complex<double> drive0 = exact(load_side ? 1 : 0, input), drive1 = exact(2, input);
+        EXPECT_LT(std::abs(model(0) - drive0), 1e-9 * std::abs(drive0)) << "column " << column;
+        EXPECT_LT(std::abs(model(1) - drive1), 1e-9 * std::abs(drive1)) << "column " << column;
+      }
+    }
+  }
 }
 
 // The first harmonic b1 = (2 / pi) int_0^pi F(V sin p) sin p dp of the friction law
