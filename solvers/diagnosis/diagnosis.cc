@@ -125,6 +125,7 @@ internal::SearchSettings SearchSettingsFor(const DiagnosisOptions& options) {
   s.ambiguity_delta_bic = options.ambiguity_delta_bic;
   s.visible_sigma = options.gap_threshold_sigma;
   s.visible_points = options.min_band_points;
+  s.first_harmonic_tolerance = options.first_harmonic_tolerance;
   s.threads = ThreadCount(options);
   s.fit.max_iterations = options.max_iterations;
   return s;

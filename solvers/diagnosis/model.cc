@@ -194,6 +194,30 @@ Eigen::MatrixXcd Model::ResponseAt(const double* theta, const PlantResponse& var
   return Compose(theta, plant, omega, amplitude, &controller);
 }
 
+std::vector<std::vector<Eigen::MatrixXd>> FirstHarmonicMargin(const Dataset& data,
+                                                              const std::vector<TermPtr>& terms,
+                                                              const std::vector<double>& theta,
+                                                              double tolerance) {
+  const bool nonlinear = std::any_of(terms.begin(), terms.end(), [](const TermPtr& t) {
+    return IsAmplitudeDependent(t->effect());
+  });
+  if (!nonlinear || !(tolerance > 0.0)) return {};
+  const Model model(&data, terms);
+  const PlantResponse varied = model.VariedPlant(theta.data());
+  std::vector<std::vector<Eigen::MatrixXd>> margin(data.measured.size());
+  for (size_t i = 0; i < data.omega.size(); ++i) {
+    const Eigen::MatrixXcd linear = model.ResponseAt(theta.data(), varied, data.omega[i],
+                                                     std::numeric_limits<double>::quiet_NaN());
+    for (size_t g = 0; g < margin.size(); ++g) {
+      const Eigen::MatrixXcd curve =
+          model.ResponseAt(theta.data(), varied, data.omega[i], data.group_amplitude[g]);
+      Eigen::MatrixXd m = tolerance * (curve - linear).cwiseAbs();
+      margin[g].push_back(m.allFinite() ? m : Eigen::MatrixXd::Zero(m.rows(), m.cols()));
+    }
+  }
+  return margin;
+}
+
 ModelResponse MakeModelResponse(const Dataset& data, std::vector<TermPtr> terms,
                                 std::vector<double> theta) {
   // The diagnosis' Dataset is gone when this is called: a copy of the nominal and a shell of

@@ -92,6 +92,14 @@ class Model {
   int num_parameters_ = 0;
 };
 
+// Where `terms` hold friction or backlash: per amplitude group and frequency, `tolerance` times
+// the size of what their first-harmonic models add to the rest of the model with `theta`
+// (empty otherwise). Within it, what a model leaves is the describing functions' own error.
+std::vector<std::vector<Eigen::MatrixXd>> FirstHarmonicMargin(const Dataset& data,
+                                                              const std::vector<TermPtr>& terms,
+                                                              const std::vector<double>& theta,
+                                                              double tolerance);
+
 // A model with its parameters as a response at any frequency and amplitude, valid after the
 // diagnosis' data are gone (it holds a copy of the nominal).
 ModelResponse MakeModelResponse(const Dataset& data, std::vector<TermPtr> terms,

@@ -131,6 +131,27 @@ double RequiredDrop(double smaller_cv, const SearchSettings& s) {
   return std::max(s.min_improvement_chi2, 0.01 * s.min_improvement_pct * smaller_cv);
 }
 
+// On top of friction or backlash, what the current combination leaves within the tolerance of
+// their describing functions is not evidence for another effect: the addition must also pay
+// with the model set widened by that margin (the largest over the amplitude groups), both
+// models cross-validated again on it. The verdict's residual check uses the same margin.
+bool PaysBeyondFirstHarmonics(const Dataset& data, const Folds& folds,
+                              const FittedModel& current, const FittedModel& grown,
+                              const SearchSettings& settings) {
+  const auto margin = FirstHarmonicMargin(data, current.terms, current.fit.theta,
+                                          settings.first_harmonic_tolerance);
+  if (margin.empty()) return true;
+  Dataset widened = data;
+  for (size_t i = 0; i < widened.allowance.size(); ++i) {
+    Eigen::MatrixXd largest = margin.front()[i];
+    for (const auto& group : margin) largest = largest.cwiseMax(group[i]);
+    widened.allowance[i] += largest;
+  }
+  FittedModel smaller = current, larger = grown;
+  CrossValidate(widened, folds, settings, {&smaller, &larger});
+  return smaller.cv - larger.cv >= RequiredDrop(smaller.cv, settings);
+}
+
 std::vector<double> WithoutTerm(const FittedModel& m, size_t drop) {
   const Model model(nullptr, m.terms);
   std::vector<double> theta;
@@ -344,6 +365,16 @@ StatusOr<SearchTrace> SearchEffects(const Dataset& data, const Library& library,
     const double required = RequiredDrop(current.cv, settings);
     trace.records.push_back({current.cv, required, nullptr});
     const double drop = best == nullptr ? 0.0 : current.cv - best->model.cv;
+    if (best != nullptr && drop >= required &&
+        !PaysBeyondFirstHarmonics(data, folds, current, best->model, settings)) {
+      trace.notes.push_back("stopped: the best further effect, " +
+                            std::string(EffectName(best->term->effect())) + " at " +
+                            best->term->where() +
+                            ", does not pay beyond the first-harmonic tolerance of the "
+                            "friction or backlash already in");
+      trace.screened.push_back(std::move(screened));
+      break;
+    }
     if (best == nullptr || drop < required) {
       trace.best_refused_ratio = std::max(0.0, drop / required);
       trace.notes.push_back(

@@ -59,6 +59,9 @@ struct SearchSettings {
   // hide is no finding).
   double visible_sigma = 4;
   int visible_points = 2;
+  // On top of friction or backlash, an addition must also pay with the model set widened by
+  // this fraction of their effect (FirstHarmonicMargin); 0: no such check.
+  double first_harmonic_tolerance = 0;
   int threads = 1;
   FitSettings fit;
 };

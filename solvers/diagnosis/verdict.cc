@@ -197,30 +197,6 @@ struct Leftover {
   double peak_sigma = 0.0;
   bool structured = false;
 };
-// Where the combination holds friction or backlash: per point, the tolerance times the size
-// of what their first-harmonic models add to the rest of the combination (empty otherwise).
-std::vector<std::vector<Eigen::MatrixXd>> FirstHarmonicMargin(
-    const Dataset& data, const FittedModel& chosen,
-    const std::vector<std::vector<Eigen::MatrixXcd>>& curves, double tolerance) {
-  const bool nonlinear =
-      std::any_of(chosen.terms.begin(), chosen.terms.end(),
-                  [](const TermPtr& t) { return IsAmplitudeDependent(t->effect()); });
-  if (!nonlinear || !(tolerance > 0.0)) return {};
-  const Model model(&data, chosen.terms);
-  const double* theta = chosen.fit.theta.data();
-  const PlantResponse varied = model.VariedPlant(theta);
-  std::vector<std::vector<Eigen::MatrixXd>> margin(curves.size());
-  for (size_t i = 0; i < data.omega.size(); ++i) {
-    const Eigen::MatrixXcd linear =
-        model.ResponseAt(theta, varied, data.omega[i], std::numeric_limits<double>::quiet_NaN());
-    for (size_t g = 0; g < curves.size(); ++g) {
-      Eigen::MatrixXd m = tolerance * (curves[g][i] - linear).cwiseAbs();
-      margin[g].push_back(m.allFinite() ? m : Eigen::MatrixXd::Zero(m.rows(), m.cols()));
-    }
-  }
-  return margin;
-}
-
 Leftover ResidualGap(const Dataset& data, const std::vector<int>& fold,
                      const std::vector<std::vector<Eigen::MatrixXcd>>& curves,
                      const std::vector<std::vector<Eigen::MatrixXcd>>& out_of_fold,
@@ -410,7 +386,7 @@ void BuildVerdict(const Dataset& data, const Folds& folds, const Folds& block_fo
   }
   const Leftover leftover = ResidualGap(
       data, result->fold, result->steps.back(), out_of_fold,
-      FirstHarmonicMargin(data, chosen, result->steps.back(), options.first_harmonic_tolerance),
+      FirstHarmonicMargin(data, chosen.terms, chosen.fit.theta, options.first_harmonic_tolerance),
       options, result);
   evidence.accept_ratio = trace.last_accept_ratio;
   evidence.refused_ratio = trace.best_refused_ratio;

@@ -77,7 +77,8 @@ struct DiagnosisOptions {
   double ambiguity_delta_bic = 6.0;
   // The first-harmonic models of friction and backlash are trusted to this fraction of the
   // effect they model: what the final combination leaves within it, point by point, is not
-  // a gap left (the gear against an event-driven simulation of its teeth: within 12 % for
+  // a gap left, and an addition on top of them must also pay with the model set widened by
+  // it (the gear against an event-driven simulation of its teeth: within 12 % for
   // inertial loads, more for damped ones; friction's sticking is outside it). Chosen on the
   // physical suite's tuning seed (0.3: 218 right of 312, 0.5: 221). In [0, 1); default 0.5.
   double first_harmonic_tolerance = 0.5;
