@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 
 #include "rdesign/diagnosis/nominal.h"
 
@@ -259,11 +260,12 @@ struct SplitDrive {
 };
 
 // The drives' impedance Z = P_d^-1 (P_d the drives' own angles) split: per split drive j the
-// load takes the share 1 - alpha of the inertia's part of Z_jj, the motor keeps the rest (its
-// inertia, the damping and back-EMF, an amplifier's or a winding's dynamics). The inertia's
-// part is Z_jj less its value and slope at zero frequency; with a winding it is
-// (R + j w L) J (j w)^2 / K, not real, and the phase -Z_load / |Z_load| is its direction against
-// a pure inertia's: the phase of the drive's units, which a stiffness in them carries too.
+// motor is a rotor, Z_m = Z_0 + Z_1 s + alpha (Z_2 s^2 + Z_3 s^3) from Z_jj's Taylor terms at
+// rest (its spring, damping and back-EMF, and the share alpha of the low-frequency inertia,
+// which a winding's (R + s L) / K makes Z_2 + Z_3 s), and the load is the rest of Z_jj,
+// whatever stands behind the gear or shaft (a beam's modes included). E = Z_2 + j w Z_3 is the
+// inertia in the drive's units: its phase is the one a stiffness in those units carries too.
+// Without the Taylor terms the load is (1 - alpha) Re Z_jj.
 std::vector<SplitDrive> SplitDrives(const SmallMatrix& z, const DriveSplits& splits,
                                     const DrivesAtRest& rest, double omega) {
   std::vector<SplitDrive> split;
@@ -271,23 +273,26 @@ std::vector<SplitDrive> SplitDrives(const SmallMatrix& z, const DriveSplits& spl
     if (!(splits.motor_share(j) > 0.0)) continue;
     SplitDrive d;
     d.drive = j;
-    const bool known = j < static_cast<int>(rest.stiffness.size()) &&
-                       std::isfinite(rest.stiffness[j]) && std::isfinite(rest.damping[j]);
-    const cd inertial = known ? z(j, j) - cd(rest.stiffness[j], omega * rest.damping[j])
-                              : cd(z(j, j).real(), 0.0);
     const double alpha = splits.motor_share(j);
-    d.load = (1.0 - alpha) * inertial;
-    d.motor = z(j, j) - d.load;
-    const double size = std::abs(d.load);
-    d.phase = size > 0.0 ? -d.load / size : cd(1.0, 0.0);
+    const cd s(0.0, omega);
+    cd inertia;  // E, per (j w)^2
+    if (rest.Known(j)) {
+      inertia = cd(rest.inertia[j], omega * rest.winding[j]);
+      d.motor = rest.stiffness[j] + rest.damping[j] * s + alpha * inertia * s * s;
+    } else {
+      inertia = omega > 0.0 ? -z(j, j).real() / (omega * omega) : cd(0.0);
+      d.motor = z(j, j) - (1.0 - alpha) * z(j, j).real();
+    }
+    d.load = z(j, j) - d.motor;
+    const double size = std::abs(inertia);
+    d.phase = size > 0.0 ? inertia / size : cd(1.0, 0.0);
     d.gear = splits.gear_play(j) > 0.0;
-    if (!d.gear && omega > 0.0) {
-      // The load's inertia J_L = -Z_load / w^2 (drive units); the shaft k + j w c with
-      // k = J_L w_a^2, w_a^2 = alpha w_r^2 the load's own frequency on the shaft, and
-      // c = 2 zeta w_r J_M J_L / J, so c / J_L = 2 zeta w_r alpha.
+    if (!d.gear) {
+      // The shaft k + j w c with k = J_red w_r^2 and c = 2 zeta w_r J_red, J_red = alpha (1 -
+      // alpha) J the isolated two-mass mode's reduced inertia (in the drive's units, E).
       const double wr = splits.mode_frequency(j);
-      d.coupling = (-d.load / (omega * omega)) *
-                   cd(alpha * wr * wr, 2.0 * splits.damping_ratio(j) * wr * alpha * omega);
+      d.coupling = alpha * (1.0 - alpha) * inertia *
+                   cd(wr * wr, 2.0 * splits.damping_ratio(j) * wr * omega);
     }
     split.push_back(d);
   }
@@ -357,6 +362,36 @@ bool DriveSplits::any(bool with_gears) const {
     if (motor_share(j) > 0.0 && (with_gears || !(gear_play(j) > 0.0))) return true;
   }
   return false;
+}
+
+DrivesAtRest DrivesAtRestOf(const std::function<Eigen::MatrixXcd(double)>& plant, int drives,
+                            double lowest_omega) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  DrivesAtRest rest;
+  for (auto* v : {&rest.stiffness, &rest.damping, &rest.inertia, &rest.winding}) {
+    v->assign(drives, nan);
+  }
+  const double e = 1e-2 * lowest_omega;
+  const Eigen::MatrixXcd p1 = plant(e), p2 = plant(2.0 * e);
+  if (!(e > 0.0) || p1.rows() < drives || p1.cols() != drives || p2.rows() != p1.rows() ||
+      p2.cols() != drives) {
+    return rest;
+  }
+  const Eigen::MatrixXcd z1 = p1.topRows(drives).partialPivLu().inverse();
+  const Eigen::MatrixXcd z2 = p2.topRows(drives).partialPivLu().inverse();
+  for (int j = 0; j < drives; ++j) {
+    const cd a = z1(j, j), b = z2(j, j);
+    const double inertia = (a.real() - b.real()) / (3.0 * e * e);
+    const double winding = (a.imag() / e - b.imag() / (2.0 * e)) / (3.0 * e * e);
+    const double stiffness = a.real() + e * e * inertia;
+    const double damping = a.imag() / e + e * e * winding;
+    if (!std::isfinite(inertia + winding + stiffness + damping)) continue;
+    rest.stiffness[j] = stiffness;
+    rest.damping[j] = damping;
+    rest.inertia[j] = inertia;
+    rest.winding[j] = winding;
+  }
+  return rest;
 }
 
 SmallVector SplitDrivesColumn(const SmallMatrix& plant, int column, double amplitude, double omega,

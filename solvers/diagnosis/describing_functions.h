@@ -17,7 +17,10 @@
 // resonance at the drive) is the same split with a linear shaft k + j w c in place of k'.
 #pragma once
 
+#include <Eigen/Core>
 #include <array>
+#include <cmath>
+#include <functional>
 #include <vector>
 
 #include "diagnosis/small_matrix.h"
@@ -55,13 +58,28 @@ struct DriveSplits {
   bool any(bool with_gears) const;
 };
 
-// Per drive j, the value and slope at zero frequency of the drives' impedance Z_jj, Z = P_d^-1
-// (a spring, the damping and back-EMF: what stays with the motor when the drive is split; NaN
-// or missing when the nominal gives none, and then the inertia's part is Z_jj's real part).
+// Per drive j, the Taylor terms at zero frequency of the drives' impedance Z_jj, Z = P_d^-1,
+// Z_jj(s) = Z_0 + Z_1 s + Z_2 s^2 + Z_3 s^3 + ...: a spring, the damping and back-EMF, the
+// inertia, a winding's share of it (NaN or missing when the nominal gives none; the split then
+// falls back to Z_jj's real part as the inertia's).
 struct DrivesAtRest {
-  std::vector<double> stiffness;
-  std::vector<double> damping;
+  std::vector<double> stiffness;  // Z_0
+  std::vector<double> damping;    // Z_1
+  std::vector<double> inertia;    // Z_2
+  std::vector<double> winding;    // Z_3
+  bool Known(int j) const {
+    return j < static_cast<int>(stiffness.size()) && j < static_cast<int>(winding.size()) &&
+           std::isfinite(stiffness[j]) && std::isfinite(damping[j]) && std::isfinite(inertia[j]) &&
+           std::isfinite(winding[j]);
+  }
 };
+
+// The Taylor terms of the first `drives` drives of `plant` (outputs x inputs, the drives' own
+// angles first) below `lowest_omega`: with real coefficients, Re Z_jj(j e) = Z_0 - e^2 Z_2 +
+// O(e^4) and Im Z_jj(j e) / e = Z_1 - e^2 Z_3 + O(e^4), solved from e and 2 e at a hundredth
+// of `lowest_omega` (the O(e^4) terms are then 1e-4 of those kept).
+DrivesAtRest DrivesAtRestOf(const std::function<Eigen::MatrixXcd(double)>& plant, int drives,
+                            double lowest_omega);
 
 // Column `column` of `plant` at `omega` with the drives split as `splits` says, the gears'
 // contacts for the excitation `amplitude` at that input (NaN: gears rigid, shafts still in).

@@ -38,7 +38,6 @@ Eigen::MatrixXd ClosedLoopAllowance(const Eigen::MatrixXcd& plant, const Eigen::
 // The nominal and the model set at every measured frequency, through the loop for closed-loop
 // data; INVALID_ARGUMENT at "nominal" where the nominal is not finite (a pole on a measured
 // frequency), at "loop.controller" where the controller is not or I + P C is singular.
-void EvaluateDrivesAtRest(const NominalModel& nominal, Dataset* data);
 Status EvaluateNominal(const NominalModel& nominal, Dataset* data) {
   for (double w : data->omega) {
     Eigen::MatrixXcd plant = nominal.response(w);
@@ -64,28 +63,11 @@ Status EvaluateNominal(const NominalModel& nominal, Dataset* data) {
     data->nominal_response.push_back(std::move(seen));
     data->allowance.push_back(std::move(allowance));
   }
-  EvaluateDrivesAtRest(nominal, data);
-  return Status::Ok();
-}
-
-// Z(j e) = Z(0) + j e Z'(0) + O(e^2) for the drives' impedance Z = P_d^-1, at e a thousandth
-// of the lowest frequency (the O(e^2) terms are then 1e-6 of the inertia's at the data).
-void EvaluateDrivesAtRest(const NominalModel& nominal, Dataset* data) {
-  const int drives = data->cols;
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  internal::DrivesAtRest& rest = data->drives_at_rest;
-  rest.stiffness.assign(drives, nan);
-  rest.damping.assign(drives, nan);
-  if (data->omega.empty() || data->rows < drives) return;
-  const double e = 1e-3 * *std::min_element(data->omega.begin(), data->omega.end());
-  const Eigen::MatrixXcd plant = nominal.response(e);
-  if (plant.rows() != data->rows || plant.cols() != data->cols) return;
-  const Eigen::MatrixXcd z = plant.topRows(drives).partialPivLu().inverse();
-  for (int j = 0; j < drives; ++j) {
-    if (!std::isfinite(z(j, j).real()) || !std::isfinite(z(j, j).imag())) continue;
-    rest.stiffness[j] = z(j, j).real();
-    rest.damping[j] = z(j, j).imag() / e;
+  if (!data->omega.empty()) {
+    data->drives_at_rest = internal::DrivesAtRestOf(
+        nominal.response, data->cols, *std::min_element(data->omega.begin(), data->omega.end()));
   }
+  return Status::Ok();
 }
 
 // The points of the frequencies for which `pick(fold)` holds, every amplitude group.

@@ -124,12 +124,12 @@ DriveSplits Shaft(double share, double mode, double zeta, bool load_side) {
 }
 
 // The split one-drive plant over the rigid one, driven at unit amplitude; `rest`: the rigid
-// drive's impedance's value and slope at zero frequency.
+// drive's impedance's Taylor terms at zero frequency, Z_0 to Z_3.
 std::complex<double> SplitFactor(std::complex<double> rigid, double w,
-                                 std::array<double, 2> rest, const DriveSplits& splits) {
+                                 std::array<double, 4> rest, const DriveSplits& splits) {
   SmallMatrix plant(1, 1);
   plant(0, 0) = rigid;
-  const DrivesAtRest at_rest{{rest[0]}, {rest[1]}};
+  const DrivesAtRest at_rest{{rest[0]}, {rest[1]}, {rest[2]}, {rest[3]}};
   return SplitDrivesColumn(plant, 0, 1.0, w, splits, at_rest)(0) / rigid;
 }
 
@@ -149,7 +149,7 @@ TEST(GearBacklash, FirstHarmonicMatchesAnEventDrivenSimulationOfRigidPlasticTeet
       SCOPED_TRACE("share " + std::to_string(share) + " ratio " + std::to_string(ratio));
       for (bool load : {false, true}) {
         const std::complex<double> simulated = (load ? sim.load : sim.motor) / rigid;
-        const std::complex<double> model = SplitFactor(rigid, w, {0.0, c}, Gear(share, b, load));
+        const std::complex<double> model = SplitFactor(rigid, w, {0.0, c, 1.0, 0.0}, Gear(share, b, load));
         EXPECT_LT(std::abs(model - simulated), 0.12 * std::abs(simulated - 1.0))
             << (load ? "load" : "motor") << ": simulated " << simulated << ", model " << model;
       }
@@ -161,10 +161,10 @@ TEST(GearBacklash, PlayWiderThanTheMotionLeavesTheMotorAlone) {
   // Never engaged: the motor carries its own inertia only, a gain of 1 / share on the
   // inertia's response 1 / (-J w^2), and the load does not move.
   const std::complex<double> inertia(-1.0, 0.0);
-  const std::complex<double> motor = SplitFactor(inertia, 1.0, {0.0, 0.0}, Gear(0.25, 10.0, false));
+  const std::complex<double> motor = SplitFactor(inertia, 1.0, {0.0, 0.0, 1.0, 0.0}, Gear(0.25, 10.0, false));
   EXPECT_NEAR(motor.real(), 4.0, 1e-12);
   EXPECT_NEAR(motor.imag(), 0.0, 1e-12);
-  EXPECT_EQ(SplitFactor(inertia, 1.0, {0.0, 0.0}, Gear(0.25, 10.0, true)),
+  EXPECT_EQ(SplitFactor(inertia, 1.0, {0.0, 0.0, 1.0, 0.0}, Gear(0.25, 10.0, true)),
             std::complex<double>(0.0));
 }
 
@@ -198,25 +198,43 @@ TEST(TwoMassDrive, EqualsTheTwoMassDriveWithItsWindingSolvedDirectly) {
   const double reduced = rig.motor * rig.load / (rig.motor + rig.load);
   const double mode = std::sqrt(rig.shaft / reduced);
   const double zeta = rig.shaft_damping / (2.0 * reduced * mode);
-  // The rigid drive's impedance u / theta = (R + j w L) (-J w^2) / Kt + j w Ke at rest: no
-  // spring, the back-EMF's slope Ke.
-  const double damping = rig.ke;
+  // The rigid drive's impedance u / theta = (R + s L) J s^2 / Kt + Ke s: no spring, the
+  // back-EMF Ke, the inertia R J / Kt and the winding's share L J / Kt.
+  const double j = rig.motor + rig.load;
+  const std::array<double, 4> rest{0.0, rig.ke, rig.resistance * j / rig.kt,
+                                   rig.inductance * j / rig.kt};
   for (double w : {0.3, 3.0, 0.8 * mode, mode, 1.3 * mode, 40.0, 300.0}) {
     SCOPED_TRACE("w " + std::to_string(w));
     const auto exact = rig.Response(w);
     const std::complex<double> rigid = rig.Rigid(w);
     for (bool load : {false, true}) {
       const std::complex<double> f =
-          SplitFactor(rigid, w, {0.0, damping}, Shaft(share, mode, zeta, load));
+          SplitFactor(rigid, w, rest, Shaft(share, mode, zeta, load));
       EXPECT_LT(std::abs(rigid * f - exact[load]), 1e-8 * std::abs(exact[load]));
     }
   }
 }
 
+TEST(DrivesAtRest, ReadsAWoundMotorsTaylorTermsFromItsResponse) {
+  // u / theta = (R + s L) (J s^2 + b s) / Kt + Ke s + k: every term known in closed form.
+  const double r = 2.0, l = 0.05, j = 1.3, b = 0.07, kt = 0.8, ke = 0.6, k = 0.4;
+  auto plant = [&](double w) {
+    const std::complex<double> s(0.0, w);
+    Eigen::MatrixXcd p(1, 1);
+    p(0, 0) = 1.0 / ((r + s * l) * (j * s * s + b * s) / kt + ke * s + k);
+    return p;
+  };
+  const DrivesAtRest rest = DrivesAtRestOf(plant, 1, 0.5);
+  EXPECT_NEAR(rest.stiffness[0], k, 1e-9);
+  EXPECT_NEAR(rest.damping[0], r * b / kt + ke, 1e-9);
+  EXPECT_NEAR(rest.inertia[0], (r * j + l * b) / kt, 1e-9);
+  EXPECT_NEAR(rest.winding[0], l * j / kt, 1e-6);
+}
+
 TEST(TwoMassDrive, AStiffShaftIsTheRigidDrive) {
   const std::complex<double> rigid = 1.0 / std::complex<double>(-4.0, 0.2);
   for (bool load : {false, true}) {
-    EXPECT_LT(std::abs(SplitFactor(rigid, 2.0, {0.0, 0.1}, Shaft(0.4, 1e7, 0.02, load)) - 1.0),
+    EXPECT_LT(std::abs(SplitFactor(rigid, 2.0, {0.0, 0.1, 1.0, 0.0}, Shaft(0.4, 1e7, 0.02, load)) - 1.0),
               1e-9);
   }
 }
@@ -243,7 +261,7 @@ TEST(TwoMassDrive, InOneDriveOfACoupledPairActsOnBothColumnsAsTheThreeMassSystem
     splits.motor_share(0) = share;
     splits.mode_frequency(0) = mode;
     splits.damping_ratio(0) = zeta;
-    const DrivesAtRest rest{{0.0, 0.0}, {c1, c2}};
+    const DrivesAtRest rest{{0.0, 0.0}, {c1, c2}, {j1, j2}, {0.0, 0.0}};
     for (bool load_side : {false, true}) {
       splits.load_side[0] = load_side;
       for (int column : {0, 1}) {
