@@ -297,16 +297,16 @@ double Confidence(VerdictStatus status, int effects, const VerdictEvidence& f) {
     case VerdictStatus::kNone:
       return logistic(4.3645 - 0.3698 * std::log1p(f.gap_peak_sigma));
     case VerdictStatus::kExplained:
-      return logistic(1.3766 + 2.5133 * std::log(std::max(f.accept_ratio, 1e-3)) -
-                      2.0704 * std::log1p(f.refused_ratio) - 3.4058 * effects +
-                      0.0975 * std::log1p(f.residual_peak_sigma));
+      return logistic(2.4304 + 1.7239 * std::log(std::max(f.accept_ratio, 1e-3)) -
+                      0.1870 * std::log1p(f.refused_ratio) - 2.5692 * effects +
+                      0.1857 * std::log1p(f.residual_peak_sigma));
     case VerdictStatus::kPartial:
     case VerdictStatus::kUnexplained:
-      return logistic(-2.8487 - 0.0578 * std::log1p(f.residual_peak_sigma) +
-                      0.3215 * std::log1p(f.gap_peak_sigma) -
-                      1.5214 * (status == VerdictStatus::kUnexplained ? 1.0 : 0.0));
+      return logistic(-1.1328 + 0.2502 * std::log1p(f.residual_peak_sigma) -
+                      0.1105 * std::log1p(f.gap_peak_sigma) -
+                      1.4651 * (status == VerdictStatus::kUnexplained ? 1.0 : 0.0));
     case VerdictStatus::kAmbiguous:
-      return logistic(-2.6470);
+      return logistic(-2.1280);
   }
   return 0.5;
 }
