@@ -57,6 +57,16 @@ SmallVector SolveSmall(const SmallMatrix& system, const SmallVector& rhs) {
   return system.partialPivLu().solve(rhs);
 }
 
+// The inverse of a small square matrix: closed form up to 2 x 2 (as SolveSmall), LU above.
+SmallMatrix InverseSmall(const SmallMatrix& m) {
+  if (m.rows() == 1) return SmallMatrix::Constant(1, 1, Quotient(1.0, m(0, 0)));
+  if (m.rows() == 2) {
+    const Eigen::Matrix2cd s = m;
+    return s.inverse();
+  }
+  return m.partialPivLu().inverse();
+}
+
 // The outputs for given input amplitudes: y = P (u - f), f_c = j kappa_c / a_c y_c with kappa_c
 // from the law at the velocity amplitude omega a_c.
 SmallVector OutputsAt(const SmallMatrix& plant, const SmallVector& linear, const SmallReals& a,
@@ -214,7 +224,7 @@ namespace {
 // the teeth never meet.
 cd ContactStiffness(cd ratio, cd offset, double drive, double half_width, double inertial) {
   const double square_wave = 4.0 / kPi * half_width;
-  if (drive / std::abs(offset) < square_wave) return 0.0;  // inside the play even when free
+  if (drive / Magnitude(offset) < square_wave) return 0.0;  // inside the play even when free
   const double reach = drive / square_wave;
   const double impact = 1.7;
   auto eta_at = [&](double k) { return k > 0.0 ? impact * std::cbrt(inertial / k) : 0.0; };
@@ -310,7 +320,7 @@ LoadSystem Loads(const SmallMatrix& z, const std::vector<SplitDrive>& split, int
   LoadSystem s{z, SmallVector::Zero(z.rows())};
   s.force(drive) = 1.0;
   for (const SplitDrive& d : split) {
-    const cd through = d.coupling / (d.coupling + d.motor);
+    const cd through = Quotient(d.coupling, d.coupling + d.motor);
     s.impedance(d.drive, d.drive) = d.load + through * d.motor;
     s.force(d.drive) *= through;
   }
@@ -333,16 +343,16 @@ void SolveContacts(const SmallMatrix& z, int drive, double amplitude, const Smal
       const cd previous = d.coupling;
       d.coupling = 0.0;
       const LoadSystem s = Loads(z, *split, drive);
-      const Eigen::PartialPivLU<SmallMatrix> lu(s.impedance);
-      const cd load_angle = lu.solve(s.force)(d.drive);
+      const SmallMatrix inverse = InverseSmall(s.impedance);
+      const cd load_angle = (inverse * s.force)(d.drive);
       const cd input = d.drive == drive ? 1.0 : 0.0;
-      const cd x0 = (input - d.motor * load_angle) / d.motor;
-      const cd s0 = 1.0 / d.motor + lu.solve(SmallVector::Unit(z.rows(), d.drive))(d.drive);
-      const double inertial = std::max(-(1.0 / (s0 * d.phase)).real(), 0.0);
-      const cd k = ContactStiffness(d.phase * s0, 1.0, amplitude * std::abs(x0), play(d.drive),
+      const cd x0 = Quotient(input - d.motor * load_angle, d.motor);
+      const cd s0 = Quotient(1.0, d.motor) + inverse(d.drive, d.drive);
+      const double inertial = std::max(-Quotient(1.0, s0 * d.phase).real(), 0.0);
+      const cd k = ContactStiffness(d.phase * s0, 1.0, amplitude * Magnitude(x0), play(d.drive),
                                     inertial) *
                    d.phase;
-      change = std::max(change, std::abs(k - previous) / std::max(std::abs(k), 1e-300));
+      change = std::max(change, Magnitude(k - previous) / std::max(Magnitude(k), 1e-300));
       d.coupling = k;
     }
     if (change <= 1e-10) break;
@@ -394,32 +404,38 @@ DrivesAtRest DrivesAtRestOf(const std::function<Eigen::MatrixXcd(double)>& plant
   return rest;
 }
 
-SmallVector SplitDrivesColumn(const SmallMatrix& plant, int column, double amplitude, double omega,
-                              const DriveSplits& splits, const DrivesAtRest& rest) {
+SmallMatrix SplitDrivesResponse(const SmallMatrix& plant, const SmallReals& amplitudes,
+                                double omega, const DriveSplits& splits,
+                                const DrivesAtRest& rest) {
   const int n = static_cast<int>(plant.cols());
   DriveSplits used = splits;
-  if (!(std::isfinite(amplitude) && amplitude > 0.0)) {
+  if (!(std::isfinite(amplitudes(0)) && amplitudes(0) > 0.0)) {
     for (int j = 0; j < n; ++j) {
       if (used.gear_play(j) > 0.0) used.motor_share(j) = 0.0;  // linear: the gears rigid
     }
   }
-  if (!used.any(true) || plant.rows() < n) return plant.col(column);
-  const SmallMatrix z = Eigen::PartialPivLU<SmallMatrix>(plant.topRows(n)).inverse();
-  if (!z.allFinite()) return plant.col(column);
-  std::vector<SplitDrive> split = SplitDrives(z, used, rest, omega);
-  SolveContacts(z, column, amplitude, used.gear_play, &split);
-  const LoadSystem s = Loads(z, split, column);
-  const SmallVector load = s.impedance.partialPivLu().solve(s.force);
-  // The drives' own outputs: the motor's or the load's angle, as sensed; every other output
-  // moves with the loads, as the rigid plant has it (P_other Z theta_load).
-  SmallVector out(plant.rows());
-  out.head(n) = load;
-  for (const SplitDrive& d : split) {
-    if (splits.load_side[d.drive]) continue;
-    const cd input = d.drive == column ? 1.0 : 0.0;
-    out(d.drive) = (input + d.coupling * load(d.drive)) / (d.motor + d.coupling);
+  if (!used.any(true) || plant.rows() < n) return plant;
+  const SmallMatrix z = InverseSmall(plant.topRows(n));
+  if (!z.allFinite()) return plant;
+  const std::vector<SplitDrive> drives = SplitDrives(z, used, rest, omega);
+  SmallMatrix out(plant.rows(), n);
+  for (int column = 0; column < n; ++column) {
+    std::vector<SplitDrive> split = drives;
+    SolveContacts(z, column, amplitudes(column), used.gear_play, &split);
+    const LoadSystem s = Loads(z, split, column);
+    const SmallVector load = SolveSmall(s.impedance, s.force);
+    // The drives' own outputs: the motor's or the load's angle, as sensed; every other output
+    // moves with the loads, as the rigid plant has it (P_other Z theta_load).
+    out.col(column).head(n) = load;
+    for (const SplitDrive& d : split) {
+      if (splits.load_side[d.drive]) continue;
+      const cd input = d.drive == column ? 1.0 : 0.0;
+      out(d.drive, column) = Quotient(input + d.coupling * load(d.drive), d.motor + d.coupling);
+    }
+    if (plant.rows() > n) {
+      out.col(column).tail(plant.rows() - n) = plant.bottomRows(plant.rows() - n) * (z * load);
+    }
   }
-  if (plant.rows() > n) out.tail(plant.rows() - n) = plant.bottomRows(plant.rows() - n) * (z * load);
   return out;
 }
 

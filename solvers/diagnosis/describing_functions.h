@@ -13,7 +13,7 @@
 // operator of the input); `gear` is a two-mass gear with rigid, plastic teeth: the load takes
 // the share 1 - alpha of the drive's inertia, the motor the rest of its impedance. To first
 // harmonic the contact is a stiffness k' = k (1 + j eta) that keeps the relative motion at the
-// play's square wave and dissipates the impacts' energy (SplitDrivesColumn). A two-mass drive (a
+// play's square wave and dissipates the impacts' energy (SplitDrivesResponse). A two-mass drive (a
 // resonance at the drive) is the same split with a linear shaft k + j w c in place of k'.
 #pragma once
 
@@ -81,11 +81,12 @@ struct DrivesAtRest {
 DrivesAtRest DrivesAtRestOf(const std::function<Eigen::MatrixXcd(double)>& plant, int drives,
                             double lowest_omega);
 
-// Column `column` of `plant` at `omega` with the drives split as `splits` says, the gears'
-// contacts for the excitation `amplitude` at that input (NaN: gears rigid, shafts still in).
-// Every drive's motion is solved together, so a gear or shaft in one drive of a coupled plant
-// acts on every column.
-SmallVector SplitDrivesColumn(const SmallMatrix& plant, int column, double amplitude, double omega,
-                              const DriveSplits& splits, const DrivesAtRest& rest);
+// `plant` at `omega` with the drives split as `splits` says, each column's gear contacts for
+// that input's excitation amplitude (`amplitudes`; NaN: gears rigid, shafts still in). Every
+// drive's motion is solved together, so a gear or shaft in one drive of a coupled plant acts
+// on every column.
+SmallMatrix SplitDrivesResponse(const SmallMatrix& plant, const SmallReals& amplitudes,
+                                double omega, const DriveSplits& splits,
+                                const DrivesAtRest& rest);
 
 }  // namespace rdesign::diagnosis::internal

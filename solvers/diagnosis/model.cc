@@ -154,11 +154,9 @@ SmallMatrix Model::Compose(const double* theta, const SmallMatrix& plant, double
     }
   }
   if (c.splits() && c.splits()->any(std::isfinite(amplitude))) {
-    const SmallMatrix rigid = p;
-    for (int j = 0; j < data_->cols; ++j) {
-      const double a = amplitude * Magnitude(c.input_factor(j));
-      p.col(j) = SplitDrivesColumn(rigid, j, a, omega, *c.splits(), data_->drives_at_rest);
-    }
+    SmallReals amplitudes(data_->cols);
+    for (int j = 0; j < data_->cols; ++j) amplitudes(j) = amplitude * Magnitude(c.input_factor(j));
+    p = SplitDrivesResponse(p, amplitudes, omega, *c.splits(), data_->drives_at_rest);
   }
   for (int j = 0; j < data_->cols; ++j) p.col(j) *= c.input_factor(j);
   for (int i = 0; i < data_->rows; ++i) p.row(i) *= c.output_factor(i);

@@ -165,6 +165,17 @@ void AtInputs(const Location& at, int inputs, const Action& action) {
   for (int j = 0; j < inputs; ++j) action(j);
 }
 
+// Where a mode's starts sit: around each of the residual's first features and on a grid over
+// the band.
+std::vector<double> ModeStartFrequencies(const StartContext& c) {
+  std::vector<double> centres;
+  for (size_t k = 0; k < c.feature_frequencies.size() && k < 4; ++k) {
+    for (double f : {0.85, 1.0, 1.18}) centres.push_back(c.feature_frequencies[k] * f);
+  }
+  for (double w : LogGrid(c.omega_min, c.omega_max, 8)) centres.push_back(w);
+  return centres;
+}
+
 // A lightly damped mode (damping ratios in (0, 0.5)) inside the measured band widened by 2,
 // optionally with its anti-resonance; unit gain at DC.
 class ResonanceTerm : public Term {
@@ -190,13 +201,8 @@ class ResonanceTerm : public Term {
   // each feature of the residual and on a grid over the band, sharp and broad, with the
   // anti-resonance below and above.
   std::vector<std::vector<double>> Starts(const StartContext& c) const override {
-    std::vector<double> centres;
-    for (size_t k = 0; k < c.feature_frequencies.size() && k < 4; ++k) {
-      for (double f : {0.85, 1.0, 1.18}) centres.push_back(c.feature_frequencies[k] * f);
-    }
-    for (double w : LogGrid(c.omega_min, c.omega_max, 8)) centres.push_back(w);
     std::vector<std::vector<double>> starts;
-    for (double w : centres) {
+    for (double w : ModeStartFrequencies(c)) {
       for (double zeta : {0.03, 0.15}) {
         if (!with_zero_) {
           starts.push_back({frequency_.Internal(w), damping_.Internal(zeta)});
@@ -252,13 +258,8 @@ class TwoMassDriveTerm : public Term {
     });
   }
   std::vector<std::vector<double>> Starts(const StartContext& c) const override {
-    std::vector<double> centres;
-    for (size_t k = 0; k < c.feature_frequencies.size() && k < 4; ++k) {
-      for (double f : {0.85, 1.0, 1.18}) centres.push_back(c.feature_frequencies[k] * f);
-    }
-    for (double w : LogGrid(c.omega_min, c.omega_max, 8)) centres.push_back(w);
     std::vector<std::vector<double>> starts;
-    for (double w : centres) {
+    for (double w : ModeStartFrequencies(c)) {
       for (double zeta : {0.03, 0.15}) {
         for (double share : {0.3, 0.6}) {
           starts.push_back({frequency_.Internal(w), damping_.Internal(zeta), share_.Internal(share)});

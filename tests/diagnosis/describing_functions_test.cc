@@ -130,7 +130,7 @@ std::complex<double> SplitFactor(std::complex<double> rigid, double w,
   SmallMatrix plant(1, 1);
   plant(0, 0) = rigid;
   const DrivesAtRest at_rest{{rest[0]}, {rest[1]}, {rest[2]}, {rest[3]}};
-  return SplitDrivesColumn(plant, 0, 1.0, w, splits, at_rest)(0) / rigid;
+  return SplitDrivesResponse(plant, SmallReals::Ones(1), w, splits, at_rest)(0, 0) / rigid;
 }
 
 TEST(GearBacklash, FirstHarmonicMatchesAnEventDrivenSimulationOfRigidPlasticTeeth) {
@@ -264,9 +264,10 @@ TEST(TwoMassDrive, InOneDriveOfACoupledPairActsOnBothColumnsAsTheThreeMassSystem
     const DrivesAtRest rest{{0.0, 0.0}, {c1, c2}, {j1, j2}, {0.0, 0.0}};
     for (bool load_side : {false, true}) {
       splits.load_side[0] = load_side;
+      const SmallMatrix split =
+          SplitDrivesResponse(rigid, SmallReals::Constant(2, std::nan("")), w, splits, rest);
       for (int column : {0, 1}) {
-        const SmallVector model =
-            SplitDrivesColumn(rigid, column, std::nan(""), w, splits, rest);
+        const SmallVector model = split.col(column);
         const int input = column == 0 ? 0 : 2;
         const std::complex<double> drive0 = exact(load_side ? 1 : 0, input), drive1 = exact(2, input);
         EXPECT_LT(std::abs(model(0) - drive0), 1e-9 * std::abs(drive0)) << "column " << column;
