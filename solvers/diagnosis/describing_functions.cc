@@ -260,7 +260,7 @@ cd ContactStiffness(cd ratio, cd offset, double drive, double half_width, double
 
 // One split drive: the load's and the motor's impedance, the phase of the drive's units, and
 // the shaft's or contact's stiffness between them (drive units).
-struct SplitDrive {
+struct MotorAndLoad {
   int drive = 0;
   cd load;
   cd motor;
@@ -275,13 +275,15 @@ struct SplitDrive {
 // which a winding's (R + s L) / K makes Z_2 + Z_3 s), and the load is the rest of Z_jj,
 // whatever stands behind the gear or shaft (a beam's modes included). E = Z_2 + j w Z_3 is the
 // inertia in the drive's units: its phase is the one a stiffness in those units carries too.
-// Without the Taylor terms the load is (1 - alpha) Re Z_jj.
-std::vector<SplitDrive> SplitDrives(const SmallMatrix& z, const DriveSplits& splits,
-                                    const DrivesAtRest& rest, double omega) {
-  std::vector<SplitDrive> split;
+// Without the Taylor terms the load is (1 - alpha) Re Z_jj. Without `gears` (no stated
+// amplitude) the gears stay rigid and only the shafts split their drives.
+std::vector<MotorAndLoad> MotorsAndLoads(const SmallMatrix& z, const DriveSplits& splits,
+                                         const DrivesAtRest& rest, double omega, bool gears) {
+  std::vector<MotorAndLoad> split;
   for (int j = 0; j < z.rows(); ++j) {
     if (!(splits.motor_share(j) > 0.0)) continue;
-    SplitDrive d;
+    if (splits.gear_play(j) > 0.0 && !gears) continue;
+    MotorAndLoad d;
     d.drive = j;
     const double alpha = splits.motor_share(j);
     const cd s(0.0, omega);
@@ -316,10 +318,10 @@ struct LoadSystem {
   SmallMatrix impedance;
   SmallVector force;
 };
-LoadSystem Loads(const SmallMatrix& z, const std::vector<SplitDrive>& split, int drive) {
+LoadSystem Loads(const SmallMatrix& z, const std::vector<MotorAndLoad>& split, int drive) {
   LoadSystem s{z, SmallVector::Zero(z.rows())};
   s.force(drive) = 1.0;
-  for (const SplitDrive& d : split) {
+  for (const MotorAndLoad& d : split) {
     const cd through = Quotient(d.coupling, d.coupling + d.motor);
     s.impedance(d.drive, d.drive) = d.load + through * d.motor;
     s.force(d.drive) *= through;
@@ -333,12 +335,12 @@ LoadSystem Loads(const SmallMatrix& z, const std::vector<SplitDrive>& split, int
 // loads' equations without it; the scalar problem of ContactStiffness with ratio = phase s0,
 // offset 1, and 1 / s0 the impedance the contact sees.
 void SolveContacts(const SmallMatrix& z, int drive, double amplitude, const SmallReals& play,
-                   std::vector<SplitDrive>* split) {
+                   std::vector<MotorAndLoad>* split) {
   const int gears = static_cast<int>(std::count_if(
-      split->begin(), split->end(), [](const SplitDrive& d) { return d.gear; }));
+      split->begin(), split->end(), [](const MotorAndLoad& d) { return d.gear; }));
   for (int sweep = 0; sweep < (gears > 1 ? 12 : 1); ++sweep) {
     double change = 0.0;
-    for (SplitDrive& d : *split) {
+    for (MotorAndLoad& d : *split) {
       if (!d.gear) continue;
       const cd previous = d.coupling;
       d.coupling = 0.0;
@@ -382,8 +384,9 @@ DrivesAtRest DrivesAtRestOf(const std::function<Eigen::MatrixXcd(double)>& plant
     v->assign(drives, nan);
   }
   const double e = 1e-2 * lowest_omega;
+  if (!(e > 0.0)) return rest;
   const Eigen::MatrixXcd p1 = plant(e), p2 = plant(2.0 * e);
-  if (!(e > 0.0) || p1.rows() < drives || p1.cols() != drives || p2.rows() != p1.rows() ||
+  if (p1.rows() < drives || p1.cols() != drives || p2.rows() != p1.rows() ||
       p2.cols() != drives) {
     return rest;
   }
@@ -408,26 +411,21 @@ SmallMatrix SplitDrivesResponse(const SmallMatrix& plant, const SmallReals& ampl
                                 double omega, const DriveSplits& splits,
                                 const DrivesAtRest& rest) {
   const int n = static_cast<int>(plant.cols());
-  DriveSplits used = splits;
-  if (!(std::isfinite(amplitudes(0)) && amplitudes(0) > 0.0)) {
-    for (int j = 0; j < n; ++j) {
-      if (used.gear_play(j) > 0.0) used.motor_share(j) = 0.0;  // linear: the gears rigid
-    }
-  }
-  if (!used.any(true) || plant.rows() < n) return plant;
+  const bool gears = std::isfinite(amplitudes(0)) && amplitudes(0) > 0.0;
+  if (!splits.any(gears) || plant.rows() < n) return plant;
   const SmallMatrix z = InverseSmall(plant.topRows(n));
   if (!z.allFinite()) return plant;
-  const std::vector<SplitDrive> drives = SplitDrives(z, used, rest, omega);
+  const std::vector<MotorAndLoad> drives = MotorsAndLoads(z, splits, rest, omega, gears);
   SmallMatrix out(plant.rows(), n);
   for (int column = 0; column < n; ++column) {
-    std::vector<SplitDrive> split = drives;
-    SolveContacts(z, column, amplitudes(column), used.gear_play, &split);
+    std::vector<MotorAndLoad> split = drives;
+    SolveContacts(z, column, amplitudes(column), splits.gear_play, &split);
     const LoadSystem s = Loads(z, split, column);
     const SmallVector load = SolveSmall(s.impedance, s.force);
     // The drives' own outputs: the motor's or the load's angle, as sensed; every other output
     // moves with the loads, as the rigid plant has it (P_other Z theta_load).
     out.col(column).head(n) = load;
-    for (const SplitDrive& d : split) {
+    for (const MotorAndLoad& d : split) {
       if (splits.load_side[d.drive]) continue;
       const cd input = d.drive == column ? 1.0 : 0.0;
       out(d.drive, column) = Quotient(input + d.coupling * load(d.drive), d.motor + d.coupling);

@@ -55,6 +55,7 @@ struct DriveSplits {
   SmallReals mode_frequency;  // a shaft's isolated two-mass mode w_r (w_r^2 = k / J_red)
   SmallReals damping_ratio;   // and its damping ratio
   std::array<bool, kMaxChannels> load_side{};  // drive j's output is the load's angle
+  // A drive is split (with `with_gears` false, gears count as rigid).
   bool any(bool with_gears) const;
 };
 

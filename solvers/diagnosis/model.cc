@@ -153,7 +153,7 @@ SmallMatrix Model::Compose(const double* theta, const SmallMatrix& plant, double
       p.col(j) = FrictionColumn(driven, j, a, omega, n->friction);
     }
   }
-  if (c.splits() && c.splits()->any(std::isfinite(amplitude))) {
+  if (c.splits()) {
     SmallReals amplitudes(data_->cols);
     for (int j = 0; j < data_->cols; ++j) amplitudes(j) = amplitude * Magnitude(c.input_factor(j));
     p = SplitDrivesResponse(p, amplitudes, omega, *c.splits(), data_->drives_at_rest);
