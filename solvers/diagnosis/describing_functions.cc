@@ -213,9 +213,23 @@ SmallVector FrictionColumn(const SmallMatrix& plant, int column, double amplitud
 
 namespace {
 
+// The first harmonic of the relative motion x = u - y of the play operator y (half-width b)
+// driven by u = A sin(w t), over b, for A / b = `reach` >= 1: |1 - N(A)| A / b with N the
+// operator's describing function (Gelb and Vander Velde), N = 1/2 + [asin(1 - 2 beta) + 2 (1 -
+// 2 beta) sqrt(beta (1 - beta))] / pi - j 4 beta (1 - beta) / pi, beta = b / A. It is 1 when
+// the motion just spans the play (x a sinusoid of amplitude b) and rises to the square wave's
+// 4 / pi when the play is crossed in an instant.
+double PlayRelativeMotion(double reach) {
+  const double beta = 1.0 / reach;
+  const std::complex<double> n(
+      0.5 + (std::asin(1.0 - 2.0 * beta) + 2.0 * (1.0 - 2.0 * beta) * std::sqrt(beta * (1.0 - beta))) / kPi,
+      -4.0 * beta * (1.0 - beta) / kPi);
+  return reach * std::abs(1.0 - n);
+}
+
 // To first harmonic rigid teeth are a stiffness k (1 + j eta) that keeps the relative motion
-// x = drive / |k (1 + j eta) ratio + offset| at +-b, switching sides at each reversal: a square
-// wave, whose first harmonic 4 b / pi fixes k. Plastic impacts dissipate mu v^2 per cycle, v the
+// x = drive / |k (1 + j eta) ratio + offset| within +-b: its first harmonic is the play
+// operator's for the free swing drive / |offset| (PlayRelativeMotion), which fixes k. Plastic impacts dissipate mu v^2 per cycle, v the
 // relative speed after crossing the play under the contact force that vanished:
 // eta = c (mu w^2 / k)^(1/3), mu w^2 = `inertial`, minus the real part of the impedance the
 // contact sees. A force vanishing linearly over the whole crossing gives
@@ -223,8 +237,9 @@ namespace {
 // few per cent of the effect (describing_functions_test.cc). Returns k (1 + j eta), or 0 when
 // the teeth never meet.
 cd ContactStiffness(cd ratio, cd offset, double drive, double half_width, double inertial) {
-  const double square_wave = 4.0 / kPi * half_width;
-  if (drive / Magnitude(offset) < square_wave) return 0.0;  // inside the play even when free
+  const double free_motion = drive / Magnitude(offset);
+  if (!(free_motion > half_width)) return 0.0;  // inside the play even when free
+  const double square_wave = half_width * PlayRelativeMotion(free_motion / half_width);
   const double reach = drive / square_wave;
   const double impact = 1.7;
   auto eta_at = [&](double k) { return k > 0.0 ? impact * std::cbrt(inertial / k) : 0.0; };

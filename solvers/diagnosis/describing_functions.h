@@ -13,7 +13,8 @@
 // operator of the input); `gear` is a two-mass gear with rigid, plastic teeth: the load takes
 // the share 1 - alpha of the drive's inertia, the motor the rest of its impedance. To first
 // harmonic the contact is a stiffness k' = k (1 + j eta) that keeps the relative motion at the
-// play's square wave and dissipates the impacts' energy (SplitDrivesResponse). A two-mass drive (a
+// play operator's (a square wave far above the engagement) and dissipates the impacts' energy
+// (SplitDrivesResponse). A two-mass drive (a
 // resonance at the drive) is the same split with a linear shaft k + j w c in place of k'.
 #pragma once
 

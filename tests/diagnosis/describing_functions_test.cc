@@ -10,6 +10,7 @@
 #include <array>
 #include <cmath>
 #include <complex>
+#include <utility>
 
 #include "rdesign/diagnosis/nominal.h"
 
@@ -151,6 +152,38 @@ TEST(GearBacklash, FirstHarmonicMatchesAnEventDrivenSimulationOfRigidPlasticTeet
         const std::complex<double> simulated = (load ? sim.load : sim.motor) / rigid;
         const std::complex<double> model = SplitFactor(rigid, w, {0.0, c, 1.0, 0.0}, Gear(share, b, load));
         EXPECT_LT(std::abs(model - simulated), 0.12 * std::abs(simulated - 1.0))
+            << (load ? "load" : "motor") << ": simulated " << simulated << ", model " << model;
+      }
+    }
+  }
+}
+
+// Near the engagement (the motor alone would swing 1.1 to 3 times the play) the teeth meet
+// briefly each half period and the relative motion is the play operator's, a sinusoid of
+// amplitude b at the threshold rather than the square wave. The model must carry the gear's
+// effect to within 55, 30, 18 and 10 % of it at 1.1, 1.5, 2 and 3 times the play (it comes to
+// 49, 26, 15 and 7.5 %; the square wave in its place is off by 124, 45, 24 and 12 %, and says
+// the load stands still at 1.1).
+TEST(GearBacklash, NearTheEngagementTheTeethMeetAsTheEventDrivenSimulationHasIt) {
+  const double b = 1e-3, c = 0.02;
+  const std::array<std::pair<double, double>, 4> reach_and_bound = {
+      {{1.1, 0.55}, {1.5, 0.30}, {2.0, 0.18}, {3.0, 0.10}}};
+  for (double share : {0.2, 0.5}) {
+    for (const auto& [reach, bound] : reach_and_bound) {
+      // w such that the free motor's amplitude 1 / |JM w^2 - j c w| is reach * b.
+      double lo = 1e-3, hi = 1e5;
+      for (int k = 0; k < 200; ++k) {
+        const double mid = std::sqrt(lo * hi);
+        (1.0 / std::abs(std::complex<double>(-share * mid * mid, c * mid)) > reach * b ? lo : hi) = mid;
+      }
+      const double w = std::sqrt(lo * hi);
+      const std::complex<double> rigid = 1.0 / std::complex<double>(-w * w, c * w);
+      const GearHarmonics sim = SimulateGear(share, 1.0 - share, c, b, w);
+      SCOPED_TRACE("share " + std::to_string(share) + " reach " + std::to_string(reach));
+      for (bool load : {false, true}) {
+        const std::complex<double> simulated = (load ? sim.load : sim.motor) / rigid;
+        const std::complex<double> model = SplitFactor(rigid, w, {0.0, c, 1.0, 0.0}, Gear(share, b, load));
+        EXPECT_LT(std::abs(model - simulated), bound * std::abs(simulated - 1.0))
             << (load ? "load" : "motor") << ": simulated " << simulated << ", model " << model;
       }
     }
