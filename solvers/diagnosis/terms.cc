@@ -261,7 +261,7 @@ class TwoMassDriveTerm : public Term {
     std::vector<std::vector<double>> starts;
     for (double w : ModeStartFrequencies(c)) {
       for (double zeta : {0.03, 0.15}) {
-        for (double share : {0.3, 0.6}) {
+        for (double share : {0.1, 0.3, 0.6}) {
           starts.push_back({frequency_.Internal(w), damping_.Internal(zeta), share_.Internal(share)});
         }
       }
@@ -431,7 +431,7 @@ class BacklashTerm : public Term {
       return starts;
     }
     for (double f : {0.003, 0.01, 0.03, 0.1, 0.3}) {
-      for (double share : {0.3, 0.6}) {
+      for (double share : {0.1, 0.3, 0.6}) {
         const double width = std::min(f * c.output_scale, 0.5 * gear_width_.hi);
         starts.push_back({gear_width_.Internal(width), share_.Internal(share)});
       }
