@@ -677,12 +677,18 @@ void Visit(V& v, idl::RankedEffect& x) {
   v("converged", x.converged());
 }
 template <typename V>
+void Visit(V& v, idl::EquivalentLocation& x) {
+  v("where", x.where());
+  v("parameters", x.parameters());
+}
+template <typename V>
 void Visit(V& v, idl::VerdictEffect& x) {
   v("effect", x.effect());
   v("variant", x.variant());
   v("where", x.where());
   v("parameters", x.parameters());
   v("shrink_pct", x.shrink_pct());
+  v("equivalents", x.equivalents());
 }
 template <typename V>
 void Visit(V& v, idl::VerdictEvidence& x) {

@@ -407,6 +407,8 @@ DrivesAtRest DrivesAtRestOf(const std::function<Eigen::MatrixXcd(double)>& plant
   }
   const Eigen::MatrixXcd z1 = p1.topRows(drives).partialPivLu().inverse();
   const Eigen::MatrixXcd z2 = p2.topRows(drives).partialPivLu().inverse();
+  rest.inertia_matrix = (z1.real() - z2.real()) / (3.0 * e * e);
+  if (!rest.inertia_matrix.allFinite()) rest.inertia_matrix.resize(0, 0);
   for (int j = 0; j < drives; ++j) {
     const cd a = z1(j, j), b = z2(j, j);
     const double inertia = (a.real() - b.real()) / (3.0 * e * e);
@@ -420,6 +422,46 @@ DrivesAtRest DrivesAtRestOf(const std::function<Eigen::MatrixXcd(double)>& plant
     rest.winding[j] = winding;
   }
   return rest;
+}
+
+std::optional<SplitTwin> CoupledTwin(const DrivesAtRest& rest, int drive, double motor_share,
+                                     double mode_frequency, double damping_ratio,
+                                     double gear_play) {
+  const Eigen::MatrixXd& e = rest.inertia_matrix;
+  const int n = static_cast<int>(e.rows());
+  if (drive < 0 || drive >= n || e.cols() != n || !(motor_share > 0.0 && motor_share < 1.0)) {
+    return std::nullopt;
+  }
+  // Coupling below this share of the inertias is taken as none (the Taylor terms' own error).
+  const double negligible = 1e-9;
+  int other = -1;
+  for (int k = 0; k < n; ++k) {
+    if (k == drive) continue;
+    const double scale = std::sqrt(std::abs(e(k, k) * e(drive, drive)));
+    if (std::abs(e(drive, k)) <= negligible * scale && std::abs(e(k, drive)) <= negligible * scale)
+      continue;
+    if (other >= 0) return std::nullopt;
+    other = k;
+  }
+  if (other < 0) return std::nullopt;
+  for (int k = 0; k < n; ++k) {
+    if (k == drive || k == other) continue;
+    const double scale = std::sqrt(std::abs(e(k, k) * e(other, other)));
+    if (std::abs(e(other, k)) > negligible * scale || std::abs(e(k, other)) > negligible * scale)
+      return std::nullopt;
+  }
+  const double kappa2 = e(other, drive) * e(drive, other) / (e(other, other) * e(drive, drive));
+  const double load = 1.0 - motor_share;
+  const double share = 1.0 - kappa2 / load;
+  if (!(kappa2 > 0.0) || !(share > 0.0 && share < 1.0)) return std::nullopt;
+  SplitTwin twin;
+  twin.drive = other;
+  twin.motor_share = share;
+  twin.mode_frequency = mode_frequency * std::sqrt(motor_share / share);
+  twin.damping_ratio = mode_frequency > 0.0 ? damping_ratio * twin.mode_frequency / mode_frequency
+                                            : damping_ratio;
+  twin.gear_play = gear_play * std::abs(load * e(drive, drive) / e(drive, other));
+  return twin;
 }
 
 SmallMatrix SplitDrivesResponse(const SmallMatrix& plant, const SmallReals& amplitudes,

@@ -22,6 +22,7 @@
 #include <array>
 #include <cmath>
 #include <functional>
+#include <optional>
 #include <vector>
 
 #include "diagnosis/small_matrix.h"
@@ -69,6 +70,8 @@ struct DrivesAtRest {
   std::vector<double> damping;    // Z_1
   std::vector<double> inertia;    // Z_2
   std::vector<double> winding;    // Z_3
+  // Z_2 of every pair of drives (the diagonal is `inertia`): the drives' inertial coupling.
+  Eigen::MatrixXd inertia_matrix;
   bool Known(int j) const {
     return j < static_cast<int>(stiffness.size()) && j < static_cast<int>(winding.size()) &&
            std::isfinite(stiffness[j]) && std::isfinite(damping[j]) && std::isfinite(inertia[j]) &&
@@ -82,6 +85,27 @@ struct DrivesAtRest {
 // of `lowest_omega` (the O(e^4) terms are then 1e-4 of those kept).
 DrivesAtRest DrivesAtRestOf(const std::function<Eigen::MatrixXcd(double)>& plant, int drives,
                             double lowest_omega);
+
+// A motor-side split of one drive of a pair that couples through its inertias has an exact twin
+// in the other drive. With the load's coordinate q moved to q' = (q - theta_j - a theta_i) / a,
+// a = -E_ji / E_jL, the same equations hold with the shaft (or the play) between theta_i and q'
+// and q' coupled to theta_j through the inertia: no measurement at the drives tells them apart.
+// With kappa^2 = E_ij E_ji / (E_ii E_jj) and the load's share 1 - alpha: alpha' = 1 - kappa^2 /
+// (1 - alpha), w_r' = w_r sqrt(alpha / alpha'), zeta' = zeta w_r' / w_r, b' = b |E_jL / E_ji|
+// (E_jL = (1 - alpha) E_jj).
+struct SplitTwin {
+  int drive = -1;
+  double motor_share = 0.0;
+  double mode_frequency = 0.0;
+  double damping_ratio = 0.0;
+  double gear_play = 0.0;
+};
+// The twin of drive `drive`'s motor-side split (share, and the shaft's mode or the gear's play),
+// or none: the nominal gives no inertia matrix, the drive couples to no drive or to more than
+// one, or the load is too light to carry the coupling (alpha' outside (0, 1)).
+std::optional<SplitTwin> CoupledTwin(const DrivesAtRest& rest, int drive, double motor_share,
+                                     double mode_frequency, double damping_ratio,
+                                     double gear_play);
 
 // `plant` at `omega` with the drives split as `splits` says, each column's gear contacts for
 // that input's excitation amplitude (`amplitudes`; NaN: gears rigid, shafts still in). Every

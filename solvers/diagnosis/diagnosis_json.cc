@@ -820,11 +820,16 @@ json ParametersToJson(const std::vector<FittedParameter>& parameters) {
 json EffectsToJson(const std::vector<VerdictEffect>& effects) {
   json out = json::array();
   for (const auto& e : effects) {
+    json equivalents = json::array();
+    for (const auto& at : e.equivalents) {
+      equivalents.push_back({{"where", at.where}, {"parameters", ParametersToJson(at.parameters)}});
+    }
     out.push_back({{"effect", e.effect},
                    {"variant", e.variant},
                    {"where", e.where},
                    {"parameters", ParametersToJson(e.parameters)},
-                   {"shrink_pct", e.shrink_pct}});
+                   {"shrink_pct", e.shrink_pct},
+                   {"equivalents", std::move(equivalents)}});
   }
   return out;
 }

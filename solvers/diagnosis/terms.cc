@@ -277,6 +277,13 @@ class TwoMassDriveTerm : public Term {
     slope->push_back(damping_.Slope(p[1]));
     slope->push_back(share_.Slope(p[2]));
   }
+  std::optional<Twin> TwinOf(const double* p, const DrivesAtRest& rest) const override {
+    if (load_side_ || location().side != Side::kInput) return std::nullopt;
+    const auto twin = CoupledTwin(rest, location().index, share_.Value(p[2]),
+                                  frequency_.Value(p[0]), damping_.Value(p[1]), 0.0);
+    if (!twin) return std::nullopt;
+    return Twin{twin->drive, {twin->mode_frequency, twin->damping_ratio, twin->motor_share}};
+  }
 
  private:
   bool load_side_;
@@ -449,6 +456,13 @@ class BacklashTerm : public Term {
     out->push_back({"motor_inertia_share", "", share_.Value(p[1]), 0.0});
     slope->push_back(gear_width_.Slope(p[0]));
     slope->push_back(share_.Slope(p[1]));
+  }
+  std::optional<Twin> TwinOf(const double* p, const DrivesAtRest& rest) const override {
+    if (kind_ != Kind::kGearMotorSide || location().side != Side::kInput) return std::nullopt;
+    const auto twin =
+        CoupledTwin(rest, location().index, share_.Value(p[1]), 0.0, 0.0, gear_width_.Value(p[0]));
+    if (!twin) return std::nullopt;
+    return Twin{twin->drive, {twin->gear_play, twin->motor_share}};
   }
 
  private:

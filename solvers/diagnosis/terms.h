@@ -114,6 +114,15 @@ class Term {
   // Physical names, units and values, and d(value)/d(internal) for the standard errors.
   virtual void Describe(const double* p, std::vector<FittedParameter>* out,
                         std::vector<double>* slope) const = 0;
+  // The same term at another input with the same response for every input and amplitude (a
+  // split drive's twin, CoupledTwin): that input and the values Describe would give there.
+  struct Twin {
+    int input = -1;
+    std::vector<double> values;
+  };
+  virtual std::optional<Twin> TwinOf(const double* p, const DrivesAtRest& rest) const {
+    return std::nullopt;
+  }
 
  protected:
   Term(Effect effect, std::string variant, Location location, std::string where,

@@ -114,12 +114,21 @@ std::vector<FittedParameter> PhysicalParameters(const FittedModel& m, size_t ter
   return out;
 }
 
-VerdictEffect Describe(const FittedModel& m, size_t term) {
+VerdictEffect Describe(const Dataset& data, const FittedModel& m, size_t term) {
   VerdictEffect e;
   e.effect = std::string(EffectName(m.terms[term]->effect()));
   e.variant = m.terms[term]->variant();
   e.where = m.terms[term]->where();
   e.parameters = PhysicalParameters(m, term);
+  const double* p = m.fit.theta.data() + Model(nullptr, m.terms).offset(term);
+  if (const auto twin = m.terms[term]->TwinOf(p, data.drives_at_rest)) {
+    EquivalentLocation at{"input " + data.nominal->data_inputs()[twin->input], e.parameters};
+    for (size_t k = 0; k < at.parameters.size() && k < twin->values.size(); ++k) {
+      at.parameters[k].value = twin->values[k];
+      at.parameters[k].std_error = std::numeric_limits<double>::quiet_NaN();
+    }
+    e.equivalents.push_back(std::move(at));
+  }
   return e;
 }
 
@@ -351,12 +360,18 @@ void BuildVerdict(const Dataset& data, const Folds& folds, const Folds& block_fo
   const std::vector<FittedModel> prefixes = Prefixes(data, folds, chosen, settings);
   double previous = 0.0;
   for (size_t k = 0; k < chosen.terms.size(); ++k) {
-    VerdictEffect e = Describe(chosen, k);
+    VerdictEffect e = Describe(data, chosen, k);
     const FittedModel& prefix = prefixes[k];
     const double total =
         Shrink(before, RmsDistance(data, folds.test, Model(&data, prefix.terms), prefix.fit.theta));
     e.shrink_pct = total - previous;
     previous = total;
+    for (const auto& at : e.equivalents) {
+      result->interpretation.push_back(
+          e.effect + " at " + e.where + " gives exactly the response of the same effect at " +
+          at.where + " with the parameters listed there (a motor-side shaft or gear in one drive "
+          "of a pair coupled through its inertias): the data cannot say which drive holds it");
+    }
     verdict.effects.push_back(std::move(e));
   }
   verdict.shrink_pct = previous;
@@ -370,7 +385,7 @@ void BuildVerdict(const Dataset& data, const Folds& folds, const Folds& block_fo
   for (const auto& alternative : trace.alternatives) {
     std::vector<VerdictEffect> effects;
     for (size_t k = 0; k < alternative.terms.size(); ++k)
-      effects.push_back(Describe(alternative, k));
+      effects.push_back(Describe(data, alternative, k));
     for (const auto& e : effects) {
       const bool in_chosen =
           std::any_of(verdict.effects.begin(), verdict.effects.end(),

@@ -130,7 +130,7 @@ std::complex<double> SplitFactor(std::complex<double> rigid, double w,
                                  std::array<double, 4> rest, const DriveSplits& splits) {
   SmallMatrix plant(1, 1);
   plant(0, 0) = rigid;
-  const DrivesAtRest at_rest{{rest[0]}, {rest[1]}, {rest[2]}, {rest[3]}};
+  const DrivesAtRest at_rest{{rest[0]}, {rest[1]}, {rest[2]}, {rest[3]}, {}};
   return SplitDrivesResponse(plant, SmallReals::Ones(1), w, splits, at_rest)(0, 0) / rigid;
 }
 
@@ -294,7 +294,7 @@ TEST(TwoMassDrive, InOneDriveOfACoupledPairActsOnBothColumnsAsTheThreeMassSystem
     splits.motor_share(0) = share;
     splits.mode_frequency(0) = mode;
     splits.damping_ratio(0) = zeta;
-    const DrivesAtRest rest{{0.0, 0.0}, {c1, c2}, {j1, j2}, {0.0, 0.0}};
+    const DrivesAtRest rest{{0.0, 0.0}, {c1, c2}, {j1, j2}, {0.0, 0.0}, {}};
     for (bool load_side : {false, true}) {
       splits.load_side[0] = load_side;
       const SmallMatrix split =
@@ -308,6 +308,73 @@ TEST(TwoMassDrive, InOneDriveOfACoupledPairActsOnBothColumnsAsTheThreeMassSystem
       }
     }
   }
+}
+
+// The pair above with the shaft in drive 1 (motor-side angle), solved directly on (drive 0,
+// motor 1, load 1): the diagnosis' split at drive 0 with CoupledTwin's parameters gives the same
+// plant, and so does a gear at either drive with its twin's play, at any amplitude.
+TEST(CoupledTwin, AMotorSideSplitInOneDriveOfACoupledPairIsExactlyOneInTheOther) {
+  const double j1 = 2.0, j2 = 1.5, j12 = -0.6, c1 = 0.3, c2 = 0.2, share = 0.4;
+  const double jm = share * j2, jl = j2 - jm, shaft = 50.0, shaft_c = 0.08;
+  const double reduced = jm * jl / j2, mode = std::sqrt(shaft / reduced);
+  const double zeta = shaft_c / (2.0 * reduced * mode);
+  DrivesAtRest rest{{0.0, 0.0}, {c1, c2}, {j1, j2}, {0.0, 0.0}, {}};
+  rest.inertia_matrix = (Eigen::Matrix2d() << j1, j12, j12, j2).finished();
+  const auto twin = CoupledTwin(rest, 1, share, mode, zeta, 0.0);
+  ASSERT_TRUE(twin.has_value());
+  EXPECT_EQ(twin->drive, 0);
+  DriveSplits at_twin(2);
+  at_twin.motor_share(0) = twin->motor_share;
+  at_twin.mode_frequency(0) = twin->mode_frequency;
+  at_twin.damping_ratio(0) = twin->damping_ratio;
+  for (double w : {0.5, 0.7 * mode, mode, 1.4 * mode, 60.0}) {
+    SCOPED_TRACE("w " + std::to_string(w));
+    const std::complex<double> jw(0.0, w), cs = shaft + jw * shaft_c;
+    Eigen::Matrix3cd a;
+    a << -j1 * w * w + jw * c1, 0.0, -j12 * w * w,
+         0.0, -jm * w * w + jw * c2 + cs, -cs,
+         -j12 * w * w, -cs, -jl * w * w + cs;
+    const Eigen::Matrix3cd exact = a.inverse();  // rows and columns: drive 0, motor 1, load 1
+    Eigen::Matrix2cd z;
+    z << -j1 * w * w + jw * c1, -j12 * w * w, -j12 * w * w, -j2 * w * w + jw * c2;
+    const SmallMatrix rigid = z.inverse();
+    const SmallMatrix split =
+        SplitDrivesResponse(rigid, SmallReals::Constant(2, std::nan("")), w, at_twin, rest);
+    for (int row : {0, 1}) {
+      for (int column : {0, 1}) {
+        const std::complex<double> direct = exact(row, column);
+        EXPECT_LT(std::abs(split(row, column) - direct), 1e-9 * std::abs(direct))
+            << row << "," << column;
+      }
+    }
+  }
+  const double play = 0.02;
+  const auto gear_twin = CoupledTwin(rest, 1, share, 0.0, 0.0, play);
+  ASSERT_TRUE(gear_twin.has_value());
+  DriveSplits gear(2), gear_at_twin(2);
+  gear.motor_share(1) = share;
+  gear.gear_play(1) = play;
+  gear_at_twin.motor_share(0) = gear_twin->motor_share;
+  gear_at_twin.gear_play(0) = gear_twin->gear_play;
+  for (double w : {0.5, 2.0, 8.0}) {
+    const std::complex<double> jw(0.0, w);
+    Eigen::Matrix2cd z;
+    z << -j1 * w * w + jw * c1, -j12 * w * w, -j12 * w * w, -j2 * w * w + jw * c2;
+    const SmallMatrix rigid = z.inverse();
+    const SmallMatrix one = SplitDrivesResponse(rigid, SmallReals::Ones(2), w, gear, rest);
+    const SmallMatrix other = SplitDrivesResponse(rigid, SmallReals::Ones(2), w, gear_at_twin, rest);
+    EXPECT_LT((one - other).norm(), 1e-8 * one.norm()) << "w " << w;
+    EXPECT_GT((one - rigid).norm(), 1e-3 * rigid.norm()) << "the gear acts at w " << w;
+  }
+}
+
+TEST(CoupledTwin, DrivesThatDoNotCoupleHaveNone) {
+  DrivesAtRest rest{{0.0, 0.0}, {0.3, 0.2}, {2.0, 1.5}, {0.0, 0.0}, {}};
+  rest.inertia_matrix = (Eigen::Matrix2d() << 2.0, 0.0, 0.0, 1.5).finished();
+  EXPECT_FALSE(CoupledTwin(rest, 1, 0.4, 10.0, 0.05, 0.0).has_value());
+  // A load too light for the coupling (kappa^2 = 0.12 above its share 0.05) has no twin either.
+  rest.inertia_matrix = (Eigen::Matrix2d() << 2.0, -0.6, -0.6, 1.5).finished();
+  EXPECT_FALSE(CoupledTwin(rest, 1, 0.95, 10.0, 0.05, 0.0).has_value());
 }
 
 // The first harmonic b1 = (2 / pi) int_0^pi F(V sin p) sin p dp of the friction law

@@ -159,6 +159,13 @@ struct EffectFit {
 };
 
 // One effect of the verdict's combination.
+// Another location where an effect gives the same response, with its parameters there (no
+// standard errors: they are the fitted ones, mapped).
+struct EquivalentLocation {
+  std::string where;
+  std::vector<FittedParameter> parameters;
+};
+
 struct VerdictEffect {
   std::string effect;
   std::string variant;
@@ -166,6 +173,9 @@ struct VerdictEffect {
   std::vector<FittedParameter> parameters;  // from the joint fit of the whole combination
   // Test-fold shrink this effect adds to those before it (their sum is the total).
   double shrink_pct = 0.0;
+  // Locations the data cannot tell from `where`: a motor-side shaft or gear in one drive of a
+  // pair that couples through its inertias is exactly the same as one in the other drive.
+  std::vector<EquivalentLocation> equivalents;
 };
 
 enum class VerdictStatus {
