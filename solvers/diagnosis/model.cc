@@ -209,7 +209,14 @@ std::vector<std::vector<Eigen::MatrixXd>> FirstHarmonicMargin(const Dataset& dat
     for (size_t g = 0; g < margin.size(); ++g) {
       const Eigen::MatrixXcd curve =
           model.ResponseAt(theta.data(), varied, data.omega[i], data.group_amplitude[g]);
-      Eigen::MatrixXd m = tolerance * (curve - linear).cwiseAbs();
+      // The describing functions' error grows with the effect: mild, it is `tolerance` of it;
+      // as large as the linear response itself (a gear past its engagement rattling, a drive
+      // that sticks), the first harmonic can lie anywhere between the two models.
+      const Eigen::MatrixXd effect = (curve - linear).cwiseAbs();
+      const Eigen::MatrixXd relative =
+          effect.cwiseQuotient(linear.cwiseAbs().cwiseMax(1e-300)).cwiseMin(1.0);
+      Eigen::MatrixXd m = effect.cwiseProduct(
+          (tolerance + (1.0 - tolerance) * relative.array()).matrix());
       margin[g].push_back(m.allFinite() ? m : Eigen::MatrixXd::Zero(m.rows(), m.cols()));
     }
   }
