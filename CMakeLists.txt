@@ -29,13 +29,14 @@ pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 find_package(Threads REQUIRED)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
-# Debug info as split DWARF: a .dwo beside each object instead of a copy in every one of the
-# ~80 executables that link the same static libraries (the build tree was 8.8 GB with it
-# copied). gdb reads the .dwo files in place.
+# Debug info as split DWARF (a .dwo beside each object instead of a copy in every one of the
+# ~80 executables that link the same static libraries), and what stays in an executable
+# (line tables, name indexes) compressed: rdesign is 24 MB instead of 300, the build tree was
+# 8.8 GB. gdb reads both.
 option(RDESIGN_SPLIT_DWARF "GCC: keep debug info in .dwo files beside the objects" ON)
 if(RDESIGN_SPLIT_DWARF AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-  add_compile_options("$<$<CONFIG:RelWithDebInfo,Debug>:-gsplit-dwarf>"
-                      "$<$<CONFIG:RelWithDebInfo,Debug>:-gno-pubnames>")
+  add_compile_options("$<$<CONFIG:RelWithDebInfo,Debug>:-gsplit-dwarf>")
+  add_link_options("$<$<CONFIG:RelWithDebInfo,Debug>:LINKER:--compress-debug-sections=zlib>")
 endif()
 
 include(cmake/RdesignHelpers.cmake)
