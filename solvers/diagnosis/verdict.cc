@@ -202,15 +202,50 @@ void Rank(const Dataset& data, const Folds& folds, const Library& library, const
 // report), and, for the status, the out-of-fold excess at the training frequencies: the
 // largest, and whether consecutive training frequencies exceed the threshold (structure, not
 // noise). Out of fold, a term cannot hide what it fitted.
+// Points next to a lightly damped mode (or notch) of the combination that the grid does not
+// resolve (fewer than 3 frequencies within 2 zeta w_n of it) are left out of that structure
+// test: their out-of-fold value comes from a fit that lost one of the few points fixing the
+// mode, however well the mode fits them all.
 struct Leftover {
   double peak_sigma = 0.0;
   bool structured = false;
 };
+std::vector<bool> NextToUnresolvedModes(const std::vector<double>& omega,
+                                        const std::vector<VerdictEffect>& effects) {
+  std::vector<bool> skip(omega.size(), false);
+  auto mark = [&](double wn, double zeta) {
+    if (!(wn > 0.0 && zeta >= 0.0)) return;
+    const double half = 2.0 * zeta * wn;
+    const auto within = std::count_if(omega.begin(), omega.end(),
+                                      [&](double w) { return std::abs(w - wn) <= half; });
+    if (within >= 3) return;
+    const auto above = std::lower_bound(omega.begin(), omega.end(), wn);
+    if (above == omega.begin() || above == omega.end()) return;
+    const double spacing = *above - *(above - 1);
+    for (size_t i = 0; i < omega.size(); ++i) {
+      if (std::abs(omega[i] - wn) <= half + spacing) skip[i] = true;
+    }
+  };
+  for (const VerdictEffect& e : effects) {
+    double values[4] = {0.0, -1.0, 0.0, -1.0};
+    for (const FittedParameter& p : e.parameters) {
+      if (p.name == "natural_frequency") values[0] = p.value;
+      if (p.name == "damping_ratio") values[1] = p.value;
+      if (p.name == "antiresonance_frequency") values[2] = p.value;
+      if (p.name == "antiresonance_damping_ratio") values[3] = p.value;
+    }
+    mark(values[0], values[1]);
+    mark(values[2], values[3]);
+  }
+  return skip;
+}
+
 Leftover ResidualGap(const Dataset& data, const std::vector<int>& fold,
                      const std::vector<std::vector<Eigen::MatrixXcd>>& curves,
                      const std::vector<std::vector<Eigen::MatrixXcd>>& out_of_fold,
                      const std::vector<std::vector<Eigen::MatrixXd>>& margin,
-                     const DiagnosisOptions& options, DiagnosisResult* result) {
+                     const std::vector<bool>& unresolved, const DiagnosisOptions& options,
+                     DiagnosisResult* result) {
   const ChannelExcess excess = ExcessOf(data, curves);
   for (auto& channel : result->gap.channels) {
     const int k = channel.output * data.cols + channel.input;
@@ -224,6 +259,7 @@ Leftover ResidualGap(const Dataset& data, const std::vector<int>& fold,
     for (size_t i = 0; i < data.omega.size(); ++i) {
       if (fold[i] == kTestFold) continue;
       leftover.peak_sigma = std::max(leftover.peak_sigma, channel[i]);
+      if (unresolved[i]) continue;
       run = channel[i] > options.gap_threshold_sigma ? run + 1 : 0;
       leftover.structured = leftover.structured || run >= std::max(2, options.min_band_points);
     }
@@ -402,7 +438,7 @@ void BuildVerdict(const Dataset& data, const Folds& folds, const Folds& block_fo
   const Leftover leftover = ResidualGap(
       data, result->fold, result->steps.back(), out_of_fold,
       FirstHarmonicMargin(data, chosen.terms, chosen.fit.theta, options.first_harmonic_tolerance),
-      options, result);
+      NextToUnresolvedModes(data.omega, verdict.effects), options, result);
   evidence.accept_ratio = trace.last_accept_ratio;
   evidence.refused_ratio = trace.best_refused_ratio;
   evidence.residual_peak_sigma = leftover.peak_sigma;
