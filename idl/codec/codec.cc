@@ -550,6 +550,7 @@ void Visit(V& v, idl::TransferFunctionNominal& x) {
   v("matrix", x.matrix());
   v("inputs", x.inputs());
   v("outputs", x.outputs());
+  v("outputs_measure", x.outputs_measure());
 }
 template <typename V>
 void Visit(V& v, idl::FlexibleArmNominal& x) {

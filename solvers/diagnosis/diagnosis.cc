@@ -64,8 +64,13 @@ Status EvaluateNominal(const NominalModel& nominal, Dataset* data) {
     data->allowance.push_back(std::move(allowance));
   }
   if (!data->omega.empty()) {
+    const auto positions = [data, &nominal](double omega) {
+      Eigen::MatrixXcd p = nominal.response(omega);
+      for (int i = 0; i < p.rows(); ++i) p.row(i) *= internal::ToPosition(*data, i, omega);
+      return p;
+    };
     data->drives_at_rest = internal::DrivesAtRestOf(
-        nominal.response, data->cols, *std::min_element(data->omega.begin(), data->omega.end()));
+        positions, data->cols, *std::min_element(data->omega.begin(), data->omega.end()));
   }
   return Status::Ok();
 }

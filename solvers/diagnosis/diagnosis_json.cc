@@ -107,7 +107,7 @@ std::optional<NominalModel> ReadNominal(const JsonCursor& root,
   const auto uncertainty = root.OptionalMember("uncertainty");
   if (!root.ok()) return std::nullopt;
   if (type == "transfer_function") {
-    nominal.ExpectOnlyKeys({"type", "num", "den", "matrix", "inputs", "outputs"});
+    nominal.ExpectOnlyKeys({"type", "num", "den", "matrix", "inputs", "outputs", "outputs_measure"});
     std::optional<TransferMatrix> matrix = ReadTransferMatrix(nominal);
     if (!root.ok()) return std::nullopt;
     std::vector<std::string> outputs = DefaultNames("y", matrix->rows());
@@ -123,9 +123,19 @@ std::optional<NominalModel> ReadNominal(const JsonCursor& root,
       uncertainty->ExpectOnlyKeys({"relative"});
       relative = uncertainty->Member("relative").AsNumber(NumberRule{std::nullopt, 0.0, 1.0});
     }
+    std::vector<bool> velocity_outputs;
+    if (auto m = nominal.OptionalMember("outputs_measure")) {
+      const int rows = static_cast<int>(matrix->rows());
+      m->ExpectArraySize(rows, rows);
+      for (int k = 0; k < rows && root.ok(); ++k) {
+        velocity_outputs.push_back(m->Element(k).AsEnum({"position", "velocity"}) == "velocity");
+      }
+    }
     if (!root.ok()) return std::nullopt;
     *rational = matrix;
-    return MakeTransferFunctionNominal(*matrix, outputs, inputs, relative);
+    NominalModel model = MakeTransferFunctionNominal(*matrix, outputs, inputs, relative);
+    model.velocity_outputs = std::move(velocity_outputs);
+    return model;
   }
   if (type == "stewart_dido") {
     const stewart::DidoPlant plant = stewart::ReadStewartPlant(nominal);

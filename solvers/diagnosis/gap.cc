@@ -412,7 +412,8 @@ double LargestMotion(const Dataset& data, const std::vector<Point>& train) {
     if (!(std::isfinite(a) && a > 0.0)) continue;
     const auto& h = data.measured[p.group][p.frequency];
     for (int c = 0; c < std::min(data.rows, data.cols); ++c) {
-      largest = std::max(largest, a * Magnitude(h(c, c)));
+      const double position = Magnitude(ToPosition(data, c, data.omega[p.frequency]));
+      largest = std::max(largest, a * Magnitude(h(c, c)) * position);
     }
   }
   return largest;
@@ -429,7 +430,8 @@ StartContextFn StartContextFor(const Dataset& data, const Folds& folds) {
   for (const Point& p : folds.train) {
     if (p.group != 0) continue;
     for (int c = 0; c < std::min(data.rows, data.cols); ++c) {
-      const double size = fixed.min_amplitude * Magnitude(data.measured[0][p.frequency](c, c));
+      const double size = fixed.min_amplitude * Magnitude(data.measured[0][p.frequency](c, c)) *
+                          Magnitude(ToPosition(data, c, data.omega[p.frequency]));
       sizes.push_back(size);
       rates.push_back(size * data.omega[p.frequency]);
     }

@@ -40,6 +40,14 @@ struct Dataset {
   double excess_scale = 36.0;  // C of the Cauchy loss of Score::excess
 };
 
+// 1 / (j omega) for an output that measures its drive's velocity, 1 otherwise: what turns the
+// output into the drive's position, which friction and gears are written in.
+inline std::complex<double> ToPosition(const Dataset& data, int output, double omega) {
+  return data.nominal != nullptr && data.nominal->VelocityOutput(output)
+             ? std::complex<double>(0.0, -1.0 / omega)
+             : std::complex<double>(1.0, 0.0);
+}
+
 // The distance of a model value from a measurement beyond the model set and the noise floor,
 // as a residual vector in noise units (2 components): the part of H - M outside the allowance;
 // at a measurement below min_snr noise sigmas, only a model above it (magnitudes) counts.

@@ -123,6 +123,10 @@ StatusOr<NominalModel> SelectChannels(const NominalModel& nominal,
   NominalModel selected = nominal;
   selected.outputs = outputs;
   selected.inputs = inputs;
+  if (!nominal.velocity_outputs.empty()) {
+    selected.velocity_outputs.clear();
+    for (int r : rows) selected.velocity_outputs.push_back(nominal.VelocityOutput(r));
+  }
   auto response = nominal.response;
   selected.response = [response, pick](double omega) -> Eigen::MatrixXcd {
     return pick(response(omega));

@@ -221,6 +221,78 @@ TEST(DescribingFunctions, FrictionMatchesTheTimeDomainSineDwell) {
   }
 }
 
+// A motor read by a tachometer, J v' = u - b v - F(v), y = v, with Coulomb friction (sticking
+// at rest while |u| <= Fc), simulated sine by sine; the first harmonic of v per unit input.
+std::complex<double> TachometerHarmonic(double J, double b, double Fc, double amplitude,
+                                        double w) {
+  const double pi = std::acos(-1.0), period = 2.0 * pi / w;
+  const int steps = 4000, settle = 8, measured = 4;
+  const double h = period / steps;
+  double v = 0.0;
+  std::complex<double> sum = 0.0;
+  for (int i = 0; i < (settle + measured) * steps; ++i) {
+    const double t = i * h, u = amplitude * std::sin(w * (t + 0.5 * h));
+    if (v == 0.0 && std::abs(u) <= Fc) {
+      // stuck
+    } else {
+      const double direction = v != 0.0 ? (v > 0.0 ? 1.0 : -1.0) : (u > 0.0 ? 1.0 : -1.0);
+      const double next = v + h * (u - b * v - Fc * direction) / J;
+      v = (next > 0.0) != (direction > 0.0) && v != 0.0 ? 0.0 : next;  // stops, then may stick
+    }
+    if (i >= settle * steps) sum += v * std::exp(std::complex<double>(0.0, -w * (t + h)));
+  }
+  return std::complex<double>(0.0, 2.0) * sum / static_cast<double>(measured * steps) / amplitude;
+}
+
+TEST(Diagnose, FrictionOnAVelocityOutputIsFoundWhereTheNominalSaysTheOutputIsAVelocity) {
+  // 1 / (J s + b) from torque to speed, Coulomb friction 0.1 N m, three amplitudes and three
+  // repeats with 0.3 % noise; `outputs_measure: velocity` makes friction act on y itself.
+  const double J = 0.01, b = 0.02, Fc = 0.1;
+  TransferMatrix tm(1, 1);
+  tm.at(0, 0) = TransferFunction(Polynomial(std::vector<double>{1.0}),
+                                 Polynomial(std::vector<double>{J, b}));
+  NominalModel nominal = MakeTransferFunctionNominal(tm, {"y"}, {"u"}, 0.02);
+  nominal.velocity_outputs = {true};
+  FrequencyResponseData data;
+  data.inputs = {"u"};
+  data.outputs = {"y"};
+  data.frequencies_rad_s = MakeFrequencyGrid(0.5, 100.0, 24, GridSpacing::kLog);
+  std::mt19937 rng(7);
+  std::normal_distribution<double> noise(0.0, 0.003);
+  for (double amplitude : {0.5, 1.0, 2.0}) {
+    std::vector<std::complex<double>> clean;
+    for (double w : data.frequencies_rad_s) clean.push_back(TachometerHarmonic(J, b, Fc, amplitude, w));
+    for (int repeat = 0; repeat < 3; ++repeat) {
+      FrdExperiment e;
+      e.id = "a" + std::to_string(amplitude) + "-" + std::to_string(repeat);
+      e.amplitude = amplitude;
+      for (const auto& c : clean) {
+        e.response.push_back(Eigen::MatrixXcd::Constant(
+            1, 1, c * std::complex<double>(1.0 + noise(rng), noise(rng))));
+      }
+      data.experiments.push_back(std::move(e));
+    }
+  }
+  const DiagnosisResult result = Diagnose(nominal, data, DiagnosisOptions{}, RunControl{});
+  ASSERT_TRUE(result.is_success()) << result.status.ToString();
+  ASSERT_EQ(result.verdict.effects.size(), 1u) << result.verdict.reason;
+  EXPECT_EQ(result.verdict.effects[0].effect, "coulomb_friction") << result.verdict.reason;
+  EXPECT_EQ(result.verdict.status, VerdictStatus::kExplained) << result.verdict.reason;
+  const FittedParameter& level = result.verdict.effects[0].parameters.front();
+  EXPECT_EQ(level.name, "friction_level");
+  EXPECT_NEAR(level.value, Fc, 0.15 * Fc);
+}
+
+TEST(DiagnoseRequest, OutputsMeasureNamesEachOutputsQuantity) {
+  json request = ValidRequest();
+  request["nominal"]["outputs_measure"] = {"speed"};
+  EXPECT_EQ(ParseStatus(request).field_path(), "$.nominal.outputs_measure[0]");
+  request["nominal"]["outputs_measure"] = {"velocity", "position"};
+  EXPECT_EQ(ParseStatus(request).field_path(), "$.nominal.outputs_measure");
+  request["nominal"]["outputs_measure"] = {"velocity"};
+  EXPECT_TRUE(ParseStatus(request).ok()) << ParseStatus(request).ToString();
+}
+
 TEST(DescribingFunctions, BacklashMatchesTheTimeDomainSineDwell) {
   const TransferMatrix tm = DampedInertia(10.0, 0.1);
   auto ss = rig::Realize(tm);

@@ -92,6 +92,7 @@ PlantInstance DrawDrive(PlantKind kind, Rng& rng) {
   const double r = rng.Uniform(0.03, 0.08);
   p.drive_truth = PerturbDrive(d, r, p.w, rng);
   p.nominal = TransferFunctionJson(DcDriveTransferFunction(d));
+  if (d.velocity_output) p.nominal["outputs_measure"] = {"velocity"};
   p.uncertainty = {{"relative", r}};
   p.amplitude = d.voltage_driven ? rng.LogUniform(0.5, 3.0) : rng.LogUniform(0.2, 2.0);
   p.torque_per_input = {DcDriveTorquePerInput(p.drive_truth)};

@@ -77,6 +77,14 @@ struct NominalModel {
   std::vector<std::string> notes;
   // Set when the data are the closed loop around the plant (`response` stays the plant's).
   std::optional<FeedbackLoop> loop;
+  // Outputs that measure their drive's velocity rather than its position (a tachometer):
+  // friction acts on them directly and a gear's play lies in their integral. Empty: every
+  // output a position.
+  std::vector<bool> velocity_outputs;
+  bool VelocityOutput(int output) const {
+    return output >= 0 && output < static_cast<int>(velocity_outputs.size()) &&
+           velocity_outputs[output];
+  }
 
   // The names of the data's inputs: the plant's, or the loop's references.
   const std::vector<std::string>& data_inputs() const { return loop ? loop->references : inputs; }
