@@ -180,6 +180,10 @@ struct Visibility {
 Visibility CheckVisibility(const PlantInstance& p, const std::vector<Effect>& effects, const Responses& full,
                            const Noise& n, const ModelSet& set) {
   Visibility v;
+  // A simulation that blew up (a stiff contact) is drawn again, never written out.
+  for (const auto& amplitude : full)
+    for (const auto& m : amplitude) v.ok = v.ok && m.allFinite();
+  v.report["finite"] = v.ok;
   const int gap = GapFrequencies(full, n, p, set, 4.0);
   v.report["gap_frequencies"] = gap;
   json per = json::array();
@@ -288,11 +292,11 @@ Built BuildCase(const Planned& plan, Rng rng) {
     effects = DrawEffects(p, plan, effect_rng);
     full = Measure(p, effects);
     v = CheckVisibility(p, effects, full, noise, set);
-    if (v.ok || plan.effects.empty()) break;
+    if (v.ok || (plan.effects.empty() && v.report["finite"].get<bool>())) break;
   }
   Rng noise_rng = rng.Fork(2);
   Built b;
-  b.visible = v.ok || plan.effects.empty();
+  b.visible = v.ok || (plan.effects.empty() && v.report["finite"].get<bool>());
   b.request = {{"version", 1}, {"nominal", p.nominal}, {"uncertainty", p.uncertainty},
                {"measured", Measured(p, full, noise, set, noise_rng)}};
   json labels = json::array();
