@@ -9,9 +9,7 @@
 #include <atomic>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <iterator>
 #include <new>
 #include <set>
@@ -723,21 +721,23 @@ TEST(IdlCodec, Array3WhoseSizesDoNotDescribeItsValuesIsRefusedWithoutAllocating)
             json::parse("[[[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]]]"));
 }
 
-// The fuzzer's 7 KB sample (tests/fuzz/corpus/idl/oom_array3_diagnose.cdr, selector byte 2 =
-// DiagnoseRequest) once made the decoder allocate > 2 GiB.
-TEST(IdlCodec, FuzzerArray3SampleIsRefusedWithItsFieldPath) {
-  std::ifstream in(
-      std::string(RDESIGN_SOURCE_DIR) + "/tests/fuzz/corpus/idl/oom_array3_diagnose.cdr",
-      std::ios::binary);
-  ASSERT_TRUE(in) << "corpus file missing";
-  const std::vector<char> bytes((std::istreambuf_iterator<char>(in)),
-                                std::istreambuf_iterator<char>());
-  ASSERT_GT(bytes.size(), 1u);
-  ASSERT_EQ(bytes[0] % 4, 2);
-  eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<uint32_t>(bytes.size() - 1));
-  std::memcpy(payload.data, bytes.data() + 1, bytes.size() - 1);
-  payload.length = static_cast<uint32_t>(bytes.size() - 1);
+// The shape of the fuzzer's sample that once made the decoder allocate > 2 GiB, through the
+// CDR path: a serialized DiagnoseRequest whose Array3 sizes (2^20 cubed) do not describe its
+// six values. Built here, so the test follows the IDL; tests/fuzz/corpus/idl/
+// oom_array3_diagnose.cdr holds the same sample (selector byte 2) as a seed for the fuzzer.
+TEST(IdlCodec, ASerializedArray3WhoseSizesDoNotDescribeItsValuesIsRefusedWithItsFieldPath) {
+  idl::DiagnoseRequest sent;
+  idl::FrdExperiment experiment;
+  experiment.re().n0(1u << 20);
+  experiment.re().n1(1u << 20);
+  experiment.re().n2(1u << 20);
+  experiment.re().values({1.0, 2.0, 3.0, 4.0, 5.0, 6.0});
+  sent.body().measured().sources().resize(1);
+  sent.body().measured().sources()[0].is_frd(true);
+  sent.body().measured().sources()[0].frd().experiments().push_back(experiment);
   idl::DiagnoseRequestPubSubType type;
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(&sent)());
+  ASSERT_TRUE(type.serialize(&sent, &payload));
   idl::DiagnoseRequest sample;
   ASSERT_TRUE(type.deserialize(&payload, &sample));
   StatusOr<json> decoded = Status::Ok();
