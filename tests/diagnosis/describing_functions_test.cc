@@ -134,26 +134,37 @@ std::complex<double> SplitFactor(std::complex<double> rigid, double w,
   return SplitDrivesResponse(plant, SmallReals::Ones(1), w, splits, at_rest)(0, 0) / rigid;
 }
 
+// The w at which an inertia with viscous damping c swings `swing` under a unit torque:
+// 1 / |inertia w^2 - j c w| = swing, by bisection.
+double FrequencyOfSwing(double inertia, double c, double swing) {
+  double lo = 1e-3, hi = 1e5;
+  for (int k = 0; k < 200; ++k) {
+    const double mid = std::sqrt(lo * hi);
+    (1.0 / std::abs(std::complex<double>(-inertia * mid * mid, c * mid)) > swing ? lo : hi) = mid;
+  }
+  return std::sqrt(lo * hi);
+}
+
+// The model's motor and load factors over the rigid drive (J = 1) within `bound` of the gear's
+// effect in the event-driven simulation at w.
+void ExpectGearModelNearSimulation(double share, double c, double b, double w, double bound) {
+  const std::complex<double> rigid = 1.0 / std::complex<double>(-w * w, c * w);
+  const GearHarmonics sim = SimulateGear(share, 1.0 - share, c, b, w);
+  for (bool load : {false, true}) {
+    const std::complex<double> simulated = (load ? sim.load : sim.motor) / rigid;
+    const std::complex<double> model = SplitFactor(rigid, w, {0.0, c, 1.0, 0.0}, Gear(share, b, load));
+    EXPECT_LT(std::abs(model - simulated), bound * std::abs(simulated - 1.0))
+        << (load ? "load" : "motor") << ": simulated " << simulated << ", model " << model;
+  }
+}
+
 TEST(GearBacklash, FirstHarmonicMatchesAnEventDrivenSimulationOfRigidPlasticTeeth) {
   const double b = 1e-3, c = 0.1;
   for (double share : {0.2, 0.5, 0.8}) {
     for (double ratio : {3.0, 10.0, 30.0}) {
-      // w such that the rigid drive's amplitude 1 / |J w^2 - j c w| (J = 1) is ratio * b.
-      double lo = 1e-3, hi = 1e4;
-      for (int k = 0; k < 200; ++k) {
-        const double mid = std::sqrt(lo * hi);
-        (1.0 / std::abs(std::complex<double>(-mid * mid, c * mid)) > ratio * b ? lo : hi) = mid;
-      }
-      const double w = std::sqrt(lo * hi);
-      const std::complex<double> rigid = 1.0 / std::complex<double>(-w * w, c * w);
-      const GearHarmonics sim = SimulateGear(share, 1.0 - share, c, b, w);
       SCOPED_TRACE("share " + std::to_string(share) + " ratio " + std::to_string(ratio));
-      for (bool load : {false, true}) {
-        const std::complex<double> simulated = (load ? sim.load : sim.motor) / rigid;
-        const std::complex<double> model = SplitFactor(rigid, w, {0.0, c, 1.0, 0.0}, Gear(share, b, load));
-        EXPECT_LT(std::abs(model - simulated), 0.12 * std::abs(simulated - 1.0))
-            << (load ? "load" : "motor") << ": simulated " << simulated << ", model " << model;
-      }
+      // The rigid drive (J = 1) swings ratio * b.
+      ExpectGearModelNearSimulation(share, c, b, FrequencyOfSwing(1.0, c, ratio * b), 0.12);
     }
   }
 }
@@ -170,22 +181,9 @@ TEST(GearBacklash, NearTheEngagementTheTeethMeetAsTheEventDrivenSimulationHasIt)
       {{1.1, 0.55}, {1.5, 0.30}, {2.0, 0.18}, {3.0, 0.10}}};
   for (double share : {0.2, 0.5}) {
     for (const auto& [reach, bound] : reach_and_bound) {
-      // w such that the free motor's amplitude 1 / |JM w^2 - j c w| is reach * b.
-      double lo = 1e-3, hi = 1e5;
-      for (int k = 0; k < 200; ++k) {
-        const double mid = std::sqrt(lo * hi);
-        (1.0 / std::abs(std::complex<double>(-share * mid * mid, c * mid)) > reach * b ? lo : hi) = mid;
-      }
-      const double w = std::sqrt(lo * hi);
-      const std::complex<double> rigid = 1.0 / std::complex<double>(-w * w, c * w);
-      const GearHarmonics sim = SimulateGear(share, 1.0 - share, c, b, w);
       SCOPED_TRACE("share " + std::to_string(share) + " reach " + std::to_string(reach));
-      for (bool load : {false, true}) {
-        const std::complex<double> simulated = (load ? sim.load : sim.motor) / rigid;
-        const std::complex<double> model = SplitFactor(rigid, w, {0.0, c, 1.0, 0.0}, Gear(share, b, load));
-        EXPECT_LT(std::abs(model - simulated), bound * std::abs(simulated - 1.0))
-            << (load ? "load" : "motor") << ": simulated " << simulated << ", model " << model;
-      }
+      // The motor alone swings reach * b.
+      ExpectGearModelNearSimulation(share, c, b, FrequencyOfSwing(share, c, reach * b), bound);
     }
   }
 }
