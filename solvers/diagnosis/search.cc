@@ -266,6 +266,22 @@ int VisibleFrequencies(const Dataset& data, const Folds& folds, const FittedMode
   return static_cast<int>(std::count(visible.begin(), visible.end(), true));
 }
 
+// A term of `m` whose fitted value sits at an end of its search range (Describe's slope is NaN
+// there): the fit pushed it as far as it may go, so the data do not show that effect, only
+// that bending the model this way helps (a gear of no play on a motor of 2 % of the inertia
+// taking up what a friction's sticking leaves).
+bool PinnedAtRangeEnd(const FittedModel& m, const TermPtr& term) {
+  const Model model(nullptr, m.terms);
+  for (size_t k = 0; k < m.terms.size(); ++k) {
+    if (m.terms[k] != term) continue;
+    std::vector<FittedParameter> values;
+    std::vector<double> slopes;
+    term->Describe(m.fit.theta.data() + model.offset(k), &values, &slopes);
+    return std::any_of(slopes.begin(), slopes.end(), [](double d) { return std::isnan(d); });
+  }
+  return false;
+}
+
 bool SameTerms(const std::vector<TermPtr>& a, const std::vector<TermPtr>& b) {
   if (a.size() != b.size()) return false;
   for (const auto& t : a) {
@@ -353,14 +369,24 @@ StatusOr<SearchTrace> SearchEffects(const Dataset& data, const Library& library,
     std::vector<Screened> screened =
         ScreenStep(data, library, folds, current, dropped, context, settings);
     const Screened* best = nullptr;
+    const Screened* pinned = nullptr;
     for (const auto& s : screened) {
       if (!s.refitted || !s.model.ok() || !(s.model.bic < current.bic)) continue;
       if (best != nullptr && !(s.model.cv < best->model.cv)) continue;
+      if (PinnedAtRangeEnd(s.model, s.term)) {
+        if (pinned == nullptr || s.model.cv < pinned->model.cv) pinned = &s;
+        continue;
+      }
       if (VisibleFrequencies(data, folds, current, s.model, settings.visible_sigma) <
           settings.visible_points) {
         continue;
       }
       best = &s;
+    }
+    if (pinned != nullptr && (best == nullptr || pinned->model.cv < best->model.cv)) {
+      trace.notes.push_back("not added: " + std::string(EffectName(pinned->term->effect())) +
+                            " at " + pinned->term->where() +
+                            ", whose fit sits at the end of a parameter's range");
     }
     const double required = RequiredDrop(current.cv, settings);
     trace.records.push_back({current.cv, required, nullptr});

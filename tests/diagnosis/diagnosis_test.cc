@@ -382,10 +382,10 @@ TEST(Diagnose, TheGainIntervalCoversTheTruthWhenTheNominalIsOffWithinItsStatedSe
   EXPECT_GE(covered, 34) << covered << " of " << cases << " intervals cover the truth";
 }
 
-// A sensor mode damped at zeta = 0.9, beyond the resonance's search range (zeta <= 0.5): the
-// fit leaves the damping at the end of its range, and its standard error is not determined
-// there (NaN, null in JSON), not the zero the saturated map's slope would give.
-TEST(Diagnose, AParameterLeftAtTheEndOfItsRangeHasNoStandardError) {
+// A mode of damping 0.9 with only `resonance` in the library: a lightly damped mode's fit sits
+// at the damping range's end (0.5), so it is not named, the search says why, and nothing the
+// library holds explains the data.
+TEST(Diagnose, AnEffectFittedAtTheEndOfAParameterRangeIsNotNamed) {
   TransferMatrix tm(1, 1);
   tm.at(0, 0) = TransferFunction(Polynomial(std::vector<double>{20.0}),
                                  Polynomial(std::vector<double>{0.05, 1.0, 0.0}));
@@ -409,17 +409,20 @@ TEST(Diagnose, AParameterLeftAtTheEndOfItsRangeHasNoStandardError) {
   const DiagnosisResult result =
       Diagnose(MakeTransferFunctionNominal(tm, {"y"}, {"u"}, 0.0), *data, diag, RunControl{});
   ASSERT_TRUE(result.is_success()) << result.status.ToString();
-  ASSERT_FALSE(result.verdict.effects.empty());
-  const VerdictEffect& mode = result.verdict.effects.front();
-  ASSERT_EQ(mode.effect, "resonance");
-  bool checked = false;
-  for (const FittedParameter& p : mode.parameters) {
-    if (p.name != "damping_ratio") continue;
-    EXPECT_NEAR(p.value, 0.5, 1e-6);
-    EXPECT_TRUE(std::isnan(p.std_error)) << p.std_error;
-    checked = true;
-  }
-  EXPECT_TRUE(checked);
+  EXPECT_NE(result.verdict.status, VerdictStatus::kExplained) << result.verdict.reason;
+  for (const VerdictEffect& e : result.verdict.effects) EXPECT_NE(e.variant, "mode");
+  bool said = false;
+  for (const std::string& note : result.verdict.search_notes)
+    said = said || note.find("end of a parameter's range") != std::string::npos;
+  EXPECT_TRUE(said);
+  // With the second-order actuator in the library, the same data are that.
+  diag.effects = {Effect::kResonance, Effect::kActuatorLag};
+  const DiagnosisResult lag =
+      Diagnose(MakeTransferFunctionNominal(tm, {"y"}, {"u"}, 0.0), *data, diag, RunControl{});
+  ASSERT_TRUE(lag.is_success()) << lag.status.ToString();
+  ASSERT_EQ(lag.verdict.effects.size(), 1u) << lag.verdict.reason;
+  EXPECT_EQ(lag.verdict.effects[0].effect, "actuator_lag");
+  EXPECT_EQ(lag.verdict.effects[0].variant, "second_order");
 }
 
 // A gain 4 % off with 0.5 % noise: outside a 1 % model set it is a gain error, inside a 6 %
