@@ -342,14 +342,14 @@ double Confidence(VerdictStatus status, int effects, const VerdictEvidence& f) {
     case VerdictStatus::kNone:
       return logistic(4.3645 - 0.3698 * std::log1p(f.gap_peak_sigma));
     case VerdictStatus::kExplained:
-      return logistic(0.7276 + 2.9116 * std::log(std::max(f.accept_ratio, 1e-3)) -
-                      0.0166 * std::log1p(f.refused_ratio) - 3.0623 * effects +
-                      0.0197 * std::log1p(f.residual_peak_sigma));
+      return logistic(-0.6796 + 3.2500 * std::log(std::max(f.accept_ratio, 1e-3)) +
+                      0.0043 * std::log1p(f.refused_ratio) - 2.0962 * effects -
+                      0.1199 * std::log1p(f.residual_peak_sigma));
     case VerdictStatus::kPartial:
     case VerdictStatus::kUnexplained:
-      return logistic(1.3521 + 0.3234 * std::log1p(f.residual_peak_sigma) -
-                      0.4359 * std::log1p(f.gap_peak_sigma) -
-                      2.0403 * (status == VerdictStatus::kUnexplained ? 1.0 : 0.0));
+      return logistic(-1.3269 + 0.6594 * std::log1p(f.residual_peak_sigma) -
+                      0.3299 * std::log1p(f.gap_peak_sigma) +
+                      0.3368 * (status == VerdictStatus::kUnexplained ? 1.0 : 0.0));
     case VerdictStatus::kAmbiguous:
       return logistic(-2.6470);
   }
