@@ -3,7 +3,7 @@
 # time; a case whose diagnosis fails is recorded in results/caseNNN.failed, never dropped)
 # and scores it.
 #   run_suite.sh BUILD_DIR SEED DIR [CASES] [--report-only] [--suite NAME]
-# Physical suite: seed 1 is for tuning; 20261217 to 20261221 were frozen runs, each made
+# Physical suite: seed 1 is for tuning; 20261217 to 20261222 were frozen runs, each made
 # once (README.md beside this script names the next one before its round of tuning). --suite runs another suite with
 # the same generate / score commands (timeseries_suite, the time-domain one, whose own frozen
 # seed is also 20261218: tests/diagnosis/timeseries_suite/README.md).
