@@ -269,7 +269,8 @@ int VisibleFrequencies(const Dataset& data, const Folds& folds, const FittedMode
 // A term of `m` whose fitted value sits at an end of its search range (Describe's slope is NaN
 // there): the fit pushed it as far as it may go, so the data do not show that effect, only
 // that bending the model this way helps (a gear of no play on a motor of 2 % of the inertia
-// taking up what a friction's sticking leaves).
+// taking up what a friction's sticking leaves). A damping ratio at zero is not such an end:
+// no damping is a physical limit, and a real mode can be lighter than the data resolve.
 bool PinnedAtRangeEnd(const FittedModel& m, const TermPtr& term) {
   const Model model(nullptr, m.terms);
   for (size_t k = 0; k < m.terms.size(); ++k) {
@@ -277,7 +278,12 @@ bool PinnedAtRangeEnd(const FittedModel& m, const TermPtr& term) {
     std::vector<FittedParameter> values;
     std::vector<double> slopes;
     term->Describe(m.fit.theta.data() + model.offset(k), &values, &slopes);
-    return std::any_of(slopes.begin(), slopes.end(), [](double d) { return std::isnan(d); });
+    for (size_t q = 0; q < slopes.size() && q < values.size(); ++q) {
+      const bool undamped = values[q].name.find("damping_ratio") != std::string::npos &&
+                            values[q].value < 1e-3;
+      if (std::isnan(slopes[q]) && !undamped) return true;
+    }
+    return false;
   }
   return false;
 }

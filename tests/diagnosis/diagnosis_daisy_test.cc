@@ -8,6 +8,7 @@
 #include <fstream>
 #include <iterator>
 #include <optional>
+#include <utility>
 #include <vector>
 
 #include "rdesign/diagnosis/diagnosis_json.h"
@@ -113,6 +114,38 @@ TEST(DaisyRobotArm, TheEstimateAtEveryLineIsTheRecordsDftRatioWithItsHalfPeriodS
     EXPECT_NEAR(data.experiments[0].standard_deviation[f](0, 0), std::sqrt(variance / 2.0),
                 1e-6 * std::sqrt(variance / 2.0))
         << "line " << k;
+  }
+}
+
+// The arm's two in-band modes, where the record's own DFT ratio Y / U peaks over the odd lines
+// (59 and 129 of 1024, 0.362 and 0.792 rad/sample; the peak lies between lines), are both
+// named, though the fit puts one of them at zero damping: no damping is a limit of physics,
+// not of the search.
+TEST(DaisyRobotArm, TheDiagnosisNamesBothModesWhereTheRecordsSpectrumPeaks) {
+  const Record r = ReadDat();
+  const double mu = Mean(r.u), my = Mean(r.y);
+  auto gain = [&](int k) {
+    return std::abs(DftSum(r.y, my, 0, 1024, k, 1024) / DftSum(r.u, mu, 0, 1024, k, 1024));
+  };
+  std::vector<double> peaks;
+  for (const auto& [lo, hi] : {std::pair{41, 91}, std::pair{101, 161}}) {  // one peak each
+    int best = lo;
+    for (int k = lo; k <= hi; k += 2) best = gain(k) > gain(best) ? k : best;
+    peaks.push_back(2.0 * M_PI * best / 1024.0);
+  }
+  auto result = RunDiagnoseRequest(ExampleRequest(), RunControl{});
+  ASSERT_TRUE(result.ok()) << result.status().ToString();
+  for (double peak : peaks) {
+    bool named = false;
+    for (const auto& e : (*result)["verdict"]["effects"]) {
+      if (e["effect"] != "resonance") continue;
+      for (const auto& p : e["parameters"]) {
+        if (p["name"] == "natural_frequency" && std::abs(p["value"].get<double>() - peak) < 2.0 * M_PI / 1024.0)
+          named = true;
+      }
+    }
+    EXPECT_TRUE(named) << "no resonance within a line of " << peak << " rad/sample: "
+                       << (*result)["verdict"]["reason"];
   }
 }
 
