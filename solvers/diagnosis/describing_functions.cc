@@ -407,11 +407,11 @@ DrivesAtRest DrivesAtRestOf(const std::function<Eigen::MatrixXcd(double)>& plant
   }
   const Eigen::MatrixXcd z1 = p1.topRows(drives).partialPivLu().inverse();
   const Eigen::MatrixXcd z2 = p2.topRows(drives).partialPivLu().inverse();
-  rest.inertia_matrix = (z1.real() - z2.real()) / (3.0 * e * e);
-  if (!rest.inertia_matrix.allFinite()) rest.inertia_matrix.resize(0, 0);
+  const Eigen::MatrixXd inertias = (z1.real() - z2.real()) / (3.0 * e * e);
+  if (inertias.allFinite()) rest.inertia_matrix = inertias;
   for (int j = 0; j < drives; ++j) {
     const cd a = z1(j, j), b = z2(j, j);
-    const double inertia = (a.real() - b.real()) / (3.0 * e * e);
+    const double inertia = inertias(j, j);
     const double winding = (a.imag() / e - b.imag() / (2.0 * e)) / (3.0 * e * e);
     const double stiffness = a.real() + e * e * inertia;
     const double damping = a.imag() / e + e * e * winding;
@@ -433,22 +433,19 @@ std::optional<SplitTwin> CoupledTwin(const DrivesAtRest& rest, int drive, double
     return std::nullopt;
   }
   // Coupling below this share of the inertias is taken as none (the Taylor terms' own error).
-  const double negligible = 1e-9;
+  auto couple = [&e](int i, int k) {
+    const double scale = 1e-9 * std::sqrt(std::abs(e(i, i) * e(k, k)));
+    return std::abs(e(i, k)) > scale || std::abs(e(k, i)) > scale;
+  };
   int other = -1;
   for (int k = 0; k < n; ++k) {
-    if (k == drive) continue;
-    const double scale = std::sqrt(std::abs(e(k, k) * e(drive, drive)));
-    if (std::abs(e(drive, k)) <= negligible * scale && std::abs(e(k, drive)) <= negligible * scale)
-      continue;
+    if (k == drive || !couple(drive, k)) continue;
     if (other >= 0) return std::nullopt;
     other = k;
   }
   if (other < 0) return std::nullopt;
   for (int k = 0; k < n; ++k) {
-    if (k == drive || k == other) continue;
-    const double scale = std::sqrt(std::abs(e(k, k) * e(other, other)));
-    if (std::abs(e(other, k)) > negligible * scale || std::abs(e(k, other)) > negligible * scale)
-      return std::nullopt;
+    if (k != drive && k != other && couple(other, k)) return std::nullopt;
   }
   const double kappa2 = e(other, drive) * e(drive, other) / (e(other, other) * e(drive, drive));
   const double load = 1.0 - motor_share;

@@ -87,7 +87,7 @@ DrivesAtRest DrivesAtRestOf(const std::function<Eigen::MatrixXcd(double)>& plant
                             double lowest_omega);
 
 // A motor-side split of one drive of a pair that couples through its inertias has an exact twin
-// in the other drive. With the load's coordinate q moved to q' = (q - theta_j - a theta_i) / a,
+// in the other drive. With the load's coordinate q moved to q' = (theta_j + a theta_i - q) / a,
 // a = -E_ji / E_jL, the same equations hold with the shaft (or the play) between theta_i and q'
 // and q' coupled to theta_j through the inertia: no measurement at the drives tells them apart.
 // With kappa^2 = E_ij E_ji / (E_ii E_jj) and the load's share 1 - alpha: alpha' = 1 - kappa^2 /

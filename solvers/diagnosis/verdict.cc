@@ -198,18 +198,10 @@ void Rank(const Dataset& data, const Folds& folds, const Library& library, const
   }
 }
 
-// What the combination leaves: per channel, the gap bands against it (all frequencies, for the
-// report), and, for the status, the out-of-fold excess at the training frequencies: the
-// largest, and whether consecutive training frequencies exceed the threshold (structure, not
-// noise). Out of fold, a term cannot hide what it fitted.
 // Points next to a lightly damped mode (or notch) of the combination that the grid does not
-// resolve (fewer than 3 frequencies within 2 zeta w_n of it) are left out of that structure
-// test: their out-of-fold value comes from a fit that lost one of the few points fixing the
+// resolve (fewer than 3 frequencies within 2 zeta w_n of it) are left out of ResidualGap's
+// structure test: their out-of-fold value comes from a fit that lost one of the few points fixing the
 // mode, however well the mode fits them all.
-struct Leftover {
-  double peak_sigma = 0.0;
-  bool structured = false;
-};
 std::vector<bool> NextToUnresolvedModes(const std::vector<double>& omega,
                                         const std::vector<VerdictEffect>& effects) {
   std::vector<bool> skip(omega.size(), false);
@@ -240,6 +232,14 @@ std::vector<bool> NextToUnresolvedModes(const std::vector<double>& omega,
   return skip;
 }
 
+// What the combination leaves: per channel, the gap bands against it (all frequencies, for the
+// report), and, for the status, the out-of-fold excess at the training frequencies: the
+// largest, and whether consecutive training frequencies exceed the threshold (structure, not
+// noise). Out of fold, a term cannot hide what it fitted.
+struct Leftover {
+  double peak_sigma = 0.0;
+  bool structured = false;
+};
 Leftover ResidualGap(const Dataset& data, const std::vector<int>& fold,
                      const std::vector<std::vector<Eigen::MatrixXcd>>& curves,
                      const std::vector<std::vector<Eigen::MatrixXcd>>& out_of_fold,

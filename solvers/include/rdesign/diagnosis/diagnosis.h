@@ -158,7 +158,6 @@ struct EffectFit {
   bool converged = false;
 };
 
-// One effect of the verdict's combination.
 // Another location where an effect gives the same response, with its parameters there (no
 // standard errors: they are the fitted ones, mapped).
 struct EquivalentLocation {
@@ -166,6 +165,7 @@ struct EquivalentLocation {
   std::vector<FittedParameter> parameters;
 };
 
+// One effect of the verdict's combination.
 struct VerdictEffect {
   std::string effect;
   std::string variant;
