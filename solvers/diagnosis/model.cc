@@ -142,8 +142,10 @@ SmallMatrix Model::Compose(const double* theta, const SmallMatrix& plant, double
   for (size_t k = 0; k < terms_.size(); ++k) terms_[k]->Apply(theta + offsets_[k], omega, &c);
   SmallMatrix p = plant;
   const AmplitudeDependence* n = c.nonlinear();
-  const bool nonlinear = (n != nullptr && std::isfinite(amplitude)) || c.splits();
-  for (int i = 0; nonlinear && i < data_->rows; ++i) p.row(i) *= ToPosition(*data_, i, omega);
+  // Friction and gears act on positions: velocity outputs are integrated for them and back.
+  const bool to_position = ((n != nullptr && std::isfinite(amplitude)) || c.splits()) &&
+                           !data_->nominal->velocity_outputs.empty();
+  for (int i = 0; to_position && i < data_->rows; ++i) p.row(i) *= ToPosition(*data_, i, omega);
   if (n != nullptr && std::isfinite(amplitude)) {
     SmallMatrix driven = p;
     for (int j = 0; j < data_->cols; ++j) {
@@ -160,7 +162,7 @@ SmallMatrix Model::Compose(const double* theta, const SmallMatrix& plant, double
     for (int j = 0; j < data_->cols; ++j) amplitudes(j) = amplitude * Magnitude(c.input_factor(j));
     p = SplitDrivesResponse(p, amplitudes, omega, *c.splits(), data_->drives_at_rest);
   }
-  for (int i = 0; nonlinear && i < data_->rows; ++i) p.row(i) /= ToPosition(*data_, i, omega);
+  for (int i = 0; to_position && i < data_->rows; ++i) p.row(i) /= ToPosition(*data_, i, omega);
   for (int j = 0; j < data_->cols; ++j) p.col(j) *= c.input_factor(j);
   for (int i = 0; i < data_->rows; ++i) p.row(i) *= c.output_factor(i);
   if (c.channel_factor()) p = p.cwiseProduct(*c.channel_factor());
