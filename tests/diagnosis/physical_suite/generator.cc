@@ -170,6 +170,7 @@ std::vector<Effect> Without(const std::vector<Effect>& effects, size_t skip, boo
 
 struct Visibility {
   bool ok = true;
+  bool finite = true;  // every simulated response is finite
   json report = json::object();
 };
 
@@ -182,8 +183,9 @@ Visibility CheckVisibility(const PlantInstance& p, const std::vector<Effect>& ef
   Visibility v;
   // A simulation that blew up (a stiff contact) is drawn again, never written out.
   for (const auto& amplitude : full)
-    for (const auto& m : amplitude) v.ok = v.ok && m.allFinite();
-  v.report["finite"] = v.ok;
+    for (const auto& m : amplitude) v.finite = v.finite && m.allFinite();
+  v.ok = v.finite;
+  v.report["finite"] = v.finite;
   const int gap = GapFrequencies(full, n, p, set, 4.0);
   v.report["gap_frequencies"] = gap;
   json per = json::array();
@@ -292,11 +294,11 @@ Built BuildCase(const Planned& plan, Rng rng) {
     effects = DrawEffects(p, plan, effect_rng);
     full = Measure(p, effects);
     v = CheckVisibility(p, effects, full, noise, set);
-    if (v.ok || (plan.effects.empty() && v.report["finite"].get<bool>())) break;
+    if (v.ok || (plan.effects.empty() && v.finite)) break;
   }
   Rng noise_rng = rng.Fork(2);
   Built b;
-  b.visible = v.ok || (plan.effects.empty() && v.report["finite"].get<bool>());
+  b.visible = v.ok || (plan.effects.empty() && v.finite);
   b.request = {{"version", 1}, {"nominal", p.nominal}, {"uncertainty", p.uncertainty},
                {"measured", Measured(p, full, noise, set, noise_rng)}};
   json labels = json::array();
